@@ -1,0 +1,155 @@
+"""Errors caused by input: every one is a `CharliError` with a position.
+
+A diagnostic names the file, line and column, quotes the source line and puts
+a caret under the offending span, so a user never sees a Python traceback::
+
+    CharliError                 base; .file .line .column .end_column .message
+    ├── CharliSyntaxError       the text is not Charli (expected versus found)
+    ├── CharliNameError         an unknown or misused name ("did you mean ...?")
+    ├── CharliArityError        wrong number or kind of arguments to a type
+    ├── CharliEvaluationError   division by zero, NaN, wrong kind of value while traversing
+    ├── CharliBudgetError       a realisation too large or nested too deep
+    └── CharliFileError         a file that cannot be read or written
+
+`CharliErrors` carries several diagnostics at once (the parser recovers and
+reports every syntax and name error of a file in one run).
+"""
+
+from __future__ import annotations
+
+import bisect
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True, slots=True)
+class Source:
+    """A script's text and name, with the line table that turns offsets into positions."""
+
+    text: str
+    filename: str = "<string>"
+    line_starts: tuple[int, ...] = field(default=(), compare=False, repr=False)
+
+    @classmethod
+    def of(cls, text: str, filename: str = "<string>") -> "Source":
+        starts = [0]
+        find = text.find
+        i = find("\n")
+        while i >= 0:
+            starts.append(i + 1)
+            i = find("\n", i + 1)
+        return cls(text, filename, tuple(starts))
+
+    def position(self, offset: int) -> tuple[int, int]:
+        """1-based (line, column) of a character offset."""
+        offset = max(0, min(offset, len(self.text)))
+        line = bisect.bisect_right(self.line_starts, offset) - 1
+        return line + 1, offset - self.line_starts[line] + 1
+
+    def line_text(self, line: int) -> str:
+        start = self.line_starts[line - 1]
+        end = self.text.find("\n", start)
+        return self.text[start:] if end < 0 else self.text[start:end]
+
+
+class CharliError(Exception):
+    """An error caused by input, with its position in a script when it has one."""
+
+    kind = "error"
+
+    def __init__(
+        self,
+        message: str,
+        source: Source | None = None,
+        start: int | None = None,
+        end: int | None = None,
+        *,
+        hint: str | None = None,
+        frame: int | None = None,
+        file: str | None = None,
+    ) -> None:
+        self.message = message
+        self.source = source
+        self.start = start
+        self.end = end if end is not None else (start + 1 if start is not None else None)
+        self.hint = hint
+        self.frame = frame
+        self.file = file if file is not None else (source.filename if source else None)
+        if source is not None and start is not None:
+            self.line, self.column = source.position(start)
+            end_line, end_col = source.position(max(self.end, start + 1))
+            self.end_column = end_col if end_line == self.line else len(source.line_text(self.line)) + 1
+        else:
+            self.line = self.column = self.end_column = None
+        super().__init__(self.format())
+
+    def located(self, source: Source, start: int, end: int, frame: int | None = None) -> "CharliError":
+        """A copy of this error placed at a span (for errors raised below the traversal)."""
+        return type(self)(self.message, source, start, end, hint=self.hint,
+                          frame=frame if frame is not None else self.frame)
+
+    def format(self) -> str:
+        """`file:line:col: error: message`, the source line, and a caret under the span."""
+        where = self.file or "<input>"
+        if self.line is not None:
+            where += f":{self.line}:{self.column}"
+        text = f"{where}: error: {self.message}"
+        if self.frame is not None:
+            text += f" (at frame {self.frame})"
+        if self.source is not None and self.line is not None:
+            line = self.source.line_text(self.line)
+            width = max(1, (self.end_column or self.column + 1) - self.column)
+            text += f"\n    {line}\n    {' ' * (self.column - 1)}{'^' * width}"
+        if self.hint:
+            text += f"\n  hint: {self.hint}"
+        return text
+
+    def __str__(self) -> str:
+        return self.format()
+
+
+class CharliSyntaxError(CharliError):
+    """The text does not follow the grammar."""
+
+
+class CharliNameError(CharliError):
+    """A name that is unknown where it stands, or used as the wrong kind of thing."""
+
+
+class CharliArityError(CharliError):
+    """A call with the wrong number or kind of arguments."""
+
+
+class CharliEvaluationError(CharliError):
+    """An expression that cannot be evaluated: division by zero, NaN, wrong kind of value."""
+
+
+class CharliBudgetError(CharliError):
+    """A realisation larger than `max_records`, or nested deeper than `max_depth`."""
+
+
+class CharliFileError(CharliError):
+    """A file that cannot be read, parsed or written."""
+
+
+class CharliErrors(CharliError):
+    """Several diagnostics of one file, reported together; `.errors` lists them in order."""
+
+    def __init__(self, errors: list[CharliError]) -> None:
+        self.errors = sorted(errors, key=lambda e: (e.line or 0, e.column or 0))
+        first = self.errors[0]
+        self.message = first.message
+        self.source, self.start, self.end = first.source, first.start, first.end
+        self.hint, self.frame, self.file = first.hint, first.frame, first.file
+        self.line, self.column, self.end_column = first.line, first.column, first.end_column
+        Exception.__init__(self, self.format())
+
+    def format(self) -> str:
+        return "\n".join(e.format() for e in self.errors)
+
+
+def did_you_mean(name: str, candidates) -> str | None:
+    """A hint naming the closest known name, when one is close enough."""
+    import difflib
+
+    close = difflib.get_close_matches(name, list(candidates), n=1, cutoff=0.7)
+    return f"did you mean `{close[0]}`?" if close else None

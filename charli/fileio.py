@@ -1,0 +1,40 @@
+"""Writing files atomically: a temp file beside the target, then a rename.
+
+A reader never sees a half-written file, and an error (or Ctrl-C) part way
+leaves the previous version untouched.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+from .errors import CharliFileError
+
+
+def write_atomic(path: str | os.PathLike, data: str | bytes) -> None:
+    """Replace `path` with `data` (text is written as UTF-8), all or nothing."""
+    target = Path(path)
+    directory = target.parent if str(target.parent) else Path(".")
+    mode = "wb" if isinstance(data, bytes) else "w"
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=directory)
+    except OSError as exc:
+        raise CharliFileError(f"cannot write {target}: {exc.strerror or exc}", file=str(target)) from None
+    try:
+        with os.fdopen(fd, mode, **({} if mode == "wb" else {"encoding": "utf-8", "newline": ""})) as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        if target.exists():
+            os.chmod(tmp, target.stat().st_mode & 0o7777)
+        os.replace(tmp, target)
+    except BaseException as exc:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        if isinstance(exc, OSError):
+            raise CharliFileError(f"cannot write {target}: {exc.strerror or exc}", file=str(target)) from None
+        raise

@@ -1,0 +1,1 @@
+"""Charli kernel package."""

@@ -1,0 +1,148 @@
+"""Registries: the named types a script may use, owned by each kernel.
+
+In: the shipped types (`charli.types`, `charli.motion.interpolation`) and
+whatever packages register through the `charli.plugins` entry-point group.
+Out: look-ups by name for the resolver (what is `rotatey`?) and the traversal
+(how is it evaluated?). There is no module-level registry: each kernel holds
+its own, so a plug-in or a test can change one without touching another.
+
+Statement names (primitives, transforms, attributes, operations) share one
+name space; builtins (`sin`, `noise(x)`) and interpolation functions
+(`ease`, `noise(amplitude, hz)`) each have their own.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from importlib import metadata
+from typing import Any, Callable
+
+from ..errors import CharliError
+from ..types.base import Attribute, Operation, Primitive, SceneType, Transform
+
+ENTRY_POINT_GROUP = "charli.plugins"
+
+_CATEGORY = {Primitive: "primitives", Transform: "transforms", Attribute: "attributes", Operation: "operations"}
+
+
+@dataclass(frozen=True, slots=True)
+class Builtin:
+    """A function callable in expressions: `name(args)` evaluates `fn(*args)`.
+
+    `fn` takes and returns floats; it raises `CharliEvaluationError` (without a
+    position: the kernel adds it) for arguments outside its domain.
+    """
+
+    name: str
+    fn: Callable[..., float]
+    min_args: int
+    max_args: int
+    doc: str = ""
+
+
+@dataclass(frozen=True, slots=True)
+class Conversion:
+    """A cast from one primitive type to another, with a cost for chain search."""
+
+    source: str
+    target: str
+    convert: Callable[..., Any]
+    cost: float = 1.0
+
+
+class Registry:
+    """The named types one kernel knows, by category."""
+
+    def __init__(self) -> None:
+        self.primitives: dict[str, Primitive] = {}
+        self.transforms: dict[str, Transform] = {}
+        self.attributes: dict[str, Attribute] = {}
+        self.operations: dict[str, Operation] = {}
+        self.interpolations: dict[str, Any] = {}
+        self.builtins: dict[str, Builtin] = {}
+        self.conversions: list[Conversion] = []
+        self.version = 0  # bumped on every change, so caches keyed on it drop stale entries
+
+    # -- filling ------------------------------------------------------------------------
+    def register(self, entry: Any) -> Any:
+        """Register a type class (or instance), a `Builtin`, an interpolation or a `Conversion`."""
+        self.version += 1
+        if isinstance(entry, Builtin):
+            self.builtins[entry.name] = entry
+            return entry
+        if isinstance(entry, Conversion):
+            self.conversions.append(entry)
+            return entry
+        obj = entry() if isinstance(entry, type) else entry
+        if getattr(obj, "category", None) == "interpolation":
+            self.interpolations[obj.name] = obj
+            return entry
+        for base, attr in _CATEGORY.items():
+            if isinstance(obj, base):
+                table = getattr(self, attr)
+                for name in (obj.name, *obj.aliases):
+                    clash = self.statement_type(name)
+                    if clash is not None and clash.category != obj.category:
+                        raise CharliError(f"cannot register {obj.category} `{name}`: "
+                                          f"it is already a {clash.category}")
+                    table[name] = obj
+                return entry
+        raise CharliError(f"cannot register {entry!r}: not a Charli type, builtin or conversion")
+
+    def unregister(self, name: str) -> None:
+        """Remove a statement type, builtin or interpolation function by name."""
+        self.version += 1
+        for table in (self.primitives, self.transforms, self.attributes, self.operations,
+                      self.builtins, self.interpolations):
+            table.pop(name, None)
+
+    # -- looking up ---------------------------------------------------------------------
+    def statement_type(self, name: str) -> SceneType | None:
+        """The primitive, transform, attribute or operation called `name`, if any."""
+        return (self.primitives.get(name) or self.transforms.get(name)
+                or self.attributes.get(name) or self.operations.get(name))
+
+    def statement_names(self) -> list[str]:
+        return [*self.primitives, *self.transforms, *self.attributes, *self.operations]
+
+    def all_types(self) -> list[SceneType]:
+        """Every registered statement type once (aliases folded)."""
+        seen: dict[int, SceneType] = {}
+        for table in (self.primitives, self.transforms, self.attributes, self.operations):
+            for obj in table.values():
+                seen.setdefault(id(obj), obj)
+        return list(seen.values())
+
+    def copy(self) -> "Registry":
+        other = Registry()
+        for attr in ("primitives", "transforms", "attributes", "operations", "interpolations", "builtins"):
+            setattr(other, attr, dict(getattr(self, attr)))
+        other.conversions = list(self.conversions)
+        return other
+
+    @classmethod
+    def default(cls, plugins: bool = True) -> "Registry":
+        """The shipped types, then those of every installed `charli.plugins` entry point.
+
+        An entry point names a callable taking the registry (it registers what it
+        brings) or a list of entries to register.
+        """
+        from ..motion.interpolation import SHIPPED as INTERPOLATIONS
+        from ..types import SHIPPED as TYPES
+        from ..types.builtins import SHIPPED as BUILTINS
+
+        reg = cls()
+        for entry in (*TYPES, *INTERPOLATIONS, *BUILTINS):
+            reg.register(entry)
+        if plugins:
+            for ep in metadata.entry_points(group=ENTRY_POINT_GROUP):
+                try:
+                    loaded = ep.load()
+                except Exception as exc:  # a broken plug-in is the user's input, not our crash
+                    raise CharliError(f"plug-in `{ep.name}` ({ep.value}) failed to load: {exc}") from exc
+                if callable(loaded) and not isinstance(loaded, type):
+                    loaded(reg)
+                else:
+                    for entry in loaded:
+                        reg.register(entry)
+        return reg

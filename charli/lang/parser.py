@@ -1,0 +1,532 @@
+"""Parser: tokens in, a syntax tree (`charli.lang.syntax`) out.
+
+Hand-written recursive descent with precedence climbing for expressions. A
+parser generator was measured first: Lark's LALR parser with an inline
+transformer reads a similar grammar at about 0.3 MB/s here, five times short of
+the 1.5 MB/s goal (bench/parse.py); a descent parser over one compiled token
+regex and parallel token lists reaches it, and lets errors say exactly what was
+expected.
+
+On a syntax error the parser records it, skips to the end of the statement
+(the next `;` at its level) and goes on, so one run reports every error.
+
+Grammar decisions where DESIGN.md §2 is silent:
+- The parts of a point `<x, y, z>` are additive expressions: a comparison or
+  logical operator inside a point must be parenthesised (`<(a > b), 0, 0>`),
+  since a bare `>` ends the point.
+- After `at`, `frame` followed by the start of an expression is a frame cue
+  (`at frame 12`); otherwise `frame` is the pseudo-variable (`at frame sec`).
+- Between cues, `name(...)` is an interpolation function with arguments unless
+  the parenthesis is followed by `at` or an operator, in which case it was
+  the cue's value: `ease (x) at 2 sec` eases to the value `x`.
+- A unary minus applied directly to a number is folded into the number
+  (`-2` is the number -2), except as the base of `^`: `-2^2` is -(2^2).
+"""
+
+from __future__ import annotations
+
+from ..errors import CharliErrors, CharliSyntaxError, Source
+from . import syntax as S
+from .lexer import EOF, NAME, NUMBER, STRING, Tokens, tokenize, unquote
+
+MAX_NESTING = 100  # deeper nesting of expressions or blocks is refused, never a RecursionError
+MAX_ERRORS = 100
+_INF = float("inf")
+
+_BINARY_PREC = {
+    "|": 1, "&": 2, "=": 3, "eq": 3, "neq": 3,
+    "<": 4, ">": 4, "leq": 4, "geq": 4,
+    "+": 5, "-": 5, "*": 6, "/": 6, "%": 6,
+}
+_POINT_PREC = 5  # the parts of a point are additive expressions
+_EXPR_START = frozenset({NUMBER, NAME, STRING, "(", "-", "!", "<", "{", "time", "frame", "limit"})
+_OPERATORS = frozenset(_BINARY_PREC) | {"^"}
+
+_DESCRIBE = {NAME: "a name", NUMBER: "a number", STRING: "a string", EOF: "the end of the file"}
+
+
+def describe(kind: str, text: str) -> str:
+    if kind in (NAME, NUMBER):
+        return f"`{text}`"
+    return _DESCRIBE.get(kind, f"`{text}`")
+
+
+class _Bail(Exception):
+    """Abandons the current statement after its error has been recorded."""
+
+
+class Parser:
+    """One parse of one source; use `parse()`."""
+
+    def __init__(self, tokens: Tokens, errors: list) -> None:
+        self.source: Source = tokens.source
+        self.kinds = tokens.kinds
+        self.texts = tokens.texts
+        self.starts = tokens.starts
+        self.comments = tokens.comments
+        self.ci = 0  # next comment not yet attached
+        self.i = 0
+        self.depth = 0
+        self.errors = errors
+
+    # -------------------------------------------------------------------- helpers
+    def end_of(self, i: int) -> int:
+        return self.starts[i] + len(self.texts[i])
+
+    def error(self, message: str, i: int | None = None, hint: str | None = None) -> _Bail:
+        i = self.i if i is None else i
+        start = self.starts[i]
+        end = start + max(1, len(self.texts[i]))
+        self.errors.append(CharliSyntaxError(message, self.source, start, end, hint=hint))
+        if len(self.errors) >= MAX_ERRORS:
+            raise CharliErrors(self.errors)
+        return _Bail()
+
+    def expect(self, kind: str, what: str) -> int:
+        i = self.i
+        if self.kinds[i] != kind:
+            raise self.error(f"expected {what}, found {describe(self.kinds[i], self.texts[i])}")
+        self.i = i + 1
+        return i
+
+    def nest(self) -> None:
+        self.depth += 1
+        if self.depth > MAX_NESTING:
+            raise self.error(f"nested more than {MAX_NESTING} levels deep")
+
+    def leading(self, pos: int) -> list[str]:
+        """The comments before offset `pos` not yet attached to anything."""
+        out = []
+        comments, ci = self.comments, self.ci
+        while ci < len(comments) and comments[ci].start < pos:
+            out.append(comments[ci].text)
+            ci += 1
+        self.ci = ci
+        return out
+
+    def trailing(self, after: int) -> str | None:
+        """A comment on the same line right after offset `after`, before the next token."""
+        ci = self.ci
+        if ci < len(self.comments):
+            c = self.comments[ci]
+            if c.start < self.starts[self.i] and "\n" not in self.source.text[after:c.start] \
+                    and "\n" not in c.text:
+                self.ci = ci + 1
+                return c.text
+        return None
+
+    def synchronize(self) -> None:
+        """Skip to just past the next `;` at this level (or stop before `end`/`else`/EOF)."""
+        kinds = self.kinds
+        depth = 0
+        while True:
+            k = kinds[self.i]
+            if k == EOF:
+                return
+            if k in ("(", "{"):
+                depth += 1
+            elif k in (")", "}"):
+                depth = max(0, depth - 1)
+            elif depth == 0 and k == ";":
+                self.i += 1
+                return
+            elif depth == 0 and k in ("end", "else", "def", "var"):
+                return
+            self.i += 1
+
+    # -------------------------------------------------------------------- bodies
+    def script(self) -> S.Script:
+        return S.Script(self.body(in_def=None))
+
+    def body(self, in_def: S.Definition | None, def_token: int = 0) -> S.Body:
+        """`{var_decl} {definition} {statement ";"}`, up to `limit`/`end` (or EOF at the top)."""
+        body = S.Body()
+        kinds = self.kinds
+        while True:
+            k = kinds[self.i]
+            if k == EOF:
+                if in_def is not None:
+                    self.error(f"`def {in_def.name}` has no `end`", def_token,
+                               hint="close the definition with `end;`")
+                break
+            if in_def is None and k in ("end", "limit", "else"):
+                if k == "limit":
+                    self.error("`limit` sets the recursion limit of a definition: it can only stand "
+                               "just before the definition's `end`")
+                else:
+                    self.error(f"unexpected `{k}`: nothing is open here")
+                self.i += 1
+                self.synchronize()
+                continue
+            if k == "end" or k == "limit":
+                break
+            try:
+                if k == "var":
+                    if body.defs or body.stmts:
+                        self.error("`var` declarations come first in a body, before definitions "
+                                   "and statements")
+                    body.vars.append(self.var_decl())
+                elif k == "def":
+                    if body.stmts:
+                        self.error("definitions come before the statements of a body")
+                    body.defs.append(self.definition())
+                else:
+                    body.stmts.append(self.statement_semi())
+            except _Bail:
+                self.synchronize()
+        body.end_comments = self.leading(self.starts[self.i])
+        return body
+
+    def var_decl(self) -> S.VarDecl:
+        start_i = self.i
+        leading = self.leading(self.starts[start_i])
+        self.i += 1
+        name_i = self.expect(NAME, "a variable name after `var`")
+        init = None
+        if self.kinds[self.i] == "=":
+            self.i += 1
+            init = self.expr()
+        semi = self.expect(";", "`;` after the variable declaration")
+        decl = S.VarDecl(self.texts[name_i], init, S.Comments(leading), self.starts[name_i],
+                         self.end_of(name_i))
+        decl.comments.leading += self.leading(self.starts[semi])
+        decl.comments.trailing = self.trailing(self.end_of(semi))
+        return decl
+
+    def definition(self) -> S.Definition:
+        def_i = self.i
+        leading = self.leading(self.starts[def_i])
+        self.i += 1
+        name_i = self.expect(NAME, "a model name after `def`")
+        params: list[str] = []
+        param_starts: list[int] = []
+        if self.kinds[self.i] == "(":
+            self.i += 1
+            if self.kinds[self.i] != ")":
+                while True:
+                    p = self.expect(NAME, "a parameter name")
+                    params.append(self.texts[p])
+                    param_starts.append(self.starts[p])
+                    if self.kinds[self.i] != ",":
+                        break
+                    self.i += 1
+            self.expect(")", "`)` or `,` in the parameter list")
+        d = S.Definition(self.texts[name_i], params, S.Body(), None, S.Comments(leading),
+                         self.starts[def_i], self.end_of(name_i), self.starts[name_i], param_starts)
+        self.nest()
+        d.body = self.body(in_def=d, def_token=def_i)
+        self.depth -= 1
+        if self.kinds[self.i] == "limit":
+            self.i += 1
+            try:
+                d.limit = self.expr()
+                self.expect(";", "`;` after the limit")
+            except _Bail:
+                self.synchronize()
+            d.body.end_comments += self.leading(self.starts[self.i])
+        if self.kinds[self.i] == EOF:  # reported by body()
+            raise _Bail()
+        if self.kinds[self.i] != "end":
+            raise self.error(f"expected `end` to close `def {d.name}`, found "
+                             f"{describe(self.kinds[self.i], self.texts[self.i])}")
+        self.i += 1
+        semi = self.expect(";", "`;` after `end`")
+        d.comments.trailing = self.trailing(self.end_of(semi))
+        return d
+
+    def block(self, stops: tuple[str, ...]) -> tuple[list[S.Stmt], list[str]]:
+        """Statements up to one of `stops` (the `end` or `else` of an `if` or `for`)."""
+        stmts: list[S.Stmt] = []
+        kinds = self.kinds
+        self.nest()
+        while kinds[self.i] not in stops:
+            k = kinds[self.i]
+            if k == EOF:
+                raise self.error("this block has no `end`", hint="close `if` and `for` with `end;`")
+            if k in ("def", "var", "limit"):
+                self.error(f"`{k}` cannot stand inside `if` or `for`; declare it in the "
+                           "enclosing definition")
+                try:  # read it whole, so that its own `end` does not close this block
+                    if k == "def":
+                        self.definition()
+                    elif k == "var":
+                        self.var_decl()
+                    else:
+                        self.i += 1
+                        self.synchronize()
+                except _Bail:
+                    self.synchronize()
+                continue
+            try:
+                stmts.append(self.statement_semi())
+            except _Bail:
+                self.synchronize()
+        self.depth -= 1
+        return stmts, self.leading(self.starts[self.i])
+
+    # -------------------------------------------------------------------- statements
+    def statement_semi(self) -> S.Stmt:
+        start_i = self.i
+        leading = self.leading(self.starts[start_i])
+        stmt = self.statement()
+        stmt.comments.leading = leading
+        semi = self.expect(";", "`;` after the statement")
+        stmt.comments.leading += self.leading(self.starts[semi])
+        stmt.comments.trailing = self.trailing(self.end_of(semi))
+        return stmt
+
+    def statement(self) -> S.Stmt:
+        k = self.kinds[self.i]
+        start = self.starts[self.i]
+        if k == NAME:
+            if self.kinds[self.i + 1] == "=":
+                name_i = self.i
+                self.i += 2
+                value = self.expr()
+                return S.AssignStmt(self.texts[name_i], value, S.Comments(), start,
+                                    self.end_of(self.i - 1), self.end_of(name_i))
+            return self.call_stmt()
+        if k == "if":
+            self.i += 1
+            cond = self.expr()
+            then, end_comments = self.block(("else", "end"))
+            orelse = None
+            if self.kinds[self.i] == "else":
+                self.i += 1
+                then_end = end_comments
+                orelse, end_comments = self.block(("end",))
+                end_comments = then_end + end_comments
+            self.i += 1  # end
+            return S.IfStmt(cond, then, orelse, S.Comments(), end_comments, start, self.end_of(self.i - 1))
+        if k == "for":
+            self.i += 1
+            var_i = self.expect(NAME, "a loop variable after `for`")
+            self.expect("=", "`=` after the loop variable")
+            first = self.expr()
+            self.expect("to", "`to` between the loop's bounds")
+            last = self.expr()
+            body, end_comments = self.block(("end",))
+            self.i += 1
+            return S.ForStmt(self.texts[var_i], first, last, body, S.Comments(), end_comments, start,
+                             self.end_of(self.i - 1), self.end_of(var_i))
+        if k == "prototype":
+            self.i += 1
+            if self.kinds[self.i] != NAME:
+                raise self.error("expected a primitive after `prototype`")
+            inner = self.call_stmt()
+            return S.PrototypeStmt(inner, S.Comments(), start, inner.end)
+        if k in ("time", "frame", "limit"):
+            raise self.error(f"`{k}` is a pseudo-variable: it cannot be assigned or instanced")
+        raise self.error(f"expected a statement, found {describe(k, self.texts[self.i])}")
+
+    def call(self) -> S.Call:
+        i = self.expect(NAME, "a name")
+        args = None
+        if self.kinds[self.i] == "(":
+            args = self.args()
+        return S.Call(self.texts[i], args, self.starts[i], self.end_of(self.i - 1))
+
+    def call_stmt(self) -> S.CallStmt:
+        start = self.starts[self.i]
+        head = self.call()
+        modifiers = []
+        kinds = self.kinds
+        while kinds[self.i] == NAME:
+            modifiers.append(self.call())
+        cast = self.cast() if kinds[self.i] == "cast" else None
+        if kinds[self.i] not in (";",):
+            raise self.error(f"expected `;` after the statement, found "
+                             f"{describe(kinds[self.i], self.texts[self.i])}",
+                             hint="a statement is `name(args)` followed by transforms, attributes "
+                                  "or operations, and ends with `;`")
+        return S.CallStmt(head, modifiers, cast, S.Comments(), start, self.end_of(self.i - 1))
+
+    def cast(self) -> S.CastSpec:
+        start = self.starts[self.i]
+        self.i += 1
+        self.expect("to", "`to` after `cast`")
+        target = self.expect(NAME, "a primitive type after `cast to`")
+        modifiers = []
+        while self.kinds[self.i] == NAME:
+            modifiers.append(self.call())
+        nxt = self.cast() if self.kinds[self.i] == "cast" else None
+        return S.CastSpec(self.texts[target], modifiers, nxt, start, self.end_of(self.i - 1))
+
+    def args(self) -> list[S.Expr]:
+        self.i += 1  # (
+        out: list[S.Expr] = []
+        if self.kinds[self.i] != ")":
+            while True:
+                out.append(self.expr())
+                if self.kinds[self.i] != ",":
+                    break
+                self.i += 1
+        self.expect(")", "`)` or `,` in the argument list")
+        return out
+
+    # -------------------------------------------------------------------- expressions
+    def number(self, i: int) -> S.Number:
+        text = self.texts[i]
+        start = self.starts[i]
+        value = float(text)
+        if value == _INF:
+            self.error(f"the number {text} is too large", i)
+        return S.Number(value, start, start + len(text))
+
+    def expr(self, min_prec: int = 1) -> S.Expr:
+        kinds = self.kinds
+        i = self.i
+        # fast path: a lone number (the commonest expression in baked captures)
+        if kinds[i] == NUMBER and kinds[i + 1] not in _OPERATORS:
+            self.i = i + 1
+            return self.number(i)
+        left = self.unary()
+        prec_of = _BINARY_PREC
+        while True:
+            op = kinds[self.i]
+            prec = prec_of.get(op)
+            if prec is None or prec < min_prec:
+                return left
+            self.i += 1
+            right = self.expr(prec + 1)
+            left = S.Binary("=" if op == "eq" else op, left, right, left.start, right.end)
+
+    def unary(self) -> S.Expr:
+        k = self.kinds[self.i]
+        if k == "-" or k == "!":
+            start = self.starts[self.i]
+            self.i += 1
+            self.nest()
+            operand = self.unary()
+            self.depth -= 1
+            if k == "-" and type(operand) is S.Number:
+                return S.Number(-operand.value, start, operand.end)
+            return S.Unary(k, operand, start, operand.end)
+        base = self.primary()
+        if self.kinds[self.i] == "^":
+            self.i += 1
+            self.nest()
+            exponent = self.unary()
+            self.depth -= 1
+            return S.Binary("^", base, exponent, base.start, exponent.end)
+        return base
+
+    def primary(self) -> S.Expr:
+        i = self.i
+        k = self.kinds[i]
+        text = self.texts[i]
+        start = self.starts[i]
+        if k == NUMBER:
+            self.i = i + 1
+            return self.number(i)
+        if k == NAME:
+            self.i = i + 1
+            if self.kinds[i + 1] == "(":
+                self.nest()
+                args = self.args()
+                self.depth -= 1
+                return S.CallExpr(text, args, start, self.end_of(self.i - 1))
+            return S.Name(text, start, start + len(text))
+        if k == STRING:
+            self.i = i + 1
+            return S.String(unquote(text), start, start + len(text))
+        if k in ("time", "frame", "limit"):
+            self.i = i + 1
+            return S.Pseudo(k, start, start + len(text))
+        if k == "(":
+            self.i = i + 1
+            self.nest()
+            inner = self.expr()
+            self.depth -= 1
+            self.expect(")", "`)` to close the parenthesis")
+            return inner
+        if k == "<":
+            return self.point()
+        if k == "{":
+            return self.interp()
+        raise self.error(f"expected an expression, found {describe(k, text)}")
+
+    def point(self) -> S.Point:
+        start = self.starts[self.i]
+        self.i += 1
+        self.nest()
+        x = self.expr(_POINT_PREC)
+        self.expect(",", "`,` between the parts of a point")
+        y = self.expr(_POINT_PREC)
+        self.expect(",", "`,` between the parts of a point")
+        z = self.expr(_POINT_PREC)
+        self.depth -= 1
+        if self.kinds[self.i] != ">":
+            hint = ("a comparison inside a point needs parentheses: <(a > b), 0, 0>"
+                    if self.kinds[self.i] in _BINARY_PREC else None)
+            raise self.error(f"expected `>` to close the point, found "
+                             f"{describe(self.kinds[self.i], self.texts[self.i])}", hint=hint)
+        self.i += 1
+        return S.Point(x, y, z, start, self.end_of(self.i - 1))
+
+    def interp(self) -> S.Interp:
+        start = self.starts[self.i]
+        self.i += 1
+        self.nest()
+        cues = [self.cue()]
+        fns: list[S.FnSpec] = []
+        kinds = self.kinds
+        while kinds[self.i] != "}":
+            if kinds[self.i] != NAME:
+                raise self.error(f"expected an interpolation function (such as `linear`) or `}}`, found "
+                                 f"{describe(kinds[self.i], self.texts[self.i])}")
+            fns.append(self.fn_spec())
+            cues.append(self.cue())
+        self.depth -= 1
+        if len(cues) < 2:
+            raise self.error("an interpolation needs at least two cues", self.i,
+                             hint="write { 0 at 0 sec linear 1 at 2 sec }")
+        self.i += 1
+        return S.Interp(cues, fns, start, self.end_of(self.i - 1))
+
+    def fn_spec(self) -> S.FnSpec:
+        i = self.i
+        self.i += 1
+        args: list[S.Expr] = []
+        if self.kinds[self.i] == "(":
+            save = self.i
+            saved_errors = len(self.errors)
+            try:
+                args = self.args()
+                follows = self.kinds[self.i]
+            except _Bail:
+                follows = "at"
+            if follows == "at" or follows in _OPERATORS:  # the parenthesis was the cue's value
+                del self.errors[saved_errors:]
+                self.i = save
+                args = []
+        return S.FnSpec(self.texts[i], args, self.starts[i], self.end_of(self.i - 1))
+
+    def cue(self) -> S.Cue:
+        kinds = self.kinds
+        i = self.i
+        if kinds[i] == NUMBER and kinds[i + 1] == "at":  # fast path
+            value: S.Expr = self.number(i)
+            self.i = i + 2
+        else:
+            value = self.expr()
+            self.expect("at", "`at` and a time after the cue's value")
+        if kinds[self.i] == "frame" and kinds[self.i + 1] in _EXPR_START:
+            self.i += 1
+            time = self.expr()
+            unit = "frame"
+        else:
+            time = self.expr()
+            self.expect("sec", "`sec` after the cue's time (or write `at frame N`)")
+            unit = "sec"
+        return S.Cue(value, time, unit, value.start, self.end_of(self.i - 1))
+
+
+def parse(source: Source, errors: list | None = None) -> S.Script:
+    """Parse a whole script. Errors go into `errors` when given; else they are raised together."""
+    collect = [] if errors is None else errors
+    tokens = tokenize(source, collect)
+    tree = Parser(tokens, collect).script()
+    if errors is None and collect:
+        raise CharliErrors(collect)
+    return tree

@@ -1,0 +1,515 @@
+"""Resolver: a syntax tree and a registry in, a scene description out.
+
+Decides what every name is — model, variable, parameter, loop variable,
+primitive, transform, attribute, operation, interpolation function or builtin
+— under nested lexical scoping (DESIGN.md §2): a definition sees its own
+parameters, variables and nested definitions, then those of the definitions
+around it, then the script's. A definition is visible throughout the body
+that declares it (so siblings may refer to each other in any order); a
+variable from its declaration on. User names shadow shipped ones: the thesis's
+cube script defines its own `cube`.
+
+Arguments to shipped types are checked against their signatures here, so a
+wrong count or an evidently wrong kind (a string where a number goes) is an
+error at load with its position. Every error is collected; resolution goes on
+so one run reports them all.
+"""
+
+from __future__ import annotations
+
+from ..errors import CharliArityError, CharliError, CharliNameError, Source, did_you_mean
+from ..motion.track import InterpFn, InterpolatorTrack
+from ..scene import description as D
+from ..types.base import Param, arity
+from . import syntax as S
+from .lexer import quote
+from .writer import fmt_number
+
+_CATEGORY_NOUN = {"primitive": "a primitive", "transform": "a transform", "attribute": "an attribute",
+                  "operation": "an operation"}
+
+
+class Scope:
+    """One level of names: a node's (parameters, variables, definitions) or a `for` body's."""
+
+    __slots__ = ("names", "parent", "node")
+
+    def __init__(self, parent: "Scope | None", node: D.Node) -> None:
+        self.names: dict[str, object] = {}
+        self.parent = parent
+        self.node = node
+
+    def lookup(self, name: str):
+        scope: Scope | None = self
+        while scope is not None:
+            found = scope.names.get(name)
+            if found is not None:
+                return found
+            scope = scope.parent
+        return None
+
+    def visible(self) -> list[str]:
+        out: list[str] = []
+        scope: Scope | None = self
+        while scope is not None:
+            out.extend(scope.names)
+            scope = scope.parent
+        return out
+
+
+def kind_of(expr: S.Expr) -> str | None:
+    """The kind of value an expression evidently has ("number", "point", "string", "model"), or None."""
+    t = type(expr)
+    if t is S.Number or t is S.Pseudo or t is D.BuiltinCall or t is S.Unary:
+        return "number"
+    if t is S.Point:
+        return "point"
+    if t is S.String:
+        return "string"
+    if t is D.ModelValue:
+        return "model"
+    if t is S.Binary:
+        if expr.op in ("+", "-", "*", "/"):
+            kinds = {kind_of(expr.left), kind_of(expr.right)}
+            if "point" in kinds:
+                return "point"
+            if kinds == {"number"}:
+                return "number"
+            return None
+        return "number"
+    if t is InterpolatorTrack:
+        kinds = {kind_of(c.value) for c in expr.cues}
+        return kinds.pop() if len(kinds) == 1 else None
+    return None
+
+
+def signature_text(params: tuple[Param, ...]) -> str:
+    parts = []
+    for p in params:
+        if p.variadic:
+            parts.append(f"{p.name}...")
+        elif not p.required:
+            default = p.default
+            text = (fmt_number(float(default)) if isinstance(default, (int, float)) else
+                    quote(default) if isinstance(default, str) else repr(default))
+            parts.append(f"{p.name}={text}")
+        else:
+            parts.append(p.name)
+    return ", ".join(parts)
+
+
+def _count(n: int) -> str:
+    return f"{n} argument" + ("" if n == 1 else "s")
+
+
+class Resolver:
+    """One resolution of one syntax tree; use `resolve()`."""
+
+    def __init__(self, source: Source, registry, errors: list[CharliError]) -> None:
+        self.source = source
+        self.registry = registry
+        self.errors = errors
+        self.model_uses: list[tuple[D.Instance | D.ModelValue, D.Node]] = []
+
+    def error(self, cls, message: str, start: int, end: int, hint: str | None = None) -> None:
+        self.errors.append(cls(message, self.source, start, end, hint=hint))
+
+    # -------------------------------------------------------------------- structure
+    def resolve(self, script: S.Script) -> D.Description:
+        root = D.Node(None, start=0, end=len(self.source.text))
+        self.body(root, script.body, Scope(None, root))
+        self.check_model_arguments()
+        return D.Description(root, self.source)
+
+    def body(self, node: D.Node, body: S.Body, scope: Scope) -> None:
+        node.end_comments = list(body.end_comments)
+        children: list[tuple[D.Node, S.Definition]] = []
+        for d in body.defs:  # every definition of a body is visible throughout it
+            child = D.Node(d.name, node, comments=d.comments, start=d.start, end=d.end)
+            if self.declare(scope, d.name, child, d.name_start, d.name_start + len(d.name)):
+                node.definitions.append(child)
+                children.append((child, d))
+        for v in body.vars:
+            init = self.expr(v.init, scope) if v.init is not None else None
+            var = D.Variable(v.name, init, node, v.comments, v.start, v.end)
+            if self.declare(scope, v.name, var, v.start, v.end):
+                node.variables.append(var)
+        for child, d in children:
+            inner = Scope(scope, child)
+            for i, pname in enumerate(d.params):
+                pstart = d.param_starts[i] if i < len(d.param_starts) else d.start
+                param = D.Parameter(pname, i, child, pstart, pstart + len(pname))
+                if self.declare(inner, pname, param, pstart, pstart + len(pname)):
+                    child.params.append(param)
+            self.body(child, d.body, inner)
+            if d.limit is not None:
+                child.limit = self.limit_expr(d.limit, inner)
+        node.items = self.stmts(body.stmts, scope, top=node.parent is None)
+        protos = [it for it in node.items if isinstance(it, D.Prototype)]
+        for extra in protos[1:]:
+            self.error(CharliNameError, f"`{node.name}` already has a prototype", extra.start, extra.end)
+        if protos and node.parent is None:
+            self.error(CharliNameError, "a prototype stands in for a model: write it inside a definition",
+                       protos[0].start, protos[0].end)
+
+    def declare(self, scope: Scope, name: str, binding, start: int, end: int) -> bool:
+        if name in scope.names:
+            prior = scope.names[name]
+            what = {D.Node: "a model", D.Variable: "a variable", D.Parameter: "a parameter"}.get(
+                type(prior), "a name")
+            self.error(CharliNameError, f"`{name}` is already declared here as {what}", start, end)
+            return False
+        scope.names[name] = binding
+        return True
+
+    def stmts(self, stmts: list[S.Stmt], scope: Scope, top: bool = False) -> list[D.Item]:
+        items = []
+        for st in stmts:
+            item = self.stmt(st, scope)
+            if item is not None:
+                items.append(item)
+        return items
+
+    def stmt(self, st: S.Stmt, scope: Scope) -> D.Item | None:
+        t = type(st)
+        if t is S.CallStmt:
+            return self.call_stmt(st, scope)
+        if t is S.AssignStmt:
+            target = scope.lookup(st.name)
+            value = self.expr(st.value, scope)
+            if type(target) is D.Variable:
+                return D.Assign(st.name, target, value, st.comments, st.start, st.end)
+            if target is None:
+                self.unknown(st.name, st.start, st.name_end, scope, "variable",
+                             extra=" (declare it with `var`)")
+            else:
+                self.error(CharliNameError, f"cannot assign to {self.describe(target)} `{st.name}`: only "
+                           "variables declared with `var` can be assigned", st.start, st.name_end)
+            return None
+        if t is S.IfStmt:
+            cond = self.expr(st.condition, scope)
+            then = self.stmts(st.then, scope)
+            orelse = self.stmts(st.orelse, scope) if st.orelse is not None else None
+            return D.If(cond, then, orelse, st.comments, list(st.end_comments), st.start, st.end)
+        if t is S.ForStmt:
+            first = self.expr(st.first, scope)
+            last = self.expr(st.last, scope)
+            inner = Scope(scope, scope.node)
+            var = D.LoopVar(st.var, st.start, st.var_end)
+            inner.names[st.var] = var
+            body = self.stmts(st.body, inner)
+            return D.For(var, st.var, first, last, body, st.comments, list(st.end_comments),
+                         st.start, st.end)
+        if t is S.PrototypeStmt:
+            inner = self.call_stmt(st.stmt, scope)
+            if inner is None:
+                return None
+            if not isinstance(inner, D.PrimitiveItem):
+                self.error(CharliNameError, "a prototype is a primitive (such as `cube(1)`), "
+                           f"not `{st.stmt.head.name}`", st.stmt.head.start, st.stmt.head.end)
+                return None
+            inner.comments = D.Comments()
+            return D.Prototype(inner, st.comments, st.start, st.end)
+        raise TypeError(f"unknown statement {st!r}")  # a bug in the parser, not user input
+
+    def call_stmt(self, st: S.CallStmt, scope: Scope) -> D.Item | None:
+        head = st.head
+        name = head.name
+        binding = scope.lookup(name)
+        args = self.args(head.args, scope)
+        modifiers = self.modifiers(st.modifiers, scope)
+        cast = self.cast(st.cast, scope) if st.cast is not None else None
+        if type(binding) is D.Node:
+            self.check_model_arity(binding, args, head.start, head.end)
+            inst = D.Instance(name, binding, args, modifiers, cast, st.comments, st.start, st.end)
+            self.model_uses.append((inst, binding))
+            self.check_operations(modifiers, None, name)
+            return inst
+        if type(binding) is D.Parameter:
+            if head.args is not None:
+                self.error(CharliArityError, f"parameter `{name}` holds a model together with its arguments: "
+                           f"write `{name}` without arguments", head.start, head.end)
+            binding.as_model = True
+            self.check_operations(modifiers, None, name)
+            return D.Instance(name, binding, None, modifiers, cast, st.comments, st.start, st.end)
+        if binding is not None:
+            self.error(CharliNameError, f"`{name}` is {self.describe(binding)}: it cannot be instanced",
+                       head.start, head.end)
+            return None
+        stype = self.registry.statement_type(name)
+        if stype is None:
+            if name in self.registry.builtins:
+                self.error(CharliNameError, f"`{name}` is a function: it gives a value, so it cannot "
+                           "stand as a statement", head.start, head.end)
+            else:
+                self.unknown(name, head.start, head.start + len(name), scope, "model or primitive")
+            return None
+        self.check_args(stype, name, args, head.start, head.end)
+        cat = stype.category
+        if cat == "primitive":
+            self.check_operations(modifiers, stype, name)
+            return D.PrimitiveItem(name, stype, args, modifiers, cast, st.comments, st.start, st.end)
+        if st.modifiers or st.cast is not None:
+            bad = st.modifiers[0] if st.modifiers else st.cast
+            self.error(CharliNameError, f"a bare {cat} statement takes nothing after it: write "
+                       f"`{name}(...);` on its own, or put it after the statement it applies to",
+                       bad.start, bad.end)
+        if cat == "transform":
+            return D.TransformItem(name, stype, args, st.comments, st.start, st.end)
+        if cat == "attribute":
+            return D.AttributeItem(name, stype, args, st.comments, st.start, st.end)
+        self.error(CharliNameError, f"`{name}` is an operation: it follows a primitive or a cast, as in "
+                   f"`grid cast to mesh {name}(...)`", head.start, head.end)
+        return None
+
+    def modifiers(self, calls: list[S.Call], scope: Scope) -> list[D.Modifier]:
+        out = []
+        reg = self.registry
+        for c in calls:
+            args = self.args(c.args, scope)
+            stype = reg.transforms.get(c.name) or reg.attributes.get(c.name) or reg.operations.get(c.name)
+            if stype is None:
+                binding = scope.lookup(c.name)
+                if binding is not None:
+                    self.error(CharliNameError, f"`{c.name}` is {self.describe(binding)}: only transforms, "
+                               "attributes and operations can follow a statement", c.start, c.end,
+                               hint="write an instance as a statement of its own, ending with `;`")
+                elif reg.primitives.get(c.name) is not None:
+                    self.error(CharliNameError, f"`{c.name}` is a primitive: only transforms, attributes "
+                               "and operations can follow a statement", c.start, c.end,
+                               hint="did you forget a `;` before it?")
+                else:
+                    self.error(CharliNameError, f"unknown transform, attribute or operation `{c.name}`",
+                               c.start, c.start + len(c.name), hint=did_you_mean(
+                                   c.name, [*reg.transforms, *reg.attributes, *reg.operations]))
+                continue
+            self.check_args(stype, c.name, args, c.start, c.end)
+            out.append(D.Modifier(c.name, stype, args, c.start, c.end))
+        return out
+
+    def check_operations(self, modifiers: list[D.Modifier], ptype, name: str) -> None:
+        """Operations may only follow a primitive of the type they apply to, or a cast to it."""
+        for m in modifiers:
+            if m.category != "operation":
+                continue
+            target = m.type.applies_to
+            if ptype is None or ptype.name != target:
+                self.error(CharliNameError, f"`{m.name}` is an operation on {target}; `{name}` is not a "
+                           f"{target}", m.start, m.end, hint=f"cast it first: `{name} cast to {target} "
+                           f"{m.name}(...)`")
+
+    def cast(self, spec: S.CastSpec, scope: Scope) -> D.Cast | None:
+        target = self.registry.primitives.get(spec.target)
+        modifiers = self.modifiers(spec.modifiers, scope)
+        if target is None:
+            self.error(CharliNameError, f"cannot cast to `{spec.target}`: it is not a primitive type",
+                       spec.start, spec.end, hint=did_you_mean(spec.target, self.registry.primitives))
+        else:
+            self.check_operations(modifiers, target, spec.target)
+        nxt = self.cast(spec.next, scope) if spec.next is not None else None
+        return D.Cast(spec.target, modifiers, nxt, spec.start, spec.end)
+
+    # -------------------------------------------------------------------- arguments
+    def args(self, args: list[S.Expr] | None, scope: Scope) -> list[S.Expr] | None:
+        if args is None:
+            return None
+        return [self.expr(a, scope) for a in args]
+
+    def check_args(self, stype, name: str, args: list[S.Expr] | None, start: int, end: int) -> None:
+        params = stype.params
+        lo, hi = arity(params)
+        n = len(args) if args else 0
+        if n < lo or (hi is not None and n > hi):
+            want = (f"{lo}" if lo == hi else f"{lo} to {hi}" if hi is not None else f"at least {lo}")
+            self.error(CharliArityError, f"`{name}` takes {want} argument{'s' if want != '1' else ''} "
+                       f"({signature_text(params)}), got {n}", start, end)
+            return
+        for i, arg in enumerate(args or ()):
+            p = params[min(i, len(params) - 1)]
+            k = kind_of(arg)
+            if k is not None and k != p.kind:
+                self.error(CharliArityError, f"argument {i + 1} of `{name}` ({p.name}) must be "
+                           f"{_article(p.kind)}, not {_article(k)}", arg.start, arg.end)
+            elif p.choices and type(arg) is S.String and arg.value not in p.choices:
+                self.error(CharliArityError, f"argument {i + 1} of `{name}` must be one of "
+                           + ", ".join(f'"{c}"' for c in p.choices) + f', not "{arg.value}"',
+                           arg.start, arg.end, hint=did_you_mean(arg.value, p.choices))
+
+    def check_model_arity(self, node: D.Node, args, start: int, end: int) -> None:
+        n = len(args) if args else 0
+        if n != len(node.params):
+            names = ", ".join(p.name for p in node.params)
+            self.error(CharliArityError, f"model `{node.name}` takes {_count(len(node.params))}"
+                       + (f" ({names})" if names else "") + f", got {n}", start, end)
+
+    def check_model_arguments(self) -> None:
+        """A parameter instanced as a model must be given a model, not a number (known after resolving)."""
+        for use, node in self.model_uses:
+            for i, arg in enumerate(use.args or ()):
+                if i < len(node.params) and getattr(node.params[i], "as_model", False):
+                    k = kind_of(arg)
+                    if k is not None and k != "model":
+                        self.error(CharliArityError, f"argument {i + 1} of `{node.name}` "
+                                   f"({node.params[i].name}) is instanced as a model, so it must be a "
+                                   f"model, not {_article(k)}", arg.start, arg.end)
+
+    # -------------------------------------------------------------------- expressions
+    def expr(self, e: S.Expr, scope: Scope) -> S.Expr:
+        t = type(e)
+        if t is S.Number or t is S.String:
+            return e
+        if t is S.Name:
+            return self.name(e, scope)
+        if t is S.Binary:
+            left = self.expr(e.left, scope)
+            right = self.expr(e.right, scope)
+            if left is e.left and right is e.right:
+                return e
+            return S.Binary(e.op, left, right, e.start, e.end)
+        if t is S.Unary:
+            operand = self.expr(e.operand, scope)
+            return e if operand is e.operand else S.Unary(e.op, operand, e.start, e.end)
+        if t is S.Point:
+            x, y, z = self.expr(e.x, scope), self.expr(e.y, scope), self.expr(e.z, scope)
+            if x is e.x and y is e.y and z is e.z:
+                return e
+            return S.Point(x, y, z, e.start, e.end)
+        if t is S.Pseudo:
+            if e.id == "limit" and scope.node.parent is None:
+                self.error(CharliNameError, "`limit` is the recursion counter of a definition: it has no "
+                           "value outside one", e.start, e.end)
+            return e
+        if t is S.CallExpr:
+            return self.call_expr(e, scope)
+        if t is S.Interp:
+            return self.interp(e, scope)
+        raise TypeError(f"unknown expression {e!r}")  # a bug in the parser, not user input
+
+    def name(self, e: S.Name, scope: Scope) -> S.Expr:
+        binding = scope.lookup(e.id)
+        t = type(binding)
+        if t is D.Variable or t is D.Parameter or t is D.LoopVar:
+            return D.VarRef(e.id, binding, e.start, e.end)
+        if t is D.Node:
+            value = D.ModelValue(e.id, binding, None, e.start, e.end)
+            self.check_model_arity(binding, None, e.start, e.end)
+            return value
+        reg = self.registry
+        stype = reg.statement_type(e.id)
+        if stype is not None:
+            self.error(CharliNameError, f"`{e.id}` is {_CATEGORY_NOUN[stype.category]}, not a value",
+                       e.start, e.end)
+        elif e.id in reg.builtins:
+            self.error(CharliNameError, f"`{e.id}` is a function: call it, as in `{e.id}(x)`", e.start, e.end)
+        else:
+            self.unknown(e.id, e.start, e.end, scope, "variable")
+        return e
+
+    def call_expr(self, e: S.CallExpr, scope: Scope) -> S.Expr:
+        args = [self.expr(a, scope) for a in e.args]
+        binding = scope.lookup(e.name)
+        if type(binding) is D.Node:
+            self.check_model_arity(binding, args, e.start, e.end)
+            value = D.ModelValue(e.name, binding, args, e.start, e.end)
+            self.model_uses.append((value, binding))
+            return value
+        if binding is not None:
+            self.error(CharliNameError, f"`{e.name}` is {self.describe(binding)}, not a function",
+                       e.start, e.end)
+            return e
+        builtin = self.registry.builtins.get(e.name)
+        if builtin is not None:
+            n = len(args)
+            if n < builtin.min_args or n > builtin.max_args:
+                want = (str(builtin.min_args) if builtin.min_args == builtin.max_args else
+                        f"at least {builtin.min_args}" if builtin.max_args > 64 else
+                        f"{builtin.min_args} to {builtin.max_args}")
+                self.error(CharliArityError, f"`{e.name}` takes {want} argument"
+                           f"{'' if want == '1' else 's'}, got {n}", e.start, e.end)
+            for a in args:
+                k = kind_of(a)
+                if k is not None and k != "number":
+                    self.error(CharliArityError, f"`{e.name}` takes numbers, not {_article(k)}", a.start, a.end)
+            return D.BuiltinCall(e.name, builtin, args, e.start, e.end)
+        stype = self.registry.statement_type(e.name)
+        if stype is not None:
+            self.error(CharliNameError, f"`{e.name}` is {_CATEGORY_NOUN[stype.category]}: it is a statement, "
+                       "not a value", e.start, e.end)
+        else:
+            self.unknown(e.name, e.start, e.start + len(e.name), scope, "function or model",
+                         extra_names=self.registry.builtins)
+        return e
+
+    def interp(self, e: S.Interp, scope: Scope) -> InterpolatorTrack:
+        cues = []
+        for c in e.cues:
+            value = self.expr(c.value, scope)
+            time = self.expr(c.time, scope)
+            cues.append(c if value is c.value and time is c.time else
+                        S.Cue(value, time, c.unit, c.start, c.end))
+        fns = []
+        for f in e.fns:
+            fn = self.registry.interpolations.get(f.name)
+            args = [self.expr(a, scope) for a in f.args]
+            if fn is None:
+                self.error(CharliNameError, f"unknown interpolation function `{f.name}`", f.start,
+                           f.start + len(f.name), hint=did_you_mean(f.name, self.registry.interpolations)
+                           or "the shipped ones are " + ", ".join(sorted(self.registry.interpolations)))
+            else:
+                self.check_args(fn, f.name, args, f.start, f.end)
+            fns.append(InterpFn(f.name, fn, args, f.start, f.end))
+        return InterpolatorTrack(cues, fns, e.start, e.end)
+
+    def limit_expr(self, e: S.Expr, scope: Scope) -> S.Expr:
+        resolved = self.expr(e, scope)
+        for sub in walk_expr(resolved):
+            if type(sub) is D.VarRef or (type(sub) is S.Pseudo and sub.id == "limit"):
+                name = sub.name if type(sub) is D.VarRef else "limit"
+                self.error(CharliNameError, f"a limit is evaluated when a traversal starts, so it may use "
+                           f"numbers, interpolations, `time` and `frame`, but not `{name}`",
+                           sub.start, sub.end)
+        return resolved
+
+    # -------------------------------------------------------------------- messages
+    def describe(self, binding) -> str:
+        return {D.Node: "a model", D.Variable: "a variable", D.Parameter: "a parameter",
+                D.LoopVar: "a loop variable"}.get(type(binding), "a name")
+
+    def unknown(self, name: str, start: int, end: int, scope: Scope, what: str, extra: str = "",
+                extra_names=()) -> None:
+        candidates = [*scope.visible(), *self.registry.statement_names(), *extra_names]
+        self.error(CharliNameError, f"unknown {what} `{name}`{extra}", start, end,
+                   hint=did_you_mean(name, candidates))
+
+
+def _article(kind: str) -> str:
+    return {"number": "a number", "point": "a point", "string": "a string", "model": "a model"}.get(kind, kind)
+
+
+def walk_expr(e):
+    """Every expression node in `e`, depth first (tracks' cues and function arguments included)."""
+    stack = [e]
+    while stack:
+        x = stack.pop()
+        yield x
+        t = type(x)
+        if t is S.Binary:
+            stack += (x.left, x.right)
+        elif t is S.Unary:
+            stack.append(x.operand)
+        elif t is S.Point:
+            stack += (x.x, x.y, x.z)
+        elif t is D.BuiltinCall or t is S.CallExpr:
+            stack += x.args
+        elif t is D.ModelValue:
+            stack += x.args or ()
+        elif t is InterpolatorTrack or t is S.Interp:
+            for c in x.cues:
+                stack += (c.value, c.time)
+            for f in x.fns:
+                stack += f.args
+
+
+def resolve(tree: S.Script, source: Source, registry, errors: list[CharliError]) -> D.Description:
+    """Resolve a syntax tree into a scene description; errors are appended to `errors`."""
+    return Resolver(source, registry, errors).resolve(tree)

@@ -1,0 +1,252 @@
+"""Writer: a scene description in, canonical Charli source out.
+
+It works from the description, not the original text, so edits made through
+the kernel API show in what it writes; comments attached to items come along.
+The canonical form: four spaces of indent per level; a body's variables, then
+its definitions, then its statements; `name(a, b)` with no space inside the
+parentheses; numbers in shortest form; points as `<x, y, z>`; a statement
+longer than the line width puts each modifier on a line of its own, and a long
+interpolation puts each cue on its own line. Comments found inside a statement
+are written on their own lines before it.
+
+For every description `d`: `parse(write(d)) == d` and
+`write(parse(write(d))) == write(d)` (tests/lang/test_roundtrip.py).
+"""
+
+from __future__ import annotations
+
+import math
+
+from ..motion.track import InterpFn, InterpolatorTrack
+from ..scene import description as D
+from . import syntax as S
+from .lexer import quote
+
+WIDTH = 100
+INDENT = "    "
+
+_PREC = {"|": 1, "&": 2, "=": 3, "neq": 3, "<": 4, ">": 4, "leq": 4, "geq": 4,
+         "+": 5, "-": 5, "*": 6, "/": 6, "%": 6, "^": 8}
+_UNARY = 7
+_ATOM = 9
+_WORD_OPS = {"neq", "leq", "geq"}
+
+
+def fmt_number(v: float) -> str:
+    """Shortest form: 12, 0.5, -0.25, 1e-07."""
+    if not math.isfinite(v):
+        raise ValueError(f"cannot write the non-finite number {v!r} as Charli")
+    if v == int(v) and abs(v) < 1e16:
+        return str(int(v))
+    text = repr(v)
+    return text.replace("e+", "e")
+
+
+def _prec(e: S.Expr) -> int:
+    t = type(e)
+    if t is S.Binary:
+        return _PREC[e.op]
+    if t is S.Unary:
+        return _UNARY
+    if t is S.Number and (e.value < 0 or (e.value == 0 and math.copysign(1, e.value) < 0)):
+        return _UNARY
+    return _ATOM
+
+
+def write_expr(e: S.Expr, indent: str = "") -> str:
+    """One expression as Charli source (long interpolations break over lines at `indent`)."""
+    t = type(e)
+    if t is S.Number:
+        return fmt_number(e.value)
+    if t is S.String:
+        return quote(e.value)
+    if t is D.VarRef or t is S.Name:
+        return e.name if t is D.VarRef else e.id
+    if t is S.Pseudo:
+        return e.id
+    if t is S.Point:
+        return f"<{_part(e.x, 5, indent)}, {_part(e.y, 5, indent)}, {_part(e.z, 5, indent)}>"
+    if t is S.Binary:
+        p = _PREC[e.op]
+        if e.op == "^":  # right-associative
+            left, right = _part(e.left, p + 1, indent), _part(e.right, p, indent)
+        else:
+            left, right = _part(e.left, p, indent), _part(e.right, p + 1, indent)
+        return f"{left} {e.op} {right}"
+    if t is S.Unary:
+        operand = e.operand
+        if e.op == "-" and type(operand) is S.Number:
+            return f"-({write_expr(operand, indent)})"  # keep it distinct from the number -n
+        inner = _part(operand, _UNARY, indent)
+        sep = " " if e.op == "-" and inner.startswith("-") else ""
+        return f"{e.op}{sep}{inner}"
+    if t is D.BuiltinCall or t is S.CallExpr:
+        return f"{e.name}({_args(e.args, indent)})"
+    if t is D.ModelValue:
+        return e.name if e.args is None else f"{e.name}({_args(e.args, indent)})"
+    if t is InterpolatorTrack or t is S.Interp:
+        return _interp(e, indent)
+    raise TypeError(f"cannot write {type(e).__name__}")
+
+
+def _part(e: S.Expr, min_prec: int, indent: str) -> str:
+    text = write_expr(e, indent)
+    return f"({text})" if _prec(e) < min_prec else text
+
+
+def _args(args: list[S.Expr] | None, indent: str) -> str:
+    return ", ".join(write_expr(a, indent) for a in args or ())
+
+
+def _cue(c: S.Cue, indent: str) -> str:
+    value = write_expr(c.value, indent)
+    time = write_expr(c.time, indent)
+    if c.unit == "frame":
+        return f"{value} at frame {time}"
+    if time.startswith("frame"):  # `at frame - 1 sec` would read as a frame cue
+        time = f"({time})"
+    return f"{value} at {time} sec"
+
+
+def _fn(f: InterpFn | S.FnSpec, indent: str) -> str:
+    return f.name if not f.args else f"{f.name}({_args(f.args, indent)})"
+
+
+def _interp(e, indent: str) -> str:
+    inner = indent + INDENT
+    parts = [_cue(e.cues[0], inner)]
+    for f, c in zip(e.fns, e.cues[1:]):
+        parts.append(f"{_fn(f, inner)} {_cue(c, inner)}")
+    one_line = "{ " + " ".join(parts) + " }"
+    if len(one_line) + len(indent) <= WIDTH and "\n" not in one_line:
+        return one_line
+    return "{\n" + "".join(f"{inner}{p}\n" for p in parts) + indent + "}"
+
+
+# ---------------------------------------------------------------------------- statements
+
+
+class _Out:
+    def __init__(self) -> None:
+        self.lines: list[str] = []
+
+    def comments(self, texts: list[str], indent: str) -> None:
+        for text in texts:
+            for line in text.splitlines() or [""]:
+                self.lines.append(f"{indent}{line}" if line else "")
+
+    def line(self, text: str, indent: str, comments: S.Comments | None = None) -> None:
+        if comments is not None:
+            self.comments(comments.leading, indent)
+        trailing = f"  {comments.trailing}" if comments is not None and comments.trailing else ""
+        self.lines.append(f"{indent}{text}{trailing}")
+
+
+def _modifier(m: D.Modifier, indent: str) -> str:
+    return m.name if m.args is None else f"{m.name}({_args(m.args, indent)})"
+
+
+def _cast_parts(c: D.Cast | None, indent: str) -> list[str]:
+    parts: list[str] = []
+    while c is not None:
+        parts.append(f"cast to {c.target}")
+        parts.extend(_modifier(m, indent) for m in c.modifiers)
+        c = c.next
+    return parts
+
+
+def _call_item(item, indent: str) -> str:
+    inner = indent + INDENT
+    head = item.name if item.args is None else f"{item.name}({_args(item.args, inner)})"
+    mods = [_modifier(m, inner) for m in getattr(item, "modifiers", ())]
+    mods += _cast_parts(getattr(item, "cast", None), inner)
+    one_line = " ".join([head, *mods])
+    if len(one_line) + len(indent) <= WIDTH or not mods:
+        return one_line
+    # one modifier a line; `cast to` starts a line of its own
+    lines = [head]
+    for m in mods:
+        lines.append(inner + m)
+    return "\n".join(lines)
+
+
+def _item(item: D.Item, out: _Out, indent: str) -> None:
+    t = type(item)
+    if t in (D.Instance, D.PrimitiveItem, D.TransformItem, D.AttributeItem):
+        out.line(_call_item(item, indent) + ";", indent, item.comments)
+    elif t is D.Assign:
+        out.line(f"{item.name} = {write_expr(item.value, indent)};", indent, item.comments)
+    elif t is D.Prototype:
+        out.line(f"prototype {_call_item(item.item, indent)};", indent, item.comments)
+    elif t is D.If:
+        out.comments(item.comments.leading, indent)
+        out.lines.append(f"{indent}if {_condition(item.condition, indent)}")
+        _items(item.then, out, indent + INDENT)
+        if item.orelse is not None:
+            out.lines.append(f"{indent}else")
+            _items(item.orelse, out, indent + INDENT)
+        out.comments(item.end_comments, indent + INDENT)
+        out.line("end;", indent, S.Comments([], item.comments.trailing))
+    elif t is D.For:
+        out.comments(item.comments.leading, indent)
+        out.lines.append(f"{indent}for {item.name} = {write_expr(item.first, indent)} to "
+                         f"{write_expr(item.last, indent)}")
+        _items(item.body, out, indent + INDENT)
+        out.comments(item.end_comments, indent + INDENT)
+        out.line("end;", indent, S.Comments([], item.comments.trailing))
+    else:
+        raise TypeError(f"cannot write item {t.__name__}")
+
+
+def _condition(e: S.Expr, indent: str) -> str:
+    text = write_expr(e, indent)
+    return text if text.startswith("(") and _balanced_outer(text) else f"({text})"
+
+
+def _balanced_outer(text: str) -> bool:
+    """True when the first `(` of `text` closes at its last character."""
+    depth = 0
+    for i, ch in enumerate(text):
+        depth += ch == "("
+        depth -= ch == ")"
+        if depth == 0:
+            return i == len(text) - 1
+    return False
+
+
+def _items(items: list[D.Item], out: _Out, indent: str) -> None:
+    for item in items:
+        _item(item, out, indent)
+
+
+def _node_body(node: D.Node, out: _Out, indent: str) -> None:
+    for v in node.variables:
+        init = f" = {write_expr(v.init, indent)}" if v.init is not None else ""
+        out.line(f"var {v.name}{init};", indent, v.comments)
+    for d in node.definitions:
+        _definition(d, out, indent)
+        if node.parent is None:
+            out.lines.append("")
+    _items(node.items, out, indent)
+    out.comments(node.end_comments, indent)
+
+
+def _definition(node: D.Node, out: _Out, indent: str) -> None:
+    out.comments(node.comments.leading, indent)
+    params = f"({', '.join(p.name for p in node.params)})" if node.params else ""
+    out.lines.append(f"{indent}def {node.name}{params}")
+    inner = indent + INDENT
+    _node_body(node, out, inner)
+    if node.limit is not None:
+        out.lines.append(f"{inner}limit {write_expr(node.limit, inner)};")
+    out.line("end;", indent, S.Comments([], node.comments.trailing))
+
+
+def write(description: D.Description | D.Node) -> str:
+    """The whole description as canonical Charli source, ending with a newline."""
+    root = description.root if isinstance(description, D.Description) else description
+    out = _Out()
+    _node_body(root, out, "")
+    while out.lines and out.lines[-1] == "":
+        out.lines.pop()
+    return "\n".join(out.lines) + "\n" if out.lines else ""

@@ -1,0 +1,1 @@
+"""Motion: tracks, interpolation functions, and (later) the event list and controllers."""

@@ -1,0 +1,44 @@
+"""Tracks (thesis §4.2): the sources of time-varying numbers in a description.
+
+Any number of a scene description may be replaced by a track. A track stands
+in an expression tree as a leaf whose value depends on the instant: the
+kernel asks it for its value at a time. This module holds the base class and
+the interpolator track, which the `{ v at t fn v at t ... }` specifications
+become; controller and valuator tracks join it with the motion issue.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from ..lang.syntax import Cue, Expr
+
+
+@dataclass(slots=True, repr=False)
+class Track(Expr):
+    """Base of tracks: an expression leaf whose value varies with time."""
+
+
+@dataclass(slots=True, repr=False)
+class InterpFn:
+    """The interpolation function governing one segment, resolved, with its argument expressions."""
+
+    name: str
+    function: Any = field(compare=False)  # charli.motion.interpolation.Interpolation
+    args: list[Expr] = field(default_factory=list)
+    start: int = field(default=-1, compare=False)
+    end: int = field(default=-1, compare=False)
+
+
+@dataclass(slots=True, repr=False)
+class InterpolatorTrack(Track):
+    """An interpolation specification: cues (time and value expressions) and the functions between them.
+
+    `fns[i]` governs the segment that ends at `cues[i + 1]`.
+    """
+
+    cues: list[Cue]
+    fns: list[InterpFn]
+    start: int = field(default=-1, compare=False)
+    end: int = field(default=-1, compare=False)

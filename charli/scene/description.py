@@ -1,0 +1,312 @@
+"""The scene description (thesis §3.4.1): the live, editable form of a script.
+
+One `Node` per model definition (and one for the script itself) holds its
+parameters, variables, nested definitions, recursion limit and a list of
+*items*, one per statement. Parameters stay unevaluated: expression trees
+whose leaves are numbers, strings, references to variables and parameters,
+pseudo-variables and tracks. The resolver builds a description from a syntax
+tree; the writer turns one back into Charli source; the kernel traverses it.
+
+Names are resolved: an item or reference holds the object it names (a
+`Node`, a `Variable`, a registered type) beside the name as written. Equality
+compares what a description says — names, values, structure and comments —
+and leaves out positions and the links back to parents, so a description
+equals the one parsed from its own written form.
+
+Items and nodes are mutable (editing changes them in place); expression nodes
+are treated as immutable and are replaced, never changed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from ..lang.syntax import (  # noqa: F401  (re-exported: the description's expressions)
+    Binary, Comments, Cue, Expr, Number, Point, Pseudo, String, Unary,
+)
+
+# ---------------------------------------------------------------------------- bindings
+
+
+@dataclass(slots=True, eq=False)
+class Parameter:
+    """A definition's parameter: a slot of each activation record."""
+
+    name: str
+    index: int
+    node: "Node" = field(repr=False)
+    start: int = -1
+    end: int = -1
+    as_model: bool = False  # instanced as a statement in the body, so it must receive a model
+
+
+@dataclass(slots=True, eq=False)
+class Variable:
+    """A variable declared with `var`, with its optional initialiser."""
+
+    name: str
+    init: Expr | None
+    node: "Node" = field(repr=False)
+    comments: Comments = field(default_factory=Comments)
+    start: int = -1
+    end: int = -1
+
+    def same(self, other: "Variable") -> bool:
+        return self.name == other.name and self.init == other.init and self.comments == other.comments
+
+
+@dataclass(slots=True, eq=False)
+class LoopVar:
+    """The variable a `for` declares, local to its body."""
+
+    name: str
+    start: int = -1
+    end: int = -1
+
+
+# ---------------------------------------------------------------------------- resolved expressions
+
+
+@dataclass(slots=True, repr=False)
+class VarRef(Expr):
+    """A use of a variable, parameter or loop variable (`binding` is what the name means)."""
+
+    name: str
+    binding: Any = field(compare=False)  # Variable | Parameter | LoopVar
+    start: int = field(default=-1, compare=False)
+    end: int = field(default=-1, compare=False)
+
+
+@dataclass(slots=True, repr=False)
+class BuiltinCall(Expr):
+    name: str
+    builtin: Any = field(compare=False)
+    args: list[Expr] = field(default_factory=list)
+    start: int = field(default=-1, compare=False)
+    end: int = field(default=-1, compare=False)
+
+
+@dataclass(slots=True, repr=False)
+class ModelValue(Expr):
+    """A model passed as an argument: the model (a `Node`, or a parameter holding a model) and its arguments."""
+
+    name: str
+    model: Any = field(compare=False)  # Node | Parameter
+    args: list[Expr] | None = None
+    start: int = field(default=-1, compare=False)
+    end: int = field(default=-1, compare=False)
+
+
+# ---------------------------------------------------------------------------- items
+
+
+@dataclass(slots=True)
+class Modifier:
+    """A transform, attribute or operation written after a statement."""
+
+    name: str
+    type: Any = field(compare=False)  # Transform | Attribute | Operation
+    args: list[Expr] | None
+    start: int = field(default=-1, compare=False)
+    end: int = field(default=-1, compare=False)
+
+    @property
+    def category(self) -> str:
+        return self.type.category
+
+
+@dataclass(slots=True)
+class Cast:
+    """`cast to target` with the operations that follow it, and possibly a further cast."""
+
+    target: str
+    modifiers: list[Modifier] = field(default_factory=list)
+    next: "Cast | None" = None
+    start: int = field(default=-1, compare=False)
+    end: int = field(default=-1, compare=False)
+
+
+@dataclass(slots=True)
+class Item:
+    """Base of items: one statement of a body."""
+
+
+@dataclass(slots=True)
+class Instance(Item):
+    """A reference: an instance of a model (a `Node`, or a parameter holding a model)."""
+
+    name: str
+    model: Any = field(compare=False)  # Node | Parameter
+    args: list[Expr] | None
+    modifiers: list[Modifier] = field(default_factory=list)
+    cast: Cast | None = None
+    comments: Comments = field(default_factory=Comments)
+    start: int = field(default=-1, compare=False)
+    end: int = field(default=-1, compare=False)
+
+
+@dataclass(slots=True)
+class PrimitiveItem(Item):
+    name: str
+    type: Any = field(compare=False)  # Primitive
+    args: list[Expr] | None
+    modifiers: list[Modifier] = field(default_factory=list)
+    cast: Cast | None = None
+    comments: Comments = field(default_factory=Comments)
+    start: int = field(default=-1, compare=False)
+    end: int = field(default=-1, compare=False)
+
+
+@dataclass(slots=True)
+class TransformItem(Item):
+    """A bare transform: concatenates onto the current matrix for the rest of the body."""
+
+    name: str
+    type: Any = field(compare=False)
+    args: list[Expr] | None
+    comments: Comments = field(default_factory=Comments)
+    start: int = field(default=-1, compare=False)
+    end: int = field(default=-1, compare=False)
+
+
+@dataclass(slots=True)
+class AttributeItem(Item):
+    """A bare attribute: sets the attribute for the rest of the body."""
+
+    name: str
+    type: Any = field(compare=False)
+    args: list[Expr] | None
+    comments: Comments = field(default_factory=Comments)
+    start: int = field(default=-1, compare=False)
+    end: int = field(default=-1, compare=False)
+
+
+@dataclass(slots=True)
+class Assign(Item):
+    name: str
+    target: Variable = field(compare=False)
+    value: Expr
+    comments: Comments = field(default_factory=Comments)
+    start: int = field(default=-1, compare=False)
+    end: int = field(default=-1, compare=False)
+
+
+@dataclass(slots=True)
+class If(Item):
+    condition: Expr
+    then: list[Item]
+    orelse: list[Item] | None = None
+    comments: Comments = field(default_factory=Comments)
+    end_comments: list[str] = field(default_factory=list)
+    start: int = field(default=-1, compare=False)
+    end: int = field(default=-1, compare=False)
+
+
+@dataclass(slots=True)
+class For(Item):
+    var: LoopVar = field(compare=False)
+    name: str
+    first: Expr
+    last: Expr
+    body: list[Item]
+    comments: Comments = field(default_factory=Comments)
+    end_comments: list[str] = field(default_factory=list)
+    start: int = field(default=-1, compare=False)
+    end: int = field(default=-1, compare=False)
+
+
+@dataclass(slots=True)
+class Prototype(Item):
+    """`prototype primitive`: the stand-in drawn for the model when prototypes are on."""
+
+    item: PrimitiveItem
+    comments: Comments = field(default_factory=Comments)
+    start: int = field(default=-1, compare=False)
+    end: int = field(default=-1, compare=False)
+
+
+# ---------------------------------------------------------------------------- nodes
+
+
+@dataclass(slots=True, eq=False)
+class Node:
+    """One model definition (the script itself is the root node, with no name)."""
+
+    name: str | None
+    parent: "Node | None" = field(default=None, repr=False)
+    params: list[Parameter] = field(default_factory=list)
+    variables: list[Variable] = field(default_factory=list)
+    definitions: list["Node"] = field(default_factory=list)
+    items: list[Item] = field(default_factory=list)
+    limit: Expr | None = None
+    comments: Comments = field(default_factory=Comments)
+    end_comments: list[str] = field(default_factory=list)
+    start: int = -1
+    end: int = -1
+
+    @property
+    def prototype(self) -> Prototype | None:
+        for item in self.items:
+            if isinstance(item, Prototype):
+                return item
+        return None
+
+    @property
+    def path(self) -> str:
+        """The definition's name qualified by its enclosing ones: `body/upper_body/arm`."""
+        names = []
+        node: Node | None = self
+        while node is not None and node.name is not None:
+            names.append(node.name)
+            node = node.parent
+        return "/".join(reversed(names))
+
+    def definition(self, name: str) -> "Node | None":
+        for d in self.definitions:
+            if d.name == name:
+                return d
+        return None
+
+    def walk(self):
+        """This node and every node nested in it, parents first."""
+        yield self
+        for d in self.definitions:
+            yield from d.walk()
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Node):
+            return NotImplemented
+        return (self.name == other.name
+                and [p.name for p in self.params] == [p.name for p in other.params]
+                and len(self.variables) == len(other.variables)
+                and all(a.same(b) for a, b in zip(self.variables, other.variables))
+                and self.definitions == other.definitions
+                and self.items == other.items
+                and self.limit == other.limit
+                and self.comments == other.comments
+                and self.end_comments == other.end_comments)
+
+    __hash__ = object.__hash__
+
+    def __repr__(self) -> str:
+        return f"<Node {self.path or '<script>'}: {len(self.items)} items>"
+
+
+@dataclass(slots=True, eq=False)
+class Description:
+    """A whole scene description: its root node and the source it came from."""
+
+    root: Node
+    source: Any = field(default=None, repr=False)  # charli.errors.Source
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Description):
+            return NotImplemented
+        return self.root == other.root
+
+    __hash__ = object.__hash__
+
+    def nodes(self):
+        """Every node, the root first."""
+        return self.root.walk()

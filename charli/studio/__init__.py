@@ -1,0 +1,1 @@
+"""Charli studio package."""

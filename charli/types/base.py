@@ -1,0 +1,160 @@
+"""The base classes of the scene data types, and their parameter signatures.
+
+A type is one class (a subclass of `Primitive`, `Transform`, `Attribute` or
+`Operation`) and one registration on a `Registry`. Its `params` declare the
+names, kinds, defaults and ranges of its arguments, so the resolver catches a
+wrong number or kind of arguments at load time with the position; its
+docstring is its user documentation.
+
+Argument values reaching a type are evaluated: floats, `(x, y, z)` tuples of
+floats, strings, or `ModelValue`s for parameters of kind "model".
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+
+REQUIRED: Any = object()
+"""Marks a parameter with no default."""
+
+KINDS = ("number", "point", "string", "model")
+
+
+@dataclass(frozen=True, slots=True)
+class Param:
+    """One parameter of a type: its name, kind, default and allowed range.
+
+    `variadic` marks the last parameter of a signature that takes any number of
+    arguments from `minimum` on (the points of a `polygon`). `choices` lists the
+    strings a "string" parameter accepts.
+    """
+
+    name: str
+    kind: str = "number"
+    default: Any = REQUIRED
+    low: float | None = None
+    high: float | None = None
+    variadic: bool = False
+    minimum: int = 0
+    choices: tuple[str, ...] | None = None
+
+    @property
+    def required(self) -> bool:
+        return self.default is REQUIRED and not self.variadic
+
+
+def arity(params: tuple[Param, ...]) -> tuple[int, int | None]:
+    """(fewest, most) arguments a signature accepts; most is None when variadic."""
+    fewest = sum(1 for p in params if p.required)
+    if params and params[-1].variadic:
+        return fewest + params[-1].minimum, None
+    return fewest, len(params)
+
+
+@dataclass(frozen=True, slots=True)
+class Geometry:
+    """The built internal representation of a primitive, in local coordinates.
+
+    vertices: (N, 3) float64. faces: polygons as 0-based vertex-index tuples
+    (each of 3 or more). lines: polylines as vertex-index tuples (each of 2 or
+    more). A surface primitive has faces, a line primitive has lines.
+    """
+
+    vertices: np.ndarray
+    faces: tuple[tuple[int, ...], ...] = ()
+    lines: tuple[tuple[int, ...], ...] = ()
+    _triangles: list = field(default_factory=list, compare=False, repr=False)
+
+    @property
+    def triangles(self) -> np.ndarray:
+        """(M, 3) int array: the faces split into triangles (fans), computed once."""
+        if not self._triangles:
+            tris = [(f[0], f[i], f[i + 1]) for f in self.faces for i in range(1, len(f) - 1)]
+            self._triangles.append(np.asarray(tris, dtype=np.int64).reshape(-1, 3))
+        return self._triangles[0]
+
+
+class SceneType(ABC):
+    """What every registered type has: a name, aliases, a signature and a category."""
+
+    category: ClassVar[str] = ""
+    name: ClassVar[str] = ""
+    aliases: ClassVar[tuple[str, ...]] = ()
+    params: ClassVar[tuple[Param, ...]] = ()
+
+    @classmethod
+    def doc(cls) -> str:
+        return (cls.__doc__ or "").strip()
+
+    def __repr__(self) -> str:
+        return f"<{self.category} {self.name}>"
+
+
+class Transform(SceneType):
+    """A transform: its arguments give a 4x4 matrix (column vectors, `M @ p`)."""
+
+    category = "transform"
+
+    @abstractmethod
+    def matrix(self, args: tuple) -> np.ndarray:
+        """The 4x4 float64 matrix for evaluated arguments."""
+
+
+class Attribute(SceneType):
+    """An attribute: its arguments give the value of one attribute slot (`key`)."""
+
+    category = "attribute"
+    key: ClassVar[str] = ""
+
+    @abstractmethod
+    def value(self, args: tuple) -> Any:
+        """The slot's value for evaluated arguments (e.g. an (r, g, b) tuple)."""
+
+
+class Primitive(SceneType):
+    """A primitive: its arguments and the kernel settings give its `Geometry`.
+
+    `role` is "surface", "line", "camera" or "light". A *volatile* primitive's
+    shape depends on more than its arguments, so it is rebuilt on every update.
+    """
+
+    category = "primitive"
+    role: ClassVar[str] = "surface"
+    volatile: ClassVar[bool] = False
+
+    @abstractmethod
+    def build(self, args: tuple, settings: "BuildSettings") -> Geometry | None:
+        """The geometry for evaluated arguments (None for cameras and lights)."""
+
+
+class Operation(SceneType):
+    """A modelling operation applied to a primitive of type `applies_to`.
+
+    Operations written after a primitive or cast apply in order to one working
+    state (`charli.types.operations.MeshState` for meshes): some set the state
+    (`select`, `range`, `decay`), others change the shape (`pull`, `twist`).
+    """
+
+    category = "operation"
+    applies_to: ClassVar[str] = "mesh"
+
+    @abstractmethod
+    def apply(self, state: Any, args: tuple) -> None:
+        """Apply the operation with evaluated arguments to the working state, in place."""
+
+
+@dataclass(frozen=True, slots=True)
+class BuildSettings:
+    """Kernel settings a primitive's build may read.
+
+    resolution: segments around a sphere, cylinder, cone or torus (and half as
+    many rings on a sphere); base_dir: the folder that relative file names in a
+    script are read from.
+    """
+
+    resolution: int = 24
+    base_dir: str = "."

@@ -1,0 +1,405 @@
+"""The shipped primitives: evaluated arguments and build settings in, `Geometry` out.
+
+In: a primitive's evaluated arguments (floats, `(x, y, z)` tuples, strings,
+with defaults already filled in by the kernel) and the kernel's
+`BuildSettings` (`resolution`, `base_dir`). Out: a `Geometry` in local
+coordinates, or None for cameras and lights, whose placement is their world
+matrix.
+
+Conventions shared by every surface built here:
+
+- vertices are an (N, 3) float64 array, made read-only: a built geometry is
+  cached and shared between frames, so an operation that changes it must copy;
+- vertices are welded: faces that meet share their vertex indices, so every
+  closed solid is watertight as built (and a mesh operation can move a
+  corner without tearing the surface);
+- faces are tuples of 0-based vertex indices, counter-clockwise seen from
+  outside (the right-hand rule gives the outward normal); quads stay quads
+  and the caps of cylinders and cones are single polygons, since a renderer
+  or a cast triangulates when it needs to (`Geometry.triangles`);
+- round things go around the Y axis, counter-clockwise seen from above,
+  starting on +X, with `settings.resolution` segments around (at least 3).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+
+from ..errors import CharliEvaluationError, CharliFileError
+from .base import BuildSettings, Geometry, Param, Primitive
+
+MAX_GRID_CELLS = 1_000_000
+"""The largest `grid` (nx × nz) built; beyond it a script would exhaust memory."""
+
+
+# -- helpers --------------------------------------------------------------------------------
+def _geometry(vertices: np.ndarray, faces=(), lines=()) -> Geometry:
+    """A Geometry with float64, contiguous, read-only vertices."""
+    v = np.ascontiguousarray(vertices, dtype=np.float64).reshape(-1, 3)
+    v.flags.writeable = False
+    return Geometry(vertices=v, faces=faces, lines=lines)
+
+
+def _tuples(indices: np.ndarray) -> tuple[tuple[int, ...], ...]:
+    """The rows of an integer array as a tuple of int tuples (the `Geometry.faces` form)."""
+    return tuple(map(tuple, indices.tolist()))
+
+
+def _segments(settings: BuildSettings, minimum: int = 3) -> int:
+    return max(minimum, int(settings.resolution))
+
+
+def _circle(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """cos θ and −sin θ for n angles around +Y (counter-clockwise seen from above)."""
+    theta = np.arange(n) * (2.0 * math.pi / n)
+    return np.cos(theta), -np.sin(theta)
+
+
+def _count(value: float, what: str) -> int:
+    """A cell count from a number: rounded to the nearest integer, at least 1."""
+    try:
+        n = int(round(value))
+    except (ValueError, OverflowError):
+        raise CharliEvaluationError(f"{what} must be a finite number, not {value!r}") from None
+    if n < 1:
+        raise CharliEvaluationError(f"{what} must be at least 1, not {value:g}")
+    return n
+
+
+# -- lines ----------------------------------------------------------------------------------
+class Line(Primitive):
+    """A straight line segment between two points.
+
+    line(<a>, <b>): the two end points, in local coordinates.
+    """
+
+    name = "line"
+    role = "line"
+    params = (Param("a", "point"), Param("b", "point"))
+
+    def build(self, args: tuple, settings: BuildSettings) -> Geometry:
+        return _geometry(np.array(args, dtype=np.float64), lines=((0, 1),))
+
+
+class Polyline(Primitive):
+    """A chain of line segments through two or more points, in order.
+
+    polyline(<p1>, <p2>, ...): the points; the chain is open (add the first
+    point again at the end to close it).
+    """
+
+    name = "polyline"
+    role = "line"
+    params = (Param("points", "point", variadic=True, minimum=2),)
+
+    def build(self, args: tuple, settings: BuildSettings) -> Geometry:
+        return _geometry(np.array(args, dtype=np.float64), lines=(tuple(range(len(args))),))
+
+
+# -- surfaces -------------------------------------------------------------------------------
+class Polygon(Primitive):
+    """One flat face through three or more points.
+
+    polygon(<p1>, <p2>, <p3>, ...): the corners in order; the face is seen
+    from the side where they run counter-clockwise (the right-hand rule gives
+    its normal). The points should lie in one plane and make a convex or at
+    least simple outline.
+    """
+
+    name = "polygon"
+    params = (Param("points", "point", variadic=True, minimum=3),)
+
+    def build(self, args: tuple, settings: BuildSettings) -> Geometry:
+        return _geometry(np.array(args, dtype=np.float64), faces=(tuple(range(len(args))),))
+
+
+class Cube(Primitive):
+    """A cube centred on the origin, its edges along the axes.
+
+    cube(size): the length of an edge (default 1), so it spans −size/2 to
+    size/2 on each axis. Built as 8 shared corners and 6 square faces.
+    """
+
+    name = "cube"
+    params = (Param("size", default=1.0, low=0.0),)
+
+    # corner i has x, y, z = bits 0, 1, 2 of i (0 is −, 1 is +)
+    _CORNERS = ((np.arange(8)[:, None] >> np.arange(3)) & 1) * 2.0 - 1.0
+    _CORNERS.flags.writeable = False
+    _FACES = ((5, 1, 3, 7), (0, 4, 6, 2),   # +X, −X
+              (6, 7, 3, 2), (0, 1, 5, 4),   # +Y, −Y
+              (4, 5, 7, 6), (1, 0, 2, 3))   # +Z, −Z
+
+    def build(self, args: tuple, settings: BuildSettings) -> Geometry:
+        return _geometry(self._CORNERS * (args[0] / 2.0), faces=self._FACES)
+
+
+class Sphere(Primitive):
+    """A sphere centred on the origin.
+
+    sphere(r): the radius (default 1). A latitude–longitude mesh with the
+    poles on the Y axis: `resolution` segments around and resolution // 2
+    rings from pole to pole (at least 3 and 2), quads between the rings and
+    triangles at the poles, one shared vertex at each pole.
+    """
+
+    name = "sphere"
+    params = (Param("r", default=1.0, low=0.0),)
+
+    def build(self, args: tuple, settings: BuildSettings) -> Geometry:
+        r = args[0]
+        n = _segments(settings)
+        rings = max(2, n // 2)
+        phi = np.arange(1, rings) * (math.pi / rings)  # polar angle from +Y, poles excluded
+        c, s = _circle(n)
+        ring_r = r * np.sin(phi)[:, None]
+        heights = np.broadcast_to(r * np.cos(phi)[:, None], (rings - 1, n))
+        body = np.stack([ring_r * c, heights, ring_r * s], axis=-1).reshape(-1, 3)
+        vertices = np.concatenate([[(0.0, r, 0.0)], body, [(0.0, -r, 0.0)]])
+        bottom = len(vertices) - 1
+        j = np.arange(n)
+        jn = (j + 1) % n
+        top_fan = np.stack([np.zeros(n, dtype=np.int64), 1 + j, 1 + jn], axis=1)
+        upper = 1 + np.arange(rings - 2)[:, None] * n  # first index of each ring but the last
+        lower = upper + n
+        bands = np.stack([lower + j, lower + jn, upper + jn, upper + j], axis=-1).reshape(-1, 4)
+        last = 1 + (rings - 2) * n
+        bottom_fan = np.stack([np.full(n, bottom), last + jn, last + j], axis=1)
+        return _geometry(vertices, faces=_tuples(top_fan) + _tuples(bands) + _tuples(bottom_fan))
+
+
+class Cylinder(Primitive):
+    """A closed cylinder standing on the Y axis, centred on the origin.
+
+    cylinder(r, h): the radius (default 1) and the height (default 1); it
+    spans y = −h/2 to h/2, so `cylinder(r, h) translatey(h/2)` stands on
+    y = 0. Built as `resolution` side quads and two flat caps, each cap one
+    polygon through its ring of vertices.
+    """
+
+    name = "cylinder"
+    params = (Param("r", default=1.0, low=0.0), Param("h", default=1.0, low=0.0))
+
+    def build(self, args: tuple, settings: BuildSettings) -> Geometry:
+        r, h = args
+        n = _segments(settings)
+        c, s = _circle(n)
+        ring = np.stack([r * c, np.zeros(n), r * s], axis=1)
+        vertices = np.concatenate([ring, ring]) + np.repeat([[0.0, -h / 2.0, 0.0], [0.0, h / 2.0, 0.0]], n, axis=0)
+        j = np.arange(n)
+        jn = (j + 1) % n
+        sides = np.stack([j, jn, n + jn, n + j], axis=1)
+        top = tuple(range(n, 2 * n))
+        bottom = (0, *range(n - 1, 0, -1))
+        return _geometry(vertices, faces=_tuples(sides) + (top, bottom))
+
+
+class Cone(Primitive):
+    """A closed cone on the Y axis, centred on the origin, pointing up.
+
+    cone(r, h): the radius of the base (default 1) and the height (default
+    1); the base is at y = −h/2 and the apex at y = h/2, so it fits the same
+    box as `cylinder(r, h)`. Built as `resolution` triangles meeting at one
+    apex vertex and a flat base, one polygon.
+    """
+
+    name = "cone"
+    params = (Param("r", default=1.0, low=0.0), Param("h", default=1.0, low=0.0))
+
+    def build(self, args: tuple, settings: BuildSettings) -> Geometry:
+        r, h = args
+        n = _segments(settings)
+        c, s = _circle(n)
+        base = np.stack([r * c, np.full(n, -h / 2.0), r * s], axis=1)
+        vertices = np.concatenate([base, [(0.0, h / 2.0, 0.0)]])
+        j = np.arange(n)
+        sides = np.stack([j, (j + 1) % n, np.full(n, n)], axis=1)
+        return _geometry(vertices, faces=_tuples(sides) + ((0, *range(n - 1, 0, -1)),))
+
+
+class Torus(Primitive):
+    """A ring-shaped torus lying in the XZ plane, around the Y axis.
+
+    torus(R, r): R is the distance from the centre to the middle of the tube
+    (default 1), r the radius of the tube (default 0.25). Built as quads:
+    `resolution` segments around the ring and resolution // 2 (at least 3)
+    around the tube.
+    """
+
+    name = "torus"
+    params = (Param("R", default=1.0, low=0.0), Param("r", default=0.25, low=0.0))
+
+    def build(self, args: tuple, settings: BuildSettings) -> Geometry:
+        big, small = args
+        n = _segments(settings)
+        m = max(3, n // 2)
+        c, s = _circle(n)  # around the ring, about +Y
+        psi = np.arange(m) * (2.0 * math.pi / m)  # around the tube, from the outer equator upwards
+        radial = big + small * np.cos(psi)  # (m,)
+        vertices = np.stack([c[:, None] * radial, np.broadcast_to(small * np.sin(psi), (n, m)),
+                             s[:, None] * radial], axis=-1).reshape(-1, 3)
+        i = np.arange(n)[:, None]
+        inext = (i + 1) % n
+        j = np.arange(m)[None, :]
+        jn = (j + 1) % m
+        quads = np.stack([i * m + j, inext * m + j, inext * m + jn, i * m + jn], axis=-1).reshape(-1, 4)
+        return _geometry(vertices, faces=_tuples(quads))
+
+
+class Grid(Primitive):
+    """A flat rectangular grid of square cells in the XZ plane (y = 0), centred.
+
+    grid(nx, nz, size): nx cells along X and nz along Z (default 10 each,
+    rounded to whole numbers, at least 1, at most 1,000,000 cells in all),
+    each size × size scene units (default 1); the grid spans −nx·size/2 to
+    nx·size/2 on X, likewise on Z. Built as (nx+1)·(nz+1) shared vertices and
+    nx·nz quads facing +Y; vertex k·(nx+1)+i is at column i, row k, from −X
+    and −Z. Cast it to a mesh to pull hills out of it.
+    """
+
+    name = "grid"
+    params = (Param("nx", default=10.0, low=1.0), Param("nz", default=10.0, low=1.0),
+              Param("size", default=1.0, low=0.0))
+
+    def build(self, args: tuple, settings: BuildSettings) -> Geometry:
+        nx, nz = _count(args[0], "grid's nx"), _count(args[1], "grid's nz")
+        if nx * nz > MAX_GRID_CELLS:
+            raise CharliEvaluationError(f"grid of {nx} x {nz} cells is larger than the limit of "
+                                        f"{MAX_GRID_CELLS:,} cells")
+        size = args[2]
+        xs, zs = np.meshgrid((np.arange(nx + 1) - nx / 2.0) * size, (np.arange(nz + 1) - nz / 2.0) * size)
+        vertices = np.stack([xs, np.zeros_like(xs), zs], axis=-1).reshape(-1, 3)
+        a = (np.arange(nz)[:, None] * (nx + 1) + np.arange(nx)[None, :]).reshape(-1)
+        quads = np.stack([a, a + nx + 1, a + nx + 2, a + 1], axis=1)
+        return _geometry(vertices, faces=_tuples(quads))
+
+
+class Mesh(Primitive):
+    """A polygon mesh read from a file.
+
+    mesh("file.obj"): the file, relative to the script's folder (or
+    absolute); Wavefront OBJ, or any other format trimesh reads (STL, PLY,
+    OFF, glTF), judged by its extension. Polygons come in as triangles, the
+    objects of a multi-object file as one mesh, and vertices at the same
+    position are welded, keeping the file's order otherwise. Materials and
+    texture coordinates are ignored. The file is read when the mesh is built
+    (on load, or when its name changes), not cached between kernels.
+    """
+
+    name = "mesh"
+    params = (Param("file", "string"),)
+
+    def build(self, args: tuple, settings: BuildSettings) -> Geometry:
+        path = os.path.join(settings.base_dir, args[0])  # an absolute name stays itself
+        vertices, faces = _read_mesh(path)
+        return _geometry(vertices, faces=_tuples(faces))
+
+
+def _read_mesh(path: str) -> tuple[np.ndarray, np.ndarray]:
+    """(vertices, triangles) of a mesh file, welded; CharliFileError when unreadable."""
+    if not os.path.isfile(path):
+        raise CharliFileError(f"cannot read mesh {path!r}: no such file")
+    import trimesh  # deferred: only scripts that read meshes pay for the import
+
+    try:
+        loaded = trimesh.load(path, process=False, skip_materials=True, maintain_order=True)
+    except Exception as exc:  # trimesh raises whatever its parsers raise; all are bad input
+        raise CharliFileError(f"cannot read mesh {path!r}: {exc}") from None
+    if isinstance(loaded, trimesh.Trimesh):
+        parts = [(np.asarray(loaded.vertices, dtype=np.float64), np.asarray(loaded.faces))]
+    elif isinstance(loaded, trimesh.Scene):  # glTF and friends: place each node's mesh
+        parts = []
+        for node in loaded.graph.nodes_geometry:
+            placement, key = loaded.graph[node]
+            geom = loaded.geometry.get(key)
+            if isinstance(geom, trimesh.Trimesh):
+                v = np.asarray(geom.vertices, dtype=np.float64)
+                parts.append((v @ placement[:3, :3].T + placement[:3, 3], np.asarray(geom.faces)))
+    else:
+        parts = []
+    parts = [(v, f) for v, f in parts if len(f)]
+    if not parts:
+        raise CharliFileError(f"cannot read mesh {path!r}: it holds no faces")
+    offsets = np.cumsum([0] + [len(v) for v, _ in parts[:-1]])
+    vertices = np.concatenate([v for v, _ in parts])
+    faces = np.concatenate([f + o for (_, f), o in zip(parts, offsets)]).astype(np.int64)
+    if not np.isfinite(vertices).all():
+        raise CharliFileError(f"cannot read mesh {path!r}: it has non-finite vertex coordinates")
+    # weld equal positions, numbering the survivors in order of first appearance
+    _, first, inverse = np.unique(vertices, axis=0, return_index=True, return_inverse=True)
+    order = np.argsort(first)
+    rank = np.empty_like(order)
+    rank[order] = np.arange(len(order))
+    return vertices[first[order]], rank[inverse.reshape(-1)][faces]
+
+
+# -- cameras and lights ---------------------------------------------------------------------
+class Camera(Primitive):
+    """A camera, placed by its transforms (e.g. `lookat`).
+
+    camera(fov): the vertical field of view in degrees (default 45, between 0
+    and 180). It looks down its local −Z with its local +Y up, from its local
+    origin. It has no geometry; the realisation lists it with its world matrix.
+    """
+
+    name = "camera"
+    role = "camera"
+    params = (Param("fov", default=45.0, low=0.0, high=180.0),)
+
+    def build(self, args: tuple, settings: BuildSettings) -> None:
+        return None
+
+
+class PointLight(Primitive):
+    """A light at a point, shining equally in all directions.
+
+    pointlight(intensity): the brightness (default 1; 0 is off, above 1 is
+    brighter than full). It sits at its local origin, placed by its transforms.
+    """
+
+    name = "pointlight"
+    role = "light"
+    params = (Param("intensity", default=1.0, low=0.0),)
+
+    def build(self, args: tuple, settings: BuildSettings) -> None:
+        return None
+
+
+class DirLight(Primitive):
+    """A distant light whose rays are parallel, like the sun.
+
+    dirlight(intensity): the brightness (default 1). The rays travel along
+    its local −Z (turn it with rotations or `lookat`); its position does not
+    matter.
+    """
+
+    name = "dirlight"
+    role = "light"
+    params = (Param("intensity", default=1.0, low=0.0),)
+
+    def build(self, args: tuple, settings: BuildSettings) -> None:
+        return None
+
+
+class Ambient(Primitive):
+    """Light that reaches every surface equally from everywhere.
+
+    ambient(intensity): the brightness (default 0.2), so shadowed sides are
+    not black. Its position and direction do not matter.
+    """
+
+    name = "ambient"
+    role = "light"
+    params = (Param("intensity", default=0.2, low=0.0),)
+
+    def build(self, args: tuple, settings: BuildSettings) -> None:
+        return None
+
+
+SHIPPED: tuple[type[Primitive], ...] = (
+    Line, Polyline, Polygon, Cube, Sphere, Cylinder, Cone, Torus, Grid, Mesh,
+    Camera, PointLight, DirLight, Ambient,
+)

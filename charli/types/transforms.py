@@ -1,0 +1,292 @@
+"""The shipped transforms: evaluated arguments in, a 4x4 matrix out.
+
+In: a transform's evaluated arguments (floats and `(x, y, z)` tuples, with
+defaults already filled in by the kernel). Out: a fresh 4x4 float64 array in
+the column-vector convention (`M @ [x, y, z, 1]`).
+
+Coordinates (DESIGN.md §2): right-handed, Y up, angles in degrees, a positive
+rotation turns counter-clockwise seen looking down the axis towards the
+origin (the right-hand rule). Transforms written after a statement apply in
+the order written, so `scale(...) rotatez(...) translatex(...)` is `T·R·S`;
+composing is the kernel's business, these classes give one factor each.
+
+`matrix()` is on the hot path (about 10^5 calls a frame), so each builds its
+array with as few NumPy calls as possible, from Python floats computed with
+`math`. Measured with timeit (NumPy 2.4, CPython 3.11, per call):
+
+    sparse (one axis rotation):  eye-copy + item stores 0.47 µs,
+        np.zeros + stores 0.53, flat list + reshape 0.86,
+        np.array(nested lists) 1.23, np.eye(4) + stores 1.13
+    translation:                 eye-copy + 3 stores 0.35 µs,
+        eye-copy + column slice 0.51, flat list + reshape 0.76, nested 1.09
+    dense (12 entries):          flat list + reshape 0.84 µs, eye-copy + 12
+        stores 0.86, nested tuples 1.15
+
+so sparse matrices copy a read-only identity and store their few entries,
+and dense ones (`rotate`, `lookat`) build from one flat list. The methods as
+shipped, per call: translatex 0.26 µs, translate / scale / scalexyz 0.36,
+rotatex/y/z 0.60 (of which 0.1 is the exact-quarter-turn check), lookat
+1.05, rotate 1.35.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import CharliEvaluationError
+from .base import Param, Transform
+
+_IDENTITY = np.eye(4)
+_IDENTITY.flags.writeable = False  # copied, never handed out
+_array = np.array
+_radians, _cos, _sin, _sqrt = math.radians, math.cos, math.sin, math.sqrt
+
+# cos and sin of whole quarter turns, exactly: a `rotatey(90)` then maps the
+# axes onto each other without 6e-17 residues, so the corners of a model built
+# from quarter-turned pieces coincide exactly and a cast can weld them.
+_QUARTERS = ((1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0))
+
+
+def cos_sin(deg: float) -> tuple[float, float]:
+    """(cos, sin) of an angle in degrees, exact for multiples of 90."""
+    try:
+        q, rest = divmod(deg, 90.0)
+        if rest == 0.0:
+            return _QUARTERS[int(q) & 3]
+        a = _radians(deg)
+        return _cos(a), _sin(a)
+    except (ValueError, OverflowError):  # inf or nan: math refuses
+        raise CharliEvaluationError(f"an angle must be a finite number, not {deg!r}") from None
+
+
+class Translate(Transform):
+    """Move by an offset.
+
+    translate(x, y, z): x, y, z are the offset along each axis, in scene units.
+    """
+
+    name = "translate"
+    params = (Param("x"), Param("y"), Param("z"))
+
+    def matrix(self, args: tuple) -> np.ndarray:
+        x, y, z = args
+        m = _IDENTITY.copy()
+        m[0, 3] = x
+        m[1, 3] = y
+        m[2, 3] = z
+        return m
+
+
+class TranslateX(Transform):
+    """Move along the X axis.
+
+    translatex(d): d is the distance, in scene units (negative moves towards −X).
+    """
+
+    name = "translatex"
+    params = (Param("d"),)
+
+    def matrix(self, args: tuple) -> np.ndarray:
+        m = _IDENTITY.copy()
+        m[0, 3] = args[0]
+        return m
+
+
+class TranslateY(Transform):
+    """Move along the Y (up) axis.
+
+    translatey(d): d is the distance, in scene units (negative moves down).
+    """
+
+    name = "translatey"
+    params = (Param("d"),)
+
+    def matrix(self, args: tuple) -> np.ndarray:
+        m = _IDENTITY.copy()
+        m[1, 3] = args[0]
+        return m
+
+
+class TranslateZ(Transform):
+    """Move along the Z axis (towards a default camera, which looks down −Z).
+
+    translatez(d): d is the distance, in scene units.
+    """
+
+    name = "translatez"
+    params = (Param("d"),)
+
+    def matrix(self, args: tuple) -> np.ndarray:
+        m = _IDENTITY.copy()
+        m[2, 3] = args[0]
+        return m
+
+
+class RotateX(Transform):
+    """Rotate about the X axis.
+
+    rotatex(deg): the angle in degrees; positive turns counter-clockwise seen
+    from +X looking towards the origin, so rotatex(90) takes +Y to +Z.
+    """
+
+    name = "rotatex"
+    params = (Param("deg"),)
+
+    def matrix(self, args: tuple) -> np.ndarray:
+        c, s = cos_sin(args[0])
+        m = _IDENTITY.copy()
+        m[1, 1] = c
+        m[1, 2] = -s
+        m[2, 1] = s
+        m[2, 2] = c
+        return m
+
+
+class RotateY(Transform):
+    """Rotate about the Y (up) axis.
+
+    rotatey(deg): the angle in degrees; positive turns counter-clockwise seen
+    from above (+Y looking down), so rotatey(90) takes +Z to +X.
+    """
+
+    name = "rotatey"
+    params = (Param("deg"),)
+
+    def matrix(self, args: tuple) -> np.ndarray:
+        c, s = cos_sin(args[0])
+        m = _IDENTITY.copy()
+        m[0, 0] = c
+        m[0, 2] = s
+        m[2, 0] = -s
+        m[2, 2] = c
+        return m
+
+
+class RotateZ(Transform):
+    """Rotate about the Z axis.
+
+    rotatez(deg): the angle in degrees; positive turns counter-clockwise seen
+    from +Z looking towards the origin, so rotatez(90) takes +X to +Y.
+    """
+
+    name = "rotatez"
+    params = (Param("deg"),)
+
+    def matrix(self, args: tuple) -> np.ndarray:
+        c, s = cos_sin(args[0])
+        m = _IDENTITY.copy()
+        m[0, 0] = c
+        m[0, 1] = -s
+        m[1, 0] = s
+        m[1, 1] = c
+        return m
+
+
+class Rotate(Transform):
+    """Rotate about an axis through the origin.
+
+    rotate(deg, <axis>): deg is the angle in degrees, counter-clockwise seen
+    looking down the axis towards the origin (right-hand rule); <axis> is the
+    axis direction, of any non-zero length. rotate(a, <0,0,1>) is rotatez(a).
+    A zero axis is an error.
+    """
+
+    name = "rotate"
+    params = (Param("deg"), Param("axis", "point"))
+
+    def matrix(self, args: tuple) -> np.ndarray:
+        deg, (x, y, z) = args
+        n = _sqrt(x * x + y * y + z * z)
+        if not n > 0.0:  # also refuses nan
+            raise CharliEvaluationError("rotate needs a non-zero axis")
+        x, y, z = x / n, y / n, z / n
+        c, s = cos_sin(deg)
+        t = 1.0 - c
+        # Rodrigues' formula: c·I + s·[axis]x + t·axis·axisᵀ
+        return _array([t * x * x + c, t * x * y - s * z, t * x * z + s * y, 0.0,
+                       t * x * y + s * z, t * y * y + c, t * y * z - s * x, 0.0,
+                       t * x * z - s * y, t * y * z + s * x, t * z * z + c, 0.0,
+                       0.0, 0.0, 0.0, 1.0]).reshape(4, 4)
+
+
+class Scale(Transform):
+    """Scale along each axis, about the origin.
+
+    scale(x, y, z): the factor along X, Y and Z (1 leaves that axis alone, a
+    negative factor mirrors it, 0 flattens it).
+    """
+
+    name = "scale"
+    params = (Param("x"), Param("y"), Param("z"))
+
+    def matrix(self, args: tuple) -> np.ndarray:
+        x, y, z = args
+        m = _IDENTITY.copy()
+        m[0, 0] = x
+        m[1, 1] = y
+        m[2, 2] = z
+        return m
+
+
+class ScaleXYZ(Transform):
+    """Scale uniformly about the origin.
+
+    scalexyz(s): the factor on all three axes (scalexyz(2) doubles the size).
+    """
+
+    name = "scalexyz"
+    params = (Param("s"),)
+
+    def matrix(self, args: tuple) -> np.ndarray:
+        s = args[0]
+        m = _IDENTITY.copy()
+        m[0, 0] = s
+        m[1, 1] = s
+        m[2, 2] = s
+        return m
+
+
+class LookAt(Transform):
+    """Place an object at an eye point, turned to face a target point.
+
+    lookat(<eye>, <target>): the object's local origin goes to <eye> and its
+    local −Z axis points at <target>, with its local +Y as close to world +Y
+    as possible; so a camera (which looks down its local −Z with +Y up) sees
+    the target in the middle of its view, upright. The result is rigid: a
+    rotation and a translation, no scaling. Looking straight down, the local
+    +Y points to world −Z; straight up, to world +Z (local +X stays world +X
+    in both). The eye and the target must differ.
+    """
+
+    name = "lookat"
+    params = (Param("eye", "point"), Param("target", "point"))
+
+    def matrix(self, args: tuple) -> np.ndarray:
+        (ex, ey, ez), (tx, ty, tz) = args
+        # local +Z points from the target back to the eye
+        zx, zy, zz = ex - tx, ey - ty, ez - tz
+        n = _sqrt(zx * zx + zy * zy + zz * zz)
+        if not n > 0.0:
+            raise CharliEvaluationError("lookat needs an eye point different from its target")
+        zx, zy, zz = zx / n, zy / n, zz / n
+        # local +X = world up × local +Z, normalised
+        h = _sqrt(zx * zx + zz * zz)
+        if h > 1e-12:
+            rx, rz = zz / h, -zx / h
+        else:  # looking straight up or down: keep +X
+            rx, rz = 1.0, 0.0
+        # local +Y = local +Z × local +X (rx, 0, rz)
+        ux, uy, uz = zy * rz, zz * rx - zx * rz, -zy * rx
+        return _array([rx, ux, zx, ex,
+                       0.0, uy, zy, ey,
+                       rz, uz, zz, ez,
+                       0.0, 0.0, 0.0, 1.0]).reshape(4, 4)
+
+
+SHIPPED: tuple[type[Transform], ...] = (
+    Translate, TranslateX, TranslateY, TranslateZ,
+    RotateX, RotateY, RotateZ, Rotate,
+    Scale, ScaleXYZ, LookAt,
+)

@@ -1,0 +1,61 @@
+"""The corpus: valid scripts against printer goldens, invalid ones against inline `// error:` lines.
+
+Regenerate goldens with `pytest tests/lang/test_corpus.py --update-goldens` and
+read the diff before committing it.
+"""
+
+import re
+from pathlib import Path
+
+import pytest
+
+from charli.errors import CharliError, CharliErrors
+from charli.lang.load import read_description
+from charli.lang.writer import write
+
+CORPUS = Path(__file__).resolve().parent.parent / "corpus"
+VALID = sorted((CORPUS / "valid").glob("*.charli"))
+INVALID = sorted((CORPUS / "invalid").glob("*.charli"))
+EXPECT = re.compile(r"//\s*error:\s*(\d+):(\d+)\s+(.*?)\s*$", re.M)
+
+
+@pytest.mark.parametrize("path", VALID, ids=lambda p: p.stem)
+def test_valid_script_matches_its_printer_golden(path, request):
+    text = path.read_text()
+    printed = write(read_description(text, path.name))
+    golden = path.with_suffix(".golden")
+    if request.config.getoption("--update-goldens") or not golden.exists():
+        golden.write_text(printed)
+    assert printed == golden.read_text()
+
+
+@pytest.mark.parametrize("path", VALID, ids=lambda p: p.stem)
+def test_valid_script_round_trips(path):
+    d = read_description(path.read_text(), path.name)
+    written = write(d)
+    again = read_description(written, path.name)
+    assert again == d
+    assert write(again) == written
+
+
+@pytest.mark.parametrize("path", INVALID, ids=lambda p: p.stem)
+def test_invalid_script_reports_exactly_the_expected_diagnostics(path):
+    text = path.read_text()
+    expected = [(int(l), int(c), m) for l, c, m in EXPECT.findall(text)]
+    assert expected, f"{path.name} states no `// error: L:C message` line"
+    with pytest.raises(CharliError) as info:
+        read_description(text, path.name)
+    err = info.value
+    errors = err.errors if isinstance(err, CharliErrors) else [err]
+    found = [(e.line, e.column, e.message) for e in errors]
+    assert found == expected
+
+
+def test_every_diagnostic_shows_file_line_caret():
+    path = INVALID[0]
+    with pytest.raises(CharliError) as info:
+        read_description(path.read_text(), str(path))
+    text = info.value.format()
+    first = text.splitlines()
+    assert re.match(rf"{re.escape(str(path))}:\d+:\d+: error: ", first[0])
+    assert first[2].strip() and set(first[2].strip()) == {"^"}
