@@ -18,6 +18,7 @@ reports every syntax and name error of a file in one run).
 from __future__ import annotations
 
 import bisect
+from array import array
 from dataclasses import dataclass, field
 
 
@@ -27,17 +28,18 @@ class Source:
 
     text: str
     filename: str = "<string>"
-    line_starts: tuple[int, ...] = field(default=(), compare=False, repr=False)
+    line_starts: array = field(default_factory=lambda: array("q", [0]), compare=False, repr=False)
 
     @classmethod
     def of(cls, text: str, filename: str = "<string>") -> "Source":
-        starts = [0]
+        # an array of machine ints: a tuple of Python ints would outweigh the text itself
+        starts = array("q", [0])
         find = text.find
         i = find("\n")
         while i >= 0:
             starts.append(i + 1)
             i = find("\n", i + 1)
-        return cls(text, filename, tuple(starts))
+        return cls(text, filename, starts)
 
     def position(self, offset: int) -> tuple[int, int]:
         """1-based (line, column) of a character offset."""

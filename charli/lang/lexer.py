@@ -70,11 +70,13 @@ def tokenize(source: Source, errors: list | None = None) -> Tokens:
     comments: list[Comment] = []
     add_kind, add_text, add_start = kinds.append, texts.append, starts.append
     keywords = KEYWORDS
+    names: dict[str, str] = {}  # one string object per distinct name, shared by the whole tree
     for m in _TOKEN.finditer(text):
         group = m.lastgroup
         value = m.group(group)
         start = m.start(group)
         if group == "NAME":
+            value = names.setdefault(value, value)
             add_kind(value if value in keywords else NAME)
         elif group == "NUMBER" or group == "STRING":
             add_kind(group)

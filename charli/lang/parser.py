@@ -17,8 +17,9 @@ Grammar decisions where DESIGN.md §2 is silent:
 - After `at`, `frame` followed by the start of an expression is a frame cue
   (`at frame 12`); otherwise `frame` is the pseudo-variable (`at frame sec`).
 - Between cues, `name(...)` is an interpolation function with arguments unless
-  the parenthesis is followed by `at` or an operator, in which case it was
-  the cue's value: `ease (x) at 2 sec` eases to the value `x`.
+  the parenthesis is followed by `at` or a binary operator other than `-`, in
+  which case it was the cue's value: `ease (x) at 2 sec` eases to the value
+  `x`, while `tcb(0, 0, 1) -1 at 2 sec` goes to -1 with those arguments.
 - A unary minus applied directly to a number is folded into the number
   (`-2` is the number -2), except as the base of `^`: `-2^2` is -(2^2).
 """
@@ -496,7 +497,7 @@ class Parser:
                 follows = self.kinds[self.i]
             except _Bail:
                 follows = "at"
-            if follows == "at" or follows in _OPERATORS:  # the parenthesis was the cue's value
+            if follows == "at" or (follows in _OPERATORS and follows != "-"):  # it was the cue's value
                 del self.errors[saved_errors:]
                 self.i = save
                 args = []

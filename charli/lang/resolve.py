@@ -450,7 +450,7 @@ class Resolver:
         fns = []
         for f in e.fns:
             fn = self.registry.interpolations.get(f.name)
-            args = [self.expr(a, scope) for a in f.args]
+            args = tuple(self.expr(a, scope) for a in f.args)
             if fn is None:
                 self.error(CharliNameError, f"unknown interpolation function `{f.name}`", f.start,
                            f.start + len(f.name), hint=did_you_mean(f.name, self.registry.interpolations)

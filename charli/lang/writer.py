@@ -116,7 +116,11 @@ def _interp(e, indent: str) -> str:
     inner = indent + INDENT
     parts = [_cue(e.cues[0], inner)]
     for f, c in zip(e.fns, e.cues[1:]):
-        parts.append(f"{_fn(f, inner)} {_cue(c, inner)}")
+        cue = _cue(c, inner)
+        fn = _fn(f, inner)
+        if not f.args and cue.startswith("("):  # `ease (a + b) - 1` would read as arguments
+            fn += "()"
+        parts.append(f"{fn} {cue}")
     one_line = "{ " + " ".join(parts) + " }"
     if len(one_line) + len(indent) <= WIDTH and "\n" not in one_line:
         return one_line

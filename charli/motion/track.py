@@ -26,7 +26,7 @@ class InterpFn:
 
     name: str
     function: Any = field(compare=False)  # charli.motion.interpolation.Interpolation
-    args: list[Expr] = field(default_factory=list)
+    args: tuple[Expr, ...] = ()
     start: int = field(default=-1, compare=False)
     end: int = field(default=-1, compare=False)
 
