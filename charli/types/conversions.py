@@ -36,7 +36,10 @@ def _frozen(vertices: np.ndarray) -> np.ndarray:
 
 
 def _mesh(vertices: np.ndarray, triangles: np.ndarray) -> Geometry:
-    return Geometry(vertices=_frozen(vertices), faces=tuple(map(tuple, triangles.tolist())))
+    tris = np.array(triangles, dtype=np.int64, copy=True).reshape(-1, 3)
+    tris.flags.writeable = False
+    # the triangle cache primed with the array, so `Geometry.triangles` costs nothing later
+    return Geometry(vertices=_frozen(vertices), faces=tuple(map(tuple, tris.tolist())), _triangles=[tris])
 
 
 # -- welding --------------------------------------------------------------------------------

@@ -1,0 +1,68 @@
+"""The `charli` command: check and fmt."""
+
+import os
+
+from click.testing import CliRunner
+
+from charli.cli import main
+
+GOOD = "def H\n  line(<-0.5,0,0>, <0.5,0,0>);  // a line\n  H scalexyz( 0.7 );\n  limit 3;\nend;\nH;\n"
+BAD = "cube(1)\nsphere(2);\nrotat(1);\n"
+
+
+def run(*args):
+    return CliRunner().invoke(main, list(args), catch_exceptions=False)
+
+
+def test_check_passes_clean_files(tmp_path):
+    f = tmp_path / "good.charli"
+    f.write_text(GOOD)
+    result = run("check", str(f))
+    assert result.exit_code == 0
+    assert "1 file ok" in result.output
+
+
+def test_check_reports_every_diagnostic_and_exits_1(tmp_path):
+    f = tmp_path / "bad.charli"
+    f.write_text(BAD)
+    result = run("check", str(f))
+    assert result.exit_code == 1
+    assert f"{f}:2:1: error: `sphere` is a primitive" in result.output
+    assert f"{f}:3:1: error: unknown model or primitive `rotat`" in result.output
+    assert "did you mean `rotate`?" in result.output
+    assert "Traceback" not in result.output
+
+
+def test_check_of_a_missing_file_is_a_diagnostic(tmp_path):
+    result = run("check", str(tmp_path / "nope.charli"))
+    assert result.exit_code == 1
+    assert "cannot read" in result.output
+
+
+def test_fmt_prints_canonical_form_with_comments(tmp_path):
+    f = tmp_path / "a.charli"
+    f.write_text(GOOD)
+    result = run("fmt", str(f))
+    assert result.exit_code == 0
+    assert result.output == ("def H\n    line(<-0.5, 0, 0>, <0.5, 0, 0>);  // a line\n"
+                             "    H scalexyz(0.7);\n    limit 3;\nend;\n\nH;\n")
+
+
+def test_fmt_check_and_write(tmp_path):
+    f = tmp_path / "a.charli"
+    f.write_text(GOOD)
+    assert run("fmt", "--check", str(f)).exit_code == 1
+    result = run("fmt", "--write", str(f))
+    assert result.exit_code == 0 and "reformatted" in result.output
+    assert run("fmt", "--check", str(f)).exit_code == 0
+    assert [p.name for p in tmp_path.iterdir()] == ["a.charli"]  # no temp file left behind
+
+
+def test_fmt_write_never_touches_a_file_with_errors(tmp_path):
+    f = tmp_path / "bad.charli"
+    f.write_text(BAD)
+    before = os.stat(f).st_mtime_ns
+    result = run("fmt", "--write", str(f))
+    assert result.exit_code == 1
+    assert f.read_text() == BAD
+    assert os.stat(f).st_mtime_ns == before
