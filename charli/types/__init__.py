@@ -1,13 +1,15 @@
-"""The scene data types shipped with Charli: primitives, attributes, transforms, builtins.
+"""The scene data types shipped with Charli: primitives, attributes, transforms, operations.
 
 `SHIPPED` lists every shipped type class (primitives, then transforms, then
-attributes); `Registry.default()` registers them on each new kernel.
+attributes, then mesh operations); `Registry.default()` registers them on each
+new kernel. Builtins live in `charli.types.builtins`.
 """
 
 from __future__ import annotations
 
 from .attributes import SHIPPED as _ATTRIBUTES
+from .operations import SHIPPED_OPERATIONS as _OPERATIONS
 from .primitives import SHIPPED as _PRIMITIVES
 from .transforms import SHIPPED as _TRANSFORMS
 
-SHIPPED: tuple = (*_PRIMITIVES, *_TRANSFORMS, *_ATTRIBUTES)
+SHIPPED: tuple = (*_PRIMITIVES, *_TRANSFORMS, *_ATTRIBUTES, *_OPERATIONS)

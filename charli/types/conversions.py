@@ -59,8 +59,9 @@ def weld(vertices: np.ndarray, faces: np.ndarray, tolerance: float = DEFAULT_TOL
     the first of its group (lowest index), positions unchanged; output
     vertices come in the order of their first occurrence, so welding a welded
     mesh returns it unchanged (weld is idempotent). Faces that now repeat a
-    vertex are dropped (collinear faces with three distinct vertices are
-    kept). With `drop_unused`, vertices no face uses are dropped too.
+    vertex are dropped (collinear faces with three distinct vertices, and
+    faces that now duplicate another, are kept). With `drop_unused`,
+    vertices no face uses are dropped too.
     Vertices must be finite.
     """
     v = np.asarray(vertices, dtype=np.float64).reshape(-1, 3)

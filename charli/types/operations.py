@@ -32,7 +32,10 @@ Decisions, with their reasons:
 - **Smoothing is Taubin's λ|μ filter** (λ = 0.5, μ = −0.53, uniform
   "umbrella" weights; Taubin 1995): plain Laplacian smoothing shrinks a mesh
   towards its centroid, the alternating negative step undoes that shrinkage
-  while still removing the high-frequency roughness. Boundary vertices (on an
+  while still removing the high-frequency roughness. The price: next to a
+  sharp step (the cliff of `decay("constant")`) it rings like any filter
+  that keeps size, overshooting by some per cent (10% after 3 rounds on a
+  plateau of the hill, more after many). Boundary vertices (on an
   edge used by one face, or more than two) hold still, so an open patch keeps
   its outline and stays attached to whatever it was built against.
 - **Whole-number arguments** (`subdivide(n)`, `smooth(n)`) are rounded to the
@@ -516,9 +519,10 @@ class Smooth(Operation):
     smooth(n): the number of rounds (default 1; rounded to a whole number;
     0 to 1000). Each round moves every vertex towards the mean of its
     neighbours and then slightly back out (Taubin's λ|μ smoothing, λ = 0.5,
-    μ = −0.53), which removes roughness while keeping the overall size. The
-    vertices on the open edge of a surface stay put; no vertex or face is
-    added or removed.
+    μ = −0.53), which removes roughness while keeping the overall size
+    (next to a sharp step, such as a plateau's cliff, it overshoots a
+    little). The vertices on the open edge of a surface stay put; no vertex
+    or face is added or removed.
     """
 
     name = "smooth"
