@@ -16,7 +16,9 @@ from hypothesis import strategies as st
 from charli.errors import CharliEvaluationError, CharliFileError
 from charli.kernel.registry import Registry
 from charli.types import SHIPPED
-from charli.types.base import REQUIRED, Attribute, BuildSettings, Geometry, Primitive, SceneType, Transform
+from charli.types.base import (REQUIRED, Attribute, BuildSettings, Geometry, Operation, Primitive,
+                               SceneType, Transform)
+from charli.types.operations import MeshState
 
 # -- fixtures and helpers -------------------------------------------------------------------
 REG = Registry()
@@ -39,6 +41,8 @@ SAMPLES: dict[str, tuple] = {
     "lookat": ((0.0, 2.0, 5.0), (0.0, 0.0, 0.0)),
     "colour": (1.0, 0.5, 0.0), "hsv": (120.0, 1.0, 1.0), "opacity": (0.5,), "shininess": (32.0,),
     "texture": ("wood.png",), "wireframe": (),
+    "select": ((0.5, 0.5, 0.5),), "range": (0.5,), "decay": ("linear",), "pull": (0.2,),
+    "extrude": (1.0, 0.3), "subdivide": (1.0,), "smooth": (1.0,), "twist": (10.0,),
 }
 
 
@@ -143,6 +147,11 @@ def test_evaluates_with_sample_arguments(t: SceneType):
     elif isinstance(t, Attribute):
         value = t.value(args)
         assert value is not None and not isinstance(value, np.ndarray)
+    elif isinstance(t, Operation):
+        state = MeshState.from_geometry(build("cube"))
+        state.selection = 0
+        t.apply(state, args)
+        assert np.isfinite(state.vertices).all() and len(state.faces) >= 12
     else:
         g = t.build(args, SETTINGS)
         if t.role in ("camera", "light"):
