@@ -76,14 +76,24 @@ def _first_decrease(times: Sequence[float]) -> CharliEvaluationError:
     return CharliEvaluationError("cue times must not decrease")
 
 
-def interpolate(times: Sequence[float], values: Sequence[float],
-                fns: Sequence[tuple[Interpolation, tuple]], t: float) -> float:
-    """The track's value at time t; fns[j] = (function, args) governs the segment ending at cue j+1."""
-    n = len(times)
-    if n == 0:
+def check_times(times: Sequence[float]) -> None:
+    """Raise unless the cue times are numbers that never decrease."""
+    if not times:
         raise CharliEvaluationError("a track needs at least one cue")
-    if n > 1 and not all(map(le, times, islice(times, 1, None))):  # also catches NaN times
+    if len(times) > 1 and not all(map(le, times, islice(times, 1, None))):  # also catches NaN times
         raise _first_decrease(times)
+
+
+def interpolate(times: Sequence[float], values: Sequence[float],
+                fns: Sequence[tuple[Interpolation, tuple]], t: float, checked: bool = True) -> float:
+    """The track's value at time t; fns[j] = (function, args) governs the segment ending at cue j+1.
+
+    `checked=False` skips the O(n) check of the times, for callers that ran
+    `check_times` once on cue times that cannot change (a baked capture's).
+    """
+    n = len(times)
+    if checked:
+        check_times(times)
     if t < times[0]:
         return float(values[0])
     if t >= times[n - 1]:

@@ -1,0 +1,286 @@
+"""Load-time analysis: a scene description in, the facts the traversal relies on out.
+
+For every definition (node) it works out
+- the slot of each parameter, variable and loop variable in the node's
+  activation record (`[static link, slot 1, slot 2, ...]`);
+- which bindings, items and expressions are *varying* — depend on `time`,
+  `frame`, a track, or a binding assigned or passed something varying,
+  followed through assignments, parameters, `for` bounds and `if`
+  conditions, across references and recursion (a fixpoint);
+- what a node's realisation can depend on: the nodes it may instance
+  (`reach`), the bindings of enclosing nodes it reads (`free`), whether it
+  writes a binding of an enclosing node (then it cannot be memoised), and
+  whether it reads time directly.
+
+The traversal uses these to key its caches precisely, so a cached fragment is
+reused exactly when everything it was computed from is unchanged.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from ..lang.resolve import walk_expr
+from ..lang.syntax import Pseudo
+from ..motion.track import Track
+from ..scene import description as D
+
+
+@dataclass(slots=True, eq=False)
+class NodeFacts:
+    node: D.Node
+    index: int
+    depth: int
+    nslots: int = 1
+    direct_reads: set = field(default_factory=set)     # bindings read in this node's own code
+    direct_writes: set = field(default_factory=set)    # bindings assigned in this node's own code
+    direct_calls: set = field(default_factory=set)     # nodes instanced or passed as models here
+    direct_time: bool = False                          # reads time, frame or a track itself
+    reach: frozenset = frozenset()                     # nodes this node's realisation may enter
+    free: tuple = ()                                    # (binding, owner) read from enclosing nodes
+    writes_outer: bool = False                          # assigns a binding of an enclosing node
+    reads_time: bool = False                            # its closure reads time directly
+    varying: bool = False                               # its realisation can change with time
+    takes_models: bool = False                          # a parameter is instanced as a model
+
+
+class Analysis:
+    """The facts about one description; build with `analyse()`."""
+
+    def __init__(self, description: D.Description) -> None:
+        self.description = description
+        self.facts: dict[D.Node, NodeFacts] = {}
+        self.slot: dict[object, int] = {}        # binding -> slot in its owner's activation record
+        self.owner: dict[object, D.Node] = {}    # binding -> the node whose activation holds it
+        self.varying: set = set()                # varying bindings
+        self.varying_limits: set = set()         # nodes whose `limit` expression varies
+        self._calls: list[tuple] = []            # (callee node, arg exprs, caller node)
+        self._assigns: list[tuple] = []          # (variable, value expr, in varying control?)
+        self._loops: list[tuple] = []            # (loop var, first, last, control exprs)
+
+    # -------------------------------------------------------------------- queries
+    def expr_varying(self, e) -> bool:
+        """True when the expression's value can change from one instant to another."""
+        for sub in walk_expr(e):
+            t = type(sub)
+            if t is Pseudo:
+                if sub.id != "limit":
+                    return True
+            elif isinstance(sub, Track):
+                return True
+            elif t is D.VarRef:
+                if sub.binding in self.varying:
+                    return True
+            elif t is D.ModelValue:
+                if type(sub.model) is D.Node and self.facts[sub.model].varying:
+                    return True
+                if type(sub.model) is D.Parameter and sub.model in self.varying:
+                    return True
+        return False
+
+    def limit_varies(self, node: D.Node) -> bool:
+        return node in self.varying_limits
+
+    def item_varying(self, item: D.Item, node: D.Node) -> bool:
+        """True when the item's realisation can change with time (not counting its enclosing node's)."""
+        for e in item_exprs(item):
+            if self.expr_varying(e):
+                return True
+        t = type(item)
+        if t is D.Instance:
+            m = item.model
+            if type(m) is D.Node:
+                f = self.facts[m]
+                return f.varying or any(self.limit_varies(n) for n in f.reach | {m})
+            return m in self.varying
+        if t is D.If:
+            return any(self.item_varying(i, node) for i in (*item.then, *(item.orelse or ())))
+        if t is D.For:
+            return any(self.item_varying(i, node) for i in item.body)
+        if t is D.Prototype:
+            return self.item_varying(item.item, node)
+        return False
+
+
+def item_exprs(item: D.Item):
+    """The expressions written directly in an item (not in the items nested in `if`/`for`)."""
+    t = type(item)
+    if t in (D.Instance, D.PrimitiveItem):
+        yield from item.args or ()
+        for m in item.modifiers:
+            yield from m.args or ()
+        c = item.cast
+        while c is not None:
+            for m in c.modifiers:
+                yield from m.args or ()
+            c = c.next
+    elif t in (D.TransformItem, D.AttributeItem):
+        yield from item.args or ()
+    elif t is D.Assign:
+        yield item.value
+    elif t is D.If:
+        yield item.condition
+    elif t is D.For:
+        yield item.first
+        yield item.last
+    elif t is D.Prototype:
+        yield from item_exprs(item.item)
+
+
+def analyse(description: D.Description) -> Analysis:
+    a = Analysis(description)
+    _collect(a, description.root, None, 0)
+    _fixpoint(a)
+    _closures(a)
+    return a
+
+
+# ---------------------------------------------------------------------------- collection
+
+
+def _collect(a: Analysis, node: D.Node, parent_facts: NodeFacts | None, depth: int) -> None:
+    facts = NodeFacts(node, len(a.facts), depth)
+    a.facts[node] = facts
+    for p in node.params:
+        _bind(a, facts, p)
+        if p.as_model:
+            facts.takes_models = True
+    for v in node.variables:
+        _bind(a, facts, v)
+        if v.init is not None:
+            _reads(a, facts, v.init)
+            a._assigns.append((v, v.init, ()))
+    for child in node.definitions:
+        _collect(a, child, facts, depth + 1)
+    if node.limit is not None:
+        _reads(a, facts, node.limit)
+    _items(a, facts, node.items, ())
+
+
+def _bind(a: Analysis, facts: NodeFacts, binding) -> None:
+    a.slot[binding] = facts.nslots
+    a.owner[binding] = facts.node
+    facts.nslots += 1
+
+
+def _reads(a: Analysis, facts: NodeFacts, e) -> None:
+    for sub in walk_expr(e):
+        t = type(sub)
+        if t is D.VarRef:
+            facts.direct_reads.add(sub.binding)
+        elif t is D.ModelValue:
+            if type(sub.model) is D.Node:
+                facts.direct_calls.add(sub.model)
+                a._calls.append((sub.model, sub.args or [], facts.node))
+            else:
+                facts.direct_reads.add(sub.model)
+        elif t is Pseudo and sub.id != "limit":
+            facts.direct_time = True
+        elif isinstance(sub, Track):
+            facts.direct_time = True
+
+
+def _items(a: Analysis, facts: NodeFacts, items: list[D.Item], control: tuple) -> None:
+    for item in items:
+        for e in item_exprs(item):
+            _reads(a, facts, e)
+        t = type(item)
+        if t is D.Instance:
+            if type(item.model) is D.Node:
+                facts.direct_calls.add(item.model)
+                a._calls.append((item.model, item.args or [], facts.node))
+            else:
+                facts.direct_reads.add(item.model)
+        elif t is D.Assign:
+            facts.direct_writes.add(item.target)
+            a._assigns.append((item.target, item.value, control))
+        elif t is D.If:
+            inner = (*control, item.condition)
+            _items(a, facts, item.then, inner)
+            _items(a, facts, item.orelse or [], inner)
+        elif t is D.For:
+            _bind(a, facts, item.var)
+            a._loops.append((item.var, item.first, item.last, control))
+            _items(a, facts, item.body, (*control, item.first, item.last))
+        elif t is D.Prototype:
+            pass
+
+
+# ---------------------------------------------------------------------------- fixpoint
+
+
+def _fixpoint(a: Analysis) -> None:
+    """Spread "varying" through bindings and nodes until nothing changes."""
+    changed = True
+    while changed:
+        changed = False
+        for node, f in a.facts.items():
+            if node.limit is not None and node not in a.varying_limits and a.expr_varying(node.limit):
+                a.varying_limits.add(node)
+                changed = True
+        for var, value, control in a._assigns:
+            if var not in a.varying and (a.expr_varying(value) or any(a.expr_varying(c) for c in control)):
+                a.varying.add(var)
+                changed = True
+        for var, first, last, control in a._loops:
+            if var not in a.varying and (a.expr_varying(first) or a.expr_varying(last)
+                                         or any(a.expr_varying(c) for c in control)):
+                a.varying.add(var)
+                changed = True
+        for callee, args, _caller in a._calls:
+            for p, arg in zip(callee.params, args):
+                if p not in a.varying and a.expr_varying(arg):
+                    a.varying.add(p)
+                    changed = True
+        for node, f in a.facts.items():
+            if not f.varying and _node_varying(a, node, f):
+                f.varying = True
+                changed = True
+
+
+def _node_varying(a: Analysis, node: D.Node, f: NodeFacts) -> bool:
+    if f.direct_time:
+        return True
+    if any(b in a.varying for b in f.direct_reads):
+        return True
+    if any(v.init is not None and a.expr_varying(v.init) for v in node.variables):
+        return True
+    for callee in f.direct_calls:
+        if a.facts[callee].varying or callee in a.varying_limits:
+            return True
+    return False
+
+
+def _closures(a: Analysis) -> None:
+    """Reach, free reads and outer writes of each node, through everything it may instance."""
+    for node, f in a.facts.items():
+        reach: set = set()
+        stack = list(f.direct_calls)
+        while stack:
+            n = stack.pop()
+            if n in reach:
+                continue
+            reach.add(n)
+            stack.extend(a.facts[n].direct_calls)
+        f.reach = frozenset(reach)
+        closure = [f, *(a.facts[n] for n in reach if n is not node)]
+        ancestors = set()
+        p = node.parent
+        while p is not None:
+            ancestors.add(p)
+            p = p.parent
+        free = {}
+        writes_outer = False
+        reads_time = False
+        for g in closure:
+            for b in g.direct_reads:
+                owner = a.owner.get(b)
+                if owner in ancestors:
+                    free[b] = owner
+            for b in g.direct_writes:
+                if a.owner.get(b) in ancestors:
+                    writes_outer = True
+            reads_time = reads_time or g.direct_time
+        f.free = tuple(sorted(free.items(), key=lambda kv: (a.facts[kv[1]].depth, a.slot[kv[0]])))
+        f.writes_outer = writes_outer
+        f.reads_time = reads_time

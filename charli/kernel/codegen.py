@@ -1,0 +1,336 @@
+"""Expression compiler: description expressions in, Python functions `f(F, C)` out.
+
+An expression tree becomes Python source text, compiled once, so evaluating
+a parameter during traversal runs as Python bytecode instead of walking a
+tree. `F` is the current activation record (`[static link, slot 1, ...]`);
+`C` is the traversal context (`time`, `frame`, `counters`). A variable of an
+enclosing definition is `F[0][0][k]`: its distance in static links is known
+at load time. Constant subexpressions are folded when they are compiled.
+
+Operations that can fail at run time (division by zero, a point where a
+number belongs, a builtin outside its domain) call helpers that raise a
+`CharliEvaluationError` at the span of the expression that failed.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Callable
+
+from ..errors import CharliEvaluationError, Source
+from ..lang.syntax import Binary, Number, Point, Pseudo, String, Unary
+from ..motion.interpolation import check_times, interpolate
+from ..motion.track import InterpolatorTrack
+from ..scene import description as D
+
+
+class ModelRef:
+    """A model as a value at run time: which node, its static link, and its evaluated arguments."""
+
+    __slots__ = ("node", "static", "args")
+
+    def __init__(self, node: int, static: list, args: tuple) -> None:
+        self.node = node
+        self.static = static
+        self.args = args
+
+    def __repr__(self) -> str:
+        return f"<model #{self.node}{self.args!r}>"
+
+
+def _kind_name(v: Any) -> str:
+    if type(v) is float:
+        return "a number"
+    if type(v) is tuple:
+        return "a point"
+    if type(v) is str:
+        return "a string"
+    if type(v) is ModelRef:
+        return "a model"
+    return type(v).__name__
+
+
+class Runtime:
+    """The helpers generated code calls; they know the source, to place their errors."""
+
+    def __init__(self, source: Source) -> None:
+        self.source = source
+
+    def fail(self, message: str, start: int, end: int):
+        raise CharliEvaluationError(message, self.source, start, end)
+
+    def num(self, v, start, end) -> float:
+        if type(v) is float:
+            return v
+        self.fail(f"expected a number here, got {_kind_name(v)}", start, end)
+
+    def truth(self, v, start, end) -> bool:
+        if type(v) is float:
+            return v != 0.0
+        self.fail(f"a condition must be a number, got {_kind_name(v)}", start, end)
+
+    def arith(self, op: str, a, b, start, end):
+        ta, tb = type(a), type(b)
+        if ta is float and tb is float:
+            if op == "+":
+                return a + b
+            if op == "-":
+                return a - b
+            if op == "*":
+                return a * b
+            if op == "/":
+                if b == 0.0:
+                    self.fail("division by zero", start, end)
+                return a / b
+            if op == "%":
+                if b == 0.0:
+                    self.fail("remainder of division by zero", start, end)
+                return math.fmod(a, b)
+            if op == "^":
+                try:
+                    r = a ** b
+                except (OverflowError, ZeroDivisionError):
+                    self.fail(f"{a:g} ^ {b:g} cannot be computed", start, end)
+                if type(r) is not float:
+                    self.fail(f"{a:g} ^ {b:g} is not a real number", start, end)
+                return r
+        if ta is tuple and tb is tuple and op in "+-":
+            return tuple(x + y for x, y in zip(a, b)) if op == "+" else tuple(x - y for x, y in zip(a, b))
+        if ta is tuple and tb is float and op in "*/":
+            if op == "/" and b == 0.0:
+                self.fail("division by zero", start, end)
+            return tuple(x * b for x in a) if op == "*" else tuple(x / b for x in a)
+        if ta is float and tb is tuple and op == "*":
+            return tuple(a * y for y in b)
+        self.fail(f"cannot compute {_kind_name(a)} {op} {_kind_name(b)}", start, end)
+
+    def compare(self, op: str, a, b, start, end) -> float:
+        if op in ("=", "neq"):
+            if type(a) is not type(b) or type(a) is ModelRef:
+                self.fail(f"cannot compare {_kind_name(a)} with {_kind_name(b)}", start, end)
+            return 1.0 if (a == b) == (op == "=") else 0.0
+        if type(a) is float and type(b) is float:
+            if op == "<":
+                return 1.0 if a < b else 0.0
+            if op == ">":
+                return 1.0 if a > b else 0.0
+            if op == "leq":
+                return 1.0 if a <= b else 0.0
+            return 1.0 if a >= b else 0.0
+        self.fail(f"cannot order {_kind_name(a)} and {_kind_name(b)}", start, end)
+
+    def neg(self, v, start, end):
+        if type(v) is float:
+            return -v
+        if type(v) is tuple:
+            return tuple(-x for x in v)
+        self.fail(f"cannot negate {_kind_name(v)}", start, end)
+
+    def builtin(self, fn: Callable, name: str, start: int, end: int) -> Callable:
+        """`fn` with its errors placed at the call's span, and its arguments checked to be numbers."""
+        fail = self.fail
+
+        def call(*args):
+            for a in args:
+                if type(a) is not float:
+                    fail(f"`{name}` takes numbers, not {_kind_name(a)}", start, end)
+            try:
+                return fn(*args)
+            except CharliEvaluationError as err:
+                raise err.located(self.source, start, end) from None
+        return call
+
+    def track(self, times, values, fns, t, start, end):
+        """Interpolate a track whose cues are evaluated: numbers, or points component by component."""
+        try:
+            if values and type(values[0]) is tuple:
+                if any(type(v) is not tuple for v in values):
+                    self.fail("the cues of an interpolation must all be numbers or all be points", start, end)
+                return tuple(interpolate(times, [v[k] for v in values], fns, t) for k in range(3))
+            for v in values:
+                if type(v) is not float:
+                    self.fail(f"a cue's value must be a number or a point, got {_kind_name(v)}", start, end)
+            for x in times:
+                if type(x) is not float:
+                    self.fail(f"a cue's time must be a number, got {_kind_name(x)}", start, end)
+            return interpolate(times, values, fns, t)
+        except CharliEvaluationError as err:
+            if err.source is None:
+                raise err.located(self.source, start, end) from None
+            raise
+
+
+_INLINE_ARITH = {"+", "-", "*"}
+_COMPARE = {"<": "<", ">": ">", "leq": "<=", "geq": ">="}
+
+
+class ExprCompiler:
+    """Compiles the expressions of one description; shares one namespace of constants and helpers."""
+
+    def __init__(self, analysis, runtime: Runtime, registry, fps: float, node_index: dict) -> None:
+        self.analysis = analysis
+        self.rt = runtime
+        self.fps = fps
+        self.node_index = node_index
+        self.ns: dict[str, Any] = {"_rt": runtime, "_ModelRef": ModelRef, "_trk": runtime.track,
+                                   "_interp": interpolate}
+        self.counter = 0
+
+    def const(self, value: Any) -> str:
+        self.counter += 1
+        name = f"_k{self.counter}"
+        self.ns[name] = value
+        return name
+
+    # ------------------------------------------------------------------ public
+    def function(self, exprs: list, node: D.Node) -> Callable:
+        """A function `f(F, C)` returning the tuple of the values of `exprs`."""
+        parts = [self.src(e, node)[0] for e in exprs]
+        body = "(" + "".join(p + ", " for p in parts) + ")"
+        return eval(f"lambda F, C: {body}", self.ns)  # noqa: S307 - compiled from our own tree
+
+    def scalar(self, e, node: D.Node) -> Callable:
+        return eval(f"lambda F, C: {self.src(e, node)[0]}", self.ns)  # noqa: S307
+
+    @staticmethod
+    def is_constant(e) -> bool:
+        from ..lang.resolve import walk_expr
+
+        for sub in walk_expr(e):
+            t = type(sub)
+            if t is D.VarRef or t is Pseudo or t is D.ModelValue or isinstance(sub, InterpolatorTrack):
+                return False
+        return True
+
+    # ------------------------------------------------------------------ source
+    def access(self, binding, node: D.Node) -> str:
+        a = self.analysis
+        owner = a.owner[binding]
+        up = a.facts[node].depth - a.facts[owner].depth
+        return "F" + "[0]" * up + f"[{a.slot[binding]}]"
+
+    def frame_of(self, owner: D.Node, node: D.Node) -> str:
+        up = self.analysis.facts[node].depth - self.analysis.facts[owner].depth
+        return "F" + "[0]" * up
+
+    def src(self, e, node: D.Node) -> tuple[str, str | None]:
+        """(Python source, kind) of an expression: kind is "number", "point", "string", "model" or None."""
+        t = type(e)
+        if t is Number:
+            return repr(float(e.value)), "number"
+        if t is String:
+            return repr(e.value), "string"
+        if t is D.VarRef:
+            b = e.binding
+            kind = "number" if type(b) is D.LoopVar else None
+            return self.access(b, node), kind
+        if t is Pseudo:
+            if e.id == "time":
+                return "C.time", "number"
+            if e.id == "frame":
+                return "C.frame", "number"
+            return f"C.counters[{self.node_index[self.limit_owner(node)]}]", "number"
+        if t is Point:
+            parts = []
+            for c in (e.x, e.y, e.z):
+                s, k = self.src(c, node)
+                parts.append(s if k == "number" else f"_rt.num({s}, {c.start}, {c.end})")
+            return f"({parts[0]}, {parts[1]}, {parts[2]})", "point"
+        if t is Unary:
+            s, k = self.src(e.operand, node)
+            if e.op == "!":
+                test = f"({s})" if k == "number" else f"_rt.truth({s}, {e.start}, {e.end})"
+                return f"(0.0 if {test} else 1.0)", "number"
+            if k == "number":
+                return f"(-{s})", "number"
+            return f"_rt.neg({s}, {e.start}, {e.end})", k
+        if t is Binary:
+            return self.binary(e, node)
+        if t is D.BuiltinCall:
+            fn = self.const(self.rt.builtin(e.builtin.fn, e.name, e.start, e.end))
+            args = ", ".join(self.src(a, node)[0] for a in e.args)
+            return f"{fn}({args})", "number"
+        if t is D.ModelValue:
+            return self.model_value(e, node), "model"
+        if isinstance(e, InterpolatorTrack):
+            return self.track(e, node)
+        raise TypeError(f"cannot compile {t.__name__}")
+
+    def limit_owner(self, node: D.Node) -> D.Node:
+        return node
+
+    def binary(self, e: Binary, node: D.Node) -> tuple[str, str | None]:
+        op = e.op
+        ls, lk = self.src(e.left, node)
+        rs, rk = self.src(e.right, node)
+        both_numbers = lk == "number" and rk == "number"
+        if op == "&" or op == "|":
+            lt = f"({ls})" if lk == "number" else f"_rt.truth({ls}, {e.left.start}, {e.left.end})"
+            rt = f"({rs})" if rk == "number" else f"_rt.truth({rs}, {e.right.start}, {e.right.end})"
+            joiner = "and" if op == "&" else "or"
+            return f"(1.0 if ({lt} {joiner} {rt}) else 0.0)", "number"
+        if op in _COMPARE:
+            if both_numbers:
+                return f"(1.0 if {ls} {_COMPARE[op]} {rs} else 0.0)", "number"
+            return f"_rt.compare({op!r}, {ls}, {rs}, {e.start}, {e.end})", "number"
+        if op == "=" or op == "neq":
+            if both_numbers:
+                return f"(1.0 if {ls} {'==' if op == '=' else '!='} {rs} else 0.0)", "number"
+            return f"_rt.compare({op!r}, {ls}, {rs}, {e.start}, {e.end})", "number"
+        if op in _INLINE_ARITH and both_numbers:
+            return f"({ls} {op} {rs})", "number"
+        kind = "number" if both_numbers else ("point" if "point" in (lk, rk) else None)
+        return f"_rt.arith({op!r}, {ls}, {rs}, {e.start}, {e.end})", kind
+
+    def model_value(self, e: D.ModelValue, node: D.Node) -> str:
+        args = "(" + "".join(self.src(a, node)[0] + ", " for a in e.args or ()) + ")"
+        if type(e.model) is D.Parameter:
+            return self.access(e.model, node)  # a parameter already holding a model
+        target = e.model
+        static = self.frame_of(target.parent, node)
+        return f"_ModelRef({self.node_index[target]}, {static}, {args})"
+
+    def track(self, e: InterpolatorTrack, node: D.Node) -> tuple[str, str | None]:
+        fps = self.fps
+        times = []
+        for c in e.cues:
+            s, _ = self.src(c.time, node)
+            times.append(f"({s}) / {fps!r}" if c.unit == "frame" else s)
+        values = []
+        kinds = set()
+        for c in e.cues:
+            s, k = self.src(c.value, node)
+            values.append(s)
+            kinds.add(k)
+        fns = []
+        for f in e.fns:
+            args = "(" + "".join(self.src(a, node)[0] + ", " for a in f.args) + ")"
+            complete = self.const(f.function.complete)
+            fns.append(f"({self.const(f.function)}, {complete}({args}))")
+        tuple_src = lambda xs: "(" + "".join(x + ", " for x in xs) + ")"  # noqa: E731
+        t_src, v_src, f_src = tuple_src(times), tuple_src(values), tuple_src(fns)
+        kind = kinds.pop() if len(kinds) == 1 else None
+        if all(self.is_constant(c.time) for c in e.cues) and all(
+                self.is_constant(a) for f in e.fns for a in f.args):
+            # cue times and functions fixed at load: evaluate and check them once
+            const_times = self.evaluate_constant(t_src, e)
+            try:
+                check_times(const_times)
+            except CharliEvaluationError as err:
+                raise err.located(self.rt.source, e.start, e.end) from None
+            t_src = self.const(const_times)
+            f_src = self.const(self.evaluate_constant(f_src, e))
+            if all(self.is_constant(c.value) for c in e.cues) and kind in ("number", "point"):
+                values_now = self.evaluate_constant(v_src, e)
+                if kind == "number":
+                    return f"_interp({t_src}, {self.const(values_now)}, {f_src}, C.time, False)", kind
+                comps = [self.const(tuple(v[k] for v in values_now)) for k in range(3)]
+                return ("(" + ", ".join(f"_interp({t_src}, {c}, {f_src}, C.time, False)" for c in comps)
+                        + ")"), kind
+        return f"_trk({t_src}, {v_src}, {f_src}, C.time, {e.start}, {e.end})", kind
+
+    def evaluate_constant(self, src: str, e):
+        try:
+            return eval(f"lambda F, C: {src}", self.ns)(None, None)  # noqa: S307
+        except CharliEvaluationError as err:
+            raise err if err.source is not None else err.located(self.rt.source, e.start, e.end) from None

@@ -1,0 +1,166 @@
+"""The kernel: one scene description, its settings and registry, and its realisation at an instant.
+
+    k = charli.load("scene.charli")
+    k.goto_frame(12)
+    for record in k.realisation: ...
+
+Loading parses, resolves and compiles the script; `goto_time` / `goto_frame`
+traverse it at that instant. Caches survive between updates, so an update
+after the first costs what changed (thesis §3.4.4). Changing a setting that
+affects the realisation drops the compiled program and its caches.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+from ..errors import CharliError, CharliEvaluationError
+from ..lang.load import read_description
+from ..lang.writer import write
+from ..scene.description import Description
+from .program import Program
+from .realisation import Realisation
+from .registry import Registry
+from .settings import Settings
+from .traverse import Traversal
+
+
+class Kernel:
+    """A loaded scene: description, registry, settings, and the realisation of the current instant."""
+
+    def __init__(self, description: Description, registry: Registry | None = None, *, fps: float = 24,
+                 max_records: int = 5_000_000, max_depth: int = 10_000, use_prototypes: bool = False,
+                 resolution: int = 24, base_dir: str = ".") -> None:
+        self.description = description
+        self.registry = registry if registry is not None else Registry.default()
+        self.settings = Settings(fps, max_records, max_depth, use_prototypes, resolution, base_dir)
+        self._program: Program | None = None
+        self._traversal: Traversal | None = None
+        self._realisation: Realisation | None = None
+        self._time = 0.0
+        self._frame = 0
+        self.stats: dict[str, int] = {}
+
+    # -------------------------------------------------------------------- settings
+    @property
+    def fps(self) -> float:
+        return self.settings.fps
+
+    @fps.setter
+    def fps(self, value: float) -> None:
+        if not (isinstance(value, (int, float)) and value > 0 and math.isfinite(value)):
+            raise CharliEvaluationError(f"fps must be a positive number, not {value!r}")
+        self.settings.fps = float(value)
+        self._invalidate()
+
+    @property
+    def use_prototypes(self) -> bool:
+        return self.settings.use_prototypes
+
+    @use_prototypes.setter
+    def use_prototypes(self, value: bool) -> None:
+        self.settings.use_prototypes = bool(value)
+        self._invalidate()
+
+    @property
+    def max_records(self) -> int:
+        return self.settings.max_records
+
+    @max_records.setter
+    def max_records(self, value: int) -> None:
+        self.settings.max_records = int(value)
+        self._invalidate()
+
+    @property
+    def max_depth(self) -> int:
+        return self.settings.max_depth
+
+    @max_depth.setter
+    def max_depth(self, value: int) -> None:
+        self.settings.max_depth = int(value)
+
+    def _invalidate(self) -> None:
+        """Forget the compiled program and every cache: the next update is a fresh traversal."""
+        self._program = None
+        self._traversal = None
+        self._realisation = None
+
+    # -------------------------------------------------------------------- time
+    @property
+    def time(self) -> float:
+        return self._time
+
+    @property
+    def frame(self) -> int:
+        return self._frame
+
+    def goto_time(self, t: float) -> Realisation:
+        """Update the realisation for time t (seconds); the frame is the one under way at t."""
+        t = float(t)
+        if not math.isfinite(t):
+            raise CharliEvaluationError(f"time must be a finite number, not {t!r}")
+        self._time = t
+        self._frame = math.floor(t * self.settings.fps + 1e-9)
+        return self._update()
+
+    def goto_frame(self, n: int) -> Realisation:
+        """Update the realisation for frame n (time n / fps)."""
+        if isinstance(n, float) and not n.is_integer():
+            raise CharliEvaluationError(f"a frame is a whole number, not {n!r}")
+        self._frame = int(n)
+        self._time = self._frame / self.settings.fps
+        return self._update()
+
+    def _update(self) -> Realisation:
+        if self._program is None:
+            self._program = Program(self.description, self.registry, self.settings)
+            self._traversal = Traversal(self._program, self.settings)
+        frag = self._traversal.run(self._time, float(self._frame))
+        self._realisation = Realisation(frag.records, frag.prims, frag.rel)
+        self.stats = dict(self._traversal.stats)
+        return self._realisation
+
+    @property
+    def realisation(self) -> Realisation:
+        """The realisation of the current instant (traversed at time 0 if no update was asked for)."""
+        if self._realisation is None:
+            self._update()
+        return self._realisation
+
+    def compile(self) -> None:
+        """Compile now (loading does it lazily): load-time errors of evaluation surface here."""
+        if self._program is None:
+            self._program = Program(self.description, self.registry, self.settings)
+            self._traversal = Traversal(self._program, self.settings)
+
+    # -------------------------------------------------------------------- script
+    def to_script(self) -> str:
+        """The scene description written as canonical Charli source."""
+        return write(self.description)
+
+
+def loads(source: str, filename: str = "<string>", *, registry: Registry | None = None, **options) -> Kernel:
+    """A kernel for Charli source text; `options` are the kernel settings (fps, max_records, ...)."""
+    registry = registry if registry is not None else Registry.default()
+    description = read_description(source, filename, registry)
+    options.setdefault("base_dir", os.path.dirname(os.path.abspath(filename)) if filename != "<string>" else ".")
+    k = Kernel(description, registry, **options)
+    k.compile()
+    return k
+
+
+def load(path: str | os.PathLike, **options) -> Kernel:
+    """A kernel for a Charli script file."""
+    path = os.fspath(path)
+    try:
+        with open(path, encoding="utf-8") as f:
+            text = f.read()
+    except (OSError, UnicodeDecodeError) as exc:
+        from ..errors import CharliFileError
+
+        raise CharliFileError(f"cannot read {path}: {exc}", file=path) from None
+    return loads(text, path, **options)
+
+
+__all__ = ["Kernel", "load", "loads", "CharliError"]

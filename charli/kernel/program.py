@@ -1,0 +1,305 @@
+"""Program: a scene description in, the compiled form the traversal runs.
+
+Every definition becomes a `CNode` (its activation-record layout, compiled
+variable initialisers, recursion limit and body) and every item a `Piece`
+(`charli.kernel.traverse`). Expressions are compiled to Python functions;
+parameters that are constant are evaluated once, here, and their records
+built once. Consecutive items that cannot change with time and write no
+variables are grouped into runs, realised once per distinct input.
+"""
+
+from __future__ import annotations
+
+import math
+
+from ..errors import CharliError, CharliEvaluationError
+from ..scene import description as D
+from ..types.base import REQUIRED
+from .analysis import Analysis, analyse, item_exprs
+from .codegen import ExprCompiler, ModelRef, Runtime
+from .realisation import ATTRIBUTE, PRIMITIVE, TRANSFORM
+from .traverse import (AssignPiece, AttributePiece, Builder, ForPiece, IfPiece, InstancePiece, Modified,
+                       PrimPiece, RecordMaker, RunPiece, TransformPiece, realise_pieces)
+
+
+class CNode:
+    """A compiled definition (or the script's root)."""
+
+    def __init__(self, facts, source) -> None:
+        self.node: D.Node = facts.node
+        self.index: int = facts.index
+        self.depth: int = facts.depth
+        self.nslots: int = facts.nslots
+        self.nparams = len(facts.node.params)
+        self.source = source
+        self.var_inits: list = []
+        self.pieces: list = []
+        self.proto: PrimPiece | None = None
+        self.limit_fn = None
+        self.limit_span = (facts.node.start, facts.node.end)
+        self.reach_idx: tuple = ()
+        self.free_fn = None
+        self.memo = not facts.writes_outer and not facts.takes_models
+        self.reads_time = facts.reads_time
+
+    def __repr__(self) -> str:
+        return f"<CNode {self.node.path or '<script>'}>"
+
+    def initial_counter(self, T) -> int:
+        """The recursion counter at the start of a traversal: the evaluated `limit` (default 1)."""
+        if self.limit_fn is None:
+            return 1
+        v = self.limit_fn(None, T)
+        if type(v) is not float or not math.isfinite(v) or v < 0:
+            raise CharliEvaluationError(f"a limit must be a number of levels, 0 or more, not {v!r}",
+                                        self.source, *self.limit_span)
+        return int(v + 1e-9)
+
+    def key(self, args: tuple, static, T):
+        """The cache key of an instance's body: everything its realisation depends on."""
+        if not self.memo:
+            return None
+        for a in args:
+            if type(a) is ModelRef:
+                return None
+        free = self.free_fn(static) if self.free_fn is not None else ()
+        for v in free:
+            if type(v) is ModelRef:
+                return None
+        c = T.counters
+        key = (self.index, args, tuple([c[i] for i in self.reach_idx]), free)
+        if self.reads_time:
+            key += (T.time, T.frame)
+        return key
+
+    def activation(self, static, args: tuple, T) -> list:
+        """A new activation record: static link, arguments, then the variables initialised in order."""
+        F = [static, *args]
+        F += [0.0] * (self.nslots - len(F))
+        for slot, fn in self.var_inits:
+            F[slot] = fn(F, T)
+        return F
+
+    def body_generator(self, T, F):
+        b = Builder(T.settings.max_records, self.source)
+        if self.proto is not None and T.settings.use_prototypes:
+            self.proto.realise(T, F, b)
+        else:
+            yield from realise_pieces(T, self.pieces, F, b)
+        return b.finish()
+
+
+class Program:
+    """The compiled description: one `CNode` per definition, `root` first."""
+
+    def __init__(self, description: D.Description, registry, settings) -> None:
+        self.description = description
+        self.source = description.source
+        self.settings = settings
+        self.analysis: Analysis = analyse(description)
+        a = self.analysis
+        self.node_index = {node: f.index for node, f in a.facts.items()}
+        self.cnodes = [CNode(f, self.source) for f in sorted(a.facts.values(), key=lambda f: f.index)]
+        self.by_node = {cn.node: cn for cn in self.cnodes}
+        self.root = self.cnodes[0]
+        self.ec = ExprCompiler(a, Runtime(self.source), registry, settings.fps, self.node_index)
+        self.runs = 0
+        for cn in self.cnodes:
+            self.compile_node(cn)
+
+    # -------------------------------------------------------------------- nodes
+    def compile_node(self, cn: CNode) -> None:
+        node, a, ec = cn.node, self.analysis, self.ec
+        facts = a.facts[node]
+        for v in node.variables:
+            cn.var_inits.append((a.slot[v], ec.scalar(v.init, node) if v.init is not None else None))
+        cn.var_inits = [(s, f) if f is not None else (s, _zero) for s, f in cn.var_inits]
+        if node.limit is not None:
+            cn.limit_fn = ec.scalar(node.limit, node)
+            cn.limit_span = (node.limit.start, node.limit.end)
+        cn.reach_idx = tuple(sorted({self.node_index[n] for n in facts.reach} | {cn.index}))
+        if facts.free:
+            parent_depth = cn.depth - 1
+            parts = []
+            for binding, owner in facts.free:
+                up = parent_depth - a.facts[owner].depth
+                parts.append("S" + "[0]" * up + f"[{a.slot[binding]}]")
+            cn.free_fn = eval("lambda S: (" + "".join(p + ", " for p in parts) + ")", {})  # noqa: S307
+        proto = node.prototype
+        if proto is not None:
+            cn.proto = self.compile_item(proto.item, node)
+        cn.pieces = self.compile_body(node.items, node)
+
+    # -------------------------------------------------------------------- bodies
+    def compile_body(self, items: list[D.Item], node: D.Node) -> list:
+        """Compile items, grouping stretches that cannot change with time into runs."""
+        out: list = []
+        group: list[tuple[D.Item, object]] = []
+
+        def flush() -> None:
+            if not group:
+                return
+            pieces = [p for _, p in group]
+            if len(group) == 1 and not pieces[0].descends:
+                out.append(pieces[0])
+            else:
+                out.append(self.make_run([it for it, _ in group], pieces, node))
+            group.clear()
+
+        for item in items:
+            if type(item) is D.Prototype:
+                continue  # a stand-in: drawn instead of the model only when prototypes are on
+            piece = self.compile_item(item, node)
+            if self.is_static(item, node):
+                group.append((item, piece))
+            else:
+                flush()
+                out.append(piece)
+        flush()
+        return out
+
+    def is_static(self, item: D.Item, node: D.Node) -> bool:
+        return not self.analysis.item_varying(item, node) and self.is_pure(item)
+
+    def is_pure(self, item: D.Item) -> bool:
+        """True when realising the item assigns no variable outside the instances it makes."""
+        t = type(item)
+        facts = self.analysis.facts
+        if t is D.Assign:
+            return False
+        if t is D.If:
+            return all(self.is_pure(i) for i in (*item.then, *(item.orelse or ())))
+        if t is D.For:
+            return all(self.is_pure(i) for i in item.body)
+        if t is D.Instance:
+            if type(item.model) is not D.Node or facts[item.model].writes_outer:
+                return False
+        from ..lang.resolve import walk_expr
+
+        for e in item_exprs(item):
+            for sub in walk_expr(e):
+                if type(sub) is D.ModelValue and type(sub.model) is D.Node and facts[sub.model].writes_outer:
+                    return False
+        return True
+
+    def make_run(self, items: list[D.Item], pieces: list, node: D.Node) -> RunPiece:
+        a = self.analysis
+        reads: dict = {}
+        reach: set = set()
+        internal: set = set()
+        ancestors = set()
+        n = node
+        while n is not None:
+            ancestors.add(n)
+            n = n.parent
+
+        from ..lang.resolve import walk_expr
+
+        def visit(its: list[D.Item]) -> None:
+            for it in its:
+                t = type(it)
+                for e in item_exprs(it):
+                    for sub in walk_expr(e):
+                        if type(sub) is D.VarRef:
+                            reads[sub.binding] = True
+                        elif type(sub) is D.ModelValue and type(sub.model) is D.Node:
+                            reach.add(sub.model)
+                            reach.update(a.facts[sub.model].reach)
+                if t is D.Instance and type(it.model) is D.Node:
+                    reach.add(it.model)
+                    reach.update(a.facts[it.model].reach)
+                elif t is D.If:
+                    visit([*it.then, *(it.orelse or ())])
+                elif t is D.For:
+                    internal.add(it.var)
+                    visit(it.body)
+
+        visit(items)
+        for m in reach:
+            for binding, owner in a.facts[m].free:
+                if owner in ancestors:
+                    reads[binding] = True
+        wanted = [b for b in reads if b not in internal and a.owner.get(b) in ancestors]
+        reads_fn = None
+        if wanted:
+            body = "".join(self.ec.access(b, node) + ", " for b in wanted)
+            reads_fn = eval(f"lambda F: ({body})", {})  # noqa: S307
+        self.runs += 1
+        return RunPiece(pieces, reads_fn, tuple(sorted(self.node_index[m] for m in reach)), self.runs)
+
+    # -------------------------------------------------------------------- items
+    def compile_item(self, item: D.Item, node: D.Node):
+        t = type(item)
+        ec, a = self.ec, self.analysis
+        if t is D.PrimitiveItem:
+            self.refuse_modelling(item)
+            maker = self.maker(PRIMITIVE, item.type, item.name, item, item.args, node, item)
+            return PrimPiece(maker, self.modified(item, node), item)
+        if t is D.TransformItem:
+            return TransformPiece(self.maker(TRANSFORM, item.type, item.name, item, item.args, node, item))
+        if t is D.AttributeItem:
+            return AttributePiece(self.maker(ATTRIBUTE, item.type, item.name, item, item.args, node, item))
+        if t is D.Assign:
+            owner = a.owner[item.target]
+            up = a.facts[node].depth - a.facts[owner].depth
+            return AssignPiece(ec.scalar(item.value, node), up, a.slot[item.target])
+        if t is D.If:
+            return IfPiece(ec.scalar(item.condition, node), self.compile_body(item.then, node),
+                           self.compile_body(item.orelse or [], node), (item.condition.start, item.condition.end),
+                           self.source)
+        if t is D.For:
+            return ForPiece(ec.scalar(item.first, node), ec.scalar(item.last, node), a.slot[item.var],
+                            self.compile_body(item.body, node), (item.start, item.end), self.source)
+        if t is D.Instance:
+            self.refuse_modelling(item)
+            mods = self.modified(item, node)
+            if type(item.model) is D.Node:
+                callee = self.by_node[item.model]
+                args = item.args or []
+                fn = ec.function(args, node)
+                const_args = self.constant(fn, item) if all(ec.is_constant(x) for x in args) else None
+                static_up = a.facts[node].depth - a.facts[item.model.parent].depth
+                return InstancePiece(callee, None, fn, const_args, mods, static_up, item, self.source)
+            param_fn = eval(f"lambda F: {ec.access(item.model, node)}", {})  # noqa: S307
+            return InstancePiece(None, param_fn, None, None, mods, 0, item, self.source)
+        raise TypeError(f"cannot compile {t.__name__}")
+
+    def refuse_modelling(self, item) -> None:
+        ops = [m for m in item.modifiers if m.category == "operation"]
+        if item.cast is not None or ops:
+            what = item.cast if item.cast is not None else ops[0]
+            raise CharliError("casts and modelling operations are not implemented in this version of the "
+                              "kernel yet; the script is valid Charli", self.source, what.start, what.end)
+
+    def modified(self, item, node: D.Node) -> Modified | None:
+        if not item.modifiers:
+            return None
+        trs = [self.maker(TRANSFORM, m.type, m.name, item, m.args, node, m)
+               for m in item.modifiers if m.category == "transform"]
+        ats = [self.maker(ATTRIBUTE, m.type, m.name, item, m.args, node, m)
+               for m in item.modifiers if m.category == "attribute"]
+        return Modified(trs, ats)
+
+    def maker(self, kind: str, stype, name: str, item, args, node: D.Node, at) -> RecordMaker:
+        """The record maker of one type at one place, with its record built now when it is constant."""
+        args = list(args or [])
+        params = stype.params
+        defaults = ()
+        if not (params and params[-1].variadic):
+            defaults = tuple(p.default for p in params[len(args):] if p.default is not REQUIRED)
+        fn = self.ec.function(args, node)
+        span = (at.start, at.end)
+        maker = RecordMaker(kind, stype, name, item, fn, defaults, span, self.source, self.settings)
+        if all(self.ec.is_constant(x) for x in args):
+            maker.const = maker.build(self.constant(fn, at) + defaults, None)
+        return maker
+
+    def constant(self, fn, at) -> tuple:
+        try:
+            return fn(None, None)
+        except CharliEvaluationError as err:
+            raise err if err.source is not None else err.located(self.source, at.start, at.end) from None
+
+
+def _zero(F, T) -> float:
+    return 0.0

@@ -1,0 +1,214 @@
+"""The scene realisation (thesis §3.4.3): the evaluated scene as a flat list of records.
+
+In: the root fragment of a traversal. Out: what renderers and exporters read —
+the records in order (`push`, `pop`, `transform`, `attribute`, `primitive`),
+the world matrix of every primitive, the cameras and lights with theirs, and
+the listing of figure 3.5.
+
+Records are values: a record says what was evaluated (its kind, name,
+parameters, matrix or built geometry) and which description item made it, but
+nothing about *where* it stands, so one record object is shared by every
+instance that evaluates to the same thing (the H fractal's 65,535 lines are one
+`line` record). Where a record stands — its instance path, its world matrix,
+its attributes — is a matter of position in the list and is computed here.
+"""
+
+from __future__ import annotations
+
+from types import MappingProxyType
+from typing import Any, Iterator
+
+import numpy as np
+
+from ..lang.lexer import quote
+from ..lang.writer import fmt_number
+
+PUSH, POP, TRANSFORM, ATTRIBUTE, PRIMITIVE = "push", "pop", "transform", "attribute", "primitive"
+_EMPTY_ATTRS: MappingProxyType = MappingProxyType({})
+
+
+class Record:
+    """One entry of the realisation.
+
+    kind: "push", "pop", "transform", "attribute" or "primitive"; name: the
+    type's name ("rotatey"); params: the evaluated arguments (floats, (x, y, z)
+    tuples, strings); item: the description item it came from. Transforms have
+    `matrix` (4x4), attributes `key` and `value`, primitives `geometry` (with
+    `.vertices` and `.faces`) and a `role` ("surface", "line", "camera", "light").
+    """
+
+    __slots__ = ("kind", "name", "params", "item", "matrix", "geometry", "role", "key", "value", "type")
+
+    def __init__(self, kind: str, name: str = "", params: tuple = (), item: Any = None, *,
+                 matrix: np.ndarray | None = None, geometry: Any = None, role: str | None = None,
+                 key: str | None = None, value: Any = None, type: Any = None) -> None:
+        self.kind = kind
+        self.name = name
+        self.params = params
+        self.item = item
+        self.matrix = matrix
+        self.geometry = geometry
+        self.role = role
+        self.key = key
+        self.value = value
+        self.type = type
+
+    @property
+    def vertices(self) -> np.ndarray:
+        """(N, 3) vertices in local coordinates (surface and line primitives)."""
+        if self.geometry is None:
+            raise AttributeError(f"a {self.name} record has no vertices")
+        return self.geometry.vertices
+
+    @property
+    def faces(self) -> tuple:
+        """Faces as 0-based vertex-index tuples (surface primitives); lines for line primitives."""
+        if self.geometry is None:
+            raise AttributeError(f"a {self.name} record has no faces")
+        return self.geometry.faces if self.geometry.faces else self.geometry.lines
+
+    def text(self) -> str:
+        """The record as one line of the listing: `name( a, b )`."""
+        if self.kind in (PUSH, POP):
+            return self.kind
+        return f"{self.name}( {', '.join(format_value(p) for p in self.params)} )"
+
+    def __repr__(self) -> str:
+        return f"<{self.kind} {self.text()}>"
+
+
+def format_value(v: Any) -> str:
+    """A parameter as the listing shows it: shortest numbers, `<x,y,z>` points, quoted strings."""
+    t = type(v)
+    if t is float or t is int:
+        return fmt_number(float(v))
+    if t is tuple:
+        return "<" + ",".join(fmt_number(float(x)) for x in v) + ">"
+    if t is str:
+        return quote(v)
+    return repr(v)
+
+
+class Placed:
+    """A camera or light record together with its world matrix."""
+
+    __slots__ = ("record", "world_matrix", "attributes")
+
+    def __init__(self, record: Record, world_matrix: np.ndarray, attributes) -> None:
+        self.record = record
+        self.world_matrix = world_matrix
+        self.attributes = attributes
+
+    def __getattr__(self, name: str):
+        return getattr(self.record, name)
+
+    def __repr__(self) -> str:
+        return f"<placed {self.record.text()} at {self.world_matrix[:3, 3].round(6).tolist()}>"
+
+
+class Realisation:
+    """The flat realisation of one instant; iterate it for the records in order."""
+
+    def __init__(self, records: list[Record], prims: list[Record], world: np.ndarray) -> None:
+        self.records = records
+        self.prims = prims          # every primitive record, in order
+        self.world = world          # (len(prims), 4, 4): the world matrix of each
+        self._attrs: list | None = None
+        self._cameras: list | None = None
+        self._lights: list | None = None
+
+    def __iter__(self) -> Iterator[Record]:
+        return iter(self.records)
+
+    def __len__(self) -> int:
+        return len(self.records)
+
+    def __getitem__(self, i):
+        return self.records[i]
+
+    def attributes(self) -> list:
+        """The attributes in force at each primitive (read-only mappings), in order."""
+        if self._attrs is None:
+            out = []
+            attrs: Any = _EMPTY_ATTRS
+            stack = []
+            for r in self.records:
+                k = r.kind
+                if k is PRIMITIVE:
+                    out.append(attrs)
+                elif k is PUSH:
+                    stack.append(attrs)
+                elif k is POP:
+                    attrs = stack.pop()
+                elif k is ATTRIBUTE:
+                    attrs = MappingProxyType({**attrs, r.key: r.value})
+            self._attrs = out
+        return self._attrs
+
+    def primitives(self, roles=("surface", "line")) -> Iterator[tuple[Record, np.ndarray, Any]]:
+        """(record, world matrix, attributes) for each drawable primitive, in order."""
+        attrs = self.attributes()
+        world = self.world
+        for i, r in enumerate(self.prims):
+            if r.role in roles:
+                yield r, world[i], attrs[i]
+
+    def _placed(self, role: str) -> list[Placed]:
+        attrs = self.attributes()
+        return [Placed(r, self.world[i], attrs[i]) for i, r in enumerate(self.prims) if r.role == role]
+
+    @property
+    def cameras(self) -> list[Placed]:
+        if self._cameras is None:
+            self._cameras = self._placed("camera")
+        return self._cameras
+
+    @property
+    def lights(self) -> list[Placed]:
+        if self._lights is None:
+            self._lights = self._placed("light")
+        return self._lights
+
+    def listing(self) -> str:
+        """The realisation as text, as figure 3.5: one record a line, two spaces per open push."""
+        lines = []
+        depth = 0
+        for r in self.records:
+            k = r.kind
+            if k is POP:
+                depth -= 1
+            lines.append("  " * depth + r.text())
+            if k is PUSH:
+                depth += 1
+        return "\n".join(lines) + ("\n" if lines else "")
+
+    def count(self, kind: str | None = None, name: str | None = None) -> int:
+        """How many records have this kind and/or name."""
+        return sum(1 for r in self.records if (kind is None or r.kind == kind)
+                   and (name is None or r.name == name))
+
+    def instance_paths(self) -> list[str]:
+        """The instance path of each primitive: `body/upper_body/arm#2/lower_arm`.
+
+        Each step is a model's name; `#n` numbers the instances of one model
+        within the same parent (from 1) when there are several.
+        """
+        paths = []
+        stack: list[tuple[str, dict]] = [("", {})]
+        for r in self.records:
+            k = r.kind
+            if k is PUSH:
+                item = r.item
+                name = getattr(item, "name", None) if getattr(item, "model", None) is not None else None
+                parent_path, counts = stack[-1]
+                if name is not None:
+                    counts[name] = counts.get(name, 0) + 1
+                    step = name if counts[name] == 1 else f"{name}#{counts[name]}"
+                    stack.append((f"{parent_path}/{step}" if parent_path else step, {}))
+                else:
+                    stack.append((parent_path, counts))
+            elif k is POP:
+                stack.pop()
+            elif k is PRIMITIVE:
+                paths.append(stack[-1][0])
+        return paths
