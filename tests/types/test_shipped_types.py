@@ -100,10 +100,13 @@ def test_shipped_is_every_type_once_and_registers_cleanly():
     assert REG.attributes["color"] is REG.attributes["colour"]
 
 
-def test_importing_types_does_not_import_builtins():
-    code = "import sys, charli.types; print('charli.types.builtins' in sys.modules)"
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "False"
+@pytest.mark.parametrize("module", ["charli.types", "charli.types.builtins", "charli.kernel.registry",
+                                    "charli.motion.interpolation", "charli.types.operations"])
+def test_each_module_imports_first_without_a_cycle(module):
+    code = f"import {module}; import charli; print(len(charli.Registry.default().all_types()))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert int(out.stdout) == len(TYPES)
 
 
 @pytest.mark.parametrize("t", TYPES, ids=lambda t: t.name)
