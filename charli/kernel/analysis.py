@@ -20,7 +20,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from ..lang.resolve import walk_expr
+from ..lang.resolve import is_literal, walk_expr
 from ..lang.syntax import Pseudo
 from ..motion.track import Track
 from ..scene import description as D
@@ -61,6 +61,8 @@ class Analysis:
     # -------------------------------------------------------------------- queries
     def expr_varying(self, e) -> bool:
         """True when the expression's value can change from one instant to another."""
+        if is_literal(e):
+            return False
         for sub in walk_expr(e):
             t = type(sub)
             if t is Pseudo:
@@ -164,6 +166,8 @@ def _bind(a: Analysis, facts: NodeFacts, binding) -> None:
 
 
 def _reads(a: Analysis, facts: NodeFacts, e) -> None:
+    if is_literal(e):
+        return
     for sub in walk_expr(e):
         t = type(sub)
         if t is D.VarRef:

@@ -194,8 +194,10 @@ class ExprCompiler:
 
     @staticmethod
     def is_constant(e) -> bool:
-        from ..lang.resolve import walk_expr
+        from ..lang.resolve import is_literal, walk_expr
 
+        if is_literal(e):
+            return True
         for sub in walk_expr(e):
             t = type(sub)
             if t is D.VarRef or t is Pseudo or t is D.ModelValue or isinstance(sub, InterpolatorTrack):
@@ -229,7 +231,7 @@ class ExprCompiler:
                 return "C.time", "number"
             if e.id == "frame":
                 return "C.frame", "number"
-            return f"C.counters[{self.node_index[self.limit_owner(node)]}]", "number"
+            return f"float(C.counters[{self.node_index[self.limit_owner(node)]}])", "number"
         if t is Point:
             parts = []
             for c in (e.x, e.y, e.z):

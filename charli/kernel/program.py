@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 
 from ..errors import CharliError, CharliEvaluationError
+from ..lang.syntax import Number, Point, String
 from ..scene import description as D
 from ..types.base import REQUIRED
 from .analysis import Analysis, analyse, item_exprs
@@ -174,9 +175,11 @@ class Program:
         if t is D.Instance:
             if type(item.model) is not D.Node or facts[item.model].writes_outer:
                 return False
-        from ..lang.resolve import walk_expr
+        from ..lang.resolve import is_literal, walk_expr
 
         for e in item_exprs(item):
+            if is_literal(e):
+                continue
             for sub in walk_expr(e):
                 if type(sub) is D.ModelValue and type(sub.model) is D.Node and facts[sub.model].writes_outer:
                     return False
@@ -193,12 +196,14 @@ class Program:
             ancestors.add(n)
             n = n.parent
 
-        from ..lang.resolve import walk_expr
+        from ..lang.resolve import is_literal, walk_expr
 
         def visit(its: list[D.Item]) -> None:
             for it in its:
                 t = type(it)
                 for e in item_exprs(it):
+                    if is_literal(e):
+                        continue
                     for sub in walk_expr(e):
                         if type(sub) is D.VarRef:
                             reads[sub.binding] = True
@@ -256,8 +261,10 @@ class Program:
             if type(item.model) is D.Node:
                 callee = self.by_node[item.model]
                 args = item.args or []
-                fn = ec.function(args, node)
-                const_args = self.constant(fn, item) if all(ec.is_constant(x) for x in args) else None
+                const_args = literal_values(args)
+                if const_args is None and all(ec.is_constant(x) for x in args):
+                    const_args = self.constant(ec.function(args, node), item)
+                fn = ec.function(args, node) if const_args is None else None
                 static_up = a.facts[node].depth - a.facts[item.model.parent].depth
                 return InstancePiece(callee, None, fn, const_args, mods, static_up, item, self.source)
             param_fn = eval(f"lambda F: {ec.access(item.model, node)}", {})  # noqa: S307
@@ -287,11 +294,14 @@ class Program:
         defaults = ()
         if not (params and params[-1].variadic):
             defaults = tuple(p.default for p in params[len(args):] if p.default is not REQUIRED)
-        fn = self.ec.function(args, node)
         span = (at.start, at.end)
+        values = literal_values(args)
+        if values is None and all(self.ec.is_constant(x) for x in args):
+            values = self.constant(self.ec.function(args, node), at)
+        fn = self.ec.function(args, node) if values is None else None
         maker = RecordMaker(kind, stype, name, item, fn, defaults, span, self.source, self.settings)
-        if all(self.ec.is_constant(x) for x in args):
-            maker.const = maker.build(self.constant(fn, at) + defaults, None)
+        if values is not None:
+            maker.const = maker.build(values + defaults, None)
         return maker
 
     def constant(self, fn, at) -> tuple:
@@ -303,3 +313,23 @@ class Program:
 
 def _zero(F, T) -> float:
     return 0.0
+
+
+def literal_values(args: list) -> tuple | None:
+    """The values of arguments written as plain numbers, strings and points of numbers, else None.
+
+    Most arguments in real scripts are literals; reading them directly saves
+    compiling a function for each (which dominated loading a 10,000-cube field).
+    """
+    out = []
+    for a in args:
+        t = type(a)
+        if t is Number:
+            out.append(float(a.value))
+        elif t is String:
+            out.append(a.value)
+        elif t is Point and type(a.x) is Number and type(a.y) is Number and type(a.z) is Number:
+            out.append((float(a.x.value), float(a.y.value), float(a.z.value)))
+        else:
+            return None
+    return tuple(out)

@@ -486,8 +486,21 @@ def _article(kind: str) -> str:
     return {"number": "a number", "point": "a point", "string": "a string", "model": "a model"}.get(kind, kind)
 
 
+def is_literal(e) -> bool:
+    """A number, a string, or a point of numbers: an expression with nothing inside to resolve or vary."""
+    t = type(e)
+    return t is S.Number or t is S.String or (
+        t is S.Point and type(e.x) is S.Number and type(e.y) is S.Number and type(e.z) is S.Number)
+
+
 def walk_expr(e):
     """Every expression node in `e`, depth first (tracks' cues and function arguments included)."""
+    if type(e) is S.Number or type(e) is S.String:
+        return (e,)
+    return _walk(e)
+
+
+def _walk(e):
     stack = [e]
     while stack:
         x = stack.pop()

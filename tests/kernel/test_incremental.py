@@ -1,0 +1,80 @@
+"""Property: after any sequence of instants, the realisation equals a fresh full traversal.
+
+A kernel keeps its caches from one update to the next; a fresh kernel has
+none. For random animated scripts (tests/strategies.py) and random sequences
+of `goto_time` / `goto_frame` — forward, backward, repeated, far jumps — both
+must give the same records in the same order, with the same parameters,
+matrices, world matrices and attributes.
+"""
+
+import sys
+from pathlib import Path
+
+import numpy as np
+from hypothesis import given, settings, strategies as st
+
+import charli
+from charli.errors import CharliError
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+from strategies import scripts  # noqa: E402
+
+REGISTRY = charli.Registry.default()
+INSTANTS = st.lists(st.one_of(st.tuples(st.just("frame"), st.integers(-5, 120)),
+                              st.tuples(st.just("time"), st.floats(-1, 5).map(lambda x: round(x, 3)))),
+                    min_size=1, max_size=6)
+
+
+def snapshot(k: charli.Kernel):
+    r = k.realisation
+    records = [(x.kind, x.name, x.params, None if x.matrix is None else x.matrix.tobytes()) for x in r]
+    attrs = [dict(a) for a in r.attributes()]
+    return records, np.asarray(r.world).round(12).tobytes(), attrs, r.instance_paths()
+
+
+def go(k: charli.Kernel, how: str, when) -> object:
+    try:
+        (k.goto_frame if how == "frame" else k.goto_time)(when)
+        return snapshot(k)
+    except CharliError as err:
+        return ("error", err.message, err.line)
+
+
+@settings(max_examples=60)
+@given(scripts(), INSTANTS)
+def test_incremental_updates_equal_a_fresh_traversal(text, instants):
+    warm = charli.loads(text, "gen.charli", registry=REGISTRY, max_records=200_000)
+    for how, when in instants:
+        got = go(warm, how, when)
+        fresh = go(charli.loads(text, "gen.charli", registry=REGISTRY, max_records=200_000), how, when)
+        assert got == fresh
+
+
+def test_h_animated_over_a_sequence_matches_fresh():
+    path = Path(__file__).resolve().parents[2] / "examples" / "thesis" / "h_animated.charli"
+    warm = charli.load(path)
+    for f in (0, 12, 24, 24, 96, 3, 50, 0):
+        warm.goto_frame(f)
+        fresh = charli.load(path)
+        fresh.goto_frame(f)
+        assert snapshot(warm) == snapshot(fresh)
+
+
+def test_a_static_scene_is_not_revisited():
+    k = charli.loads("def H\n line(<0,0,0>,<1,0,0>);\n H scalexyz(0.5);\n H scalexyz(0.5) rotatey(90);\n"
+                     " limit 8;\nend;\nH;\n")
+    k.goto_frame(0)
+    k.goto_frame(1)
+    assert k.stats["records_rebuilt"] == 0
+    assert k.stats["instances"] == 0
+    assert k.stats["records_evaluated"] == 0
+
+
+def test_only_the_animated_cube_is_rebuilt():
+    cubes = "\n".join(f"    cube(1) translate({i}, 0, 0);" for i in range(50))
+    k = charli.loads(f"def field\n{cubes}\n    cube(1) rotatey({{0 at 0 sec linear 360 at 2 sec}});\n"
+                     f"{cubes}\nend;\nfield;\n")
+    k.goto_frame(0)
+    k.goto_frame(1)
+    assert k.stats["records_rebuilt"] == 1  # the rotatey record; the cube's own record is unchanged
+    assert k.stats["subtrees_skipped"] >= 2   # the two runs of static cubes
