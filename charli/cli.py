@@ -1,4 +1,4 @@
-"""The `charli` command: check and format scripts (more verbs join as the kernel grows).
+"""The `charli` command: check, format and realise scripts (more verbs join as the project grows).
 
 Every failure caused by input is printed as a diagnostic (file:line:col, the
 source line and a caret) with exit status 1; nothing prints a traceback.
@@ -82,6 +82,65 @@ def fmt(files: tuple[str, ...], check_only: bool, write_back: bool) -> None:
             click.echo(text, nl=False)
     if failed or (check_only and changed):
         sys.exit(1)
+
+
+def _kernel(path: str, fps: float | None = None):
+    from .kernel.kernel import load
+
+    options = {} if fps is None else {"fps": fps}
+    return load(path, **options)
+
+
+def _json_value(v):
+    if isinstance(v, tuple):
+        return [_json_value(x) for x in v]
+    return v
+
+
+@main.command()
+@click.argument("file", type=click.Path(dir_okay=False))
+@click.option("--frame", "frame", type=int, default=None, help="Realise this frame.")
+@click.option("--time", "time_", type=float, default=None, help="Realise this time, in seconds.")
+@click.option("--fps", type=float, default=None, help="Frames per second (default 24).")
+@click.option("--json", "as_json", is_flag=True, help="Print a JSON document instead of the listing.")
+def realise(file: str, frame: int | None, time_: float | None, fps: float | None, as_json: bool) -> None:
+    """Print the scene realisation of FILE at one instant (frame 0 by default)."""
+    import json
+
+    if frame is not None and time_ is not None:
+        raise click.UsageError("give --frame or --time, not both")
+    try:
+        k = _kernel(file, fps)
+        r = k.goto_time(time_) if time_ is not None else k.goto_frame(frame or 0)
+    except CharliError as err:
+        _report(err)
+        sys.exit(1)
+    if not as_json:
+        click.echo(r.listing(), nl=False)
+        return
+    attrs = r.attributes()
+    world = r.world
+    out, p = [], 0
+    for rec in r:
+        entry = {"kind": rec.kind}
+        if rec.kind not in ("push", "pop"):
+            entry["name"] = rec.name
+            entry["params"] = [_json_value(x) for x in rec.params]
+        if rec.kind == "transform":
+            entry["matrix"] = rec.matrix.tolist()
+        elif rec.kind == "attribute":
+            entry["value"] = _json_value(rec.value)
+        elif rec.kind == "primitive":
+            entry["role"] = rec.role
+            entry["world_matrix"] = world[p].tolist()
+            entry["attributes"] = {k: _json_value(v) for k, v in attrs[p].items()}
+            p += 1
+        out.append(entry)
+    placed = lambda xs: [{"name": x.name, "params": [_json_value(v) for v in x.params],  # noqa: E731
+                          "world_matrix": x.world_matrix.tolist()} for x in xs]
+    doc = {"file": file, "time": k.time, "frame": k.frame, "fps": k.fps, "records": out,
+           "cameras": placed(r.cameras), "lights": placed(r.lights), "stats": k.stats}
+    click.echo(json.dumps(doc, indent=1))
 
 
 if __name__ == "__main__":

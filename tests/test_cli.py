@@ -66,3 +66,33 @@ def test_fmt_write_never_touches_a_file_with_errors(tmp_path):
     assert result.exit_code == 1
     assert f.read_text() == BAD
     assert os.stat(f).st_mtime_ns == before
+
+
+def test_realise_prints_the_listing_at_a_time(tmp_path):
+    f = tmp_path / "a.charli"
+    f.write_text("cube(1) translatex({ 0 at 0 sec linear 10 at 1 sec });\n")
+    result = run("realise", str(f), "--time", "0.5")
+    assert result.exit_code == 0
+    assert result.output == "push\n  translatex( 5 )\n  cube( 1 )\npop\n"
+
+
+def test_realise_json_has_records_world_matrices_cameras_and_stats(tmp_path):
+    import json
+
+    f = tmp_path / "a.charli"
+    f.write_text("camera(50) translatez(5);\ncolour(1, 0, 0);\ncube(2) translatex(3);\n")
+    result = run("realise", str(f), "--json", "--frame", "2")
+    doc = json.loads(result.output)
+    assert doc["frame"] == 2 and doc["time"] == 2 / 24
+    cube = [r for r in doc["records"] if r.get("name") == "cube"][0]
+    assert cube["world_matrix"][0][3] == 3.0 and cube["attributes"] == {"colour": [1.0, 0.0, 0.0]}
+    assert doc["cameras"][0]["world_matrix"][2][3] == 5.0
+    assert doc["stats"]["records_rebuilt"] == 0
+
+
+def test_realise_reports_evaluation_errors_with_the_frame(tmp_path):
+    f = tmp_path / "a.charli"
+    f.write_text("cube(1 / (frame - 3));\n")
+    result = run("realise", str(f), "--frame", "3")
+    assert result.exit_code == 1
+    assert "division by zero (at frame 3)" in result.output
