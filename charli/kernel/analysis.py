@@ -89,6 +89,8 @@ class Analysis:
             if self.expr_varying(e):
                 return True
         t = type(item)
+        if t is D.PrimitiveItem and getattr(item.type, "volatile", False):
+            return True  # its shape depends on more than its parameters: rebuilt every update
         if t is D.Instance:
             m = item.model
             if type(m) is D.Node:

@@ -175,22 +175,39 @@ class ExprCompiler:
         self.ns: dict[str, Any] = {"_rt": runtime, "_ModelRef": ModelRef, "_trk": runtime.track,
                                    "_interp": interpolate}
         self.counter = 0
+        self.names: dict = {}
+        self.functions: dict[str, Callable] = {}
 
     def const(self, value: Any) -> str:
-        self.counter += 1
-        name = f"_k{self.counter}"
-        self.ns[name] = value
+        """A name for a constant in the generated code; equal constants share one name."""
+        try:
+            key = (type(value), value)
+            hash(key)
+        except TypeError:
+            key = ("id", id(value))
+        name = self.names.get(key)
+        if name is None:
+            self.counter += 1
+            name = self.names[key] = f"_k{self.counter}"
+            self.ns[name] = value
         return name
+
+    def compiled(self, src: str) -> Callable:
+        """Compile generated source once: scripts repeat the same expressions (a baked track, a field)."""
+        fn = self.functions.get(src)
+        if fn is None:
+            fn = self.functions[src] = eval(src, self.ns)  # noqa: S307 - compiled from our own tree
+        return fn
 
     # ------------------------------------------------------------------ public
     def function(self, exprs: list, node: D.Node) -> Callable:
         """A function `f(F, C)` returning the tuple of the values of `exprs`."""
         parts = [self.src(e, node)[0] for e in exprs]
         body = "(" + "".join(p + ", " for p in parts) + ")"
-        return eval(f"lambda F, C: {body}", self.ns)  # noqa: S307 - compiled from our own tree
+        return self.compiled(f"lambda F, C: {body}")
 
     def scalar(self, e, node: D.Node) -> Callable:
-        return eval(f"lambda F, C: {self.src(e, node)[0]}", self.ns)  # noqa: S307
+        return self.compiled(f"lambda F, C: {self.src(e, node)[0]}")
 
     @staticmethod
     def is_constant(e) -> bool:

@@ -116,8 +116,8 @@ class Kernel:
         if self._program is None:
             self._program = Program(self.description, self.registry, self.settings)
             self._traversal = Traversal(self._program, self.settings)
-        frag = self._traversal.run(self._time, float(self._frame))
-        self._realisation = Realisation(frag.records, frag.prims, frag.rel)
+        records, prims, world, patched = self._traversal.run(self._time, float(self._frame))
+        self._realisation = Realisation(records, prims, world)
         self.stats = dict(self._traversal.stats)
         return self._realisation
 

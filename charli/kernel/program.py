@@ -19,8 +19,9 @@ from ..types.base import REQUIRED
 from .analysis import Analysis, analyse, item_exprs
 from .codegen import ExprCompiler, ModelRef, Runtime
 from .realisation import ATTRIBUTE, PRIMITIVE, TRANSFORM
-from .traverse import (AssignPiece, AttributePiece, Builder, ForPiece, IfPiece, InstancePiece, Modified,
-                       PrimPiece, RecordMaker, RunPiece, TransformPiece, realise_pieces)
+from .pieces import (AssignPiece, AttributePiece, ForPiece, IfPiece, InstancePiece, Modified, PrimPiece,
+                     RecordMaker, RunPiece, TransformPiece, realise_pieces)
+from .traverse import Builder, realise_body
 
 
 class CNode:
@@ -82,11 +83,12 @@ class CNode:
         return F
 
     def body_generator(self, T, F):
-        b = Builder(T.settings.max_records, self.source)
         if self.proto is not None and T.settings.use_prototypes:
+            b = Builder(T.settings.max_records, self.source)
             self.proto.realise(T, F, b)
         else:
-            yield from realise_pieces(T, self.pieces, F, b)
+            b = Builder(T.settings.max_records, self.source, [])
+            yield from realise_body(T, self.pieces, F, b)
         return b.finish()
 
 
@@ -105,6 +107,8 @@ class Program:
         self.root = self.cnodes[0]
         self.ec = ExprCompiler(a, Runtime(self.source), registry, settings.fps, self.node_index)
         self.runs = 0
+        self.makers = 0       # record makers, each with a record cache in the traversal
+        self.modifieds = 0    # modifier lists, each with a chain cache in the traversal
         for cn in self.cnodes:
             self.compile_node(cn)
 
@@ -151,16 +155,16 @@ class Program:
             if type(item) is D.Prototype:
                 continue  # a stand-in: drawn instead of the model only when prototypes are on
             piece = self.compile_item(item, node)
-            if self.is_static(item, node):
+            varying = self.analysis.item_varying(item, node)
+            pure = self.is_pure(item)
+            if not varying and pure:
                 group.append((item, piece))
             else:
                 flush()
+                piece.entry = True  # re-evaluated whenever its body is patched
                 out.append(piece)
         flush()
         return out
-
-    def is_static(self, item: D.Item, node: D.Node) -> bool:
-        return not self.analysis.item_varying(item, node) and self.is_pure(item)
 
     def is_pure(self, item: D.Item) -> bool:
         """True when realising the item assigns no variable outside the instances it makes."""
@@ -281,11 +285,15 @@ class Program:
     def modified(self, item, node: D.Node) -> Modified | None:
         if not item.modifiers:
             return None
-        trs = [self.maker(TRANSFORM, m.type, m.name, item, m.args, node, m)
-               for m in item.modifiers if m.category == "transform"]
-        ats = [self.maker(ATTRIBUTE, m.type, m.name, item, m.args, node, m)
-               for m in item.modifiers if m.category == "attribute"]
-        return Modified(trs, ats)
+        trs, ats = [], []
+        for m in item.modifiers:
+            category = m.type.category
+            if category == "transform":
+                trs.append(self.maker(TRANSFORM, m.type, m.name, item, m.args, node, m))
+            elif category == "attribute":
+                ats.append(self.maker(ATTRIBUTE, m.type, m.name, item, m.args, node, m))
+        self.modifieds += 1
+        return Modified(trs, ats, self.modifieds - 1)
 
     def maker(self, kind: str, stype, name: str, item, args, node: D.Node, at) -> RecordMaker:
         """The record maker of one type at one place, with its record built now when it is constant."""
@@ -299,9 +307,10 @@ class Program:
         if values is None and all(self.ec.is_constant(x) for x in args):
             values = self.constant(self.ec.function(args, node), at)
         fn = self.ec.function(args, node) if values is None else None
-        maker = RecordMaker(kind, stype, name, item, fn, defaults, span, self.source, self.settings)
+        maker = RecordMaker(kind, stype, name, item, fn, defaults, span, self.source, self.settings, self.makers)
+        self.makers += 1
         if values is not None:
-            maker.const = maker.build(values + defaults, None)
+            maker.const = values + defaults
         return maker
 
     def constant(self, fn, at) -> tuple:

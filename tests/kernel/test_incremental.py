@@ -78,3 +78,14 @@ def test_only_the_animated_cube_is_rebuilt():
     k.goto_frame(1)
     assert k.stats["records_rebuilt"] == 1  # the rotatey record; the cube's own record is unchanged
     assert k.stats["subtrees_skipped"] >= 2   # the two runs of static cubes
+
+
+def test_negative_zero_time_gives_the_same_records_as_a_fresh_kernel():
+    # found by the property test: a record cached for 0.0 was reused for -0.0 (equal keys)
+    text = "cube(0) translatex(time) translate(0, 0, 0);\n"
+    warm = charli.loads(text)
+    warm.goto_frame(0)
+    warm.goto_time(-0.0)
+    fresh = charli.loads(text)
+    fresh.goto_time(-0.0)
+    assert snapshot(warm) == snapshot(fresh)

@@ -1,0 +1,589 @@
+"""Pieces: the compiled items of a body, each able to realise itself and to patch itself.
+
+`realise` appends the piece's records to a `Builder` (a full traversal).
+`patch` re-evaluates the piece in place in the current realisation, at the
+offsets it had last time, when the structure of the scene has not changed:
+the thesis's lazy traversal (§3.4.4), stepping through the existing
+realisation in step with the description. `patch` returns False when the
+piece can no longer be patched (its record count changed, or a bare
+transform moved everything after it); the traversal then rebuilds.
+
+Records are built by `RecordMaker`s and cached by evaluated parameters in the
+traversal (not the program), so a fresh traversal really builds them.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import CharliBudgetError, CharliError, CharliEvaluationError
+from .codegen import ModelRef
+from .realisation import ATTRIBUTE, POP, PRIMITIVE, PUSH, TRANSFORM, Record
+
+RECORD_CACHE_LIMIT = 256
+GEOMETRY, PLACEMENT, LOOK = "geometry", "transform", "attributes"
+IDENTITY = np.eye(4)
+IDENTITY.setflags(write=False)
+
+
+def then(ctm, m):
+    """The current matrix after concatenating `m` (None stands for the identity)."""
+    if ctm is None:
+        return m
+    if m is None:
+        return ctm
+    return ctm @ m
+
+
+def budget_error(limit: int, item, source) -> CharliBudgetError:
+    start, end = (item.start, item.end) if item is not None else (None, None)
+    return CharliBudgetError(f"the realisation would exceed max_records ({limit:,} records) here",
+                             source if item is not None else None, start, end,
+                             hint="raise the kernel's max_records, or lower a recursion's limit")
+
+
+def _article(kind: str) -> str:
+    return {"number": "a number", "point": "a point", "string": "a string", "model": "a model"}[kind]
+
+
+def _what(v) -> str:
+    return {float: "a number", tuple: "a point", str: "a string", ModelRef: "a model"}.get(type(v), type(v).__name__)
+
+
+# ---------------------------------------------------------------------------- records
+
+
+class RecordMaker:
+    """Builds the record of one type at one place, cached (in the traversal) by evaluated parameters."""
+
+    __slots__ = ("kind", "type", "name", "item", "fn", "const", "defaults", "span", "source", "settings",
+                 "index", "volatile")
+
+    def __init__(self, kind, stype, name, item, fn, defaults, span, source, settings, index: int) -> None:
+        self.kind = kind
+        self.type = stype
+        self.name = name
+        self.item = item
+        self.fn = fn              # f(F, T) -> args tuple (None when constant)
+        self.const = None         # the parameters, evaluated at load, when they are constant
+        self.defaults = defaults  # tuple appended to the given arguments
+        self.span = span
+        self.source = source
+        self.settings = settings
+        self.index = index        # of this maker's record caches in the traversal
+        self.volatile = bool(getattr(stype, "volatile", False))
+
+    def record(self, F, T) -> Record:
+        params = self.const
+        if params is not None:
+            # constant parameters: the record is built by the first traversal that needs it
+            rec = T.const_records[self.index]
+            if rec is None or self.volatile:
+                rec = T.const_records[self.index] = self.build(params, T)
+            return rec
+        params = self.fn(F, T)
+        if self.defaults:
+            params = params + self.defaults
+        cache = T.record_caches[self.index]
+        rec = cache.get(params)
+        if rec is None or self.volatile:
+            rec = self.build(params, T)
+            if len(cache) >= RECORD_CACHE_LIMIT:
+                cache.clear()
+            cache[params] = rec
+        return rec
+
+    def build(self, params: tuple, T) -> Record:
+        """Check the evaluated parameters against the signature and make the record.
+
+        -0.0 becomes 0.0: the two compare equal, so they share a cache entry,
+        and a record must not depend on which of them came first.
+        """
+        params = tuple(v + 0.0 if type(v) is float else tuple(x + 0.0 for x in v) if type(v) is tuple else v
+                       for v in params)
+        sig = self.type.params
+        last = len(sig) - 1
+        for i, v in enumerate(params):
+            if last < 0:
+                break
+            p = sig[i] if i < last else sig[last]
+            t = type(v)
+            kind = p.kind
+            if kind == "number":
+                ok = t is float and math.isfinite(v)
+            elif kind == "point":
+                ok = t is tuple and all(math.isfinite(x) for x in v)
+            else:
+                ok = t is str if kind == "string" else True
+            if not ok:
+                if (t is float and kind == "number") or (t is tuple and kind == "point"):
+                    msg = f"argument {i + 1} of `{self.name}` ({p.name}) is not finite: {v!r}"
+                else:
+                    msg = f"argument {i + 1} of `{self.name}` ({p.name}) must be {_article(kind)}, not {_what(v)}"
+                raise CharliEvaluationError(msg, self.source, *self.span)
+            if p.choices and v not in p.choices:
+                raise CharliEvaluationError(f"argument {i + 1} of `{self.name}` must be one of "
+                                            + ", ".join(repr(c) for c in p.choices), self.source, *self.span)
+        if T is not None:
+            T.stats["records_rebuilt"] += 1
+        try:
+            return make_record(self.kind, self.type, self.name, params, self.item, self.settings)
+        except CharliError as err:
+            if err.source is None:
+                raise err.located(self.source, *self.span) from None
+            raise
+
+
+def make_record(kind: str, stype, name: str, params: tuple, item, settings) -> Record:
+    if kind is TRANSFORM:
+        m = stype.matrix(params)
+        m.setflags(write=False)
+        return Record(TRANSFORM, name, params, item, matrix=m, type=stype)
+    if kind is ATTRIBUTE:
+        return Record(ATTRIBUTE, name, params, item, key=stype.key, value=stype.value(params), type=stype)
+    return Record(PRIMITIVE, name, params, item, geometry=settings.geometry(stype, params),
+                  role=stype.role, type=stype)
+
+
+class Modified:
+    """The transforms and attributes written after a statement, evaluated together."""
+
+    __slots__ = ("transforms", "attributes", "constant", "index", "count")
+
+    def __init__(self, transforms: list[RecordMaker], attributes: list[RecordMaker], index: int) -> None:
+        self.transforms = transforms[::-1]   # emitted outermost first (DESIGN.md §2)
+        self.attributes = attributes
+        self.count = len(transforms) + len(attributes)
+        self.index = index                   # of this statement's caches in the traversal
+        self.constant = all(m.const is not None and not m.volatile for m in (*transforms, *attributes))
+
+    def evaluate(self, F, T) -> tuple[list, object]:
+        """(records of the modifiers in emission order, the product of their matrices or None)."""
+        if self.constant:
+            done = T.const_mods[self.index]
+            if done is None:
+                trs = [m.record(F, T) for m in self.transforms]
+                done = T.const_mods[self.index] = (trs + [m.record(F, T) for m in self.attributes], chain(trs))
+            return done
+        trs = [m.record(F, T) for m in self.transforms]
+        recs = trs + [m.record(F, T) for m in self.attributes] if self.attributes else trs
+        cache = T.chain_caches[self.index]
+        key = tuple(map(id, trs))
+        hit = cache.get(key)
+        if hit is not None and hit[0] == trs:
+            return recs, hit[1]
+        m = chain(trs)
+        if len(cache) >= RECORD_CACHE_LIMIT:
+            cache.clear()
+        cache[key] = (trs, m)
+        return recs, m
+
+
+def chain(trs: list[Record]):
+    """The product of transform matrices in emission order (None when there are none)."""
+    m = None
+    for r in trs:
+        m = r.matrix if m is None else m @ r.matrix
+    if m is not None and m.flags.writeable:
+        m.setflags(write=False)
+    return m
+
+
+# ---------------------------------------------------------------------------- pieces
+
+
+class Piece:
+    """A compiled item (or run of items) of a body.
+
+    `descends`: realise() is a generator (it may instance models). `entry`: the
+    piece is re-evaluated when its body is patched (it varies with time, or it
+    assigns a variable).
+    """
+
+    descends = False
+    entry = False
+
+    def patch(self, T, e, F, R, P, W, rbase: int, pbase: int, M, dirty: dict) -> bool:
+        return False
+
+
+def realise_pieces(T, pieces: list, F, b):
+    for p in pieces:
+        if p.descends:
+            yield from p.realise(T, F, b)
+        else:
+            p.realise(T, F, b)
+
+
+class PrimPiece(Piece):
+    """A primitive statement: `cube(1) scale(1, 2, 1) rotatez(30)`."""
+
+    __slots__ = ("maker", "mods", "push", "pop", "entry")
+
+    def __init__(self, maker: RecordMaker, mods: Modified | None, item) -> None:
+        self.maker = maker
+        self.mods = mods
+        self.push = Record(PUSH, item=item)
+        self.pop = Record(POP, item=item)
+        self.entry = False
+
+    def realise(self, T, F, b) -> None:
+        rec = self.maker.record(F, T)
+        if len(b.records) >= b.limit:
+            raise budget_error(b.limit, self.push.item, b.source)
+        mods = self.mods
+        if mods is None:
+            b.prim(rec, b.ctm)
+            b.chain = None
+            T.stats["records_evaluated"] += 1
+            return
+        recs, m = mods.evaluate(F, T)
+        out = b.records
+        out.append(self.push)
+        out += recs
+        b.prim(rec, then(b.ctm, m))
+        b.chain = m
+        out.append(self.pop)
+        T.stats["records_evaluated"] += len(recs) + 3
+
+    def patch(self, T, e, F, R, P, W, rbase, pbase, M, dirty) -> bool:
+        rec = self.maker.record(F, T)
+        pos = rbase + e.rec_off
+        p = pbase + e.prim_off
+        aspects = None
+        mods = self.mods
+        if mods is not None:
+            recs, m = mods.evaluate(F, T)
+            for i, r in enumerate(recs, pos + 1):
+                if R[i] is not r:
+                    R[i] = r
+                    aspects = aspects or set()
+                    aspects.add(LOOK if r.kind is ATTRIBUTE else PLACEMENT)
+            pos += 1 + len(recs)
+            T.stats["records_evaluated"] += len(recs) + 3
+            if m is not e.chain:
+                e.chain = m
+                world = then(then(M, e.ctm), m)
+                W[p] = IDENTITY if world is None else world
+                aspects = aspects or set()
+                aspects.add(PLACEMENT)
+        else:
+            T.stats["records_evaluated"] += 1
+        if R[pos] is not rec:
+            R[pos] = rec
+            P[p] = rec
+            aspects = aspects or set()
+            aspects.add(GEOMETRY)
+        if aspects:
+            dirty.setdefault(p, set()).update(aspects)
+        return True
+
+
+class TransformPiece(Piece):
+    """A bare transform: concatenates onto the current matrix for the rest of the body."""
+
+    __slots__ = ("maker", "entry")
+
+    def __init__(self, maker: RecordMaker) -> None:
+        self.maker = maker
+        self.entry = False
+
+    def realise(self, T, F, b) -> None:
+        rec = self.maker.record(F, T)
+        b.records.append(rec)
+        b.ctm = then(b.ctm, rec.matrix)
+        T.stats["records_evaluated"] += 1
+
+    def patch(self, T, e, F, R, P, W, rbase, pbase, M, dirty) -> bool:
+        T.stats["records_evaluated"] += 1
+        return R[rbase + e.rec_off] is self.maker.record(F, T)  # moving everything after it: rebuild
+
+
+class AttributePiece(Piece):
+    __slots__ = ("maker", "entry")
+
+    def __init__(self, maker: RecordMaker) -> None:
+        self.maker = maker
+        self.entry = False
+
+    def realise(self, T, F, b) -> None:
+        b.records.append(self.maker.record(F, T))
+        T.stats["records_evaluated"] += 1
+
+    def patch(self, T, e, F, R, P, W, rbase, pbase, M, dirty) -> bool:
+        T.stats["records_evaluated"] += 1
+        return R[rbase + e.rec_off] is self.maker.record(F, T)
+
+
+class AssignPiece(Piece):
+    __slots__ = ("fn", "up", "slot", "entry")
+
+    def __init__(self, fn, up: int, slot: int) -> None:
+        self.fn = fn
+        self.up = up
+        self.slot = slot
+        self.entry = True  # its effect must be repeated whenever the body is patched
+
+    def realise(self, T, F, b) -> None:
+        value = self.fn(F, T)
+        target = F
+        for _ in range(self.up):
+            target = target[0]
+        target[self.slot] = value
+
+    def patch(self, T, e, F, R, P, W, rbase, pbase, M, dirty) -> bool:
+        self.realise(T, F, None)
+        return True
+
+
+class BlockPiece(Piece):
+    """Shared by `if` and `for`: patching realises the block again and writes it in place."""
+
+    descends = True
+
+    def patch(self, T, e, F, R, P, W, rbase, pbase, M, dirty) -> bool:
+        from .traverse import Builder
+
+        b = Builder(T.settings.max_records, T.program.source)
+        b.ctm = e.ctm
+        T.drive(self.realise(T, F, b))
+        frag = b.finish()
+        if len(frag.records) != e.rec_len or len(frag.prims) != e.prim_len or frag.end is not e.ctm_after:
+            return False
+        r0, p0 = rbase + e.rec_off, pbase + e.prim_off
+        R[r0:r0 + e.rec_len] = frag.records
+        for i, rec in enumerate(frag.prims):
+            if P[p0 + i] is not rec:
+                P[p0 + i] = rec
+                dirty.setdefault(p0 + i, set()).add(GEOMETRY)
+        if e.prim_len:
+            rows = frag.rel if M is None else M @ frag.rel
+            changed = (W[p0:p0 + e.prim_len] != rows).any(axis=(1, 2))
+            W[p0:p0 + e.prim_len] = rows
+            for i in changed.nonzero()[0]:
+                dirty.setdefault(p0 + int(i), set()).add(PLACEMENT)
+        return True
+
+
+class IfPiece(BlockPiece):
+    """`if`: the chosen branch is realised in line (its bare transforms carry on after the `if`)."""
+
+    __slots__ = ("cond", "then", "orelse", "span", "source", "entry")
+
+    def __init__(self, cond, then: list, orelse: list, span, source) -> None:
+        self.cond = cond
+        self.then = then
+        self.orelse = orelse
+        self.span = span
+        self.source = source
+        self.entry = False
+
+    def realise(self, T, F, b):
+        v = self.cond(F, T)
+        if type(v) is not float:
+            raise CharliEvaluationError("an `if` condition must be a number", self.source, *self.span)
+        branch = self.then if v != 0.0 else self.orelse
+        if branch:
+            yield from realise_pieces(T, branch, F, b)
+
+
+class ForPiece(BlockPiece):
+    __slots__ = ("first", "last", "slot", "body", "span", "source", "entry")
+
+    def __init__(self, first, last, slot: int, body: list, span, source) -> None:
+        self.first = first
+        self.last = last
+        self.slot = slot
+        self.body = body
+        self.span = span
+        self.source = source
+        self.entry = False
+
+    def realise(self, T, F, b):
+        a, z = self.first(F, T), self.last(F, T)
+        if type(a) is not float or type(z) is not float or not (math.isfinite(a) and math.isfinite(z)):
+            raise CharliEvaluationError("the bounds of a `for` must be finite numbers", self.source, *self.span)
+        lo, hi = math.ceil(a - 1e-9), math.floor(z + 1e-9)
+        if hi - lo + 1 > T.settings.max_records:
+            raise CharliBudgetError(f"this loop would run {hi - lo + 1:,} times, more than max_records "
+                                    f"({T.settings.max_records:,})", self.source, *self.span)
+        body, slot = self.body, self.slot
+        for i in range(lo, hi + 1):
+            F[slot] = float(i)
+            yield from realise_pieces(T, body, F, b)
+
+
+class InstancePiece(Piece):
+    """A reference to a model (by name, or through a parameter holding a model)."""
+
+    descends = True
+    __slots__ = ("cnode", "param", "args", "const_args", "mods", "static_up", "push", "pop", "item",
+                 "span", "source", "entry")
+
+    def __init__(self, cnode, param, args, const_args, mods, static_up, item, source) -> None:
+        self.cnode = cnode            # the model, or None when it comes through a parameter
+        self.param = param            # f(F) -> ModelRef, for a parameter holding a model
+        self.args = args              # f(F, T) -> args tuple
+        self.const_args = const_args
+        self.mods = mods
+        self.static_up = static_up
+        self.push = Record(PUSH, item=item)
+        self.pop = Record(POP, item=item)
+        self.item = item
+        self.span = (item.start, item.end)
+        self.source = source
+        self.entry = False
+
+    def target(self, F, T):
+        """(compiled node, evaluated arguments, static link) of this instance."""
+        if self.cnode is not None:
+            args = self.const_args if self.const_args is not None else self.args(F, T)
+            static = F
+            for _ in range(self.static_up):
+                static = static[0]
+            return self.cnode, args, static
+        ref = self.param(F)
+        if type(ref) is not ModelRef:
+            raise CharliEvaluationError(f"`{self.item.name}` must hold a model to be instanced, not "
+                                        f"{_what(ref)}", self.source, *self.span)
+        return T.cnodes[ref.node], ref.args, ref.static
+
+    def realise(self, T, F, b):
+        cn, args, static = self.target(F, T)
+        counters = T.counters
+        index = cn.index
+        if counters[index] <= 0:
+            b.child = None
+            b.chain = None
+            return  # the recursion limit refuses this instance
+        if self.mods is not None:
+            recs, m = self.mods.evaluate(F, T)
+        else:
+            recs, m = (), None
+        key = cn.key(args, static, T)
+        frag = T.cached(key) if key is not None else None
+        if frag is None:
+            counters[index] -= 1
+            try:
+                frame_record = cn.activation(static, args, T)
+                T.stats["instances"] += 1
+                frag = yield cn, frame_record, self.item
+            finally:
+                counters[index] += 1
+            if key is not None:
+                T.cache[key] = frag
+        else:
+            T.stats["subtrees_skipped"] += 1
+        out = b.records
+        out.append(self.push)
+        out += recs
+        b.fragment(frag, then(b.ctm, m), self.item)
+        out.append(self.pop)
+        b.child, b.child_key, b.chain = frag, key, m
+        T.stats["records_evaluated"] += len(recs) + 2
+
+    def patch(self, T, e, F, R, P, W, rbase, pbase, M, dirty) -> bool:
+        cn, args, static = self.target(F, T)
+        counters = T.counters
+        index = cn.index
+        if counters[index] <= 0:
+            return e.child is None  # refused then and now
+        if e.child is None:
+            return False
+        if self.mods is not None:
+            recs, m = self.mods.evaluate(F, T)
+            pos = rbase + e.rec_off + 1
+            for i, r in enumerate(recs, pos):
+                if R[i] is not r:
+                    R[i] = r
+        else:
+            recs, m = (), None
+        T.stats["records_evaluated"] += len(recs) + 2
+        key = cn.key(args, static, T)
+        moved = m is not e.chain
+        placement = then(then(M, e.ctm), m)
+        child_rbase = rbase + e.rec_off + 1 + len(recs)
+        child_pbase = pbase + e.prim_off
+        if key is not None and key == e.child_key and not e.patched:
+            T.stats["subtrees_skipped"] += 1
+            if moved:
+                e.chain = m
+                self._place(e.child, placement, W, child_pbase, dirty)
+            return True
+        if (key is not None and e.child_key is not None and not moved and e.child.entries is not None
+                and key[:4] == e.child_key[:4] and T.patch_depth < 64):
+            # the same instance at another time: patch inside it
+            counters[index] -= 1
+            T.patch_depth += 1
+            T.stats["subtrees_skipped"] += e.child.passed
+            try:
+                Fc = cn.activation(static, args, T)
+                ok = T.patch_body(e.child_live(), Fc, R, P, W, child_rbase, child_pbase, placement, dirty)
+            finally:
+                counters[index] += 1
+                T.patch_depth -= 1
+            if ok:
+                e.child_key = key
+                e.patched = True
+            return ok
+        # a different instance: realise it, and write it in place if it has the same shape
+        frag = T.cached(key) if key is not None else None
+        if frag is None:
+            counters[index] -= 1
+            try:
+                frag = T.drive(cn.body_generator(T, cn.activation(static, args, T)))
+            finally:
+                counters[index] += 1
+            T.stats["instances"] += 1
+            if key is not None:
+                T.cache[key] = frag
+        if len(frag.records) != len(e.child.records) or len(frag.prims) != len(e.child.prims):
+            return False
+        R[child_rbase:child_rbase + len(frag.records)] = frag.records
+        P[child_pbase:child_pbase + len(frag.prims)] = frag.prims
+        e.child, e.child_key, e.chain, e.patched, e.live = frag, key, m, False, None
+        self._place(frag, placement, W, child_pbase, dirty, geometry=True)
+        return True
+
+    @staticmethod
+    def _place(frag, placement, W, p0: int, dirty: dict, geometry: bool = False) -> None:
+        n = len(frag.prims)
+        if not n:
+            return
+        W[p0:p0 + n] = frag.rel if placement is None else placement @ frag.rel
+        aspects = {PLACEMENT, GEOMETRY, LOOK} if geometry else {PLACEMENT}
+        for i in range(p0, p0 + n):
+            dirty.setdefault(i, set()).update(aspects)
+
+
+class RunPiece(Piece):
+    """A run of items whose realisation cannot change with time: realised once per distinct input."""
+
+    descends = True
+    __slots__ = ("pieces", "reads", "reach", "ident")
+
+    def __init__(self, pieces: list, reads, reach: tuple, ident: int) -> None:
+        self.pieces = pieces
+        self.reads = reads      # f(F) -> tuple of the values the run reads, or None
+        self.reach = reach      # node indices whose counters the run depends on
+        self.ident = ident
+
+    def realise(self, T, F, b):
+        from .traverse import Builder
+
+        counters = T.counters
+        key = ("run", self.ident, self.reads(F) if self.reads is not None else (),
+               tuple(counters[i] for i in self.reach))
+        frag = T.cached(key)
+        if frag is None:
+            sub = Builder(b.limit, b.source)
+            yield from realise_pieces(T, self.pieces, F, sub)
+            frag = sub.finish()
+            T.cache[key] = frag
+        else:
+            T.stats["subtrees_skipped"] += 1
+        b.fragment(frag, b.ctm, None)
+        if frag.end is not None:
+            b.ctm = then(b.ctm, frag.end)
