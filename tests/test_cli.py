@@ -87,7 +87,7 @@ def test_realise_json_has_records_world_matrices_cameras_and_stats(tmp_path):
     cube = [r for r in doc["records"] if r.get("name") == "cube"][0]
     assert cube["world_matrix"][0][3] == 3.0 and cube["attributes"] == {"colour": [1.0, 0.0, 0.0]}
     assert doc["cameras"][0]["world_matrix"][2][3] == 5.0
-    assert doc["stats"]["records_rebuilt"] == 0
+    assert doc["stats"]["records_rebuilt"] == 5  # camera, translatez, colour, cube, translatex
 
 
 def test_realise_reports_evaluation_errors_with_the_frame(tmp_path):
