@@ -55,27 +55,60 @@ def arity(params: tuple[Param, ...]) -> tuple[int, int | None]:
     return fewest, len(params)
 
 
-@dataclass(frozen=True, slots=True)
 class Geometry:
     """The built internal representation of a primitive, in local coordinates.
 
-    vertices: (N, 3) float64. faces: polygons as 0-based vertex-index tuples
-    (each of 3 or more). lines: polylines as vertex-index tuples (each of 2 or
-    more). A surface primitive has faces, a line primitive has lines.
+    vertices: (N, 3) float64 (read-only once built: geometry is shared between
+    records and frames). faces: polygons as 0-based vertex-index tuples (each
+    of 3 or more). lines: polylines as vertex-index tuples (each of 2 or more).
+    A surface primitive has faces, a line primitive has lines.
+
+    A mesh may be built from an (M, 3) triangle array instead of face tuples
+    (`Geometry.from_triangles`): the tuples are then made only if someone asks
+    for `.faces`, since making them for a 100,000-triangle mesh costs more than
+    building the mesh.
     """
 
-    vertices: np.ndarray
-    faces: tuple[tuple[int, ...], ...] = ()
-    lines: tuple[tuple[int, ...], ...] = ()
-    _triangles: list = field(default_factory=list, compare=False, repr=False)
+    __slots__ = ("vertices", "_faces", "lines", "_triangles")
+
+    def __init__(self, vertices: np.ndarray, faces: tuple = (), lines: tuple = (),
+                 _triangles: list | None = None) -> None:
+        self.vertices = vertices
+        self._faces = faces
+        self.lines = lines
+        self._triangles = _triangles[0] if _triangles else None
+
+    @classmethod
+    def from_triangles(cls, vertices: np.ndarray, triangles: np.ndarray) -> "Geometry":
+        g = cls(vertices)
+        tris = np.ascontiguousarray(triangles, dtype=np.int64).reshape(-1, 3)
+        tris.setflags(write=False)
+        g._triangles = tris
+        g._faces = None
+        return g
+
+    @property
+    def faces(self) -> tuple:
+        if self._faces is None:
+            self._faces = tuple(map(tuple, self._triangles.tolist()))
+        return self._faces
 
     @property
     def triangles(self) -> np.ndarray:
         """(M, 3) int array: the faces split into triangles (fans), computed once."""
-        if not self._triangles:
-            tris = [(f[0], f[i], f[i + 1]) for f in self.faces for i in range(1, len(f) - 1)]
-            self._triangles.append(np.asarray(tris, dtype=np.int64).reshape(-1, 3))
-        return self._triangles[0]
+        if self._triangles is None:
+            tris = [(f[0], f[i], f[i + 1]) for f in self._faces for i in range(1, len(f) - 1)]
+            t = np.asarray(tris, dtype=np.int64).reshape(-1, 3)
+            t.setflags(write=False)
+            self._triangles = t
+        return self._triangles
+
+    @property
+    def face_count(self) -> int:
+        return len(self._triangles) if self._faces is None else len(self._faces)
+
+    def __repr__(self) -> str:
+        return f"<Geometry {len(self.vertices)} vertices, {self.face_count} faces, {len(self.lines)} lines>"
 
 
 class SceneType(ABC):

@@ -39,7 +39,7 @@ def _mesh(vertices: np.ndarray, triangles: np.ndarray) -> Geometry:
     tris = np.array(triangles, dtype=np.int64, copy=True).reshape(-1, 3)
     tris.flags.writeable = False
     # the triangle cache primed with the array, so `Geometry.triangles` costs nothing later
-    return Geometry(vertices=_frozen(vertices), faces=tuple(map(tuple, tris.tolist())), _triangles=[tris])
+    return Geometry.from_triangles(_frozen(vertices), tris)
 
 
 # -- welding --------------------------------------------------------------------------------

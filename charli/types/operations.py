@@ -128,7 +128,7 @@ class MeshState:
         faces.flags.writeable = False
         # prime the Geometry's triangle cache with the array: a later `from_geometry` or
         # renderer then skips re-triangulating the tuples
-        return Geometry(vertices=vertices, faces=tuple(map(tuple, faces.tolist())), _triangles=[faces])
+        return Geometry.from_triangles(vertices, faces)
 
 
 # -- pure mesh maths ------------------------------------------------------------------------
