@@ -143,5 +143,44 @@ def realise(file: str, frame: int | None, time_: float | None, fps: float | None
     click.echo(json.dumps(doc, indent=1))
 
 
+@main.command()
+@click.argument("file", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", required=True,
+              help="OUT: .mp4, .webm, .gif, .png (one frame), .svg (svg renderer, one frame) "
+                   "or a PNG pattern such as frames/%04d.png.")
+@click.option("--frames", "frames_text", default=None, metavar="A:B",
+              help="Frames A to B, both included; also A, A: or :B. Default: the whole animation, "
+                   "frame 0 to its last cue (frame 0 alone for a static scene).")
+@click.option("--fps", type=float, default=None, help="Frames per second of the kernel and the output (default 24).")
+@click.option("--size", "size_text", default="1280x720", show_default=True, metavar="WxH",
+              help="Picture size in pixels.")
+@click.option("--renderer", type=click.Choice(["gl", "svg", "pov"]), default=None,
+              help="gl (default; svg for .svg outputs), svg (line drawings) or pov (POV-Ray).")
+@click.option("--background", default=None, metavar="COLOUR", help="r,g,b from 0 to 1, or #rrggbb (default white).")
+@click.option("--progress/--no-progress", default=None,
+              help="Show a progress bar (default: when standard error is a terminal).")
+def render(file: str, output: str, frames_text: str | None, fps: float | None, size_text: str,
+           renderer: str | None, background: str | None, progress: bool | None) -> None:
+    """Render FILE into OUT: a video, a GIF, PNG frames or one picture."""
+    from .render.base import DEFAULT_BACKGROUND, check_colour, parse_size
+    from .render.loop import animation_frames, parse_frames, render as render_frames
+
+    try:
+        size = parse_size(size_text)
+        bg = check_colour(background, "background") if background is not None else DEFAULT_BACKGROUND
+        k = _kernel(file, fps)
+        frames = parse_frames(frames_text, animation_frames(k)) if frames_text is not None else None
+        result = render_frames(k, output, frames=frames, renderer=renderer, size=size, background=bg,
+                               progress=progress)
+    except CharliError as err:
+        _report(err)
+        sys.exit(1)
+    except KeyboardInterrupt:
+        click.echo(f"interrupted: {output} was not written", err=True)
+        sys.exit(130)
+    click.echo(f"wrote {output}: {result.frames} frame{'s' if result.frames != 1 else ''} "
+               f"in {result.seconds:.2f} s ({result.fps:.1f} frames/s)")
+
+
 if __name__ == "__main__":
     main()

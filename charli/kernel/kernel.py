@@ -116,8 +116,14 @@ class Kernel:
         if self._program is None:
             self._program = Program(self.description, self.registry, self.settings)
             self._traversal = Traversal(self._program, self.settings)
+        previous = self._realisation
         records, prims, world, patched = self._traversal.run(self._time, float(self._frame))
-        self._realisation = Realisation(records, prims, world)
+        if patched:
+            self._realisation = Realisation(records, prims, world, dirty=self._traversal.dirty)
+        else:
+            if previous is not None:  # keep what a diff against it needs (its attributes are computed now)
+                previous.attributes()
+            self._realisation = Realisation(records, prims, world, previous=previous)
         self.stats = dict(self._traversal.stats)
         return self._realisation
 

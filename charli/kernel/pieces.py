@@ -353,6 +353,9 @@ class BlockPiece(Piece):
         if len(frag.records) != e.rec_len or len(frag.prims) != e.prim_len or frag.end is not e.ctm_after:
             return False
         r0, p0 = rbase + e.rec_off, pbase + e.prim_off
+        for i, rec in enumerate(frag.records, r0):
+            if rec.kind is ATTRIBUTE and R[i] is not rec:
+                return False  # a bare attribute in the block reaches past it: rebuild
         R[r0:r0 + e.rec_len] = frag.records
         for i, rec in enumerate(frag.prims):
             if P[p0 + i] is not rec:
@@ -492,12 +495,14 @@ class InstancePiece(Piece):
             return e.child is None  # refused then and now
         if e.child is None:
             return False
+        look = False
         if self.mods is not None:
             recs, m = self.mods.evaluate(F, T)
             pos = rbase + e.rec_off + 1
             for i, r in enumerate(recs, pos):
                 if R[i] is not r:
                     R[i] = r
+                    look = look or r.kind is ATTRIBUTE
         else:
             recs, m = (), None
         T.stats["records_evaluated"] += len(recs) + 2
@@ -506,6 +511,9 @@ class InstancePiece(Piece):
         placement = then(then(M, e.ctm), m)
         child_rbase = rbase + e.rec_off + 1 + len(recs)
         child_pbase = pbase + e.prim_off
+        if look:  # an attribute written after the instance changed: every primitive in it looks different
+            for i in range(child_pbase, child_pbase + e.prim_len):
+                dirty.setdefault(i, set()).add(LOOK)
         if key is not None and key == e.child_key and not e.patched:
             T.stats["subtrees_skipped"] += 1
             if moved:
@@ -539,23 +547,33 @@ class InstancePiece(Piece):
             T.stats["instances"] += 1
             if key is not None:
                 T.cache[key] = frag
-        if len(frag.records) != len(e.child.records) or len(frag.prims) != len(e.child.prims):
+        n_rec, n_prim = len(frag.records), len(frag.prims)
+        if n_rec != len(e.child.records) or n_prim != len(e.child.prims):
             return False
-        R[child_rbase:child_rbase + len(frag.records)] = frag.records
-        P[child_pbase:child_pbase + len(frag.prims)] = frag.prims
+        look = any(rec.kind is ATTRIBUTE and R[i] is not rec
+                   for i, rec in enumerate(frag.records, child_rbase))
+        R[child_rbase:child_rbase + n_rec] = frag.records
+        for i, rec in enumerate(frag.prims, child_pbase):
+            if P[i] is not rec:
+                P[i] = rec
+                dirty.setdefault(i, set()).add(GEOMETRY)
+            if look:
+                dirty.setdefault(i, set()).add(LOOK)
         e.child, e.child_key, e.chain, e.patched, e.live = frag, key, m, False, None
-        self._place(frag, placement, W, child_pbase, dirty, geometry=True)
+        self._place(frag, placement, W, child_pbase, dirty)
         return True
 
     @staticmethod
-    def _place(frag, placement, W, p0: int, dirty: dict, geometry: bool = False) -> None:
+    def _place(frag, placement, W, p0: int, dirty: dict) -> None:
+        """Write the world matrices of a child's primitives; mark those that moved."""
         n = len(frag.prims)
         if not n:
             return
-        W[p0:p0 + n] = frag.rel if placement is None else placement @ frag.rel
-        aspects = {PLACEMENT, GEOMETRY, LOOK} if geometry else {PLACEMENT}
-        for i in range(p0, p0 + n):
-            dirty.setdefault(i, set()).update(aspects)
+        rows = frag.rel if placement is None else placement @ frag.rel
+        moved = (W[p0:p0 + n] != rows).any(axis=(1, 2))
+        W[p0:p0 + n] = rows
+        for i in moved.nonzero()[0]:
+            dirty.setdefault(p0 + int(i), set()).add(PLACEMENT)
 
 
 class RunPiece(Piece):

@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 
 from ..errors import CharliError, CharliEvaluationError
-from ..lang.syntax import Number, Point, String
+from ..lang.syntax import Number, Point, Pseudo, String
 from ..scene import description as D
 from ..types.base import REQUIRED
 from .analysis import Analysis, analyse, item_exprs
@@ -211,6 +211,8 @@ class Program:
                     for sub in walk_expr(e):
                         if type(sub) is D.VarRef:
                             reads[sub.binding] = True
+                        elif type(sub) is Pseudo and sub.id == "limit":
+                            reach.add(node)  # the run reads this node's recursion counter
                         elif type(sub) is D.ModelValue and type(sub.model) is D.Node:
                             reach.add(sub.model)
                             reach.update(a.facts[sub.model].reach)

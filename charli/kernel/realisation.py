@@ -15,8 +15,10 @@ its attributes — is a matter of position in the list and is computed here.
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
+from difflib import SequenceMatcher
 from types import MappingProxyType
-from typing import Any, Iterator
+from typing import Any, Iterator, Mapping
 
 import numpy as np
 
@@ -106,16 +108,97 @@ class Placed:
         return f"<placed {self.record.text()} at {self.world_matrix[:3, 3].round(6).tolist()}>"
 
 
-class Realisation:
-    """The flat realisation of one instant; iterate it for the records in order."""
+@dataclass(frozen=True, slots=True)
+class Changes:
+    """What an update changed, by primitive (index into `Realisation.prims`), as Hydra reports it.
 
-    def __init__(self, records: list[Record], prims: list[Record], world: np.ndarray) -> None:
+    rebuilt: False when the update patched the realisation in place (the
+    primitives are the same ones, at the same indices); True when it was
+    rebuilt, so indices may have moved. dirtied: new index -> the aspects that
+    changed ("transform", "geometry", "attributes"). added: new indices with
+    no counterpart before; removed: old indices with none now. "geometry" and
+    "transform" are exact; "attributes" is conservative after an in-place
+    patch (a changed attribute record is reported even if a later one of the
+    same kind hides it).
+    """
+
+    rebuilt: bool
+    dirtied: Mapping[int, frozenset] = field(default_factory=dict)
+    added: tuple[int, ...] = ()
+    removed: tuple[int, ...] = ()
+
+    @property
+    def empty(self) -> bool:
+        return not (self.dirtied or self.added or self.removed)
+
+
+def diff(old: "Realisation | None", new: "Realisation") -> Changes:
+    """Changes from one realisation to a rebuilt one, matching primitives by their records."""
+    if old is None:
+        return Changes(True, {}, tuple(range(len(new.prims))), ())
+    old_attrs, new_attrs = old.attributes(), new.attributes()
+    dirtied: dict[int, frozenset] = {}
+    added: list[int] = []
+    removed: list[int] = []
+
+    def compare(i0: int, j0: int, n: int) -> None:
+        if n == 0:
+            return
+        moved = (old.world[i0:i0 + n] != new.world[j0:j0 + n]).any(axis=(1, 2))
+        for k in range(n):
+            aspects = set()
+            if old.prims[i0 + k] is not new.prims[j0 + k]:
+                aspects.add("geometry")
+            if moved[k]:
+                aspects.add("transform")
+            if old_attrs[i0 + k] != new_attrs[j0 + k]:
+                aspects.add("attributes")
+            if aspects:
+                dirtied[j0 + k] = frozenset(aspects)
+
+    if len(old.prims) == len(new.prims):
+        compare(0, 0, len(new.prims))
+    else:
+        a = [id(r) for r in old.prims]
+        b = [id(r) for r in new.prims]
+        for tag, i1, i2, j1, j2 in SequenceMatcher(None, a, b, autojunk=False).get_opcodes():
+            if tag == "equal":
+                compare(i1, j1, i2 - i1)
+            else:
+                removed.extend(range(i1, i2))
+                added.extend(range(j1, j2))
+    return Changes(True, dirtied, tuple(added), tuple(removed))
+
+
+class Realisation:
+    """The flat realisation of one instant; iterate it for the records in order.
+
+    A kernel updates its realisation in place when it can (the lists and the
+    world array are patched), so a `Realisation` describes the kernel's current
+    instant; copy what you need to keep. `changes` tells what the last update
+    changed.
+    """
+
+    def __init__(self, records: list[Record], prims: list[Record], world: np.ndarray,
+                 previous: "Realisation | None" = None, dirty: dict | None = None) -> None:
         self.records = records
         self.prims = prims          # every primitive record, in order
         self.world = world          # (len(prims), 4, 4): the world matrix of each
         self._attrs: list | None = None
         self._cameras: list | None = None
         self._lights: list | None = None
+        self._previous = previous
+        self._changes: Changes | None = None
+        if dirty is not None:
+            self._changes = Changes(False, {i: frozenset(a) for i, a in dirty.items()})
+
+    @property
+    def changes(self) -> Changes:
+        """What changed since the previous update (computed on first use after a rebuild)."""
+        if self._changes is None:
+            self._changes = diff(self._previous, self)
+            self._previous = None
+        return self._changes
 
     def __iter__(self) -> Iterator[Record]:
         return iter(self.records)

@@ -89,3 +89,17 @@ def test_negative_zero_time_gives_the_same_records_as_a_fresh_kernel():
     fresh = charli.loads(text)
     fresh.goto_time(-0.0)
     assert snapshot(warm) == snapshot(fresh)
+
+
+def test_a_run_reading_limit_is_keyed_by_the_counter():
+    # found by the property test: two items reading `limit` formed a run cached without the counter
+    text = ("def m(p)\n    cube(0);\n    cube(0) translate(0, limit, 0);\n"
+            "    m(p) translatex(1);\n    limit { 1 at 0 sec step 3 at 1 sec };\nend;\nm(1);\n")
+    warm = charli.loads(text)
+    warm.goto_frame(0)
+    warm.goto_frame(24)
+    fresh = charli.loads(text)
+    fresh.goto_frame(24)
+    assert snapshot(warm) == snapshot(fresh)
+    ys = [r.params[1] for r in warm.realisation if r.name == "translate"]
+    assert ys == [2.0, 1.0, 0.0]

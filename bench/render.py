@@ -1,0 +1,115 @@
+"""Rendering benchmark (issue 5).
+
+W3      10,000 cubes on a 100 x 100 grid in one definition; every hundredth
+        turns with rotatey({0 at 0 sec linear 360 at 100/24 sec}) (the field
+        of bench/update.py). No camera or lights: the default camera frames
+        the field, the default lights light it.
+
+Measured, with the gl renderer at 1280x720 (4x multisampling):
+- one frame: update + draw + read back, the median of 5 frames after a first
+  (which uploads the cube's buffers);
+- 100 frames to an MP4 end to end (update, draw, read back, encode H.264,
+  write the file), as `charli render` does: frames per second.
+  Goal: >= 10 frames/s.
+- POV-Ray on the same scene and size, where `povray` is installed: its time
+  per frame and the ratio (goal: the gl renderer >= 10x faster); "skipped"
+  otherwise.
+
+    python bench/render.py [--frames 100] [--size 1280x720]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import tempfile
+import time
+
+import charli
+from charli.render.base import parse_size
+from charli.render.gl import GLRenderer
+from charli.render.loop import render
+from charli.render.pov import povray_path
+
+SPIN = "rotatey({0 at 0 sec linear 360 at 100/24 sec})"
+
+
+def grid_script(animated_every: int = 100, n: int = 100) -> str:
+    lines = ["def field"]
+    for i in range(n * n):
+        x, z = i % n - n / 2, i // n - n / 2
+        spin = f" {SPIN}" if i % animated_every == 0 else ""
+        lines.append(f"    cube(0.8){spin} translate({x}, 0, {z});")
+    lines += ["end;", "field;"]
+    return "\n".join(lines) + "\n"
+
+
+def one_frame(text: str, size) -> None:
+    k = charli.loads(text, "W3.charli")
+    with GLRenderer(size=size) as gl:
+        t = time.perf_counter()
+        gl.render(k.goto_frame(0))
+        first = time.perf_counter() - t
+        times, updates = [], []
+        for f in range(1, 6):
+            t = time.perf_counter()
+            r = k.goto_frame(f)
+            u = time.perf_counter()
+            gl.render(r)
+            times.append(time.perf_counter() - t)
+            updates.append(u - t)
+        stats = gl.stats
+    print(f"W3 one frame {size[0]}x{size[1]}: first {first * 1e3:.0f} ms (uploads), then median "
+          f"{statistics.median(times) * 1e3:.1f} ms (update {statistics.median(updates) * 1e3:.1f} ms); "
+          f"{stats['instances']:,} instances in {stats['draw_calls']} draw call(s)")
+
+
+def video(text: str, size, frames: int) -> float:
+    k = charli.loads(text, "W3.charli")
+    with tempfile.TemporaryDirectory() as d:
+        out = os.path.join(d, "w3.mp4")
+        t = time.perf_counter()
+        result = render(k, out, frames=range(frames), size=size)
+        elapsed = time.perf_counter() - t
+        mb = os.path.getsize(out) / 1e6
+    fps = result.frames / elapsed
+    goal = "meets" if fps >= 10 else "MISSES"
+    print(f"W3 {frames} frames to MP4 end to end: {elapsed:.2f} s, {fps:.1f} frames/s "
+          f"({goal} the goal of 10), {mb:.1f} MB")
+    return elapsed / frames
+
+
+def povray(text: str, size, gl_per_frame: float) -> None:
+    if povray_path() is None:
+        print("POV-Ray: skipped (povray is not installed)")
+        return
+    try:
+        from charli.render.pov import POVRenderer
+
+        k = charli.loads(text, "W3.charli")
+        with POVRenderer(size=size) as pov:
+            t = time.perf_counter()
+            pov.render(k.goto_frame(1))
+            per = time.perf_counter() - t
+    except charli.CharliError as err:
+        print(f"POV-Ray: skipped ({err.message})")
+        return
+    print(f"POV-Ray one frame {size[0]}x{size[1]}: {per:.2f} s; gl end to end is "
+          f"{per / gl_per_frame:.0f}x faster per frame (goal: 10x)")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--frames", type=int, default=100)
+    ap.add_argument("--size", default="1280x720")
+    args = ap.parse_args()
+    size = parse_size(args.size)
+    text = grid_script()
+    one_frame(text, size)
+    per = video(text, size, args.frames)
+    povray(text, size, per)
+
+
+if __name__ == "__main__":
+    main()

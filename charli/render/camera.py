@@ -1,0 +1,202 @@
+"""Cameras for renderers: the scene's camera, or a default one framing the scene.
+
+A camera is a world matrix and a vertical field of view (DESIGN §2: it looks
+down its local −Z with its local +Y up). `Camera.of(realisation)` is the
+scene's first camera; `frame(lo, hi, aspect)` makes the default camera
+for a scene without one: it looks at the centre of the bounding box from the
+front, a little right and above (azimuth 30°, elevation 25°) — or straight
+at a flat scene (from +Y at a scene flat in Y, as the thesis draws the H
+fractal) — from just far enough that the whole box fits the picture with a
+small margin. `View` adds the picture's size and the depth range: the view
+and projection matrices (OpenGL conventions) and the projection of points to
+pixels, shared by the `gl` and `svg` renderers.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+DEFAULT_FOV = 45.0
+MARGIN = 1.08            # the default camera leaves this much room around the scene's box
+AZIMUTH, ELEVATION = 30.0, 25.0
+
+
+@dataclass(frozen=True)
+class Camera:
+    """A camera: `matrix` (4x4, camera to world) and `fov` (vertical, in degrees)."""
+
+    matrix: np.ndarray
+    fov: float = DEFAULT_FOV
+
+    @classmethod
+    def of(cls, realisation) -> "Camera | None":
+        """The realisation's first camera, or None when it has none."""
+        cams = realisation.cameras
+        if not cams:
+            return None
+        cam = cams[0]
+        fov = float(cam.params[0]) if cam.params else DEFAULT_FOV
+        return cls(np.array(cam.world_matrix, dtype=np.float64), fov)
+
+    @property
+    def eye(self) -> np.ndarray:
+        return self.matrix[:3, 3].copy()
+
+    def basis(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The camera's right, up and back (+Z) axes in world space, orthonormal."""
+        m = self.matrix[:3, :3]
+        back = _unit(m[:, 2], (0.0, 0.0, 1.0))
+        up = m[:, 1] - back * float(np.dot(m[:, 1], back))
+        up = _unit(up, _any_perpendicular(back))
+        right = np.cross(up, back)
+        return right, up, back
+
+
+def _unit(v, fallback) -> np.ndarray:
+    v = np.asarray(v, dtype=np.float64)
+    n = float(np.linalg.norm(v))
+    if not math.isfinite(n) or n < 1e-12:
+        return np.asarray(fallback, dtype=np.float64)
+    return v / n
+
+
+def _any_perpendicular(v) -> np.ndarray:
+    a = np.array([0.0, 1.0, 0.0]) if abs(v[1]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    return _unit(np.cross(v, a), (1.0, 0.0, 0.0))
+
+
+def look_at(eye, target, up=(0.0, 1.0, 0.0)) -> np.ndarray:
+    """The camera-to-world matrix of a camera at `eye` looking at `target`."""
+    eye = np.asarray(eye, dtype=np.float64)
+    back = _unit(eye - np.asarray(target, dtype=np.float64), (0.0, 0.0, 1.0))
+    right = np.cross(np.asarray(up, dtype=np.float64), back)
+    if np.linalg.norm(right) < 1e-9:
+        right = _any_perpendicular(back)
+    right = _unit(right, (1.0, 0.0, 0.0))
+    true_up = np.cross(back, right)
+    m = np.eye(4)
+    m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3] = right, true_up, back, eye
+    return m
+
+
+def frame(lo, hi, aspect: float, fov: float = DEFAULT_FOV) -> Camera:
+    """The default camera: the box (lo, hi) seen whole, centred, with a small margin."""
+    lo = np.asarray(lo, dtype=np.float64)
+    hi = np.asarray(hi, dtype=np.float64)
+    extent = hi - lo
+    size = float(extent.max())
+    if not math.isfinite(size) or size < 1e-9:
+        lo, hi = lo - 0.5, hi + 0.5
+        extent = hi - lo
+        size = 1.0
+    centre = (lo + hi) / 2.0
+    flat = extent < 1e-6 * size
+    if flat[1]:
+        direction, up = np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, -1.0])
+    elif flat[2]:
+        direction, up = np.array([0.0, 0.0, 1.0]), np.array([0.0, 1.0, 0.0])
+    elif flat[0]:
+        direction, up = np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0])
+    else:
+        az, el = math.radians(AZIMUTH), math.radians(ELEVATION)
+        direction = np.array([math.sin(az) * math.cos(el), math.sin(el), math.cos(az) * math.cos(el)])
+        up = np.array([0.0, 1.0, 0.0])
+    basis = look_at(centre + direction, centre, up)
+    right, true_up, back = basis[:3, 0], basis[:3, 1], basis[:3, 2]
+    corners = np.array([[hi[0] if i & 1 else lo[0], hi[1] if i & 2 else lo[1], hi[2] if i & 4 else lo[2]]
+                        for i in range(8)]) - centre
+    x, y, z = corners @ right, corners @ true_up, corners @ back
+    ty = math.tan(math.radians(fov) / 2.0)
+    tx = ty * aspect
+    distance = float(max((z + MARGIN * np.abs(x) / tx).max(), (z + MARGIN * np.abs(y) / ty).max()))
+    distance = max(distance, float(z.max()) + 1e-3 * size)
+    return Camera(look_at(centre + direction * distance, centre, up), fov)
+
+
+class View:
+    """A camera seen through a picture of `size` (w, h): view, projection, and projection to pixels.
+
+    `near` and `far` bound the depth range; pass the scene's depth range
+    (`depth_range`) so that nothing is clipped and depth precision is kept.
+    """
+
+    def __init__(self, camera: Camera, size: tuple[int, int], near: float = 0.1, far: float = 1000.0) -> None:
+        self.camera = camera
+        self.width, self.height = size
+        self.aspect = self.width / self.height
+        right, up, back = camera.basis()
+        eye = camera.eye
+        self.eye = eye
+        self.forward = -back
+        self.right, self.up = right, up
+        view = np.eye(4)
+        view[0, :3], view[1, :3], view[2, :3] = right, up, back
+        view[:3, 3] = -view[:3, :3] @ eye
+        self.view = view
+        self.near, self.far = near, far
+        f = 1.0 / math.tan(math.radians(min(max(camera.fov, 1e-3), 179.0)) / 2.0)
+        self.focal = f
+        proj = np.zeros((4, 4))
+        proj[0, 0] = f / self.aspect
+        proj[1, 1] = f
+        proj[2, 2] = (far + near) / (near - far)
+        proj[2, 3] = 2.0 * far * near / (near - far)
+        proj[3, 2] = -1.0
+        self.projection = proj
+        self.view_projection = proj @ view
+
+    def depth(self, points: np.ndarray) -> np.ndarray:
+        """Distance in front of the camera (along its view direction) of world points (N, 3)."""
+        return (np.asarray(points) - self.eye) @ self.forward
+
+    def to_camera(self, points: np.ndarray) -> np.ndarray:
+        """World points (N, 3) in camera coordinates (x right, y up, looking down −z)."""
+        p = np.asarray(points, dtype=np.float64)
+        return p @ self.view[:3, :3].T + self.view[:3, 3]
+
+    def camera_to_pixels(self, cam: np.ndarray) -> np.ndarray:
+        """Camera-space points (N, 3), in front of the camera, as pixel positions (N, 2), y down."""
+        d = -cam[:, 2]
+        s = self.focal / np.where(np.abs(d) < 1e-12, 1e-12, d)
+        x = cam[:, 0] * s / self.aspect
+        y = cam[:, 1] * s
+        return np.stack([(x + 1.0) * 0.5 * self.width, (1.0 - y) * 0.5 * self.height], axis=1)
+
+
+def depth_range(view_eye, forward, centres: np.ndarray, radii: np.ndarray) -> tuple[float, float]:
+    """(near, far) clip distances around bounding spheres, keeping 1:10,000 precision at worst."""
+    if not len(centres):
+        return 0.1, 100.0
+    d = (centres - view_eye) @ forward
+    far = float((d + radii).max())
+    if not math.isfinite(far) or far <= 0.0:
+        return 0.1, 100.0
+    far *= 1.01
+    near = float((d - radii).min()) * 0.99
+    near = max(near, far * 1e-4)
+    if near >= far:
+        near = far * 0.5
+    return near, far
+
+
+def view_for(realisation, size, batches, fallback: Camera | None = None) -> View:
+    """The view of a realisation: its first camera, else `fallback`, else the default framing.
+
+    batches: the realisation's drawable batches (`charli.render.scene.layout`),
+    which give the default camera's box and the depth range.
+    """
+    from .scene import spheres, world_bounds
+
+    world = realisation.world
+    camera = Camera.of(realisation) or fallback
+    if camera is None:
+        bounds = world_bounds(batches, world)
+        lo, hi = bounds if bounds is not None else (np.full(3, -1.0), np.full(3, 1.0))
+        camera = frame(lo, hi, size[0] / size[1])
+    probe = View(camera, size)
+    centres, radii = spheres(batches, world)
+    near, far = depth_range(probe.eye, probe.forward, centres, radii)
+    return View(camera, size, near, far)

@@ -1,0 +1,263 @@
+"""The render loop: for each frame, update the kernel, render, hand the picture to an output.
+
+    from charli.render.loop import render
+    result = render(kernel, "out/h.mp4", frames=range(0, 97), size=(1280, 720))
+
+`animation_frames(kernel)` is the animation's length when none is asked for:
+frames 0 to the frame of the last cue of any interpolation in the scene
+description, inclusive (`{0 at 0 sec linear 360 at 4 sec}` at 24 frames a
+second: frames 0 to 96). Only cues whose time is a constant expression count
+(`at 2 sec`, `at frame 48`, `at 100/24 sec`); a cue timed by a variable or a
+parameter is left out. A scene without such cues is one frame, frame 0.
+`parse_frames("A:B")` reads a range as the command line writes it, both ends
+included.
+
+A scene without a camera is seen through one default camera for the whole
+run, framing the union of the scene's boxes at the first, middle and last
+frames, so that the picture does not jump as the scene moves.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from ..errors import CharliError
+from .base import DEFAULT_BACKGROUND, Renderer, renderer_for
+from .camera import Camera, frame as frame_camera
+from .video import output_kind, sink_for
+
+HOLD_SAMPLES = 3
+
+
+# ------------------------------------------------------------------ the animation's length
+def _constant(e) -> float | None:
+    """The value of an expression of numbers and arithmetic, or None when it is not constant."""
+    from ..lang import syntax as S
+
+    t = type(e)
+    if t is S.Number:
+        return float(e.value)
+    if t is S.Unary and e.op == "-":
+        v = _constant(e.operand)
+        return None if v is None else -v
+    if t is S.Binary and e.op in ("+", "-", "*", "/", "^", "%"):
+        a, b = _constant(e.left), _constant(e.right)
+        if a is None or b is None:
+            return None
+        try:
+            if e.op == "+":
+                return a + b
+            if e.op == "-":
+                return a - b
+            if e.op == "*":
+                return a * b
+            if e.op == "/":
+                return a / b
+            if e.op == "%":
+                return math.fmod(a, b)
+            return a ** b
+        except (ZeroDivisionError, OverflowError, ValueError):
+            return None
+    return None
+
+
+def last_cue_time(description, fps: float) -> float | None:
+    """The latest constant cue time (seconds) of any interpolation in a description, or None."""
+    from ..kernel.analysis import item_exprs
+    from ..lang.resolve import walk_expr
+    from ..motion.track import InterpolatorTrack
+    from ..scene import description as D
+
+    def items(its):
+        for item in its:
+            yield item
+            t = type(item)
+            if t is D.If:
+                yield from items(item.then)
+                yield from items(item.orelse or ())
+            elif t is D.For:
+                yield from items(item.body)
+
+    last = None
+    for node in description.nodes():
+        exprs = [v.init for v in node.variables if v.init is not None]
+        if node.limit is not None:
+            exprs.append(node.limit)
+        for item in items(node.items):
+            exprs.extend(item_exprs(item))
+        for e in exprs:
+            for x in walk_expr(e):
+                if type(x) is not InterpolatorTrack:
+                    continue
+                for cue in x.cues:
+                    v = _constant(cue.time)
+                    if v is None or not math.isfinite(v):
+                        continue
+                    seconds = v / fps if cue.unit == "frame" else v
+                    last = seconds if last is None else max(last, seconds)
+    return last
+
+
+def animation_frames(kernel) -> range:
+    """Frames 0 to the last cue's frame, inclusive; frame 0 alone for a static scene."""
+    last = last_cue_time(kernel.description, kernel.fps)
+    if last is None or last <= 0:
+        return range(0, 1)
+    return range(0, math.ceil(last * kernel.fps - 1e-6) + 1)
+
+
+def parse_frames(text: str, default: range) -> range:
+    """`A:B` (both included), `A` (one frame), `A:` (to the end of `default`), `:B` (from its start)."""
+    text = text.strip()
+    try:
+        if ":" in text:
+            a, b = text.split(":", 1)
+            first = int(a) if a.strip() else default.start
+            last = int(b) if b.strip() else default.stop - 1
+        else:
+            first = last = int(text)
+    except ValueError:
+        raise CharliError(f"frames are written A:B (both included), A, A: or :B, not {text!r}") from None
+    if last < first:
+        raise CharliError(f"the frame range {text!r} is empty: {last} comes before {first}")
+    return range(first, last + 1)
+
+
+# ------------------------------------------------------------------ the default camera
+def hold_camera(kernel, frames: range, size: tuple[int, int]) -> Camera | None:
+    """One default camera for a run over `frames`, or None when the scene has its own camera."""
+    from .scene import GeometryCache, layout, world_bounds
+
+    n = len(frames)
+    picks = sorted({frames[0], frames[n // 2], frames[-1]}) if n else [0]
+    cache = GeometryCache()
+    lo = hi = None
+    for f in picks[:HOLD_SAMPLES]:
+        r = kernel.goto_frame(f)
+        if r.cameras:
+            return None
+        b = world_bounds(layout(r.prims, r.attributes(), cache).batches, r.world)
+        if b is None:
+            continue
+        lo = b[0] if lo is None else np.minimum(lo, b[0])
+        hi = b[1] if hi is None else np.maximum(hi, b[1])
+    if lo is None:
+        return None
+    return frame_camera(lo, hi, size[0] / size[1])
+
+
+# ------------------------------------------------------------------ the loop
+@dataclass
+class RenderResult:
+    """What a run wrote: the output, how many frames, how long it took."""
+
+    output: str
+    frames: int
+    seconds: float
+    files: list[str] = field(default_factory=list)
+
+    @property
+    def fps(self) -> float:
+        return self.frames / self.seconds if self.seconds > 0 else float("inf")
+
+
+def _progress(enabled: bool | None, total: int, label: str):
+    """A Rich progress bar on standard error (when enabled, or by default when it is a terminal)."""
+    if enabled is None:
+        enabled = sys.stderr.isatty()
+    if not enabled:
+        return None
+    from rich.console import Console
+    from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn,
+                               TimeRemainingColumn)
+
+    progress = Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
+                        TextColumn("frames"), TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(),
+                        console=Console(stderr=True), transient=False)
+    progress.start()
+    progress.task = progress.add_task(label, total=total)  # type: ignore[attr-defined]
+    return progress
+
+
+def render(kernel, output, *, frames: range | None = None, renderer: str | Renderer | None = None,
+           size: tuple[int, int] | None = None, background=DEFAULT_BACKGROUND, fps: float | None = None,
+           progress: bool | None = False,
+           on_frame: Callable[[int, int, int], None] | None = None, **options) -> RenderResult:
+    """Render `frames` (default: `animation_frames`) of a kernel into `output`.
+
+    output: a file name (see `charli.render.video`: .mp4, .webm, .gif, .png,
+    a PNG pattern, or .svg for the svg renderer's vector drawing of one frame).
+    renderer: a name ("gl" by default, "svg" for .svg outputs) or a Renderer
+    (which is used as it is and not closed); size and background and
+    `options` go to a renderer made here. fps: sets the kernel's frame rate,
+    which is also the output's. progress: a progress bar (True, False, or
+    None for when standard error is a terminal). on_frame(frame, done, total)
+    is called after each frame is written; an exception it raises
+    (KeyboardInterrupt too) stops the run and leaves no partial output.
+    """
+    output = os.fspath(output)
+    kind = output_kind(output)
+    if fps is not None:
+        kernel.fps = fps
+    if frames is None:
+        frames = animation_frames(kernel)
+        if kind in ("png", "svg"):
+            frames = frames[:1]
+    if not len(frames):
+        raise CharliError("no frames to render")
+    if kind in ("png", "svg") and len(frames) > 1:
+        raise CharliError(f"{output} holds one picture, but {len(frames)} frames were asked for",
+                          hint="give one frame (--frames N), or write a pattern such as frames/%04d.png")
+    own = not isinstance(renderer, Renderer)
+    restore = False
+    if own:
+        name = renderer or ("svg" if kind == "svg" else "gl")
+        if kind == "svg" and name != "svg":
+            raise CharliError(f"{output} is a vector drawing: render it with the svg renderer",
+                              hint="--renderer svg, or write a .png")
+        from .base import DEFAULT_SIZE
+
+        size = size or DEFAULT_SIZE
+        camera = options.pop("camera", None) or hold_camera(kernel, frames, size)
+        rend = renderer_for(name, size=size, background=background, camera=camera, **options)
+    else:
+        rend = renderer
+        if kind == "svg" and rend.name != "svg":
+            raise CharliError(f"{output} is a vector drawing: render it with the svg renderer")
+        if getattr(rend, "camera", False) is None:
+            rend.camera = hold_camera(kernel, frames, rend.size)
+            restore = True
+    start = time.perf_counter()
+    bar = None
+    try:
+        if kind == "svg":
+            rend.write(kernel.goto_frame(frames[0]), output)
+            files = [output]
+            if on_frame is not None:
+                on_frame(frames[0], 1, 1)
+        else:
+            bar = _progress(progress, len(frames), os.path.basename(output))
+            with sink_for(output, kernel.fps, rend.size) as sink:
+                for i, f in enumerate(frames):
+                    pixels = rend.render(kernel.goto_frame(f))
+                    sink.write(f, pixels)
+                    if bar is not None:
+                        bar.advance(bar.task)
+                    if on_frame is not None:
+                        on_frame(f, i + 1, len(frames))
+            files = sink.written
+    finally:
+        if bar is not None:
+            bar.stop()
+        if own:
+            rend.close()
+        elif restore:
+            rend.camera = None
+    return RenderResult(output, len(frames), time.perf_counter() - start, files)

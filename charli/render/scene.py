@@ -1,0 +1,236 @@
+"""What renderers read from a realisation: batches of instances, their looks, the scene's bounds.
+
+In: a `Realisation` (its primitive records, world matrices and attributes).
+Out: `Batch`es — the drawable primitives grouped by shared geometry and by
+how they are drawn (filled, wireframe, lines; opaque or transparent) with
+the index of each instance in `realisation.prims` — and per-instance
+colours (r, g, b, opacity) and shininess, ready for instanced drawing; the
+world-space bounding box of the scene.
+
+Records are values shared across instances and frames, so one geometry
+object stands for every instance of it: facts about a geometry (its local
+bounds, its triangles and edges as index arrays) are computed once and kept
+in a `GeometryCache`, keyed by `id(geometry)` and holding the geometry so
+that the id stays valid. `prune()` forgets what the last frames did not use.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+FILL, WIRE, LINE = "fill", "wire", "line"
+
+DEFAULT_SURFACE = (0.8, 0.8, 0.8)
+
+
+def contrast(background) -> tuple[float, float, float]:
+    """A near-black or near-white ink that shows on `background`."""
+    r, g, b = background
+    return (0.08, 0.08, 0.08) if 0.2126 * r + 0.7152 * g + 0.0722 * b > 0.5 else (0.92, 0.92, 0.92)
+
+
+class GeometryInfo:
+    """Facts about one geometry: local bounds, triangles, edges and segments as index arrays."""
+
+    __slots__ = ("geometry", "lo", "hi", "_edges", "_segments", "_faces", "_closed", "used")
+
+    def __init__(self, geometry) -> None:
+        self.geometry = geometry  # holding it keeps id(geometry) valid
+        v = np.asarray(geometry.vertices, dtype=np.float64)
+        if len(v):
+            self.lo, self.hi = v.min(axis=0), v.max(axis=0)
+        else:
+            self.lo = self.hi = np.zeros(3)
+        self._edges = None
+        self._segments = None
+        self._faces = None
+        self._closed = None
+        self.used = 0
+
+    @property
+    def triangles(self) -> np.ndarray:
+        """(M, 3) vertex indices of the faces split into triangles."""
+        return self.geometry.triangles
+
+    @property
+    def faces(self) -> list[np.ndarray]:
+        """The polygons grouped by their number of corners: a list of (F, n) index arrays."""
+        if self._faces is None:
+            by_len: dict[int, list] = {}
+            for f in self.geometry.faces:
+                by_len.setdefault(len(f), []).append(f)
+            self._faces = [np.asarray(fs, dtype=np.int64) for _, fs in sorted(by_len.items())]
+        return self._faces
+
+    def _directed_edges(self) -> np.ndarray:
+        pairs = [np.stack([a, np.roll(a, -1, axis=1)], axis=-1).reshape(-1, 2) for a in self.faces]
+        return np.concatenate(pairs) if pairs else np.zeros((0, 2), dtype=np.int64)
+
+    @property
+    def edges(self) -> np.ndarray:
+        """(E, 2) vertex indices: every polygon edge once (quads keep their outline, no diagonals)."""
+        if self._edges is None:
+            e = self._directed_edges()
+            self._edges = np.unique(np.sort(e, axis=1), axis=0) if len(e) else e
+        return self._edges
+
+    @property
+    def closed(self) -> bool:
+        """Whether the surface is closed: every edge is shared by exactly two faces."""
+        if self._closed is None:
+            e = self._directed_edges()
+            if not len(e):
+                self._closed = False
+            else:
+                _, counts = np.unique(np.sort(e, axis=1), axis=0, return_counts=True)
+                self._closed = bool((counts == 2).all())
+        return self._closed
+
+    @property
+    def segments(self) -> np.ndarray:
+        """(S, 2) vertex indices of the segments of a line primitive's polylines."""
+        if self._segments is None:
+            segs = [(a, b) for chain in self.geometry.lines for a, b in zip(chain, chain[1:])]
+            self._segments = np.asarray(segs, dtype=np.int64).reshape(-1, 2)
+        return self._segments
+
+    def corners(self) -> np.ndarray:
+        """(8, 4) homogeneous corners of the local bounding box."""
+        lo, hi = self.lo, self.hi
+        c = np.array([[hi[0] if i & 1 else lo[0], hi[1] if i & 2 else lo[1], hi[2] if i & 4 else lo[2], 1.0]
+                      for i in range(8)])
+        return c
+
+
+class GeometryCache:
+    """`GeometryInfo` by `id(geometry)`; entries unused for `keep` frames are dropped by `prune()`."""
+
+    def __init__(self, keep: int = 2) -> None:
+        self.entries: dict[int, GeometryInfo] = {}
+        self.frame = 0
+        self.keep = keep
+
+    def info(self, geometry) -> GeometryInfo:
+        e = self.entries.get(id(geometry))
+        if e is None or e.geometry is not geometry:
+            e = self.entries[id(geometry)] = GeometryInfo(geometry)
+        e.used = self.frame
+        return e
+
+    def prune(self) -> list[GeometryInfo]:
+        """Advance a frame; drop and return the entries not used in the last `keep` frames."""
+        old = [k for k, e in self.entries.items() if self.frame - e.used >= self.keep]
+        dropped = [self.entries.pop(k) for k in old]
+        self.frame += 1
+        return dropped
+
+
+class Batch(NamedTuple):
+    """Instances of one geometry drawn the same way: `indices` into `realisation.prims`."""
+
+    info: GeometryInfo
+    kind: str            # FILL, WIRE or LINE
+    transparent: bool
+    indices: np.ndarray  # int64
+
+
+class Layout(NamedTuple):
+    """The batches of a realisation and the look of every primitive (indexed like `prims`)."""
+
+    batches: list[Batch]
+    colours: np.ndarray   # (P, 4) float32: r, g, b, opacity
+    shininess: np.ndarray  # (P,) float32: the Phong exponent, or -1 when none is set
+
+
+def layout(prims, attrs, cache: GeometryCache, surface_default=DEFAULT_SURFACE,
+           line_default=(0.08, 0.08, 0.08)) -> Layout:
+    """Group the drawable primitives into batches and gather their colours and shininess."""
+    n = len(prims)
+    colours = np.zeros((n, 4), dtype=np.float32)
+    shine = np.full(n, -1.0, dtype=np.float32)
+    looks: dict[int, tuple] = {}
+    groups: dict[tuple, list[int]] = {}
+    infos: dict[int, GeometryInfo] = {}
+    sd = (*surface_default, 1.0)
+    ld = (*line_default, 1.0)
+    for i in range(n):
+        rec = prims[i]
+        role = rec.role
+        if role != "surface" and role != "line":
+            continue
+        geometry = rec.geometry
+        if geometry is None:
+            continue
+        a = attrs[i]
+        look = looks.get(id(a))
+        if look is None:
+            c = a.get("colour")
+            op = float(a.get("opacity", 1.0))
+            op = 0.0 if op < 0.0 else 1.0 if op > 1.0 else op
+            s = a.get("shininess")
+            look = looks[id(a)] = (
+                (*c, op) if c is not None else None, op,
+                -1.0 if s is None else max(0.0, float(s)), bool(a.get("wireframe", False)), a)
+        col, op, s, wire, _ = look
+        if role == "line":
+            kind = LINE
+            colours[i] = col if col is not None else (*ld[:3], op)
+        else:
+            kind = WIRE if wire else FILL
+            colours[i] = col if col is not None else ((*sd[:3], op) if kind == FILL else (*ld[:3], op))
+        shine[i] = s
+        gid = id(geometry)
+        if gid not in infos:
+            infos[gid] = cache.info(geometry)
+        key = (gid, kind, op < 1.0)
+        g = groups.get(key)
+        if g is None:
+            groups[key] = [i]
+        else:
+            g.append(i)
+    batches = [Batch(infos[gid], kind, transparent, np.asarray(idx, dtype=np.int64))
+               for (gid, kind, transparent), idx in groups.items()]
+    return Layout(batches, colours, shine)
+
+
+def touch(batches, cache: GeometryCache) -> None:
+    """Mark the geometries of reused batches as used this frame."""
+    for b in batches:
+        b.info.used = cache.frame
+
+
+def world_bounds(batches, world: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """The world-space box (lo, hi) around every instance's transformed local box, or None if empty."""
+    los, his = [], []
+    for b in batches:
+        if not len(b.indices):
+            continue
+        m = world[b.indices]                          # (K, 4, 4)
+        pts = np.einsum("kij,cj->kci", m[:, :3, :], b.info.corners())  # (K, 8, 3)
+        los.append(pts.min(axis=(0, 1)))
+        his.append(pts.max(axis=(0, 1)))
+    if not los:
+        return None
+    lo, hi = np.min(los, axis=0), np.max(his, axis=0)
+    if not (np.isfinite(lo).all() and np.isfinite(hi).all()):
+        return None
+    return lo, hi
+
+
+def spheres(batches, world: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Bounding spheres of every instance: centres (K, 3) and radii (K,), cheaply (for depth ranges)."""
+    cs, rs = [], []
+    for b in batches:
+        if not len(b.indices):
+            continue
+        m = world[b.indices]
+        centre = (b.info.lo + b.info.hi) / 2.0
+        radius = float(np.linalg.norm(b.info.hi - b.info.lo)) / 2.0
+        cs.append(np.einsum("kij,j->ki", m[:, :3, :3], centre) + m[:, :3, 3])
+        scale = np.sqrt((m[:, :3, :3] ** 2).sum(axis=1)).max(axis=1)   # longest column
+        rs.append(radius * scale)
+    if not cs:
+        return np.zeros((0, 3)), np.zeros(0)
+    return np.concatenate(cs), np.concatenate(rs)
