@@ -18,6 +18,7 @@ import os
 from ..errors import CharliError, CharliEvaluationError
 from ..lang.load import read_description
 from ..lang.writer import write
+from ..scene import edit
 from ..scene.description import Description
 from .program import Program
 from .realisation import Realisation
@@ -37,6 +38,9 @@ class Kernel:
         self.settings = Settings(fps, max_records, max_depth, use_prototypes, resolution, base_dir)
         self._program: Program | None = None
         self._traversal: Traversal | None = None
+        self._registry_version = -1
+        self._edited: set = set()        # nodes whose bodies were edited since the last update
+        self._edited_items: set = set()  # items changed by those edits (compiled afresh)
         self._realisation: Realisation | None = None
         self._time = 0.0
         self._frame = 0
@@ -113,9 +117,20 @@ class Kernel:
         return self._update()
 
     def _update(self) -> Realisation:
+        if self._program is not None and self.registry.version != self._registry_version:
+            self._invalidate()
+        if self._program is not None and self._edited:
+            affected = self._program.recompile(self._edited, self._edited_items)
+            if affected is None:
+                self._invalidate()
+            else:
+                self._traversal.invalidate(affected)
+        self._edited.clear()
+        self._edited_items.clear()
         if self._program is None:
             self._program = Program(self.description, self.registry, self.settings)
             self._traversal = Traversal(self._program, self.settings)
+            self._registry_version = self.registry.version
         previous = self._realisation
         records, prims, world, patched = self._traversal.run(self._time, float(self._frame))
         if patched:
@@ -139,6 +154,34 @@ class Kernel:
         if self._program is None:
             self._program = Program(self.description, self.registry, self.settings)
             self._traversal = Traversal(self._program, self.settings)
+            self._registry_version = self.registry.version
+
+    # -------------------------------------------------------------------- edits
+    def node(self, path: str = ""):
+        """The definition at a path such as `body/upper_body/arm` ("" is the script itself)."""
+        return edit.node_at(self.description, path)
+
+    def set_argument(self, item, index: int, value, modifier: int | None = None) -> None:
+        """Replace an argument of an item (or of its `modifier`-th modifier) with a number, a point,
+        or Charli source text; the next update shows it."""
+        node, items = edit.touched(self.description, item)
+        edit.set_argument(self.description, self.registry, item, index, value, modifier)
+        self._edited.add(node)
+        self._edited_items.update(map(id, items))
+
+    def insert_item(self, node, index: int, text: str):
+        """Insert a statement written as Charli into a node's body (a path or a node); returns the item."""
+        node = self.node(node) if isinstance(node, str) else node
+        item = edit.insert_item(self.description, self.registry, node, index, text)
+        self._edited.add(node)
+        return item
+
+    def remove_item(self, item) -> None:
+        """Take an item out of its body."""
+        node, items = edit.touched(self.description, item)
+        edit.remove_item(self.description, item)
+        self._edited.add(node)
+        self._edited_items.update(map(id, items))
 
     # -------------------------------------------------------------------- script
     def to_script(self) -> str:

@@ -107,10 +107,64 @@ class Program:
         self.root = self.cnodes[0]
         self.ec = ExprCompiler(a, Runtime(self.source), registry, settings.fps, self.node_index)
         self.runs = 0
+        self.run_info: dict[int, tuple[int, tuple]] = {}  # run ident -> (node index, reach)
+        self.piece_of: dict = {}   # id(item) -> (item, piece): reused for untouched items after an edit
+        self.node_of: dict = {}
+        self.reusable: dict = {}
         self.makers = 0       # record makers, each with a record cache in the traversal
         self.modifieds = 0    # modifier lists, each with a chain cache in the traversal
         for cn in self.cnodes:
             self.compile_node(cn)
+
+    # -------------------------------------------------------------------- edits
+    def recompile(self, edited: set, edited_items: set = frozenset()) -> set[int] | None:
+        # edited_items holds the ids of the items the edits changed
+        """Recompile after edits to the bodies of `edited` nodes.
+
+        Returns the indices of the nodes whose cached realisations may be stale
+        (the edited ones, those whose analysed facts changed, and every node
+        that can reach one of them), or None when definitions were added or
+        removed and everything must be compiled afresh.
+        """
+        old = self.analysis
+        new = analyse(self.description)
+        if set(new.facts) != set(old.facts) or any(new.facts[n].index != f.index for n, f in old.facts.items()):
+            return None
+        changed = set(edited)
+        flipped = new.varying ^ old.varying
+        for node, f in new.facts.items():
+            g = old.facts[node]
+            if ((f.varying, f.reach, f.free, f.writes_outer, f.reads_time, f.nslots, f.takes_models)
+                    != (g.varying, g.reach, g.free, g.writes_outer, g.reads_time, g.nslots, g.takes_models)
+                    or (node in new.varying_limits) != (node in old.varying_limits)
+                    or f.direct_reads & flipped):
+                changed.add(node)
+        flipped_nodes = {n for n in new.facts if self.facts_changed(n, old, new)
+                         or (n in new.varying_limits) != (n in old.varying_limits)}
+        for node, f in new.facts.items():  # how an item instancing a changed model is grouped may change
+            if f.direct_calls & flipped_nodes:
+                changed.add(node)
+        for node in list(changed):  # a new slot layout changes the code of the definitions inside too
+            if new.facts[node].nslots != old.facts[node].nslots or any(
+                    new.slot.get(b) != old.slot.get(b) for b in old.slot if old.owner.get(b) is node):
+                changed.update(node.walk())
+        self.analysis = new
+        self.ec.analysis = new
+        # an edited node keeps the compiled pieces of its untouched items (and so their records);
+        # a node whose analysed facts changed is compiled afresh
+        self.reusable = {key: piece for key, (item, piece) in self.piece_of.items()
+                         if key not in edited_items and self.node_of[key] in edited
+                         and not self.facts_changed(self.node_of[key], old, new)}
+        for node in changed:
+            cn = self.by_node[node]
+            cn.__init__(new.facts[node], self.source)
+            self.compile_node(cn)
+        self.reusable = {}
+        affected = set(changed)
+        for node, f in new.facts.items():
+            if f.reach & changed:
+                affected.add(node)
+        return {self.node_index[n] for n in affected}
 
     # -------------------------------------------------------------------- nodes
     def compile_node(self, cn: CNode) -> None:
@@ -135,6 +189,13 @@ class Program:
             cn.proto = self.compile_item(proto.item, node)
         cn.pieces = self.compile_body(node.items, node)
 
+    @staticmethod
+    def facts_changed(node, old, new) -> bool:
+        f, g = new.facts[node], old.facts[node]
+        return ((f.varying, f.reach, f.free, f.writes_outer, f.reads_time, f.nslots, f.takes_models)
+                != (g.varying, g.reach, g.free, g.writes_outer, g.reads_time, g.nslots, g.takes_models)
+                or bool(f.direct_reads & (new.varying ^ old.varying)))
+
     # -------------------------------------------------------------------- bodies
     def compile_body(self, items: list[D.Item], node: D.Node) -> list:
         """Compile items, grouping stretches that cannot change with time into runs."""
@@ -154,7 +215,11 @@ class Program:
         for item in items:
             if type(item) is D.Prototype:
                 continue  # a stand-in: drawn instead of the model only when prototypes are on
-            piece = self.compile_item(item, node)
+            piece = self.reusable.get(id(item))
+            if piece is None:
+                piece = self.compile_item(item, node)
+            self.piece_of[id(item)] = (item, piece)  # keyed by identity (items compare by value)
+            self.node_of[id(item)] = node
             varying = self.analysis.item_varying(item, node)
             pure = self.is_pure(item)
             if not varying and pure:
@@ -236,7 +301,9 @@ class Program:
             body = "".join(self.ec.access(b, node) + ", " for b in wanted)
             reads_fn = eval(f"lambda F: ({body})", {})  # noqa: S307
         self.runs += 1
-        return RunPiece(pieces, reads_fn, tuple(sorted(self.node_index[m] for m in reach)), self.runs)
+        reach_idx = tuple(sorted(self.node_index[m] for m in reach))
+        self.run_info[self.runs] = (self.node_index[node], reach_idx)
+        return RunPiece(pieces, reads_fn, reach_idx, self.runs)
 
     # -------------------------------------------------------------------- items
     def compile_item(self, item: D.Item, node: D.Node):

@@ -170,6 +170,26 @@ class Traversal:
         self.dirty: dict | None = None        # what the last update changed, when it was a patch
 
     # -------------------------------------------------------------------- caches
+    def invalidate(self, nodes: set[int]) -> None:
+        """Drop what may depend on these nodes: their cached bodies, and runs that reach or hold them."""
+        info = self.program.run_info
+
+        def stale(key) -> bool:
+            if key[0] == "run":
+                where, reach = info.get(key[1], (None, ()))
+                return where is None or where in nodes or any(i in nodes for i in reach)
+            return key[0] in nodes
+
+        for table in (self.cache, self.previous):
+            for key in [k for k in table if stale(k)]:
+                del table[key]
+        program = self.program
+        self.record_caches += [{} for _ in range(program.makers - len(self.record_caches))]
+        self.const_records += [None] * (program.makers - len(self.const_records))
+        self.chain_caches += [{} for _ in range(program.modifieds - len(self.chain_caches))]
+        self.const_mods += [None] * (program.modifieds - len(self.const_mods))
+        self.live = None  # the shape may have changed: the next update rebuilds
+
     def cached(self, key):
         frag = self.cache.get(key)
         if frag is None:

@@ -523,6 +523,80 @@ def _walk(e):
                 stack += f.args
 
 
+def scope_for(node: D.Node, loop_vars=()) -> Scope:
+    """The names visible inside a node's body (and inside `for` loops given by their loop variables)."""
+    chain = []
+    n: D.Node | None = node
+    while n is not None:
+        chain.append(n)
+        n = n.parent
+    scope: Scope | None = None
+    for n in reversed(chain):
+        scope = Scope(scope, n)
+        for d in n.definitions:
+            scope.names[d.name] = d
+        for v in n.variables:
+            scope.names[v.name] = v
+        for p in n.params:
+            scope.names[p.name] = p
+    for lv in loop_vars:
+        inner = Scope(scope, node)
+        inner.names[lv.name] = lv
+        scope = inner
+    return scope
+
+
+def resolve_statement(text: str, node: D.Node, registry, loop_vars=(), filename: str = "<edit>") -> D.Item:
+    """One statement, written as Charli, resolved in the scope of a node's body."""
+    from ..errors import CharliErrors
+    from .lexer import tokenize
+    from .parser import Parser, _Bail
+
+    source = Source.of(text if text.rstrip().endswith(";") else text.rstrip() + ";", filename)
+    errors: list[CharliError] = []
+    parser = Parser(tokenize(source, errors), errors)
+    stmt = None
+    if not errors:
+        try:
+            stmt = parser.statement_semi()
+            if parser.kinds[parser.i] != "EOF":
+                parser.error("write one statement here")
+        except _Bail:
+            pass
+    item = None
+    if stmt is not None and not errors:
+        r = Resolver(source, registry, errors)
+        item = r.stmt(stmt, scope_for(node, loop_vars))
+        r.check_model_arguments()
+    if errors or item is None:
+        raise errors[0] if len(errors) == 1 else CharliErrors(errors)
+    return item
+
+
+def resolve_expression(text: str, node: D.Node, registry, loop_vars=(), filename: str = "<edit>") -> S.Expr:
+    """One expression, written as Charli, resolved in the scope of a node's body."""
+    from ..errors import CharliErrors
+    from .lexer import tokenize
+    from .parser import Parser, _Bail
+
+    source = Source.of(text, filename)
+    errors: list[CharliError] = []
+    parser = Parser(tokenize(source, errors), errors)
+    expr = None
+    if not errors:
+        try:
+            expr = parser.expr()
+            if parser.kinds[parser.i] != "EOF":
+                parser.error("expected the end of the expression")
+        except _Bail:
+            pass
+    if expr is not None and not errors:
+        expr = Resolver(source, registry, errors).expr(expr, scope_for(node, loop_vars))
+    if errors or expr is None:
+        raise errors[0] if len(errors) == 1 else CharliErrors(errors)
+    return expr
+
+
 def resolve(tree: S.Script, source: Source, registry, errors: list[CharliError]) -> D.Description:
     """Resolve a syntax tree into a scene description; errors are appended to `errors`."""
     return Resolver(source, registry, errors).resolve(tree)

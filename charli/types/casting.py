@@ -62,7 +62,8 @@ from .softobjects import BlobGeometry, blob_settings, polygonise_blobs
 TUBE_RADIUS = 0.05
 """Radius of the tube a line becomes when cast to a mesh, in scene units (unless settings say)."""
 
-Pieces = list  # list[tuple[Geometry, np.ndarray]]
+Pieces = list[tuple[Geometry, np.ndarray]]
+"""What every convert takes: the primitives being cast, each with its 4x4 placing matrix."""
 
 _IDENTITY = np.eye(4)
 _IDENTITY.flags.writeable = False

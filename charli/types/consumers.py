@@ -68,6 +68,9 @@ DEFAULT_SEGMENTS = 24
 MAX_SEGMENTS = 4096
 """Segments around a lathe by default, and at most."""
 
+MAX_LATHE_VERTICES = 4_000_000
+"""The most vertices (profile points × segments) one lathe may make."""
+
 
 # -- geometry helpers -----------------------------------------------------------------------
 def _frozen(v: np.ndarray) -> np.ndarray:
@@ -176,15 +179,19 @@ def _candidate_pairs(p0, p1, p2, directions) -> tuple[np.ndarray, np.ndarray]:
     inside a cap around the triangle's corners as seen from the origin."""
     from scipy.spatial import cKDTree
 
-    n_tris, n_dirs = len(p0), len(directions)
+    n_dirs = len(directions)
+    normal = np.cross(p1 - p0, p2 - p0)
+    reach = np.linalg.norm(normal, axis=1) * np.maximum.reduce([np.linalg.norm(p, axis=1) for p in (p0, p1, p2)])
+    # a triangle whose plane passes through the centre is seen edge-on: no ray meets it
+    seen = np.abs((normal * p0).sum(axis=1)) > 1e-12 * reach
     with np.errstate(invalid="ignore", divide="ignore"):
         u = [p / np.linalg.norm(p, axis=1, keepdims=True) for p in (p0, p1, p2)]
         m = u[0] + u[1] + u[2]
         m_len = np.linalg.norm(m, axis=1)
         mid = m / m_len[:, None]
         cos_r = np.minimum.reduce([(ui * mid).sum(axis=1) for ui in u])
-    ok = np.isfinite(cos_r) & (m_len > 1e-9) & (cos_r > 1e-6)
-    wide = np.flatnonzero(~ok)  # a corner at the centre, or a cap of a hemisphere or more
+    ok = seen & np.isfinite(cos_r) & (m_len > 1e-9) & (cos_r > 1e-6)
+    wide = np.flatnonzero(seen & ~ok)  # a cap of a hemisphere or more: try every direction
     tri_parts, dir_parts = [], []
     if len(wide):
         tri_parts.append(np.repeat(wide, n_dirs))
@@ -213,7 +220,7 @@ def _farthest_hits(vertices: np.ndarray, tris: np.ndarray, centre: np.ndarray,
     p0, p1, p2 = v[tris[:, 0]], v[tris[:, 1]], v[tris[:, 2]]
     far = np.full(len(directions), -np.inf)
     ti, di = _candidate_pairs(p0, p1, p2, directions)
-    step = 1 << 20
+    step = 1 << 18  # pairs at a time: about 60 MB of temporaries
     for start in range(0, len(ti), step):
         t, d = ti[start:start + step], directions[di[start:start + step]]
         a = p0[t]
@@ -289,40 +296,47 @@ def radial_samples(g: Geometry, directions: np.ndarray, faces: np.ndarray | None
 _RADIAL_CACHE: OrderedDict = OrderedDict()
 
 
-def _cached_radial(g: Geometry, level_key: int, directions, faces) -> tuple[np.ndarray, np.ndarray]:
-    # keyed on identity (geometry is read-only once built); the entry holds g itself, so its
-    # id cannot be reused by another object while the entry lives
-    key = (id(g), level_key)
+def _cached_radial(item, directions, faces) -> tuple[np.ndarray, np.ndarray]:
+    """radial_samples of a model (a Geometry or pieces), remembered for the last
+    RADIAL_CACHE_SIZE models. Keyed on the identity of the pieces' geometries (geometry is
+    read-only once built) and their matrices; an entry holds the geometries themselves, so
+    their ids cannot be reused by other objects while it lives."""
+    pieces = _pieces(item)
+    key = (len(directions), *((id(g), None if m is None else np.asarray(m, dtype=np.float64).tobytes())
+                              for g, m in pieces))
     hit = _RADIAL_CACHE.get(key)
-    if hit is not None and hit[0] is g:
+    if hit is not None and len(hit[0]) == len(pieces) and all(a is g for a, (g, _) in zip(hit[0], pieces)):
         _RADIAL_CACHE.move_to_end(key)
         return hit[1], hit[2]
+    g = pieces[0][0] if len(pieces) == 1 and pieces[0][1] is None else merge_surfaces(pieces)
     centre, radii = radial_samples(g, directions, faces)
-    _RADIAL_CACHE[key] = (g, centre, radii)
+    _RADIAL_CACHE[key] = (tuple(g for g, _ in pieces), centre, radii)
     while len(_RADIAL_CACHE) > RADIAL_CACHE_SIZE:
         _RADIAL_CACHE.popitem(last=False)
     return centre, radii
 
 
-def morph(a: Geometry, b: Geometry, t: float, samples: int = DEFAULT_SAMPLES) -> Geometry:
+def morph(a, b, t: float, samples: int = DEFAULT_SAMPLES) -> Geometry:
     """The shape a fraction t of the way from mesh a to mesh b (metamorphosis).
 
-    a, b: surface geometries of any topology (their triangles are used; lines
-    are ignored), in the same coordinates. t: 0 gives a, 1 gives b, clamped
-    to [0, 1]. samples: the number of sample directions (the smallest
+    a, b: surface geometries of any topology, in the same coordinates: each a
+    Geometry, or a list of Geometry or (Geometry, 4x4 matrix) pieces, merged
+    (their triangles are used; lines are ignored). t: 0 gives a, 1 gives b,
+    clamped to [0, 1]. samples: the number of sample directions (the smallest
     icosphere with at least that many vertices is used, default 2,562).
     Out: a closed triangle mesh with the icosphere's topology (the same
     vertices and faces for every t, so an animated morph keeps its vertex
     numbering), faces counter-clockwise seen from outside. The correspondence
-    is radial resampling about each shape's centroid (module docstring).
+    is radial resampling about each shape's centroid (module docstring); it
+    is cached per input, so animating t alone costs one blend.
     """
     t = float(t)
     if not math.isfinite(t):
         raise CharliEvaluationError(f"morph: t must be a finite number, not {t!r}")
     t = min(1.0, max(0.0, t))
     directions, faces = sphere_directions(samples)
-    ca, ra = _cached_radial(a, len(directions), directions, faces)
-    cb, rb = _cached_radial(b, len(directions), directions, faces)
+    ca, ra = _cached_radial(a, directions, faces)
+    cb, rb = _cached_radial(b, directions, faces)
     centre = (1.0 - t) * ca + t * cb
     radii = (1.0 - t) * ra + t * rb
     vertices = centre + radii[:, None] * directions
@@ -472,8 +486,13 @@ def lathe(profile, segments: int = DEFAULT_SEGMENTS) -> Geometry:
     pieces = _pieces(profile)
     extent = max([float(np.max(np.abs(g.vertices))) for g, _ in pieces if len(g.vertices)] + [1.0])
     tol = 1e-9 * extent
+    profiles = _profiles(profile, tol)
+    total = sum(len(pts) for pts, _ in profiles) * n
+    if total > MAX_LATHE_VERTICES:
+        raise CharliEvaluationError(f"lathe: {total:,} vertices would be more than the {MAX_LATHE_VERTICES:,} "
+                                    f"allowed (fewer segments, or a simpler profile)")
     all_v, all_f, offset = [], [], 0
-    for pts, closed in _profiles(profile, tol):
+    for pts, closed in profiles:
         if not np.isfinite(pts).all():
             raise CharliEvaluationError("lathe: the profile has non-finite coordinates")
         if float(pts[:, 0].min()) < -tol:
@@ -545,7 +564,7 @@ class Morph(_Consumer):
         t = self.numbers(args, self.model_params())
         t = t[0] if t else 0.5
         samples = int(getattr(settings, "morph_samples", DEFAULT_SAMPLES))
-        return morph(_single(models[0]), _single(models[1]), float(t), samples)
+        return morph(models[0], models[1], float(t), samples)
 
 
 class Lathe(_Consumer):
@@ -572,12 +591,6 @@ class Lathe(_Consumer):
         rest = self.numbers(args, self.model_params())
         segments = rest[0] if rest else DEFAULT_SEGMENTS
         return lathe(models[0], segments)
-
-
-def _single(item) -> Geometry:
-    if isinstance(item, Geometry):
-        return item
-    return merge_surfaces(item)
 
 
 SHIPPED_CONSUMERS: tuple[type[Primitive], ...] = (Morph, Lathe)

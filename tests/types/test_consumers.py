@@ -17,7 +17,7 @@ from charli.types.base import BuildSettings, Geometry
 from charli.types.consumers import (
     Lathe, Morph, lathe, merge_surfaces, morph, radial_samples, sphere_directions, surface_centroid,
 )
-from charli.types.primitives import Cube, Sphere, Torus
+from charli.types.primitives import Cube, Grid, Sphere, Torus
 from charli.types.softobjects import polygonise_blobs
 
 
@@ -143,6 +143,23 @@ def test_radial_resampling_is_cached(monkeypatch):
     for t in np.linspace(0, 1, 10):
         morph(a, b, t)
     assert len(calls) == 2
+    # a model given as placed pieces is remembered by its pieces and matrices
+    pieces = [(cube(), np.eye(4)), (cube(), np.diag([1.0, 2.0, 1.0, 1.0]))]
+    for t in (0.1, 0.2, 0.3):
+        Morph().build_from([list(pieces), b], ("A", "B", t), BuildSettings())
+    assert len(calls) == 3
+    moved = [pieces[0], (pieces[1][0], np.diag([1.0, 3.0, 1.0, 1.0]))]
+    Morph().build_from([moved, b], ("A", "B", 0.3), BuildSettings())
+    assert len(calls) == 4
+
+
+def test_morph_of_a_flat_open_surface_does_not_fail():
+    grid = mesh(Grid().build((20.0, 20.0, 0.1), BuildSettings()))
+    g = morph(grid, cube(), 0.0)  # seen edge-on from its own centre: a point
+    assert np.allclose(g.vertices, 0.0)
+    lifted = Geometry.from_triangles(np.asarray(grid.vertices) + (0, 0.5, 0), grid.triangles)
+    g = morph(merge_surfaces([lifted, cube(0.1)]), cube(), 0.0)
+    assert np.isfinite(g.vertices).all() and closed(g)
 
 
 def test_radial_samples_of_a_sphere_are_its_radius():
@@ -289,6 +306,12 @@ def test_lathe_errors():
     for bad in (2, 5000, math.nan):
         with pytest.raises(CharliError):
             lathe(polyline((1, 0), (1, 1)), bad)
+
+
+def test_lathe_size_is_bounded():
+    many = polyline(*[(1.0, y) for y in np.linspace(0, 1, 2000)])
+    with pytest.raises(CharliError, match="allowed"):
+        lathe(many, 4096)
 
 
 def test_lathe_of_nothing_is_empty():
