@@ -118,6 +118,12 @@ class Kernel:
 
     def _update(self) -> Realisation:
         if self._program is not None and self.registry.version != self._registry_version:
+            # names are bound to registered types at load: bind them again (a type may have been
+            # replaced or removed; an unknown name is reported as at load)
+            source = self.description.source
+            self.description = read_description(write(self.description),
+                                                source.filename if source is not None else "<string>",
+                                                self.registry)
             self._invalidate()
         if self._program is not None and self._edited:
             affected = self._program.recompile(self._edited, self._edited_items)

@@ -21,7 +21,8 @@ from strategies import scripts  # noqa: E402
 
 REGISTRY = charli.Registry.default()
 INSTANTS = st.lists(st.one_of(st.tuples(st.just("frame"), st.integers(-5, 120)),
-                              st.tuples(st.just("time"), st.floats(-1, 5).map(lambda x: round(x, 3)))),
+                              st.tuples(st.just("time"), st.floats(-1, 5).map(lambda x: round(x, 3))),
+                              st.tuples(st.just("prototypes"), st.booleans())),
                     min_size=1, max_size=6)
 
 
@@ -34,7 +35,11 @@ def snapshot(k: charli.Kernel):
 
 def go(k: charli.Kernel, how: str, when) -> object:
     try:
-        (k.goto_frame if how == "frame" else k.goto_time)(when)
+        if how == "prototypes":
+            k.use_prototypes = when
+            k.goto_frame(k.frame)
+        else:
+            (k.goto_frame if how == "frame" else k.goto_time)(when)
         return snapshot(k)
     except CharliError as err:
         return ("error", err.message, err.line)
@@ -46,8 +51,14 @@ def test_incremental_updates_equal_a_fresh_traversal(text, instants):
     warm = charli.loads(text, "gen.charli", registry=REGISTRY, max_records=200_000)
     for how, when in instants:
         got = go(warm, how, when)
-        fresh = go(charli.loads(text, "gen.charli", registry=REGISTRY, max_records=200_000), how, when)
-        assert got == fresh
+        fresh = charli.loads(text, "gen.charli", registry=REGISTRY, max_records=200_000,
+                             use_prototypes=warm.use_prototypes)
+        if how == "prototypes":
+            fresh.goto_frame(warm.frame)
+            want = go(fresh, "frame", warm.frame)
+        else:
+            want = go(fresh, how, when)
+        assert got == want
 
 
 def test_h_animated_over_a_sequence_matches_fresh():

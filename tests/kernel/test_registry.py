@@ -1,0 +1,101 @@
+"""Registries: a new type is one class and one registration, usable at once and animatable."""
+
+from importlib import metadata
+
+import numpy as np
+import pytest
+
+import charli
+from charli.errors import CharliError
+from charli.kernel.registry import Registry
+from charli.types.base import Param, Transform
+
+
+class Shear(Transform):
+    """Shear x by y: shear(k) maps (x, y, z) to (x + k*y, y, z)."""
+
+    name = "shear"
+    params = (Param("k"),)
+
+    def matrix(self, args):
+        m = np.eye(4)
+        m[0, 1] = args[0]
+        return m
+
+
+def test_a_registered_type_is_usable_from_scripts_and_animatable():
+    reg = Registry.default()
+    reg.register(Shear)
+    k = charli.loads("cube(1) shear({ 0 at 0 sec linear 2 at 2 sec });", registry=reg)
+    k.goto_time(1)
+    world = next(k.realisation.primitives())[1]
+    assert world[0, 1] == pytest.approx(1.0)
+    with pytest.raises(CharliError):
+        charli.loads("cube(1) shear(1);")  # not in the default registry
+
+
+def test_plugins_register_through_the_entry_point_group(monkeypatch):
+    class FakeEntryPoint:
+        name, value = "shear-plugin", "tests:register"
+
+        def load(self):
+            return lambda registry: registry.register(Shear)
+
+    real = metadata.entry_points
+    monkeypatch.setattr(metadata, "entry_points",
+                        lambda group=None, **kw: [FakeEntryPoint()] if group == "charli.plugins" else real(group=group, **kw))
+    reg = Registry.default()
+    assert reg.transforms["shear"].name == "shear"
+    charli.loads("cube(1) shear(0.5);", registry=reg).goto_frame(0)
+
+
+def test_a_broken_plugin_is_a_charli_error(monkeypatch):
+    class Broken:
+        name, value = "broken", "nowhere:thing"
+
+        def load(self):
+            raise ImportError("no module named nowhere")
+
+    monkeypatch.setattr(metadata, "entry_points", lambda group=None, **kw: [Broken()])
+    with pytest.raises(CharliError, match="plug-in `broken`"):
+        Registry.default()
+
+
+def test_a_name_cannot_be_two_kinds_of_type():
+    class Clash(Transform):
+        """A transform named like a primitive."""
+        name = "cube"
+        params = ()
+
+        def matrix(self, args):
+            return np.eye(4)
+
+    with pytest.raises(CharliError, match="already a primitive"):
+        Registry.default().register(Clash)
+
+
+def test_changing_a_registry_entry_invalidates_the_realisation():
+    reg = Registry.default()
+    reg.register(Shear)
+    k = charli.loads("cube(1) shear(1);", registry=reg)
+    k.goto_frame(0)
+
+    class Shear2(Shear):
+        """Shear twice as much."""
+
+        def matrix(self, args):
+            return super().matrix((2 * args[0],))
+
+    reg.register(Shear2)
+    k.goto_frame(0)
+    assert next(k.realisation.primitives())[1][0, 1] == pytest.approx(2.0)
+
+
+def test_unregistering_a_used_type_is_reported_at_the_next_update():
+    reg = Registry.default()
+    reg.register(Shear)
+    k = charli.loads("cube(1) shear(1);", registry=reg)
+    k.goto_frame(0)
+    reg.unregister("shear")
+    with pytest.raises(CharliError, match="unknown transform, attribute or operation `shear`"):
+        k.goto_frame(0)
