@@ -133,6 +133,11 @@ class Gen:
         kind = d(st.sampled_from(kinds))
         c = self.comment(indent)
         if kind == "prim":
+            if d(st.integers(0, 6)) == 0:  # a cast with animatable operations
+                ops = (f" select(<0, 1, 0>) range(1 + abs({self.expr(names, 1, in_def)}))"
+                       f" pull({self.expr(names, 1, in_def)})")
+                return (f"{c}{indent}sphere(1){self.modifiers(names, in_def)} cast to mesh"
+                        f"{ops if d(st.booleans()) else ''};\n")
             return f"{c}{indent}{self.call(PRIMITIVES, names, in_def)}{self.modifiers(names, in_def)};\n"
         if kind == "transform":
             return f"{c}{indent}{self.call(TRANSFORMS, names, in_def)};\n"
@@ -159,7 +164,8 @@ class Gen:
             if None in args:
                 return f"{c}{indent}{self.call(PRIMITIVES, names, in_def)};\n"
             arglist = f"({', '.join(args)})" if params else ""
-            return f"{c}{indent}{name}{arglist}{self.modifiers(names, in_def)};\n"
+            cast = " cast to mesh" if not model_params and d(st.integers(0, 8)) == 0 else ""
+            return f"{c}{indent}{name}{arglist}{self.modifiers(names, in_def)}{cast};\n"
         inner = indent + "    "
         if kind == "if":
             then = "".join(self.statement(scope, inner, depth + 1) for _ in range(d(st.integers(1, 2))))

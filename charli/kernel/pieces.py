@@ -220,19 +220,23 @@ def realise_pieces(T, pieces: list, F, b):
 class PrimPiece(Piece):
     """A primitive statement: `cube(1) scale(1, 2, 1) rotatez(30)`."""
 
-    __slots__ = ("maker", "mods", "push", "pop", "entry")
+    __slots__ = ("maker", "mods", "push", "pop", "entry", "cast")
 
-    def __init__(self, maker: RecordMaker, mods: Modified | None, item) -> None:
+    def __init__(self, maker: RecordMaker, mods: Modified | None, item, cast: CastStage | None = None) -> None:
         self.maker = maker
         self.mods = mods
         self.push = Record(PUSH, item=item)
         self.pop = Record(POP, item=item)
         self.entry = False
+        self.cast = cast
 
     def realise(self, T, F, b) -> None:
         rec = self.maker.record(F, T)
         if len(b.records) >= b.limit:
             raise budget_error(b.limit, self.push.item, b.source)
+        if self.cast is not None:
+            self.realise_cast(T, F, b, rec)
+            return
         mods = self.mods
         if mods is None:
             b.prim(rec, b.ctm)
@@ -248,7 +252,22 @@ class PrimPiece(Piece):
         out.append(self.pop)
         T.stats["records_evaluated"] += len(recs) + 3
 
+    def realise_cast(self, T, F, b, rec) -> None:
+        made = self.cast.run(T, F, {rec.type.name: [(rec.geometry, None)]}, rec)
+        recs, m = self.mods.evaluate(F, T) if self.mods is not None else ([], None)
+        out = b.records
+        out.append(self.push)
+        out += recs
+        place = then(b.ctm, m)
+        for r in made:
+            b.prim(r, place)
+        out.append(self.pop)
+        b.chain = m
+        T.stats["records_evaluated"] += len(recs) + len(made) + 2
+
     def patch(self, T, e, F, R, P, W, rbase, pbase, M, dirty) -> bool:
+        if self.cast is not None:
+            return False  # a cast can change how many primitives it makes: rebuild
         rec = self.maker.record(F, T)
         pos = rbase + e.rec_off
         p = pbase + e.prim_off
@@ -423,9 +442,10 @@ class InstancePiece(Piece):
 
     descends = True
     __slots__ = ("cnode", "param", "args", "const_args", "mods", "static_up", "push", "pop", "item",
-                 "span", "source", "entry")
+                 "span", "source", "entry", "cast")
 
-    def __init__(self, cnode, param, args, const_args, mods, static_up, item, source) -> None:
+    def __init__(self, cnode, param, args, const_args, mods, static_up, item, source, cast=None) -> None:
+        self.cast = cast              # `model cast to ...`: the model's realisation is converted
         self.cnode = cnode            # the model, or None when it comes through a parameter
         self.param = param            # f(F) -> ModelRef, for a parameter holding a model
         self.args = args              # f(F, T) -> args tuple
@@ -482,12 +502,21 @@ class InstancePiece(Piece):
         out = b.records
         out.append(self.push)
         out += recs
-        b.fragment(frag, then(b.ctm, m), self.item)
+        if self.cast is not None:
+            place = then(b.ctm, m)
+            made = self.cast.run(T, F, cast_pieces(frag), frag)
+            for r in made:
+                b.prim(r, place)
+            T.stats["records_evaluated"] += len(made)
+        else:
+            b.fragment(frag, then(b.ctm, m), self.item)
         out.append(self.pop)
         b.child, b.child_key, b.chain = frag, key, m
         T.stats["records_evaluated"] += len(recs) + 2
 
     def patch(self, T, e, F, R, P, W, rbase, pbase, M, dirty) -> bool:
+        if self.cast is not None:
+            return False  # the model's cast may make other primitives: rebuild
         cn, args, static = self.target(F, T)
         counters = T.counters
         index = cn.index
@@ -605,3 +634,120 @@ class RunPiece(Piece):
         b.fragment(frag, b.ctm, None)
         if frag.end is not None:
             b.ctm = then(b.ctm, frag.end)
+
+
+# ---------------------------------------------------------------------------- casts
+
+
+class CastStage:
+    """`cast to target op(...) ...`: convert primitives into another technique, then shape the result.
+
+    In: the primitives being cast, by type, each as (Geometry, matrix into
+    the cast's coordinates) — one for a cast after a primitive, all of a
+    model's secondary realisation for a cast after a reference (thesis
+    §4.5.2). Out: the records of the result. Two caches, in the traversal:
+    the conversion by its input (the primitive record, or the model's
+    fragment — both values, so an unchanged input is the same object), and
+    the result of the operations by (conversion, evaluated operation
+    arguments): changing only an operation's argument re-applies the
+    operations without casting again (thesis §3.4.4).
+    `target` None: operations on a primitive of their own type, no conversion.
+    """
+
+    __slots__ = ("target", "target_type", "ops", "next", "index", "item", "span", "source", "registry",
+                 "settings", "chains")
+
+    def __init__(self, target, target_type, ops, nxt, index, item, span, source, registry, settings) -> None:
+        self.target = target
+        self.target_type = target_type
+        self.ops = ops            # [(operation type, name, f(F, T) -> args | None, constant args, span)]
+        self.next = nxt
+        self.index = index
+        self.item = item
+        self.span = span
+        self.source = source
+        self.registry = registry
+        self.settings = settings
+        self.chains: dict = {}
+
+    def chain_from(self, source_type: str):
+        found = self.chains.get(source_type)
+        if found is None:
+            from ..types.casting import find_chain
+
+            found = find_chain(self.registry.conversions, source_type, {self.target})
+            if found is None:
+                raise CharliEvaluationError(f"cannot cast `{source_type}` to `{self.target}`: no conversion "
+                                            "or chain of conversions leads there", self.source, *self.span)
+            self.chains[source_type] = found
+        return found
+
+    def run(self, T, F, pieces: dict, key) -> list[Record]:
+        """The records of the cast result; `key` is the input object (a record or a fragment)."""
+        caches = T.cast_caches[self.index]
+        converted = caches.get(("in", id(key)))
+        if converted is None or converted[0] is not key:
+            geometries = self.convert(pieces, T)
+            converted = (key, geometries)
+            if len(caches) > 64:
+                caches.clear()
+            caches[("in", id(key))] = converted
+        geometries = converted[1]
+        args = tuple(fn(F, T) + extra if fn is not None else const for _, _, fn, const, _, extra in self.ops)
+        out_key = ("out", id(geometries), args)
+        done = caches.get(out_key)
+        if done is None or done[0] is not geometries:
+            shaped = self.shape(geometries, args, T)
+            if self.next is not None:
+                records = self.next.run(T, F, {self.target: [(g, None) for g in shaped]}, shaped)
+            else:
+                records = [Record(PRIMITIVE, self.target_type.name, (), self.item, geometry=g,
+                                  role=self.target_type.role, type=self.target_type) for g in shaped]
+                T.stats["records_rebuilt"] += len(records)
+            done = (geometries, records)
+            caches[out_key] = done
+        return done[1]
+
+    def convert(self, pieces: dict, T) -> list:
+        from ..types.casting import apply_chain, surfaces_to_mesh
+
+        if self.target is None:
+            return [g for group in pieces.values() for g, _ in group]
+        results = []
+        for source_type, group in pieces.items():
+            chain = self.chain_from(source_type)
+            placed = [(g, IDENTITY if m is None else m) for g, m in group]
+            try:
+                results += apply_chain(chain, placed, self.settings.build)
+            except CharliError as err:
+                raise err if err.source is not None else err.located(self.source, *self.span) from None
+        T.stats["casts_performed"] += 1
+        if self.target == "mesh" and len(results) > 1:  # one model cast to a mesh is one mesh
+            results = [surfaces_to_mesh([(g, IDENTITY) for g in results])]
+        return results
+
+    def shape(self, geometries: list, args: tuple, T) -> list:
+        if not self.ops:
+            return geometries
+        from ..types.operations import MeshState
+
+        out = []
+        for g in geometries:
+            state = MeshState.from_geometry(g)
+            for (op, name, _, _, span, _), params in zip(self.ops, args):
+                try:
+                    op.apply(state, params)
+                except CharliError as err:
+                    raise err if err.source is not None else err.located(self.source, *span) from None
+            out.append(state.to_geometry())
+        return out
+
+
+def cast_pieces(frag) -> dict:
+    """The primitives of a secondary realisation, grouped by type, with their matrices."""
+    groups: dict = {}
+    for i, rec in enumerate(frag.prims):
+        if rec.geometry is None:
+            continue  # cameras and lights are not shapes
+        groups.setdefault(rec.type.name, []).append((rec.geometry, frag.rel[i]))
+    return groups

@@ -19,8 +19,8 @@ from ..types.base import REQUIRED
 from .analysis import Analysis, analyse, item_exprs
 from .codegen import ExprCompiler, ModelRef, Runtime
 from .realisation import ATTRIBUTE, PRIMITIVE, TRANSFORM
-from .pieces import (AssignPiece, AttributePiece, ForPiece, IfPiece, InstancePiece, Modified, PrimPiece,
-                     RecordMaker, RunPiece, TransformPiece, realise_pieces)
+from .pieces import (AssignPiece, AttributePiece, CastStage, ForPiece, IfPiece, InstancePiece, Modified,
+                     PrimPiece, RecordMaker, RunPiece, TransformPiece)
 from .traverse import Builder, realise_body
 
 
@@ -97,6 +97,7 @@ class Program:
 
     def __init__(self, description: D.Description, registry, settings) -> None:
         self.description = description
+        self.registry = registry
         self.source = description.source
         self.settings = settings
         self.analysis: Analysis = analyse(description)
@@ -112,6 +113,7 @@ class Program:
         self.node_of: dict = {}
         self.reusable: dict = {}
         self.makers = 0       # record makers, each with a record cache in the traversal
+        self.casts = 0        # cast stages, each with a cache of conversions in the traversal
         self.modifieds = 0    # modifier lists, each with a chain cache in the traversal
         for cn in self.cnodes:
             self.compile_node(cn)
@@ -310,9 +312,8 @@ class Program:
         t = type(item)
         ec, a = self.ec, self.analysis
         if t is D.PrimitiveItem:
-            self.refuse_modelling(item)
             maker = self.maker(PRIMITIVE, item.type, item.name, item, item.args, node, item)
-            return PrimPiece(maker, self.modified(item, node), item)
+            return PrimPiece(maker, self.modified(item, node), item, self.cast_stage(item, node))
         if t is D.TransformItem:
             return TransformPiece(self.maker(TRANSFORM, item.type, item.name, item, item.args, node, item))
         if t is D.AttributeItem:
@@ -329,8 +330,8 @@ class Program:
             return ForPiece(ec.scalar(item.first, node), ec.scalar(item.last, node), a.slot[item.var],
                             self.compile_body(item.body, node), (item.start, item.end), self.source)
         if t is D.Instance:
-            self.refuse_modelling(item)
             mods = self.modified(item, node)
+            cast = self.cast_stage(item, node)
             if type(item.model) is D.Node:
                 callee = self.by_node[item.model]
                 args = item.args or []
@@ -339,23 +340,51 @@ class Program:
                     const_args = self.constant(ec.function(args, node), item)
                 fn = ec.function(args, node) if const_args is None else None
                 static_up = a.facts[node].depth - a.facts[item.model.parent].depth
-                return InstancePiece(callee, None, fn, const_args, mods, static_up, item, self.source)
+                return InstancePiece(callee, None, fn, const_args, mods, static_up, item, self.source, cast)
             param_fn = eval(f"lambda F: {ec.access(item.model, node)}", {})  # noqa: S307
-            return InstancePiece(None, param_fn, None, None, mods, 0, item, self.source)
+            return InstancePiece(None, param_fn, None, None, mods, 0, item, self.source, cast)
         raise TypeError(f"cannot compile {t.__name__}")
 
-    def refuse_modelling(self, item) -> None:
-        ops = [m for m in item.modifiers if m.category == "operation"]
-        if item.cast is not None or ops:
-            what = item.cast if item.cast is not None else ops[0]
-            raise CharliError("casts and modelling operations are not implemented in this version of the "
-                              "kernel yet; the script is valid Charli", self.source, what.start, what.end)
+    def cast_stage(self, item, node: D.Node) -> CastStage | None:
+        """The casts of a statement and the operations after them (operations written straight
+        after a primitive of their own type form a stage that converts nothing)."""
+        stages = []
+        direct = [m for m in item.modifiers if m.category == "operation"]
+        if direct:
+            stages.append((None, item.type, direct, item))
+        c = item.cast
+        while c is not None:
+            stages.append((c.target, self.registry.primitives[c.target],
+                           [m for m in c.modifiers if m.category == "operation"], c))
+            c = c.next
+        nxt = None
+        for target, target_type, ops, at in reversed(stages):
+            compiled = []
+            for op in ops:
+                args = list(op.args or [])
+                extra = tuple(p.default for p in op.type.params[len(args):] if p.default is not REQUIRED)
+                values = literal_values(args)
+                if values is None and all(self.ec.is_constant(x) for x in args):
+                    values = self.constant(self.ec.function(args, node), op)
+                fn = self.ec.function(args, node) if values is None else None
+                compiled.append((op.type, op.name, fn, (values or ()) + extra, (op.start, op.end), extra))
+            self.casts += 1
+            nxt = CastStage(target, target_type, compiled, nxt, self.casts - 1, item, (at.start, at.end),
+                            self.source, self.registry, self.settings)
+        return nxt
 
     def modified(self, item, node: D.Node) -> Modified | None:
-        if not item.modifiers:
+        """The transforms and attributes of a statement, wherever they stand among its casts."""
+        mods = list(item.modifiers)
+        c = item.cast
+        while c is not None:
+            mods += c.modifiers
+            c = c.next
+        mods = [m for m in mods if m.category != "operation"]
+        if not mods:
             return None
         trs, ats = [], []
-        for m in item.modifiers:
+        for m in mods:
             category = m.type.category
             if category == "transform":
                 trs.append(self.maker(TRANSFORM, m.type, m.name, item, m.args, node, m))

@@ -73,6 +73,8 @@ class Record:
         """The record as one line of the listing: `name( a, b )`."""
         if self.kind in (PUSH, POP):
             return self.kind
+        if not self.params:
+            return f"{self.name}()"
         return f"{self.name}( {', '.join(format_value(p) for p in self.params)} )"
 
     def __repr__(self) -> str:

@@ -130,9 +130,11 @@ class Registry:
         from ..motion.interpolation import SHIPPED as INTERPOLATIONS
         from ..types import SHIPPED as TYPES
         from ..types.builtins import SHIPPED as BUILTINS
+        from ..types.casting import SHIPPED_CONVERSIONS
+        from ..types.softobjects import SHIPPED_SOFT
 
         reg = cls()
-        for entry in (*TYPES, *INTERPOLATIONS, *BUILTINS):
+        for entry in (*TYPES, *SHIPPED_SOFT, *INTERPOLATIONS, *BUILTINS, *SHIPPED_CONVERSIONS):
             reg.register(entry)
         if plugins:
             for ep in metadata.entry_points(group=ENTRY_POINT_GROUP):

@@ -162,6 +162,7 @@ class Traversal:
         self.const_records: list = [None] * program.makers
         self.chain_caches = [{} for _ in range(program.modifieds)]
         self.const_mods: list = [None] * program.modifieds
+        self.cast_caches = [{} for _ in range(program.casts)]
         self.stats: dict[str, int] = {}
         self.patch_depth = 0
         self.live: list[Entry] | None = None  # entries of the root body, as realised now
@@ -188,6 +189,7 @@ class Traversal:
         self.const_records += [None] * (program.makers - len(self.const_records))
         self.chain_caches += [{} for _ in range(program.modifieds - len(self.chain_caches))]
         self.const_mods += [None] * (program.modifieds - len(self.const_mods))
+        self.cast_caches += [{} for _ in range(program.casts - len(self.cast_caches))]
         self.live = None  # the shape may have changed: the next update rebuilds
 
     def cached(self, key):

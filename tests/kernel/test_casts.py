@@ -1,0 +1,78 @@
+"""Casting in the kernel: the hill, chains of conversions, and caching counted."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import charli
+from charli.errors import CharliError
+
+HILL = Path(__file__).resolve().parents[2] / "examples" / "thesis" / "hill.charli"
+
+
+def the_mesh(k):
+    return [r for r in k.realisation if r.kind == "primitive"][0]
+
+
+def test_the_hill():
+    k = charli.load(HILL)
+    m = the_mesh(k)
+    assert m.name == "mesh" and m.vertices.shape == (41 * 41, 3) and len(m.faces) == 3200
+    apex = m.vertices[np.argmax(m.vertices[:, 1])]
+    assert tuple(apex) == (13.0, 3.0, 24.0)
+    flat = charli.loads(HILL.read_text().replace("pull( 3 )", "pull( 0 )"), str(HILL))
+    before = the_mesh(flat).vertices
+    moved = np.linalg.norm(m.vertices - before, axis=1) > 0
+    distance = np.linalg.norm(before - (13.0, 0.0, 24.0), axis=1)
+    assert moved.any() and not moved[distance >= 5].any()
+
+
+def test_only_operation_arguments_changing_reapplies_without_recasting():
+    text = HILL.read_text().replace("pull( 3 )", "pull( { 0 at 0 sec linear 3 at 2 sec } )")
+    k = charli.loads(text, str(HILL))
+    k.goto_frame(0)
+    assert k.stats["casts_performed"] == 1
+    k.goto_frame(24)
+    assert k.stats["casts_performed"] == 0
+    apex = the_mesh(k).vertices[:, 1].max()
+    assert apex == pytest.approx(1.5)
+    k.goto_frame(24)
+    assert k.stats["casts_performed"] == 0 and k.stats["records_rebuilt"] == 0
+
+
+def test_a_cast_model_whose_realisation_changes_is_cast_again():
+    k = charli.loads("def two\n  cube(1);\n  cube(1) translatex({ 0 at 0 sec linear 2 at 1 sec });\nend;\n"
+                     "two cast to mesh;\n")
+    k.goto_frame(0)
+    assert the_mesh(k).vertices.shape == (8, 3)  # the cubes coincide: welded into one
+    k.goto_frame(24)
+    assert k.stats["casts_performed"] == 1
+    assert the_mesh(k).vertices.shape == (16, 3)
+    assert the_mesh(k).vertices[:, 0].max() == pytest.approx(2.5)
+
+
+def test_chains_of_conversions_and_casting_back():
+    k = charli.loads("cube(2) cast to mesh cast to polygon;\nline(<0,0,0>, <1,0,0>) cast to mesh;\n")
+    prims = [r for r in k.realisation if r.kind == "primitive"]
+    assert [r.name for r in prims[:-1]] == ["polygon"] * 12  # the cube's 12 triangles, one polygon each
+    assert prims[-1].name == "mesh" and len(prims[-1].faces) > 0
+
+
+def test_operations_on_a_cast_sphere_with_transforms_after_the_cast():
+    k = charli.loads("sphere(1) cast to mesh select(<0, 1, 0>) range(0.5) pull(1) translatex(5);")
+    (rec, world, _), = k.realisation.primitives()
+    assert rec.vertices[:, 1].max() == pytest.approx(2.0)
+    assert world[0, 3] == 5.0
+
+
+def test_a_cast_with_no_way_there_is_an_error_at_the_cast():
+    with pytest.raises(CharliError) as info:
+        charli.loads("camera(40) cast to mesh;").goto_frame(0)
+    assert "cannot cast `camera` to `mesh`" in info.value.message
+
+
+def test_pull_without_select_is_placed_at_the_operation():
+    with pytest.raises(CharliError) as info:
+        charli.loads("sphere(1) cast to mesh pull(1);").goto_frame(0)
+    assert "select" in info.value.message and info.value.column == 24
