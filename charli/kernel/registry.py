@@ -131,10 +131,9 @@ class Registry:
         from ..types import SHIPPED as TYPES
         from ..types.builtins import SHIPPED as BUILTINS
         from ..types.casting import SHIPPED_CONVERSIONS
-        from ..types.softobjects import SHIPPED_SOFT
 
         reg = cls()
-        for entry in (*TYPES, *SHIPPED_SOFT, *INTERPOLATIONS, *BUILTINS, *SHIPPED_CONVERSIONS):
+        for entry in (*TYPES, *INTERPOLATIONS, *BUILTINS, *SHIPPED_CONVERSIONS):
             reg.register(entry)
         if plugins:
             for ep in metadata.entry_points(group=ENTRY_POINT_GROUP):

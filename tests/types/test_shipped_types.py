@@ -34,6 +34,7 @@ SAMPLES: dict[str, tuple] = {
     "polygon": ((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (1.0, 1.0, 0.0), (0.0, 1.0, 0.0)),
     "cube": (), "sphere": (), "cylinder": (), "cone": (), "torus": (), "grid": (),
     "mesh": None,  # needs a file: tested on its own below
+    "blob": (),
     "camera": (), "pointlight": (), "dirlight": (), "ambient": (),
     "translate": (1.0, 2.0, 3.0), "translatex": (1.0,), "translatey": (1.0,), "translatez": (1.0,),
     "rotatex": (30.0,), "rotatey": (30.0,), "rotatez": (30.0,), "rotate": (30.0, (1.0, 1.0, 0.0)),
