@@ -751,3 +751,87 @@ def cast_pieces(frag) -> dict:
             continue  # cameras and lights are not shapes
         groups.setdefault(rec.type.name, []).append((rec.geometry, frag.rel[i]))
     return groups
+
+
+class ConsumerPiece(Piece):
+    """A primitive built from models passed to it: `morph(a, b, t)`, `lathe(profile, n)` (thesis §4.5.2).
+
+    Each model argument is realised like an instance — a secondary realisation
+    under the identity, cached like any model's body — and its primitives are
+    handed, placed, to the type's `build_from`. The result is cached by the
+    models' realisations (fragments are values) and the other arguments.
+    """
+
+    descends = True
+    __slots__ = ("type", "name", "fn", "defaults", "model_slots", "mods", "push", "pop", "item", "span",
+                 "source", "settings", "index", "entry", "cast")
+
+    def __init__(self, stype, name, fn, defaults, mods, item, source, settings, index, cast=None) -> None:
+        self.type = stype
+        self.name = name
+        self.fn = fn
+        self.defaults = defaults
+        self.model_slots = [i for i, p in enumerate(stype.params) if p.kind == "model"]
+        self.mods = mods
+        self.push = Record(PUSH, item=item)
+        self.pop = Record(POP, item=item)
+        self.item = item
+        self.span = (item.start, item.end)
+        self.source = source
+        self.settings = settings
+        self.index = index
+        self.entry = False
+        self.cast = cast
+
+    def realise(self, T, F, b):
+        args = self.fn(F, T) + self.defaults
+        frags = []
+        for i in self.model_slots:
+            ref = args[i]
+            if type(ref) is not ModelRef:
+                raise CharliEvaluationError(f"argument {i + 1} of `{self.name}` must be a model, not {_what(ref)}",
+                                            self.source, *self.span)
+            cn = T.cnodes[ref.node]
+            key = cn.key(ref.args, ref.static, T)
+            frag = T.cached(key) if key is not None else None
+            if frag is None:
+                if T.counters[cn.index] <= 0:
+                    raise CharliEvaluationError(f"the model passed to `{self.name}` is beyond its recursion "
+                                                "limit here", self.source, *self.span)
+                T.counters[cn.index] -= 1
+                try:
+                    frag = yield cn, cn.activation(ref.static, ref.args, T), self.item
+                finally:
+                    T.counters[cn.index] += 1
+                if key is not None:
+                    T.cache[key] = frag
+            frags.append(frag)
+        numbers = tuple(a for i, a in enumerate(args) if i not in self.model_slots)
+        cache = T.cast_caches[self.index]
+        ckey = (tuple(map(id, frags)), numbers)
+        hit = cache.get(ckey)
+        if hit is None or any(a is not f for a, f in zip(hit[0], frags)):
+            models = [[(r.geometry, f.rel[i]) for i, r in enumerate(f.prims) if r.geometry is not None]
+                      for f in frags]
+            try:
+                geometry = self.type.build_from(models, args, self.settings.build)
+            except CharliError as err:
+                raise err if err.source is not None else err.located(self.source, *self.span) from None
+            T.stats["records_rebuilt"] += 1
+            rec = Record(PRIMITIVE, self.name, numbers, self.item, geometry=geometry, role=self.type.role,
+                         type=self.type)
+            if len(cache) > 64:
+                cache.clear()
+            hit = cache[ckey] = (frags, rec)
+        rec = hit[1]
+        made = self.cast.run(T, F, {self.name: [(rec.geometry, None)]}, rec) if self.cast is not None else [rec]
+        recs, m = self.mods.evaluate(F, T) if self.mods is not None else ([], None)
+        out = b.records
+        out.append(self.push)
+        out += recs
+        place = then(b.ctm, m)
+        for r in made:
+            b.prim(r, place)
+        out.append(self.pop)
+        b.chain = m
+        T.stats["records_evaluated"] += len(recs) + len(made) + 2

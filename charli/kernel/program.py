@@ -19,8 +19,8 @@ from ..types.base import REQUIRED
 from .analysis import Analysis, analyse, item_exprs
 from .codegen import ExprCompiler, ModelRef, Runtime
 from .realisation import ATTRIBUTE, PRIMITIVE, TRANSFORM
-from .pieces import (AssignPiece, AttributePiece, CastStage, ForPiece, IfPiece, InstancePiece, Modified,
-                     PrimPiece, RecordMaker, RunPiece, TransformPiece)
+from .pieces import (AssignPiece, AttributePiece, CastStage, ConsumerPiece, ForPiece, IfPiece, InstancePiece,
+                     Modified, PrimPiece, RecordMaker, RunPiece, TransformPiece)
 from .traverse import Builder, realise_body
 
 
@@ -311,6 +311,13 @@ class Program:
     def compile_item(self, item: D.Item, node: D.Node):
         t = type(item)
         ec, a = self.ec, self.analysis
+        if t is D.PrimitiveItem and getattr(item.type, "consumes_models", False):
+            args = list(item.args or [])
+            defaults = tuple(p.default for p in item.type.params[len(args):] if p.default is not REQUIRED)
+            self.casts += 1
+            return ConsumerPiece(item.type, item.name, ec.function(args, node), defaults,
+                                 self.modified(item, node), item, self.source, self.settings, self.casts - 1,
+                                 self.cast_stage(item, node))
         if t is D.PrimitiveItem:
             maker = self.maker(PRIMITIVE, item.type, item.name, item, item.args, node, item)
             return PrimPiece(maker, self.modified(item, node), item, self.cast_stage(item, node))

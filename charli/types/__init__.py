@@ -8,9 +8,10 @@ new kernel. Builtins live in `charli.types.builtins`.
 from __future__ import annotations
 
 from .attributes import SHIPPED as _ATTRIBUTES
+from .consumers import SHIPPED_CONSUMERS as _CONSUMERS
 from .operations import SHIPPED_OPERATIONS as _OPERATIONS
 from .primitives import SHIPPED as _PRIMITIVES
 from .softobjects import SHIPPED_SOFT as _SOFT
 from .transforms import SHIPPED as _TRANSFORMS
 
-SHIPPED: tuple = (*_PRIMITIVES, *_SOFT, *_TRANSFORMS, *_ATTRIBUTES, *_OPERATIONS)
+SHIPPED: tuple = (*_PRIMITIVES, *_SOFT, *_CONSUMERS, *_TRANSFORMS, *_ATTRIBUTES, *_OPERATIONS)

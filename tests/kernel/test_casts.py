@@ -76,3 +76,36 @@ def test_pull_without_select_is_placed_at_the_operation():
     with pytest.raises(CharliError) as info:
         charli.loads("sphere(1) cast to mesh pull(1);").goto_frame(0)
     assert "select" in info.value.message and info.value.column == 24
+
+
+CONSUMERS = """
+def profile
+    polyline(<0, 0, 0>, <1, 0.2, 0>, <0.6, 1, 0>, <0.8, 2, 0>, <0, 2.2, 0>);
+end;
+def box cube(1.5); end;
+def ball sphere(1); end;
+lathe(profile, 32);
+morph(box, ball, { 0 at 0 sec linear 1 at 2 sec }) translatex(3);
+"""
+
+
+def test_models_consumed_by_lathe_and_morph():
+    import trimesh
+
+    k = charli.loads(CONSUMERS)
+    k.goto_frame(0)
+    vase, shape = [r for r in k.realisation if r.kind == "primitive"]
+    assert vase.name == "lathe" and vase.vertices[:, 1].max() == pytest.approx(2.2)
+    solid = trimesh.Trimesh(vase.vertices, vase.geometry.triangles, process=False)
+    assert solid.is_watertight and solid.volume > 0
+    assert np.abs(shape.vertices).max() == pytest.approx(0.75, abs=0.01)  # the box at t = 0
+    k.goto_frame(48)
+    shape = [r for r in k.realisation if r.kind == "primitive"][1]
+    assert np.linalg.norm(shape.vertices, axis=1) == pytest.approx(1.0, abs=0.02)  # the ball at t = 1
+    k.goto_frame(48)
+    assert k.stats["records_rebuilt"] == 0  # nothing changed: neither rebuilt
+
+
+def test_a_consumer_needs_models():
+    with pytest.raises(CharliError):
+        charli.loads("lathe(3, 32);")

@@ -35,6 +35,7 @@ SAMPLES: dict[str, tuple] = {
     "cube": (), "sphere": (), "cylinder": (), "cone": (), "torus": (), "grid": (),
     "mesh": None,  # needs a file: tested on its own below
     "blob": (),
+    "morph": None, "lathe": None,  # built from models: tested in the kernel
     "camera": (), "pointlight": (), "dirlight": (), "ambient": (),
     "translate": (1.0, 2.0, 3.0), "translatex": (1.0,), "translatey": (1.0,), "translatez": (1.0,),
     "rotatex": (30.0,), "rotatey": (30.0,), "rotatez": (30.0,), "rotate": (30.0, (1.0, 1.0, 0.0)),
@@ -117,7 +118,7 @@ def test_documented_and_valid_signature(t: SceneType):
     assert all(a.isidentifier() for a in t.aliases)
     seen_optional = False
     for i, p in enumerate(t.params):
-        assert p.kind in ("number", "point", "string"), p
+        assert p.kind in ("number", "point", "string", "model"), p
         if p.variadic:
             assert i == len(t.params) - 1 and p.minimum >= 1 and p.default is REQUIRED
         if p.default is REQUIRED:
