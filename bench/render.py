@@ -5,12 +5,15 @@ W3      10,000 cubes on a 100 x 100 grid in one definition; every hundredth
         of bench/update.py). No camera or lights: the default camera frames
         the field, the default lights light it.
 
-Measured, with the gl renderer at 1280x720 (4x multisampling):
+Measured, with the gl renderer at 1280x720 (4x multisampling, the default; then
+without multisampling, for comparison):
 - one frame: update + draw + read back, the median of 5 frames after a first
   (which uploads the cube's buffers);
 - 100 frames to an MP4 end to end (update, draw, read back, encode H.264,
   write the file), as `charli render` does: frames per second.
-  Goal: >= 10 frames/s.
+  Goal: >= 10 frames/s. Printed beside the wall-clock figure: the CPU time the
+  process used per frame (all its threads: Mesa's rasteriser threads, x264's),
+  which other load on the machine does not change, and the load average.
 - POV-Ray on the same scene and size, where `povray` is installed: its time
   per frame and the ratio (goal: the gl renderer >= 10x faster); "skipped"
   otherwise.
@@ -45,9 +48,9 @@ def grid_script(animated_every: int = 100, n: int = 100) -> str:
     return "\n".join(lines) + "\n"
 
 
-def one_frame(text: str, size) -> None:
+def one_frame(text: str, size, samples: int) -> None:
     k = charli.loads(text, "W3.charli")
-    with GLRenderer(size=size) as gl:
+    with GLRenderer(size=size, samples=samples) as gl:
         t = time.perf_counter()
         gl.render(k.goto_frame(0))
         first = time.perf_counter() - t
@@ -60,23 +63,25 @@ def one_frame(text: str, size) -> None:
             times.append(time.perf_counter() - t)
             updates.append(u - t)
         stats = gl.stats
-    print(f"W3 one frame {size[0]}x{size[1]}: first {first * 1e3:.0f} ms (uploads), then median "
+    print(f"W3 one frame {size[0]}x{size[1]}, {samples}x MSAA: first {first * 1e3:.0f} ms (uploads), then median "
           f"{statistics.median(times) * 1e3:.1f} ms (update {statistics.median(updates) * 1e3:.1f} ms); "
           f"{stats['instances']:,} instances in {stats['draw_calls']} draw call(s)")
 
 
-def video(text: str, size, frames: int) -> float:
+def video(text: str, size, frames: int, samples: int) -> float:
     k = charli.loads(text, "W3.charli")
     with tempfile.TemporaryDirectory() as d:
         out = os.path.join(d, "w3.mp4")
-        t = time.perf_counter()
-        result = render(k, out, frames=range(frames), size=size)
-        elapsed = time.perf_counter() - t
+        t, c = time.perf_counter(), time.process_time()
+        result = render(k, out, frames=range(frames), size=size, samples=samples)
+        elapsed, cpu = time.perf_counter() - t, time.process_time() - c
         mb = os.path.getsize(out) / 1e6
     fps = result.frames / elapsed
     goal = "meets" if fps >= 10 else "MISSES"
-    print(f"W3 {frames} frames to MP4 end to end: {elapsed:.2f} s, {fps:.1f} frames/s "
-          f"({goal} the goal of 10), {mb:.1f} MB")
+    load = os.getloadavg()[0]
+    print(f"W3 {frames} frames to MP4 end to end, {samples}x MSAA: {elapsed:.2f} s, {fps:.1f} frames/s "
+          f"({goal} the goal of 10); CPU {cpu / frames * 1e3:.0f} ms a frame on {os.cpu_count()} CPUs, "
+          f"load average {load:.1f}; {mb:.1f} MB")
     return elapsed / frames
 
 
@@ -103,11 +108,16 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=100)
     ap.add_argument("--size", default="1280x720")
+    ap.add_argument("--samples", type=int, nargs="*", default=[4, 0],
+                    help="multisampling settings to measure (default: 4, the renderer's default, and 0)")
     args = ap.parse_args()
     size = parse_size(args.size)
     text = grid_script()
-    one_frame(text, size)
-    per = video(text, size, args.frames)
+    per = None
+    for samples in args.samples:
+        one_frame(text, size, samples)
+        t = video(text, size, args.frames, samples)
+        per = t if per is None else per
     povray(text, size, per)
 
 

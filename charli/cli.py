@@ -157,10 +157,12 @@ def realise(file: str, frame: int | None, time_: float | None, fps: float | None
 @click.option("--renderer", type=click.Choice(["gl", "svg", "pov"]), default=None,
               help="gl (default; svg for .svg outputs), svg (line drawings) or pov (POV-Ray).")
 @click.option("--background", default=None, metavar="COLOUR", help="r,g,b from 0 to 1, or #rrggbb (default white).")
+@click.option("--samples", type=click.IntRange(0, 64), default=None,
+              help="Multisample anti-aliasing samples of the gl renderer (default 4; 0 for none).")
 @click.option("--progress/--no-progress", default=None,
               help="Show a progress bar (default: when standard error is a terminal).")
 def render(file: str, output: str, frames_text: str | None, fps: float | None, size_text: str,
-           renderer: str | None, background: str | None, progress: bool | None) -> None:
+           renderer: str | None, background: str | None, samples: int | None, progress: bool | None) -> None:
     """Render FILE into OUT: a video, a GIF, PNG frames or one picture."""
     from .render.base import DEFAULT_BACKGROUND, check_colour, parse_size
     from .render.loop import animation_frames, parse_frames, render as render_frames
@@ -170,13 +172,18 @@ def render(file: str, output: str, frames_text: str | None, fps: float | None, s
         bg = check_colour(background, "background") if background is not None else DEFAULT_BACKGROUND
         k = _kernel(file, fps)
         frames = parse_frames(frames_text, animation_frames(k)) if frames_text is not None else None
+        options = {"samples": samples} if samples is not None and renderer in (None, "gl") else {}
+        if options and output.lower().endswith(".svg"):
+            options = {}
         result = render_frames(k, output, frames=frames, renderer=renderer, size=size, background=bg,
-                               progress=progress)
+                               progress=progress, **options)
     except CharliError as err:
         _report(err)
         sys.exit(1)
     except KeyboardInterrupt:
-        click.echo(f"interrupted: {output} was not written", err=True)
+        what = ("the frames written so far are complete, none is half-written" if "%" in output
+                else f"{output} was not written")
+        click.echo(f"interrupted: {what}", err=True)
         sys.exit(130)
     click.echo(f"wrote {output}: {result.frames} frame{'s' if result.frames != 1 else ''} "
                f"in {result.seconds:.2f} s ({result.fps:.1f} frames/s)")

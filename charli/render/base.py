@@ -27,8 +27,10 @@ from ..errors import CharliError
 DEFAULT_SIZE = (1280, 720)
 DEFAULT_BACKGROUND = (1.0, 1.0, 1.0)
 
-# the shipped primitive types a renderer can read without a cast
-SURFACES = frozenset({"polygon", "cube", "sphere", "cylinder", "cone", "torus", "grid", "mesh"})
+# the shipped primitive types a renderer can read without a cast (soft objects, morphs and lathes
+# build polygon meshes too)
+SURFACES = frozenset({"polygon", "cube", "sphere", "cylinder", "cone", "torus", "grid", "mesh",
+                      "blob", "morph", "lathe"})
 LINES = frozenset({"line", "polyline"})
 CAMERAS_AND_LIGHTS = frozenset({"camera", "pointlight", "dirlight", "ambient"})
 

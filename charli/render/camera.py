@@ -2,12 +2,12 @@
 
 A camera is a world matrix and a vertical field of view (DESIGN §2: it looks
 down its local −Z with its local +Y up). `Camera.of(realisation)` is the
-scene's first camera; `frame(lo, hi, aspect)` makes the default camera
-for a scene without one: it looks at the centre of the bounding box from the
-front, a little right and above (azimuth 30°, elevation 25°) — or straight
+scene's first camera; `frame(points, aspect)` makes the default camera
+for a scene without one: it looks at the scene from the front, a little
+right and above (azimuth 30°, elevation 25°) — or straight
 at a flat scene (from +Y at a scene flat in Y, as the thesis draws the H
-fractal) — from just far enough that the whole box fits the picture with a
-small margin. `View` adds the picture's size and the depth range: the view
+fractal) — from just far enough that the corners of every instance's box
+fit the picture with a small margin, centred. `View` adds the picture's size and the depth range: the view
 and projection matrices (OpenGL conventions) and the projection of points to
 pixels, shared by the `gl` and `svg` renderers.
 """
@@ -82,13 +82,22 @@ def look_at(eye, target, up=(0.0, 1.0, 0.0)) -> np.ndarray:
     return m
 
 
-def frame(lo, hi, aspect: float, fov: float = DEFAULT_FOV) -> Camera:
-    """The default camera: the box (lo, hi) seen whole, centred, with a small margin."""
-    lo = np.asarray(lo, dtype=np.float64)
-    hi = np.asarray(hi, dtype=np.float64)
+def frame(points, aspect: float, fov: float = DEFAULT_FOV) -> Camera:
+    """The default camera: every point of `points` (M, 3) seen, centred, with a small margin.
+
+    The direction is chosen from the points' box (a 3/4 view, or straight at
+    a flat scene); the distance is the least at which every point fits
+    the picture with the margin, and the target is moved so that the points'
+    picture is centred.
+    """
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    if not len(pts):
+        pts = np.array([[-1.0, -1.0, -1.0], [1.0, 1.0, 1.0]])
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
     extent = hi - lo
     size = float(extent.max())
     if not math.isfinite(size) or size < 1e-9:
+        pts = np.concatenate([pts, [lo - 0.5, hi + 0.5]])
         lo, hi = lo - 0.5, hi + 0.5
         extent = hi - lo
         size = 1.0
@@ -106,14 +115,24 @@ def frame(lo, hi, aspect: float, fov: float = DEFAULT_FOV) -> Camera:
         up = np.array([0.0, 1.0, 0.0])
     basis = look_at(centre + direction, centre, up)
     right, true_up, back = basis[:3, 0], basis[:3, 1], basis[:3, 2]
-    corners = np.array([[hi[0] if i & 1 else lo[0], hi[1] if i & 2 else lo[1], hi[2] if i & 4 else lo[2]]
-                        for i in range(8)]) - centre
-    x, y, z = corners @ right, corners @ true_up, corners @ back
     ty = math.tan(math.radians(fov) / 2.0)
     tx = ty * aspect
-    distance = float(max((z + MARGIN * np.abs(x) / tx).max(), (z + MARGIN * np.abs(y) / ty).max()))
-    distance = max(distance, float(z.max()) + 1e-3 * size)
-    return Camera(look_at(centre + direction * distance, centre, up), fov)
+
+    def fit(target):
+        rel = pts - target
+        x, y, z = rel @ right, rel @ true_up, rel @ back
+        d = float(max((z + MARGIN * np.abs(x) / tx).max(), (z + MARGIN * np.abs(y) / ty).max()))
+        d = max(d, float(z.max()) + 1e-3 * size)
+        depth = np.maximum(d - z, 1e-9 * size)
+        u, v = x / depth, y / depth
+        return d, (u.max() + u.min()) / 2.0, (v.max() + v.min()) / 2.0
+
+    target = centre
+    for _ in range(2):   # centre the picture: move the target by the offset seen, then refit
+        distance, du, dv = fit(target)
+        target = target + (right * du + true_up * dv) * distance
+    distance, _, _ = fit(target)
+    return Camera(look_at(target + direction * distance, target, up), fov)
 
 
 class View:
@@ -188,14 +207,12 @@ def view_for(realisation, size, batches, fallback: Camera | None = None) -> View
     batches: the realisation's drawable batches (`charli.render.scene.layout`),
     which give the default camera's box and the depth range.
     """
-    from .scene import spheres, world_bounds
+    from .scene import spheres, world_points
 
     world = realisation.world
     camera = Camera.of(realisation) or fallback
     if camera is None:
-        bounds = world_bounds(batches, world)
-        lo, hi = bounds if bounds is not None else (np.full(3, -1.0), np.full(3, 1.0))
-        camera = frame(lo, hi, size[0] / size[1])
+        camera = frame(world_points(batches, world), size[0] / size[1])
     probe = View(camera, size)
     centres, radii = spheres(batches, world)
     near, far = depth_range(probe.eye, probe.forward, centres, radii)

@@ -14,7 +14,8 @@ included.
 
 A scene without a camera is seen through one default camera for the whole
 run, framing the union of the scene's boxes at the first, middle and last
-frames, so that the picture does not jump as the scene moves.
+frames (the corners of every instance's box at those frames), so that the
+picture does not jump as the scene moves.
 """
 
 from __future__ import annotations
@@ -133,24 +134,21 @@ def parse_frames(text: str, default: range) -> range:
 # ------------------------------------------------------------------ the default camera
 def hold_camera(kernel, frames: range, size: tuple[int, int]) -> Camera | None:
     """One default camera for a run over `frames`, or None when the scene has its own camera."""
-    from .scene import GeometryCache, layout, world_bounds
+    from .scene import GeometryCache, layout, world_points
 
     n = len(frames)
     picks = sorted({frames[0], frames[n // 2], frames[-1]}) if n else [0]
     cache = GeometryCache()
-    lo = hi = None
+    points = []
     for f in picks[:HOLD_SAMPLES]:
         r = kernel.goto_frame(f)
         if r.cameras:
             return None
-        b = world_bounds(layout(r.prims, r.attributes(), cache).batches, r.world)
-        if b is None:
-            continue
-        lo = b[0] if lo is None else np.minimum(lo, b[0])
-        hi = b[1] if hi is None else np.maximum(hi, b[1])
-    if lo is None:
+        points.append(world_points(layout(r.prims, r.attributes(), cache).batches, r.world))
+    pts = np.concatenate(points)
+    if not len(pts):
         return None
-    return frame_camera(lo, hi, size[0] / size[1])
+    return frame_camera(pts, size[0] / size[1])
 
 
 # ------------------------------------------------------------------ the loop
@@ -184,6 +182,33 @@ def _progress(enabled: bool | None, total: int, label: str):
     progress.start()
     progress.task = progress.add_task(label, total=total)  # type: ignore[attr-defined]
     return progress
+
+
+def pictures(kernel, renderer, frames):
+    """(frame, pixels) for each frame; with a renderer that can `prepare` a frame on the CPU while
+    it still draws the previous one (gl), the two overlap."""
+    if not hasattr(renderer, "prepare"):
+        for f in frames:
+            yield f, renderer.render(kernel.goto_frame(f))
+        return
+    # two frames in flight: frame n is drawn by Mesa's threads while frame n+1 is prepared and set
+    # up on this one, then n is fetched before n+2 is submitted
+    pending: list[int] = []
+    try:
+        for f in frames:
+            job = renderer.prepare(kernel.goto_frame(f))
+            if len(pending) == 2:
+                yield pending.pop(0), renderer.fetch()
+            renderer.submit(job)
+            pending.append(f)
+        while pending:
+            yield pending.pop(0), renderer.fetch()
+    finally:
+        try:
+            while renderer.in_flight:  # a stopped run leaves nothing in flight
+                renderer.fetch()
+        except Exception:
+            pass
 
 
 def render(kernel, output, *, frames: range | None = None, renderer: str | Renderer | None = None,
@@ -245,8 +270,7 @@ def render(kernel, output, *, frames: range | None = None, renderer: str | Rende
         else:
             bar = _progress(progress, len(frames), os.path.basename(output))
             with sink_for(output, kernel.fps, rend.size) as sink:
-                for i, f in enumerate(frames):
-                    pixels = rend.render(kernel.goto_frame(f))
+                for i, (f, pixels) in enumerate(pictures(kernel, rend, frames)):
                     sink.write(f, pixels)
                     if bar is not None:
                         bar.advance(bar.task)

@@ -34,7 +34,7 @@ def contrast(background) -> tuple[float, float, float]:
 class GeometryInfo:
     """Facts about one geometry: local bounds, triangles, edges and segments as index arrays."""
 
-    __slots__ = ("geometry", "lo", "hi", "_edges", "_segments", "_faces", "_closed", "used")
+    __slots__ = ("geometry", "lo", "hi", "_edges", "_segments", "_faces", "_closed", "_orientation", "used")
 
     def __init__(self, geometry) -> None:
         self.geometry = geometry  # holding it keeps id(geometry) valid
@@ -47,6 +47,7 @@ class GeometryInfo:
         self._segments = None
         self._faces = None
         self._closed = None
+        self._orientation = None
         self.used = 0
 
     @property
@@ -87,6 +88,28 @@ class GeometryInfo:
                 _, counts = np.unique(np.sort(e, axis=1), axis=0, return_counts=True)
                 self._closed = bool((counts == 2).all())
         return self._closed
+
+    @property
+    def orientation(self) -> int:
+        """+1 for a closed surface whose faces all turn outwards, -1 all inwards, 0 otherwise.
+
+        Consistently oriented and closed: every directed edge appears once and
+        its reverse once; outwards: the enclosed volume is positive. Only such
+        a surface may have its back faces culled.
+        """
+        if self._orientation is None:
+            self._orientation = 0
+            e = self._directed_edges()
+            if len(e) and self.closed:
+                n = int(e.max()) + 1
+                code = e[:, 0] * n + e[:, 1]
+                rev = e[:, 1] * n + e[:, 0]
+                if len(np.unique(code)) == len(code) and np.isin(rev, code).all():
+                    v = np.asarray(self.geometry.vertices, dtype=np.float64)
+                    t = self.triangles
+                    vol = float(np.einsum("ij,ij->i", v[t[:, 0]], np.cross(v[t[:, 1]], v[t[:, 2]])).sum())
+                    self._orientation = 1 if vol > 0 else -1 if vol < 0 else 0
+        return self._orientation
 
     @property
     def segments(self) -> np.ndarray:
@@ -201,36 +224,53 @@ def touch(batches, cache: GeometryCache) -> None:
         b.info.used = cache.frame
 
 
-def world_bounds(batches, world: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-    """The world-space box (lo, hi) around every instance's transformed local box, or None if empty."""
-    los, his = [], []
+def world_points(batches, world: np.ndarray) -> np.ndarray:
+    """(M, 3): the corners of every instance's transformed local box (for framing a camera)."""
+    parts = []
     for b in batches:
         if not len(b.indices):
             continue
         m = world[b.indices]                          # (K, 4, 4)
-        pts = np.einsum("kij,cj->kci", m[:, :3, :], b.info.corners())  # (K, 8, 3)
-        los.append(pts.min(axis=(0, 1)))
-        his.append(pts.max(axis=(0, 1)))
-    if not los:
+        parts.append(np.einsum("kij,cj->kci", m[:, :3, :], b.info.corners()).reshape(-1, 3))
+    if not parts:
+        return np.zeros((0, 3))
+    pts = np.concatenate(parts)
+    return pts[np.isfinite(pts).all(axis=1)]
+
+
+def world_bounds(batches, world: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """The world-space box (lo, hi) around every instance's transformed local box, or None if empty."""
+    pts = world_points(batches, world)
+    if not len(pts):
         return None
-    lo, hi = np.min(los, axis=0), np.max(his, axis=0)
-    if not (np.isfinite(lo).all() and np.isfinite(hi).all()):
-        return None
-    return lo, hi
+    return pts.min(axis=0), pts.max(axis=0)
+
+
+def handedness(m: np.ndarray) -> int:
+    """+1 when every matrix of (K, 4, 4) keeps orientation, -1 when every one mirrors, 0 when mixed."""
+    a = m[:, :3, :3]
+    det = (a[:, 0, 0] * (a[:, 1, 1] * a[:, 2, 2] - a[:, 1, 2] * a[:, 2, 1])
+           - a[:, 0, 1] * (a[:, 1, 0] * a[:, 2, 2] - a[:, 1, 2] * a[:, 2, 0])
+           + a[:, 0, 2] * (a[:, 1, 0] * a[:, 2, 1] - a[:, 1, 1] * a[:, 2, 0]))
+    if (det > 0).all():
+        return 1
+    if (det < 0).all():
+        return -1
+    return 0
 
 
 def spheres(batches, world: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Bounding spheres of every instance: centres (K, 3) and radii (K,), cheaply (for depth ranges)."""
+    """Bounding spheres of every instance, cheaply (for depth ranges): centres (K, 3) at each
+    instance's origin, radii (K,) reaching its local box's farthest corner however it is stretched
+    (the Frobenius norm bounds the largest stretch)."""
     cs, rs = [], []
     for b in batches:
         if not len(b.indices):
             continue
         m = world[b.indices]
-        centre = (b.info.lo + b.info.hi) / 2.0
-        radius = float(np.linalg.norm(b.info.hi - b.info.lo)) / 2.0
-        cs.append(np.einsum("kij,j->ki", m[:, :3, :3], centre) + m[:, :3, 3])
-        scale = np.sqrt((m[:, :3, :3] ** 2).sum(axis=1)).max(axis=1)   # longest column
-        rs.append(radius * scale)
+        reach = float(np.linalg.norm(np.maximum(np.abs(b.info.lo), np.abs(b.info.hi))))
+        cs.append(m[:, :3, 3])
+        rs.append(reach * np.sqrt((m[:, :3, :3] ** 2).sum(axis=(1, 2))))
     if not cs:
         return np.zeros((0, 3)), np.zeros(0)
     return np.concatenate(cs), np.concatenate(rs)

@@ -32,7 +32,9 @@ from __future__ import annotations
 
 import io
 import os
+import queue
 import tempfile
+import threading
 from fractions import Fraction
 from pathlib import Path
 
@@ -140,7 +142,12 @@ class FrameSink:
 
 
 class VideoSink(FrameSink):
-    """An MP4 (H.264) or WebM (VP9) file encoded with PyAV."""
+    """An MP4 (H.264) or WebM (VP9) file encoded with PyAV.
+
+    Frames are converted to yuv420p and encoded on a worker thread (FFmpeg
+    works without Python's lock), so the next frame is rendered meanwhile; an
+    encoding error surfaces at the next `write` or at `close`.
+    """
 
     def __init__(self, path, fps: float, size: tuple[int, int], kind: str = "mp4") -> None:
         super().__init__(path, fps, size)
@@ -174,12 +181,41 @@ class VideoSink(FrameSink):
         except Exception as exc:  # PyAV's errors are FFmpeg's, all of them about this output
             self.abort()
             raise CharliFileError(f"cannot write {self.path}: {exc}", file=str(self.path)) from None
+        self._queue: queue.Queue = queue.Queue(maxsize=2)
+        self._error: BaseException | None = None
+        self._stopping = False
+        self._thread = threading.Thread(target=self._work, name="charli-encoder", daemon=True)
+        self._thread.start()
+
+    def _work(self) -> None:
+        while True:
+            item = self._queue.get()
+            if item is None:
+                return
+            if self._error is not None or self._stopping:
+                continue
+            try:
+                n, pixels = item
+                vf = self._av.VideoFrame.from_ndarray(pixels, format="rgb24")
+                vf.pts = n
+                self._mux(vf)
+            except BaseException as exc:  # handed to the thread that writes
+                self._error = exc
+
+    def _raise(self) -> None:
+        if self._error is not None:
+            raise self._error
 
     def write(self, frame: int, pixels: np.ndarray) -> None:
-        vf = self._av.VideoFrame.from_ndarray(self._check(pixels), format="rgb24")
-        vf.pts = self.frames
-        self._mux(vf)
+        self._raise()
+        self._queue.put((self.frames, self._check(pixels)))
         self.frames += 1
+
+    def _join(self) -> None:
+        thread = getattr(self, "_thread", None)
+        if thread is not None and thread.is_alive():
+            self._queue.put(None)
+            thread.join()
 
     def _mux(self, vf) -> None:
         try:
@@ -192,6 +228,8 @@ class VideoSink(FrameSink):
         if self._container is None:
             return
         try:
+            self._join()
+            self._raise()
             self._mux(None)
             self._container.close()
         except BaseException:
@@ -203,6 +241,8 @@ class VideoSink(FrameSink):
         self.written.append(str(self.path))
 
     def abort(self) -> None:
+        self._stopping = True
+        self._join()
         container, self._container = getattr(self, "_container", None), None
         if container is not None:
             try:
