@@ -1,9 +1,9 @@
-"""`make demo`: the main job on the bundled example, as far as the project goes today.
+"""`make demo`: the main job on the bundled example — render the animation to `out/`.
 
-Today: load the bundled animated H fractal, realise every frame of its four
-seconds, and write the realisation of the middle frame (as a listing and as
-canonical Charli) into `out/`. Rendering the animation into `out/` joins when
-the renderers land.
+The bundled example is the animated H fractal of the thesis (figure 5.1): two
+animated parameters, the branch angle and the shrink, animate every level of
+the recursion at once. `make demo` renders its four seconds to
+`out/h_animated.mp4`, with a poster frame `out/h_animated.png`, and says where.
 """
 
 from __future__ import annotations
@@ -13,38 +13,31 @@ import time
 from pathlib import Path
 
 from .errors import CharliError
-from .fileio import write_atomic
 from .kernel.kernel import load
+from .render import render
+from .render.loop import animation_frames
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "thesis" / "h_animated.charli"
-SECONDS = 4.0
 
 
 def main(out_dir: str = "out") -> int:
+    out = Path(out_dir)
+    out.mkdir(exist_ok=True)
+    video, poster = out / "h_animated.mp4", out / "h_animated.png"
     try:
         k = load(EXAMPLE)
-        frames = int(SECONDS * k.fps) + 1
+        frames = animation_frames(k)
         start = time.perf_counter()
-        records = 0
-        for f in range(frames):
-            records += len(k.goto_frame(f))
+        result = render(k, str(video), frames=frames, size=(1280, 720), progress=None)
         elapsed = time.perf_counter() - start
-        k.goto_frame(frames // 2)
+        middle = frames[len(frames) // 2]
+        render(k, str(poster), frames=range(middle, middle + 1), size=(1280, 720))
     except CharliError as err:
         print(err.format(), file=sys.stderr)
         return 1
-    out = Path(out_dir)
-    out.mkdir(exist_ok=True)
-    listing = out / "h_animated.frame48.listing"
-    script = out / "h_animated.charli"
-    write_atomic(listing, k.realisation.listing())
-    write_atomic(script, k.to_script())
-    lines = sum(1 for _ in k.realisation.primitives())
-    print(f"realised {EXAMPLE.name}: {frames} frames, {records:,} records in {elapsed:.2f} s "
-          f"({lines} lines a frame)")
-    print(f"wrote the realisation of frame {frames // 2} to {listing}")
-    print(f"wrote the scene description as canonical Charli to {script}")
-    print("(rendering the animation to a video in out/ arrives with the renderer issue)")
+    print(f"rendered {EXAMPLE.name}: {result.frames} frames at 1280x720 in {elapsed:.1f} s")
+    print(f"  video:  {video}")
+    print(f"  poster: {poster}")
     return 0
 
 

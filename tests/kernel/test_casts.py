@@ -109,3 +109,14 @@ def test_models_consumed_by_lathe_and_morph():
 def test_a_consumer_needs_models():
     with pytest.raises(CharliError):
         charli.loads("lathe(3, 32);")
+
+
+@pytest.mark.parametrize("path", sorted((Path(__file__).resolve().parents[2] / "examples" / "modelling").glob("*.charli")),
+                         ids=lambda p: p.stem)
+def test_modelling_examples_realise_over_their_animation(path):
+    k = charli.load(path)
+    for f in (0, 24, 48, 72):
+        r = k.goto_frame(f)
+        shapes = list(r.primitives())
+        assert shapes and all(len(rec.geometry.triangles) > 0 for rec, _, _ in shapes)
+    assert len(k.realisation.cameras) == 1
