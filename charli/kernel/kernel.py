@@ -39,6 +39,7 @@ class Kernel:
         self._program: Program | None = None
         self._traversal: Traversal | None = None
         self._registry_version = -1
+        self._autocaster = None
         self._edited: set = set()        # nodes whose bodies were edited since the last update
         self._edited_items: set = set()  # items changed by those edits (compiled afresh)
         self._realisation: Realisation | None = None
@@ -89,6 +90,7 @@ class Kernel:
         self._program = None
         self._traversal = None
         self._realisation = None
+        self._autocaster = None
 
     # -------------------------------------------------------------------- time
     @property
@@ -148,6 +150,15 @@ class Kernel:
         self.stats = dict(self._traversal.stats)
         return self._realisation
 
+    def realisation_for(self, accepts) -> Realisation:
+        """The current realisation with every primitive a renderer does not accept cast into one it
+        does (cached; blobs are polygonised together, so they blend)."""
+        if self._autocaster is None:
+            from .autocast import AutoCaster
+
+            self._autocaster = AutoCaster(self.registry, self.settings)
+        return self._autocaster.realisation_for(self.realisation, frozenset(accepts))
+
     @property
     def realisation(self) -> Realisation:
         """The realisation of the current instant (traversed at time 0 if no update was asked for)."""
@@ -181,6 +192,14 @@ class Kernel:
         item = edit.insert_item(self.description, self.registry, node, index, text)
         self._edited.add(node)
         return item
+
+    def append_operation(self, item, text: str) -> None:
+        """Append operations (`"pull(3)"`) to a primitive statement or its last cast; the next
+        update applies them, and to_script() writes them."""
+        node, items = edit.touched(self.description, item)
+        edit.append_operation(self.description, self.registry, item, text)
+        self._edited.add(node)
+        self._edited_items.update(map(id, items))
 
     def remove_item(self, item) -> None:
         """Take an item out of its body."""

@@ -703,6 +703,8 @@ class CastStage:
             else:
                 records = [Record(PRIMITIVE, self.target_type.name, (), self.item, geometry=g,
                                   role=self.target_type.role, type=self.target_type) for g in shaped]
+                if records:
+                    records[0].group = len(records)  # the group's first record references its last
                 T.stats["records_rebuilt"] += len(records)
             done = (geometries, records)
             caches[out_key] = done

@@ -39,7 +39,7 @@ class Record:
     `.vertices` and `.faces`) and a `role` ("surface", "line", "camera", "light").
     """
 
-    __slots__ = ("kind", "name", "params", "item", "matrix", "geometry", "role", "key", "value", "type")
+    __slots__ = ("kind", "name", "params", "item", "matrix", "geometry", "role", "key", "value", "type", "group")
 
     def __init__(self, kind: str, name: str = "", params: tuple = (), item: Any = None, *,
                  matrix: np.ndarray | None = None, geometry: Any = None, role: str | None = None,
@@ -54,6 +54,7 @@ class Record:
         self.key = key
         self.value = value
         self.type = type
+        self.group = 1  # on the first of several primitives made by one cast: how many (its last is i+group-1)
 
     @property
     def vertices(self) -> np.ndarray:

@@ -30,7 +30,7 @@ DEFAULT_BACKGROUND = (1.0, 1.0, 1.0)
 # the shipped primitive types a renderer can read without a cast (soft objects, morphs and lathes
 # build polygon meshes too)
 SURFACES = frozenset({"polygon", "cube", "sphere", "cylinder", "cone", "torus", "grid", "mesh",
-                      "blob", "morph", "lathe"})
+                      "morph", "lathe"})  # blobs are cast by the kernel: together, so they blend
 LINES = frozenset({"line", "polyline"})
 CAMERAS_AND_LIGHTS = frozenset({"camera", "pointlight", "dirlight", "ambient"})
 

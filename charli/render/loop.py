@@ -189,14 +189,16 @@ def pictures(kernel, renderer, frames):
     it still draws the previous one (gl), the two overlap."""
     if not hasattr(renderer, "prepare"):
         for f in frames:
-            yield f, renderer.render(kernel.goto_frame(f))
+            kernel.goto_frame(f)
+            yield f, renderer.render(kernel.realisation_for(renderer.accepts))
         return
     # two frames in flight: frame n is drawn by Mesa's threads while frame n+1 is prepared and set
     # up on this one, then n is fetched before n+2 is submitted
     pending: list[int] = []
     try:
         for f in frames:
-            job = renderer.prepare(kernel.goto_frame(f))
+            kernel.goto_frame(f)
+            job = renderer.prepare(kernel.realisation_for(renderer.accepts))
             if len(pending) == 2:
                 yield pending.pop(0), renderer.fetch()
             renderer.submit(job)

@@ -122,3 +122,26 @@ def remove_item(description: D.Description, item: D.Item) -> D.Node:
     node, container, index, _ = locate(description, item)
     del container[index]
     return node
+
+
+def append_operation(description: D.Description, registry, item: D.Item, text: str) -> D.Node:
+    """Append operations, written as Charli (`"pull(3)"`, `"select(<1, 0, 0>) pull(0.5)"`), to a
+    primitive statement or to its last cast: the interactive log of operations (thesis §3.4.1)."""
+    from ..lang.resolve import resolve_statement
+
+    node, _, _, loops = locate(description, item)
+    if not isinstance(item, (D.PrimitiveItem, D.Instance)):
+        raise CharliError("operations follow a primitive or a cast")
+    stage = item.cast
+    while stage is not None and stage.next is not None:
+        stage = stage.next
+    target = stage.target if stage is not None else (item.type.name if isinstance(item, D.PrimitiveItem) else None)
+    probe = resolve_statement(f"{target or 'mesh'}(\"x\") {text}" if target == "mesh" else
+                              f"cube(1) cast to {target or 'mesh'} {text}", node, registry, loops)
+    ops = probe.modifiers if target == "mesh" else probe.cast.modifiers
+    if not ops or any(m.category != "operation" for m in ops):
+        raise CharliError(f"`{text}` is not a list of operations")
+    if stage is None and target != "mesh":
+        raise CharliError(f"`{item.name}` is not a mesh: cast it first (`{item.name} cast to mesh`)")
+    (stage.modifiers if stage is not None else item.modifiers).extend(ops)
+    return node

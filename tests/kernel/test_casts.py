@@ -120,3 +120,49 @@ def test_modelling_examples_realise_over_their_animation(path):
         shapes = list(r.primitives())
         assert shapes and all(len(rec.geometry.triangles) > 0 for rec, _, _ in shapes)
     assert len(k.realisation.cameras) == 1
+
+
+def test_automatic_casting_for_a_renderer_that_draws_only_meshes():
+    k = charli.loads("def c cube(1); end;\nc translatex(2);\nc translatex(-2);\nline(<0,0,0>, <1,0,0>);\n")
+    r = k.realisation_for({"mesh"})
+    assert [p.name for p in r.prims] == ["mesh", "mesh", "mesh"]
+    assert r.world[0][0, 3] == 2.0 and r.world[1][0, 3] == -2.0
+    assert r.prims[0] is r.prims[1]  # the same cube record is cast once
+    assert k._autocaster.casts_performed == 2
+    k.goto_frame(1)
+    k.realisation_for({"mesh"})
+    assert k._autocaster.casts_performed == 2  # cached across frames
+
+
+def test_blobs_left_for_automatic_casting_blend_and_follow_their_motion():
+    import trimesh
+
+    text = "blob(<0, 0, 0>, 2, 1);\nblob(<{ 1 at 0 sec linear 6 at 1 sec }, 0, 0>, 2, 1);\n"
+    k = charli.loads(text)
+    near = k.realisation_for({"mesh"})
+    assert [p.name for p in near.prims] == ["mesh"]
+    merged = trimesh.Trimesh(near.prims[0].vertices, near.prims[0].geometry.triangles, process=False)
+    assert len(merged.split(only_watertight=False)) == 1  # close blobs blend into one surface
+    k.goto_frame(24)
+    far = k.realisation_for({"mesh"})
+    apart = trimesh.Trimesh(far.prims[0].vertices, far.prims[0].geometry.triangles, process=False)
+    assert len(apart.split(only_watertight=False)) == 2
+    assert far.prims[0].vertices[:, 0].max() > 6.5
+
+
+def test_a_cast_that_makes_several_primitives_marks_them_as_one_group():
+    k = charli.loads("cube(2) cast to mesh cast to polygon;")
+    prims = [r for r in k.realisation if r.kind == "primitive"]
+    assert prims[0].group == 12 and all(p.group == 1 for p in prims[1:])
+
+
+def test_the_log_of_operations_appends_to_the_cast_and_to_the_script():
+    k = charli.loads("sphere(1) cast to mesh select(<0, 1, 0>) range(0.5);")
+    item = k.node().items[0]
+    k.goto_frame(0)
+    k.append_operation(item, "pull(1)")
+    k.goto_frame(0)
+    assert next(k.realisation.primitives())[0].vertices[:, 1].max() == pytest.approx(2.0)
+    assert k.to_script() == "sphere(1) cast to mesh select(<0, 1, 0>) range(0.5) pull(1);\n"
+    with pytest.raises(CharliError):
+        k.append_operation(item, "translatex(1)")
