@@ -26,7 +26,8 @@ def front_end(text: str) -> None:
         read_description(text, "fuzz.charli", REGISTRY)
     except CharliError as err:
         err.format()  # formatting a diagnostic must not fail either
-    assert time.perf_counter() - start < 2.0
+    # no hang: a generous bound, not a speed target (those live in bench/)
+    assert time.perf_counter() - start < 30.0
 
 
 @given(st.lists(ALPHABET, max_size=200).map("".join))
