@@ -35,17 +35,7 @@ from charli.render.gl import GLRenderer
 from charli.render.loop import render
 from charli.render.pov import povray_path
 
-SPIN = "rotatey({0 at 0 sec linear 360 at 100/24 sec})"
-
-
-def grid_script(animated_every: int = 100, n: int = 100) -> str:
-    lines = ["def field"]
-    for i in range(n * n):
-        x, z = i % n - n / 2, i // n - n / 2
-        spin = f" {SPIN}" if i % animated_every == 0 else ""
-        lines.append(f"    cube(0.8){spin} translate({x}, 0, {z});")
-    lines += ["end;", "field;"]
-    return "\n".join(lines) + "\n"
+from update import grid_script  # noqa: E402  (the W2 field of bench/update.py is W3 here)
 
 
 def one_frame(text: str, size, samples: int) -> None:

@@ -33,7 +33,7 @@ from charli.kernel.traverse import Traversal
 SPIN = "rotatey({0 at 0 sec linear 360 at 100/24 sec})"
 
 
-def grid_script(animated_every: int, n: int = 100) -> str:
+def grid_script(animated_every: int = 100, n: int = 100) -> str:
     lines = ["def field"]
     for i in range(n * n):
         x, z = i % n - n / 2, i // n - n / 2

@@ -254,16 +254,7 @@ class PrimPiece(Piece):
 
     def realise_cast(self, T, F, b, rec) -> None:
         made = self.cast.run(T, F, {rec.type.name: [(rec.geometry, None)]}, rec)
-        recs, m = self.mods.evaluate(F, T) if self.mods is not None else ([], None)
-        out = b.records
-        out.append(self.push)
-        out += recs
-        place = then(b.ctm, m)
-        for r in made:
-            b.prim(r, place)
-        out.append(self.pop)
-        b.chain = m
-        T.stats["records_evaluated"] += len(recs) + len(made) + 2
+        emit_made(self, T, F, b, made)
 
     def patch(self, T, e, F, R, P, W, rbase, pbase, M, dirty) -> bool:
         if self.cast is not None:
@@ -298,6 +289,20 @@ class PrimPiece(Piece):
         if aspects:
             dirty.setdefault(p, set()).update(aspects)
         return True
+
+
+def emit_made(piece, T, F, b, made: list[Record]) -> None:
+    """push, the statement's transforms and attributes, the primitives a cast or consumer made, pop."""
+    recs, m = piece.mods.evaluate(F, T) if piece.mods is not None else ([], None)
+    out = b.records
+    out.append(piece.push)
+    out += recs
+    place = then(b.ctm, m)
+    for r in made:
+        b.prim(r, place)
+    out.append(piece.pop)
+    b.chain = m
+    T.stats["records_evaluated"] += len(recs) + len(made) + 2
 
 
 class TransformPiece(Piece):
@@ -827,13 +832,4 @@ class ConsumerPiece(Piece):
             hit = cache[ckey] = (frags, rec)
         rec = hit[1]
         made = self.cast.run(T, F, {self.name: [(rec.geometry, None)]}, rec) if self.cast is not None else [rec]
-        recs, m = self.mods.evaluate(F, T) if self.mods is not None else ([], None)
-        out = b.records
-        out.append(self.push)
-        out += recs
-        place = then(b.ctm, m)
-        for r in made:
-            b.prim(r, place)
-        out.append(self.pop)
-        b.chain = m
-        T.stats["records_evaluated"] += len(recs) + len(made) + 2
+        emit_made(self, T, F, b, made)
