@@ -189,5 +189,10 @@ def render(file: str, output: str, frames_text: str | None, fps: float | None, s
                f"in {result.seconds:.2f} s ({result.fps:.1f} frames/s)")
 
 
+from .export.cli import export_command  # noqa: E402
+
+main.add_command(export_command)
+
+
 if __name__ == "__main__":
     main()

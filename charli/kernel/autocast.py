@@ -51,10 +51,10 @@ class AutoCaster:
                 prims.append(rec)
                 world.append(r.world[i])
             elif rec.name == "blob":
-                if i == blob_indices[0]:  # the blended surface stands where the first blob stood
-                    records.append(blended)
+                if i == blob_indices[0]:  # the blended surface stands where the first blob stood,
+                    records.append(blended)  # in that blob's local coordinates (see blend)
                     prims.append(blended)
-                    world.append(IDENTITY)
+                    world.append(r.world[i])
             else:
                 for made in self.cast(rec, accepts, reg):
                     records.append(made)
@@ -92,7 +92,14 @@ class AutoCaster:
         chain = find_chain(reg.conversions, "blob", set(accepts))
         if chain is None:
             raise CharliError("cannot cast blobs to a type this renderer draws")
-        pieces = [(r.prims[i].geometry, np.array(r.world[i])) for i in indices]
+        # polygonised in world space, then expressed in the first blob's local coordinates, so that
+        # its world matrix and the record's place in the stream agree
+        place = np.array(r.world[indices[0]])
+        try:
+            back = np.linalg.inv(place)
+        except np.linalg.LinAlgError:
+            back, place = IDENTITY, IDENTITY
+        pieces = [(r.prims[i].geometry, back @ r.world[i]) for i in indices]
         geometries = apply_chain(chain, pieces, self.settings.build)
         self.casts_performed += 1
         target = reg.primitives[chain[-1].target]
