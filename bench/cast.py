@@ -4,8 +4,10 @@ A model of 20 blobs cast to one mesh (polygonised by marching cubes at the
 default resolution, 64 cells along the longest side), with one blob moving,
 over 100 frames:
   cached   the kernel as it is: the cast is redone only when its input changed
-  recast   the same frames with the cast caches emptied before each frame,
-           as Graphicsland recomputed every model every frame (thesis §2.4.2)
+  recast   each frame computed from nothing, as Graphicsland recomputed every
+           model every frame (thesis §2.4.2): a traversal with empty caches
+  cast-only the same frames with only the cast caches emptied (the rest of
+           Charli's caching kept): the cost of the cast alone
   static   the same frame again: nothing feeding the cast changed
 Goals: a static frame costs < 1% of a recast; the moving-blob frame is no
 slower than one recast.
@@ -22,6 +24,7 @@ import statistics
 import time
 
 import charli
+from charli.kernel.traverse import Traversal
 
 
 def creature(n: int = 20, seed: int = 3) -> str:
@@ -59,20 +62,28 @@ def main() -> None:
         k.goto_frame(f)
         static.append(time.perf_counter() - t)
         assert k.stats["casts_performed"] == 0
+    program, settings = k._program, k.settings
+    for f in range(1, args.frames + 1):
+        t = time.perf_counter()
+        Traversal(program, settings).run(f / settings.fps, float(f))
+        recast.append(time.perf_counter() - t)
     fresh = charli.loads(text, "creature.charli")
     fresh.goto_frame(0)
+    cast_only = []
     for f in range(1, args.frames + 1):
         for cache in fresh._traversal.cast_caches:
             cache.clear()
         t = time.perf_counter()
         fresh.goto_frame(f)
-        recast.append(time.perf_counter() - t)
+        cast_only.append(time.perf_counter() - t)
     gc.unfreeze()
     c, r, s = statistics.median(cached), statistics.median(recast), statistics.median(static)
+    o = statistics.median(cast_only)
     print(f"20 blobs cast to one mesh of {len(mesh.vertices):,} vertices / {len(mesh.faces):,} triangles; "
           f"{args.frames} frames, one blob moving for the first 100")
     print(f"cached (moving blob) median {c * 1e3:7.2f} ms per frame ({casts} casts performed)")
-    print(f"recast every frame   median {r * 1e3:7.2f} ms per frame")
+    print(f"recast every frame   median {r * 1e3:7.2f} ms per frame (each frame from nothing)")
+    print(f"cast caches emptied  median {o * 1e3:7.2f} ms per frame (moving / this = {c / o:.2f})")
     print(f"static frame         median {s * 1e3:7.3f} ms per frame = {100 * s / r:.3f}% of a recast "
           f"(goal < 1%)")
     print(f"moving frame / recast = {c / r:.2f} (goal <= 1)")
