@@ -30,6 +30,8 @@ sequence already written stay: each of them is complete).
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
+
 import io
 import os
 import queue
@@ -101,7 +103,7 @@ def _remove(tmp: str | None) -> None:
             pass
 
 
-class FrameSink:
+class FrameSink(ABC):
     """Base of outputs: `write(frame_number, pixels)` each frame, then `close()` (or `abort()`).
 
     As a context manager it closes when the block ends normally and aborts
@@ -115,8 +117,9 @@ class FrameSink:
         self.frames = 0
         self.written: list[str] = []  # the files made so far (complete ones only)
 
+    @abstractmethod
     def write(self, frame: int, pixels: np.ndarray) -> None:
-        raise NotImplementedError
+        """Add one frame's (H, W, 3) uint8 pixels."""
 
     def close(self) -> None:
         """Finish and move the output into place."""

@@ -56,7 +56,7 @@ import numpy as np
 from ..errors import CharliEvaluationError
 from ..kernel.registry import Conversion
 from .base import BuildSettings, Geometry
-from .conversions import DEFAULT_TOLERANCE, lines_to_tube, mesh_to_polygons, polygons_to_mesh, weld
+from .conversions import DEFAULT_TOLERANCE, lines_to_tube, mesh_to_polygons, polygons_to_mesh, weld, place_vertices
 from .softobjects import BlobGeometry, blob_settings, polygonise_blobs
 
 TUBE_RADIUS = 0.05
@@ -73,13 +73,7 @@ def _settings(settings) -> BuildSettings:
     return settings if settings is not None else BuildSettings()
 
 
-def _place(vertices: np.ndarray, matrix: np.ndarray) -> np.ndarray:
-    m = np.asarray(matrix, dtype=np.float64).reshape(4, 4)
-    v = np.asarray(vertices, dtype=np.float64).reshape(-1, 3)
-    out = v @ m[:3, :3].T + m[:3, 3]
-    if not np.array_equal(m[3], (0.0, 0.0, 0.0, 1.0)):
-        out = out / (v @ m[3, :3] + m[3, 3])[:, None]
-    return out
+_place = place_vertices  # (N, 3) vertices carried by a matrix: charli.types.conversions
 
 
 def _frozen(v: np.ndarray) -> np.ndarray:

@@ -53,7 +53,7 @@ import numpy as np
 
 from ..errors import CharliEvaluationError
 from .base import BuildSettings, Geometry, Param, Primitive
-from .conversions import DEFAULT_TOLERANCE, weld
+from .conversions import DEFAULT_TOLERANCE, weld, place_vertices
 
 DEFAULT_SAMPLES = 2562
 """Sample directions of a morph by default: the icosphere of subdivision level 4."""
@@ -79,15 +79,7 @@ def _frozen(v: np.ndarray) -> np.ndarray:
     return v
 
 
-def _place(vertices: np.ndarray, matrix) -> np.ndarray:
-    if matrix is None:
-        return np.asarray(vertices, dtype=np.float64).reshape(-1, 3)
-    m = np.asarray(matrix, dtype=np.float64).reshape(4, 4)
-    v = np.asarray(vertices, dtype=np.float64).reshape(-1, 3)
-    out = v @ m[:3, :3].T + m[:3, 3]
-    if not np.array_equal(m[3], (0.0, 0.0, 0.0, 1.0)):
-        out = out / (v @ m[3, :3] + m[3, 3])[:, None]
-    return out
+_place = place_vertices  # (N, 3) vertices carried by a matrix: charli.types.conversions
 
 
 def _pieces(item) -> list[tuple[Geometry, np.ndarray | None]]:

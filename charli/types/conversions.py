@@ -307,3 +307,15 @@ def lines_to_tube(g: Geometry, radius: float = 0.05, segments: int = 8) -> Geome
     if not all_v:
         return Geometry(vertices=_frozen(np.zeros((0, 3))))
     return _mesh(np.concatenate(all_v), np.concatenate(all_f))
+
+
+def place_vertices(vertices: np.ndarray, matrix) -> np.ndarray:
+    """(N, 3) vertices carried by a 4x4 matrix (column vectors; None is the identity)."""
+    v = np.asarray(vertices, dtype=np.float64).reshape(-1, 3)
+    if matrix is None:
+        return v
+    m = np.asarray(matrix, dtype=np.float64).reshape(4, 4)
+    out = v @ m[:3, :3].T + m[:3, 3]
+    if not np.array_equal(m[3], (0.0, 0.0, 0.0, 1.0)):
+        out = out / (v @ m[3, :3] + m[3, 3])[:, None]
+    return out
