@@ -276,9 +276,11 @@ class PrimPiece(Piece):
             if m is not e.chain:
                 e.chain = m
                 world = then(then(M, e.ctm), m)
-                W[p] = IDENTITY if world is None else world
-                aspects = aspects or set()
-                aspects.add(PLACEMENT)
+                world = IDENTITY if world is None else world
+                if not np.array_equal(W[p], world):  # (a singular matrix before it may hide the change)
+                    W[p] = world
+                    aspects = aspects or set()
+                    aspects.add(PLACEMENT)
         else:
             T.stats["records_evaluated"] += 1
         if R[pos] is not rec:

@@ -87,3 +87,11 @@ def test_primitives_the_report_leaves_out_did_not_change(text, frames):
             kept = [i for i in range(len(after[0])) if i not in ch.added]
             assert len(kept) == len(before[0]) - len(ch.removed)
         before = after
+
+
+def test_a_change_hidden_by_a_zero_scale_is_not_reported():
+    # found by the property test: the matrix after scalexyz(0) does not move, so nothing changed
+    k = charli.loads("scalexyz(0);\nline(<0, 0, 0>, <0, 0, 1>) translatex(time);\n")
+    k.goto_frame(0)
+    k.goto_frame(1)
+    assert k.realisation.changes.empty
