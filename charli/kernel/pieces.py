@@ -269,8 +269,9 @@ class PrimPiece(Piece):
             for i, r in enumerate(recs, pos + 1):
                 if R[i] is not r:
                     R[i] = r
-                    aspects = aspects or set()
-                    aspects.add(LOOK if r.kind is ATTRIBUTE else PLACEMENT)
+                    if r.kind is ATTRIBUTE:  # (a changed transform shows in the world matrix, below)
+                        aspects = aspects or set()
+                        aspects.add(LOOK)
             pos += 1 + len(recs)
             T.stats["records_evaluated"] += len(recs) + 3
             if m is not e.chain:
