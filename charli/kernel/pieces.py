@@ -101,8 +101,9 @@ class RecordMaker:
         -0.0 becomes 0.0: the two compare equal, so they share a cache entry,
         and a record must not depend on which of them came first.
         """
-        params = tuple(v + 0.0 if type(v) is float else tuple(x + 0.0 for x in v) if type(v) is tuple else v
-                       for v in params)
+        if 0.0 in params or any(type(v) is tuple and 0.0 in v for v in params):  # (-0.0 == 0.0)
+            params = tuple(v + 0.0 if type(v) is float else tuple(x + 0.0 for x in v) if type(v) is tuple
+                           else v for v in params)
         sig = self.type.params
         last = len(sig) - 1
         for i, v in enumerate(params):
@@ -138,9 +139,7 @@ class RecordMaker:
 
 def make_record(kind: str, stype, name: str, params: tuple, item, settings) -> Record:
     if kind is TRANSFORM:
-        m = stype.matrix(params)
-        m.setflags(write=False)
-        return Record(TRANSFORM, name, params, item, matrix=m, type=stype)
+        return Record(TRANSFORM, name, params, item, matrix=settings.matrix(stype, params), type=stype)
     if kind is ATTRIBUTE:
         return Record(ATTRIBUTE, name, params, item, key=stype.key, value=stype.value(params), type=stype)
     return Record(PRIMITIVE, name, params, item, geometry=settings.geometry(stype, params),
@@ -278,7 +277,9 @@ class PrimPiece(Piece):
                 e.chain = m
                 world = then(then(M, e.ctm), m)
                 world = IDENTITY if world is None else world
-                if not np.array_equal(W[p], world):  # (a singular matrix before it may hide the change)
+                # (a singular matrix before it may hide the change; tolist compares -0.0 equal to 0.0,
+                # like array_equal, at a third of its cost on a 4x4)
+                if W[p].tolist() != world.tolist():
                     W[p] = world
                     aspects = aspects or set()
                     aspects.add(PLACEMENT)

@@ -26,14 +26,30 @@ class Settings:
         self.use_prototypes = bool(use_prototypes)
         self.build = BuildSettings(resolution=int(resolution), base_dir=str(base_dir))
         self._geometry: dict = {}
+        self._matrices: dict = {}
+
+    def matrix(self, stype, params: tuple):
+        """A transform type's (read-only) matrix for evaluated parameters, shared while cached:
+        a hundred statements turning by the same track share one matrix a frame."""
+        key = (stype.name, params)
+        hit = self._matrices.get(key)
+        if hit is not None and hit[0] is stype:  # (a re-registered type of the same name is not it)
+            return hit[1]
+        m = stype.matrix(params)
+        m.setflags(write=False)
+        if len(self._matrices) >= GEOMETRY_CACHE_LIMIT:
+            self._matrices.clear()
+        self._matrices[key] = (stype, m)
+        return m
 
     def geometry(self, stype, params: tuple):
         """The built geometry of a primitive type for evaluated parameters, shared while it is cached."""
         key = (stype.name, params)
-        g = self._geometry.get(key)
-        if g is None and key not in self._geometry:
-            g = stype.build(params, self.build)
-            if len(self._geometry) >= GEOMETRY_CACHE_LIMIT:
-                self._geometry.clear()
-            self._geometry[key] = g
+        hit = self._geometry.get(key)
+        if hit is not None and hit[0] is stype:  # (a re-registered type of the same name is not it)
+            return hit[1]
+        g = stype.build(params, self.build)
+        if len(self._geometry) >= GEOMETRY_CACHE_LIMIT:
+            self._geometry.clear()
+        self._geometry[key] = (stype, g)
         return g
