@@ -40,6 +40,7 @@ class Kernel:
         self._traversal: Traversal | None = None
         self._registry_version = -1
         self._autocaster = None
+        self._updates = 0
         self._edited: set = set()        # nodes whose bodies were edited since the last update
         self._edited_items: set = set()  # items changed by those edits (compiled afresh)
         self._realisation: Realisation | None = None
@@ -147,6 +148,8 @@ class Kernel:
             if previous is not None:  # keep what a diff against it needs (its attributes are computed now)
                 previous.attributes()
             self._realisation = Realisation(records, prims, world, previous=previous)
+        self._updates += 1
+        self._realisation.update = self._updates  # `changes` tells what changed since update - 1
         self.stats = dict(self._traversal.stats)
         return self._realisation
 

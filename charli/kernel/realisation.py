@@ -192,8 +192,13 @@ class Realisation:
         self._lights: list | None = None
         self._previous = previous
         self._changes: Changes | None = None
+        self.update: int | None = None  # the kernel's count of updates when this one was made
         if dirty is not None:
             self._changes = Changes(False, {i: frozenset(a) for i, a in dirty.items()})
+
+    def known_changes(self) -> Changes | None:
+        """`changes` when they are known without computing a diff (an in-place update), else None."""
+        return self._changes
 
     @property
     def changes(self) -> Changes:

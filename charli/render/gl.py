@@ -321,13 +321,27 @@ class GLRenderer(Renderer):
         self._in_flight: list[int] = []           # slots submitted and not fetched, oldest first
         self._data = np.zeros((0, FLOATS), dtype=np.float32)
         self._layout_key: tuple | None = None
+        self._drawn_update = -2  # the kernel update of the realisation laid out last
         self._layout = None
         self._closed = False
         self.stats: dict[str, int] = {}
 
     # ---------------------------------------------------------------- layout
     def _layout_for(self, realisation):
-        """The batches and looks of this realisation; reused while its records and attributes are the same."""
+        """The batches and looks of this realisation; reused while its records and attributes are the same.
+
+        When the kernel patched the realisation in place since the one drawn last, its change report
+        says whether any primitive's geometry or attributes changed; if none did, the layout is
+        reused without reading the attributes at all (a scan of every record).
+        """
+        update = getattr(realisation, "update", None)
+        known = realisation.known_changes() if hasattr(realisation, "known_changes") else None
+        follows = update is not None and update == self._drawn_update + 1
+        self._drawn_update = update if update is not None else -2
+        if (follows and known is not None and not known.rebuilt and self._layout is not None
+                and not any("geometry" in a or "attributes" in a for a in known.dirtied.values())):
+            touch(self._layout.batches, self._cache)
+            return self._layout, False
         prims = realisation.prims
         attrs = realisation.attributes()
         key = self._layout_key

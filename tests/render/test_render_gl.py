@@ -226,3 +226,21 @@ def test_the_thesis_examples_render(gl):
                 continue      # a type that needs a cast (casting arrives with another issue)
             raise
         assert ink(px).mean() > 0.02, name
+
+
+def test_frames_laid_out_from_the_change_report_match_a_fresh_renderer(gl):
+    # a patched update whose report names no geometry or attribute change reuses the layout
+    cubes = "\n".join(f"    cube(0.8) translate({i - 4}, 0, 0);" for i in range(9))
+    text = (f"def row\n{cubes}\n    cube(0.8) rotatey(time * 90) translate(0, 1.2, 0);\nend;\n"
+            "camera(40) lookat(<0, 3, 12>, <0, 0, 0>);\nrow;\n")
+    k = charli.loads(text)
+    renderer = gl(size=(160, 96), samples=0)
+    warm = []
+    for f in (0, 6, 12, 18):
+        r = k.goto_frame(f)
+        warm.append(renderer.render(r))
+        if f:
+            assert r.changes.rebuilt is False and renderer.stats["layout_rebuilt"] == 0
+    for f, picture in zip((0, 6, 12, 18), warm):
+        fresh = gl(size=(160, 96), samples=0)
+        assert np.array_equal(picture, fresh.render(charli.loads(text).goto_frame(f)))
