@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 
-from ..errors import CharliError, CharliEvaluationError
+from ..errors import CharliEvaluationError
 from ..lang.syntax import Number, Point, Pseudo, String
 from ..scene import description as D
 from ..types.base import REQUIRED

@@ -29,7 +29,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import CharliBudgetError, CharliError
-from .pieces import IDENTITY, budget_error, realise_pieces
+from .pieces import IDENTITY, budget_error
 from .realisation import Record
 
 _NO_REL = np.zeros((0, 4, 4))

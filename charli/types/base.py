@@ -13,7 +13,7 @@ floats, strings, or `ModelValue`s for parameters of kind "model".
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np

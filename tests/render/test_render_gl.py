@@ -172,7 +172,8 @@ def test_instances_share_geometry_and_the_layout_is_reused_between_frames(gl):
 def test_changing_geometry_is_uploaded_and_old_buffers_dropped(gl):
     k = charli.loads("sphere({0.5 at 0 sec linear 1 at 1 sec});")
     r = gl()
-    sizes = [ink(r.render(k.goto_frame(f))).sum() for f in (0, 12, 24)]
+    pictures = [r.render(k.goto_frame(f)) for f in (0, 12, 24)]
+    assert all(ink(p).sum() > 0 for p in pictures)  # each frame's sphere is drawn
     assert r.stats["geometries"] <= 3
 
 

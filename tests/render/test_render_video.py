@@ -1,6 +1,5 @@
 """Video, GIF and PNG outputs of the render loop: they decode to the right frames, and are atomic."""
 
-import os
 
 import av
 import numpy as np
