@@ -64,6 +64,7 @@ from ..lang.resolve import walk_expr
 from ..lang.syntax import Pseudo
 from ..motion.track import InterpolatorTrack, Track
 from ..render.loop import animation_frames, parse_frames  # noqa: F401  (the render loop's, re-exported)
+from ..render.lights import Light, default_rig, placed_lights
 from ..scene import description as D
 
 DEFAULT_SURFACE = (0.8, 0.8, 0.8)
@@ -106,12 +107,6 @@ def look(attrs, role: str = "surface") -> Look:
     s = attrs.get("shininess")
     return Look(colour, _clamp01(attrs.get("opacity", 1.0)), None if s is None else max(0.0, float(s)),
                 bool(attrs.get("wireframe", False)), coloured)
-
-
-def light_colour(placed_attrs, intensity: float) -> tuple[float, float, float]:
-    """A light's colour attribute (white when unset) times its intensity."""
-    c = (placed_attrs or {}).get("colour", (1.0, 1.0, 1.0))
-    return tuple(float(x) * float(intensity) for x in c)
 
 
 # ---------------------------------------------------------------------------- one frame
@@ -646,46 +641,12 @@ def camera_for(realisation, default, size=DEFAULT_SIZE):
     return frame(pts, size[0] / size[1])
 
 
-@dataclass(frozen=True, slots=True)
-class SceneLight:
-    """A light in world space: kind ("point", "dir", "ambient"), colour (times intensity), position, and
-    direction (the way a dirlight's rays travel)."""
-
-    kind: str
-    colour: tuple[float, float, float]
-    position: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    direction: tuple[float, float, float] = (0.0, 0.0, -1.0)
+SceneLight = Light  # a light in world space: charli.render.lights
 
 
 def scene_lights(realisation, camera) -> list[SceneLight]:
-    """The realisation's lights, or, when it has none, the gl renderer's default rig placed for `camera`
-    (a key light from above left behind it, a weaker fill from its right, a soft ambient)."""
-    from ..render import lights as L
-
-    kinds = {"pointlight": "point", "dirlight": "dir", "ambient": "ambient"}
-    out = []
-    for placed in realisation.lights:
-        kind = kinds.get(placed.name)
-        if kind is None:
-            continue
-        intensity = float(placed.params[0]) if placed.params else 1.0
-        m = np.asarray(placed.world_matrix, dtype=np.float64)
-        d = -m[:3, 2]
-        n = float(np.linalg.norm(d))
-        d = d / n if n > 1e-12 else np.array([0.0, 0.0, -1.0])
-        out.append(SceneLight(kind, light_colour(placed.attributes, intensity), tuple(m[:3, 3].tolist()),
-                              tuple(d.tolist())))
-    if out:
-        return out
-    right, up, back = camera.basis()
-
-    def rays(v):
-        t = v[0] * right + v[1] * up + v[2] * back
-        return tuple((-t / np.linalg.norm(t)).tolist())
-
-    k, f, a = L.KEY_INTENSITY, L.FILL_INTENSITY, L.AMBIENT_INTENSITY
-    return [SceneLight("dir", (k, k, k), direction=rays(L.KEY_FROM)),
-            SceneLight("dir", (f, f, f), direction=rays(L.FILL_FROM)), SceneLight("ambient", (a, a, a))]
+    """The realisation's lights, or, when it has none, the gl renderer's default rig placed for `camera`."""
+    return placed_lights(realisation) or default_rig(*camera.basis())
 
 
 def fmt(x: float) -> str:

@@ -36,8 +36,8 @@ class Light:
 _KINDS = {"pointlight": "point", "dirlight": "dir", "ambient": "ambient"}
 
 
-def scene_lights(realisation, view) -> list[Light]:
-    """The lights of a realisation, or the default rig (placed for `view`) when it has none."""
+def placed_lights(realisation) -> list[Light]:
+    """The lights of a realisation in world space (cameras' and shapes' records left out)."""
     lights = []
     for placed in realisation.lights:
         kind = _KINDS.get(placed.name)
@@ -51,12 +51,21 @@ def scene_lights(realisation, view) -> list[Light]:
         n = float(np.linalg.norm(direction))
         direction = direction / n if n > 1e-12 else np.array([0.0, 0.0, -1.0])
         lights.append(Light(kind, colour, tuple(m[:3, 3].tolist()), tuple(direction.tolist())))
-    if lights:
-        return lights
+    return lights
+
+
+def default_rig(right, up, back) -> list[Light]:
+    """The default lights for a camera with these world axes: a key light from above left behind
+    it, a weaker fill from its right, a soft ambient."""
     def towards(v):
-        t = v[0] * view.right + v[1] * view.up - v[2] * view.forward
+        t = v[0] * right + v[1] * up + v[2] * back
         return tuple((-t / np.linalg.norm(t)).tolist())
 
     k, f, a = KEY_INTENSITY, FILL_INTENSITY, AMBIENT_INTENSITY
     return [Light("dir", (k, k, k), direction=towards(KEY_FROM)),
             Light("dir", (f, f, f), direction=towards(FILL_FROM)), Light("ambient", (a, a, a))]
+
+
+def scene_lights(realisation, view) -> list[Light]:
+    """The lights of a realisation, or the default rig (placed for `view`) when it has none."""
+    return placed_lights(realisation) or default_rig(view.right, view.up, -view.forward)
