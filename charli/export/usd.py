@@ -47,6 +47,7 @@ import re
 
 import numpy as np
 
+from ..fileio import atomic_path
 from ..errors import CharliError, CharliFileError
 from .sampling import DEFAULT_SIZE, edges, look, sample, scale_factor
 
@@ -333,20 +334,9 @@ def write(kernel, path, frames: range | None = None, aspect: float | None = None
     """Write `path` (.usda, .usdc or .usd) atomically; returns [path]."""
     path = os.fspath(path)
     stage = build(kernel, frames, aspect)
-    directory, base = os.path.split(os.path.abspath(path))
-    stem, ext = os.path.splitext(base)
-    tmp = os.path.join(directory, f".{base}.{os.getpid()}.tmp{ext}")
-    try:
-        args = {"format": "usdc"} if ext.lower() == ".usd" else {}
+    ext = os.path.splitext(path)[1]
+    args = {"format": "usdc"} if ext.lower() == ".usd" else {}
+    with atomic_path(path, suffix=ext) as tmp:  # usd-core writes the file itself; the suffix picks its format
         if not stage.GetRootLayer().Export(tmp, "written by Charli", args):
             raise CharliFileError(f"cannot write {path}", file=path)
-        os.replace(tmp, path)
-    except BaseException as exc:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        if isinstance(exc, OSError):
-            raise CharliFileError(f"cannot write {path}: {exc.strerror or exc}", file=path) from None
-        raise
     return [path]
