@@ -546,35 +546,9 @@ def scope_for(node: D.Node, loop_vars=()) -> Scope:
     return scope
 
 
-def resolve_statement(text: str, node: D.Node, registry, loop_vars=(), filename: str = "<edit>") -> D.Item:
-    """One statement, written as Charli, resolved in the scope of a node's body."""
-    from ..errors import CharliErrors
-    from .lexer import tokenize
-    from .parser import Parser, _Bail
-
-    source = Source.of(text if text.rstrip().endswith(";") else text.rstrip() + ";", filename)
-    errors: list[CharliError] = []
-    parser = Parser(tokenize(source, errors), errors)
-    stmt = None
-    if not errors:
-        try:
-            stmt = parser.statement_semi()
-            if parser.kinds[parser.i] != "EOF":
-                parser.error("write one statement here")
-        except _Bail:
-            pass
-    item = None
-    if stmt is not None and not errors:
-        r = Resolver(source, registry, errors)
-        item = r.stmt(stmt, scope_for(node, loop_vars))
-        r.check_model_arguments()
-    if errors or item is None:
-        raise errors[0] if len(errors) == 1 else CharliErrors(errors)
-    return item
-
-
-def resolve_expression(text: str, node: D.Node, registry, loop_vars=(), filename: str = "<edit>") -> S.Expr:
-    """One expression, written as Charli, resolved in the scope of a node's body."""
+def _resolve_snippet(text: str, filename: str, registry, read, leftover: str, resolve_it):
+    """Parse a piece of Charli with `read(parser)`, insist that nothing follows it, and resolve it
+    with `resolve_it(resolver, tree)`; every error is raised together."""
     from ..errors import CharliErrors
     from .lexer import tokenize
     from .parser import Parser, _Bail
@@ -582,19 +556,40 @@ def resolve_expression(text: str, node: D.Node, registry, loop_vars=(), filename
     source = Source.of(text, filename)
     errors: list[CharliError] = []
     parser = Parser(tokenize(source, errors), errors)
-    expr = None
+    tree = result = None
     if not errors:
         try:
-            expr = parser.expr()
+            tree = read(parser)
             if parser.kinds[parser.i] != "EOF":
-                parser.error("expected the end of the expression")
+                parser.error(leftover)
         except _Bail:
             pass
-    if expr is not None and not errors:
-        expr = Resolver(source, registry, errors).expr(expr, scope_for(node, loop_vars))
-    if errors or expr is None:
+    if tree is not None and not errors:
+        result = resolve_it(Resolver(source, registry, errors), tree)
+    if errors or result is None:
         raise errors[0] if len(errors) == 1 else CharliErrors(errors)
-    return expr
+    return result
+
+
+def resolve_statement(text: str, node: D.Node, registry, loop_vars=(), filename: str = "<edit>") -> D.Item:
+    """One statement, written as Charli, resolved in the scope of a node's body."""
+    def resolve_it(r: Resolver, stmt):
+        item = r.stmt(stmt, scope_for(node, loop_vars))
+        r.check_model_arguments()
+        return item
+
+    text = text if text.rstrip().endswith(";") else text.rstrip() + ";"
+    return _resolve_snippet(text, filename, registry, lambda p: p.statement_semi(), "write one statement here",
+                            resolve_it)
+
+
+def resolve_expression(text: str, node: D.Node, registry, loop_vars=(), filename: str = "<edit>") -> S.Expr:
+    """One expression, written as Charli, resolved in the scope of a node's body."""
+    def resolve_it(r: Resolver, expr):
+        return r.expr(expr, scope_for(node, loop_vars))
+
+    return _resolve_snippet(text, filename, registry, lambda p: p.expr(), "expected the end of the expression",
+                            resolve_it)
 
 
 def resolve(tree: S.Script, source: Source, registry, errors: list[CharliError]) -> D.Description:
