@@ -193,6 +193,10 @@ from .export.cli import export_command  # noqa: E402
 
 main.add_command(export_command)
 
+from .motion.cli import bake_command  # noqa: E402
+
+main.add_command(bake_command)
+
 
 if __name__ == "__main__":
     main()

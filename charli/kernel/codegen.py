@@ -20,7 +20,7 @@ from typing import Any, Callable
 from ..errors import CharliEvaluationError, Source
 from ..lang.syntax import Binary, Number, Point, Pseudo, String, Unary
 from ..motion.interpolation import check_times, interpolate
-from ..motion.track import InterpolatorTrack
+from ..motion.track import ControllerTrack, InterpolatorTrack, Track
 from ..scene import description as D
 
 
@@ -126,9 +126,18 @@ class Runtime:
             return tuple(-x for x in v)
         self.fail(f"cannot negate {_kind_name(v)}", start, end)
 
-    def builtin(self, fn: Callable, name: str, start: int, end: int) -> Callable:
+    def builtin(self, fn: Callable, name: str, start: int, end: int, lazy: bool = False) -> Callable:
         """`fn` with its errors placed at the call's span, and its arguments checked to be numbers."""
         fail = self.fail
+        if lazy:  # fn(first, values): values is a sequence evaluated only where it is indexed
+            def call_lazy(first, thunks, F, C):
+                if type(first) is not float:
+                    fail(f"`{name}` takes numbers, not {_kind_name(first)}", start, end)
+                try:
+                    return fn(first, _Lazy(thunks, F, C, self, name, start, end))
+                except CharliEvaluationError as err:
+                    raise (err.located(self.source, start, end) if err.source is None else err) from None
+            return call_lazy
 
         def call(*args):
             for a in args:
@@ -139,6 +148,26 @@ class Runtime:
             except CharliEvaluationError as err:
                 raise err.located(self.source, start, end) from None
         return call
+
+    def channel(self, channels, name: str, channel: str, start: int, end: int) -> float:
+        """The value a controller wrote into a channel, for the instant being realised."""
+        try:
+            return channels[name][channel]
+        except KeyError:
+            self.fail(f"controller `{name}` has written no value to `{channel}` yet", start, end)
+
+    def channel_at(self, channels, name: str, channel: str, i, start: int, end: int) -> float:
+        """Element `i` (from 1) of an indexed channel."""
+        try:
+            seq = channels[name][channel]
+        except KeyError:
+            self.fail(f"controller `{name}` has written no value to `{channel}` yet", start, end)
+        if type(i) is float and i.is_integer() and 1 <= i <= len(seq):
+            return seq[int(i) - 1]
+        if type(i) is not float:
+            self.fail(f"an index must be a number, got {_kind_name(i)}", start, end)
+        self.fail(f"index {i:g} is outside `{name}.{channel}`, which holds {len(seq)} value"
+                  f"{'' if len(seq) == 1 else 's'} (counted from 1)", start, end)
 
     def track(self, times, values, fns, t, start, end):
         """Interpolate a track whose cues are evaluated: numbers, or points component by component."""
@@ -158,6 +187,25 @@ class Runtime:
             if err.source is None:
                 raise err.located(self.source, start, end) from None
             raise
+
+
+class _Lazy:
+    """The arguments of a lazy builtin after the first: each evaluated when indexed."""
+
+    __slots__ = ("thunks", "F", "C", "rt", "name", "start", "end")
+
+    def __init__(self, thunks, F, C, rt, name, start, end) -> None:
+        self.thunks, self.F, self.C = thunks, F, C
+        self.rt, self.name, self.start, self.end = rt, name, start, end
+
+    def __len__(self) -> int:
+        return len(self.thunks)
+
+    def __getitem__(self, i: int) -> float:
+        v = self.thunks[i](self.F, self.C)
+        if type(v) is not float:
+            self.rt.fail(f"`{self.name}` takes numbers, not {_kind_name(v)}", self.start, self.end)
+        return v
 
 
 _INLINE_ARITH = {"+", "-", "*"}
@@ -217,7 +265,7 @@ class ExprCompiler:
             return True
         for sub in walk_expr(e):
             t = type(sub)
-            if t is D.VarRef or t is Pseudo or t is D.ModelValue or isinstance(sub, InterpolatorTrack):
+            if t is D.VarRef or t is Pseudo or t is D.ModelValue or isinstance(sub, Track):
                 return False
         return True
 
@@ -265,12 +313,23 @@ class ExprCompiler:
             return f"_rt.neg({s}, {e.start}, {e.end})", k
         if t is Binary:
             return self.binary(e, node)
+        if t is D.BuiltinCall and e.builtin.lazy:
+            fn = self.const(self.rt.builtin(e.builtin.fn, e.name, e.start, e.end, lazy=True))
+            first = self.src(e.args[0], node)[0]
+            thunks = self.const(tuple(self.scalar(a, node) for a in e.args[1:]))
+            return f"{fn}({first}, {thunks}, F, C)", "number"
         if t is D.BuiltinCall:
             fn = self.const(self.rt.builtin(e.builtin.fn, e.name, e.start, e.end))
             args = ", ".join(self.src(a, node)[0] for a in e.args)
             return f"{fn}({args})", "number"
         if t is D.ModelValue:
             return self.model_value(e, node), "model"
+        if t is ControllerTrack:
+            name, channel = repr(e.name), repr(e.channel)
+            if e.index is None:
+                return f"_rt.channel(C.channels, {name}, {channel}, {e.start}, {e.end})", "number"
+            index, _ = self.src(e.index, node)
+            return f"_rt.channel_at(C.channels, {name}, {channel}, {index}, {e.start}, {e.end})", "number"
         if isinstance(e, InterpolatorTrack):
             return self.track(e, node)
         raise TypeError(f"cannot compile {t.__name__}")

@@ -20,6 +20,7 @@ from ..lang.load import read_description
 from ..lang.writer import write
 from ..scene import edit
 from ..scene.description import Description
+from .control import MotionControl
 from .program import Program
 from .realisation import Realisation
 from .registry import Registry
@@ -44,6 +45,8 @@ class Kernel:
         self._edited: set = set()        # nodes whose bodies were edited since the last update
         self._edited_items: set = set()  # items changed by those edits (compiled afresh)
         self._realisation: Realisation | None = None
+        self._motion: MotionControl | None = None  # the script's controllers, when it declares any
+        self._channel_key = None                    # which controller values the realisation shows
         self._time = 0.0
         self._frame = 0
         self.stats: dict[str, int] = {}
@@ -92,6 +95,7 @@ class Kernel:
         self._traversal = None
         self._realisation = None
         self._autocaster = None
+        self._motion = None  # captures are per frame: a new frame rate or binding starts them again
 
     # -------------------------------------------------------------------- time
     @property
@@ -128,6 +132,8 @@ class Kernel:
                                                 source.filename if source is not None else "<string>",
                                                 self.registry)
             self._invalidate()
+        if self._motion is not None and self._edited:
+            self._motion.edited(self._edited)
         if self._program is not None and self._edited:
             affected = self._program.recompile(self._edited, self._edited_items)
             if affected is None:
@@ -140,6 +146,17 @@ class Kernel:
             self._program = Program(self.description, self.registry, self.settings)
             self._traversal = Traversal(self._program, self.settings)
             self._registry_version = self.registry.version
+        wakes = 0
+        if self.description.root.controls:
+            if self._motion is None:
+                self._motion = MotionControl(self, self.description.root.controls)
+            time, frame = self._time, self._frame
+            before = self._motion.wakes
+            channels, key = self._motion.channels_for(frame)  # may run the event list (and traverse)
+            wakes = self._motion.wakes - before
+            self._time, self._frame = time, frame
+            self._traversal.channels = channels
+            self._traversal.channel_gen = self._channel_key = key
         previous = self._realisation
         records, prims, world, patched = self._traversal.run(self._time, float(self._frame))
         if patched:
@@ -151,6 +168,7 @@ class Kernel:
         self._updates += 1
         self._realisation.update = self._updates  # `changes` tells what changed since update - 1
         self.stats = dict(self._traversal.stats)
+        self.stats["controller_wakes"] = wakes
         return self._realisation
 
     def realisation_for(self, accepts) -> Realisation:
@@ -175,6 +193,55 @@ class Kernel:
             self._program = Program(self.description, self.registry, self.settings)
             self._traversal = Traversal(self._program, self.settings)
             self._registry_version = self.registry.version
+
+    # -------------------------------------------------------------------- motion control
+    def run(self, frames, on_frame=None) -> None:
+        """Step through `frames` (a count from frame 0, or a range), realising each in turn.
+
+        Controllers run through the event list as far as the frames need and
+        capture every frame; frames captured before are replayed without waking
+        them. `on_frame(realisation, frame)` is called after each frame.
+        """
+        frames = range(frames) if isinstance(frames, int) else frames
+        for n in frames:
+            r = self.goto_frame(n)
+            if on_frame is not None:
+                on_frame(r, n)
+
+    @property
+    def controllers(self) -> dict:
+        """The script's controllers by name (their live state); empty when it declares none."""
+        m = self._motion_control()
+        return dict(m.controllers) if m is not None else {}
+
+    @property
+    def stale(self) -> dict[str, str]:
+        """Controllers whose capture an edit has made stale, with the reason; empty when all are fresh."""
+        m = self._motion_control()
+        return dict(m.stale) if m is not None else {}
+
+    def captured(self, name: str) -> dict[int, dict]:
+        """The capture of one controller: frame -> channel -> value (a float, or a list per item)."""
+        m = self._motion_control()
+        if m is None or name not in m.controls:
+            known = ", ".join(m.controls) if m is not None and m.controls else "none"
+            raise CharliEvaluationError(f"no controller `{name}` (the script declares: {known})")
+        return {n: c[name] for n, c in sorted(m.captures.items())}
+
+    def rerun(self) -> Realisation:
+        """Drop every capture and run the controllers again, up to the current frame."""
+        m = self._motion_control()
+        if m is not None:
+            m.reset()
+            self._traversal = Traversal(self._program, self.settings)  # cached fragments held old values
+            self._realisation = None
+        return self._update()
+
+    def _motion_control(self) -> "MotionControl | None":
+        if self.description.root.controls and self._motion is None:
+            self.compile()
+            self._motion = MotionControl(self, self.description.root.controls)
+        return self._motion
 
     # -------------------------------------------------------------------- edits
     def node(self, path: str = ""):

@@ -71,7 +71,7 @@ class CNode:
         c = T.counters
         key = (self.index, args, tuple([c[i] for i in self.reach_idx]), free)
         if self.reads_time:
-            key += (T.time, T.frame)
+            key += (T.time, T.frame, T.channel_gen)
         return key
 
     def activation(self, static, args: tuple, T) -> list:

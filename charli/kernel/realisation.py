@@ -303,3 +303,46 @@ class Realisation:
             elif k is PRIMITIVE:
                 paths.append(stack[-1][0])
         return paths
+
+    def instance_frame(self, path: str) -> tuple[np.ndarray, list] | None:
+        """(world matrix, the items of each step) of the instance at `path`, or None if there is none.
+
+        The matrix is the instance's own frame: the transforms written after
+        its statement applied, its body's not yet. Paths are those of
+        `instance_paths()`; found in one pass over the records.
+        """
+        want = path.strip("/")
+        stack: list[tuple[str, dict, np.ndarray, list]] = [("", {}, np.eye(4), [])]
+        target_item = None
+        for r in self.records:
+            k = r.kind
+            if target_item is not None:  # past the target's push: only its own transforms still apply
+                if k is TRANSFORM and r.item is target_item:
+                    p, counts, ctm, items = stack[-1]
+                    stack[-1] = (p, counts, ctm @ r.matrix, items)
+                    continue
+                return stack[-1][2], stack[-1][3]
+            if k is PUSH:
+                item = r.item
+                parent_path, counts, ctm, items = stack[-1]
+                name = getattr(item, "name", None) if getattr(item, "model", None) is not None else None
+                if name is not None and parent_path is not None:
+                    counts[name] = counts.get(name, 0) + 1
+                    step = name if counts[name] == 1 else f"{name}#{counts[name]}"
+                    p = f"{parent_path}/{step}" if parent_path else step
+                    if not want.startswith(p) or (len(want) > len(p) and want[len(p)] != "/"):
+                        p = None  # not on the way: still walked, for the counts of its siblings
+                    stack.append((p, {}, ctm, items + [item]) if p is not None else (None, {}, ctm, items))
+                    if p == want:
+                        target_item = item
+                else:
+                    stack.append((parent_path, counts, ctm, items))
+            elif k is POP:
+                stack.pop()
+            elif k is TRANSFORM:
+                p, counts, ctm, items = stack[-1]
+                if p is not None:
+                    stack[-1] = (p, counts, ctm @ r.matrix, items)
+        if target_item is not None:
+            return stack[-1][2], stack[-1][3]
+        return None

@@ -3,7 +3,7 @@
 In: the shipped types (`charli.types`, `charli.motion.interpolation`) and
 whatever packages register through the `charli.plugins` entry-point group.
 Out: look-ups by name for the resolver (what is `rotatey`?) and the traversal
-(how is it evaluated?). There is no module-level registry: each kernel holds
+(how is it evaluated?), and controller classes for `control` declarations. There is no module-level registry: each kernel holds
 its own, so a plug-in or a test can change one without touching another.
 
 Statement names (primitives, transforms, attributes, operations) share one
@@ -18,6 +18,7 @@ from importlib import metadata
 from typing import Any, Callable
 
 from ..errors import CharliError
+from ..motion.controller import Controller
 from ..types.base import Attribute, Operation, Primitive, SceneType, Transform
 
 ENTRY_POINT_GROUP = "charli.plugins"
@@ -38,6 +39,7 @@ class Builtin:
     min_args: int
     max_args: int
     doc: str = ""
+    lazy: bool = False  # evaluates only the arguments it needs: fn gets the first value, then thunks
 
 
 @dataclass(frozen=True, slots=True)
@@ -61,6 +63,7 @@ class Registry:
         self.interpolations: dict[str, Any] = {}
         self.builtins: dict[str, Builtin] = {}
         self.conversions: list[Conversion] = []
+        self.controllers: dict[str, type] = {}  # controller classes: each declaration makes its own
         self.version = 0  # bumped on every change, so caches keyed on it drop stale entries
 
     # -- filling ------------------------------------------------------------------------
@@ -72,6 +75,9 @@ class Registry:
             return entry
         if isinstance(entry, Conversion):
             self.conversions.append(entry)
+            return entry
+        if isinstance(entry, type) and issubclass(entry, Controller):
+            self.controllers[entry.name] = entry
             return entry
         obj = entry() if isinstance(entry, type) else entry
         if getattr(obj, "category", None) == "interpolation":
@@ -93,7 +99,7 @@ class Registry:
         """Remove a statement type, builtin or interpolation function by name."""
         self.version += 1
         for table in (self.primitives, self.transforms, self.attributes, self.operations,
-                      self.builtins, self.interpolations):
+                      self.builtins, self.interpolations, self.controllers):
             table.pop(name, None)
 
     # -- looking up ---------------------------------------------------------------------
@@ -115,7 +121,8 @@ class Registry:
 
     def copy(self) -> "Registry":
         other = Registry()
-        for attr in ("primitives", "transforms", "attributes", "operations", "interpolations", "builtins"):
+        for attr in ("primitives", "transforms", "attributes", "operations", "interpolations", "builtins",
+                     "controllers"):
             setattr(other, attr, dict(getattr(self, attr)))
         other.conversions = list(self.conversions)
         return other
@@ -127,13 +134,14 @@ class Registry:
         An entry point names a callable taking the registry (it registers what it
         brings) or a list of entries to register.
         """
+        from ..motion.controllers import SHIPPED as CONTROLLERS
         from ..motion.interpolation import SHIPPED as INTERPOLATIONS
         from ..types import SHIPPED as TYPES
         from ..types.builtins import SHIPPED as BUILTINS
         from ..types.casting import SHIPPED_CONVERSIONS
 
         reg = cls()
-        for entry in (*TYPES, *INTERPOLATIONS, *BUILTINS, *SHIPPED_CONVERSIONS):
+        for entry in (*TYPES, *INTERPOLATIONS, *BUILTINS, *SHIPPED_CONVERSIONS, *CONTROLLERS):
             reg.register(entry)
         if plugins:
             for ep in metadata.entry_points(group=ENTRY_POINT_GROUP):

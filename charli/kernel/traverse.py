@@ -155,6 +155,8 @@ class Traversal:
         self.cnodes = program.cnodes
         self.time = 0.0
         self.frame = 0.0
+        self.channels: dict = {}    # controller name -> channel -> value, for the instant realised
+        self.channel_gen = 0        # changes whenever `channels` hold other values (part of time keys)
         self.counters: list[int] = [0] * len(program.cnodes)
         self.cache: dict = {}       # fragments used since the last rebuild
         self.previous: dict = {}    # fragments of the rebuild before: reused, or dropped after this one

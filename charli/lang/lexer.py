@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from ..errors import CharliSyntaxError, Source
 
 KEYWORDS = frozenset(
-    "def end var limit if else for to cast prototype at sec frame time eq neq leq geq".split()
+    "def end var control limit if else for to cast prototype at sec frame time eq neq leq geq".split()
 )
 
 NAME, NUMBER, STRING, EOF = "NAME", "NUMBER", "STRING", "EOF"
@@ -29,7 +29,7 @@ _TOKEN = re.compile(
     | (?P<NAME>[A-Za-z_][A-Za-z0-9_]*)
     | (?P<COMMENT>//[^\n]*|/\*(?:[^*]|\*(?!/))*\*/)
     | (?P<UNCLOSED>/\*)
-    | (?P<OP><=|>=|==|!=|[-+*/%^(){}<>,;=!&|])
+    | (?P<OP><=|>=|==|!=|[-+*/%^(){}<>,;=!&|.\[\]])
     | (?P<STRING>"(?:[^"\\\n]|\\.)*")
     | (?P<END>\Z)
     | (?P<BAD>"[^\n]*|.)

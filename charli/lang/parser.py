@@ -131,7 +131,7 @@ class Parser:
             elif depth == 0 and k == ";":
                 self.i += 1
                 return
-            elif depth == 0 and k in ("end", "else", "def", "var"):
+            elif depth == 0 and k in ("end", "else", "def", "var", "control"):
                 return
             self.i += 1
 
@@ -166,7 +166,17 @@ class Parser:
                     if body.defs or body.stmts:
                         self.error("`var` declarations come first in a body, before definitions "
                                    "and statements")
+                    if body.controls:
+                        self.error("`var` declarations come before `control` declarations")
                     body.vars.append(self.var_decl())
+                elif k == "control":
+                    if in_def is not None:
+                        self.error("`control` declarations belong at the top of the script, not "
+                                   "inside a definition")
+                    elif body.defs or body.stmts:
+                        self.error("`control` declarations come after the `var` declarations of "
+                                   "the script, before definitions and statements")
+                    body.controls.append(self.control_decl())
                 elif k == "def":
                     if body.stmts:
                         self.error("definitions come before the statements of a body")
@@ -190,6 +200,22 @@ class Parser:
         semi = self.expect(";", "`;` after the variable declaration")
         decl = S.VarDecl(self.texts[name_i], init, S.Comments(leading), self.starts[name_i],
                          self.end_of(name_i))
+        decl.comments.leading += self.leading(self.starts[semi])
+        decl.comments.trailing = self.trailing(self.end_of(semi))
+        return decl
+
+    def control_decl(self) -> S.ControlDecl:
+        """`control name = kind(args);`."""
+        start_i = self.i
+        leading = self.leading(self.starts[start_i])
+        self.i += 1
+        name_i = self.expect(NAME, "a controller name after `control`")
+        self.expect("=", "`=` and the kind of controller, as in `control sparks = particles(...)`")
+        kind_i = self.expect(NAME, "the kind of controller, as in `particles(...)`")
+        args = self.args() if self.kinds[self.i] == "(" else []
+        semi = self.expect(";", "`;` after the controller declaration")
+        decl = S.ControlDecl(self.texts[name_i], self.texts[kind_i], args, S.Comments(leading),
+                             self.starts[name_i], self.end_of(name_i), self.starts[kind_i])
         decl.comments.leading += self.leading(self.starts[semi])
         decl.comments.trailing = self.trailing(self.end_of(semi))
         return decl
@@ -427,6 +453,8 @@ class Parser:
                 args = self.args()
                 self.depth -= 1
                 return S.CallExpr(text, args, start, self.end_of(self.i - 1))
+            if self.kinds[i + 1] == ".":
+                return self.channel(text, start)
             return S.Name(text, start, start + len(text))
         if k == STRING:
             self.i = i + 1
@@ -446,6 +474,20 @@ class Parser:
         if k == "{":
             return self.interp()
         raise self.error(f"expected an expression, found {describe(k, text)}")
+
+    def channel(self, controller: str, start: int) -> S.ChannelRef:
+        """`controller.channel` or `controller.channel[index]` (the controller's name is read)."""
+        self.i += 1  # the `.`
+        ch_i = self.expect(NAME, f"the name of a channel of `{controller}` after `.`")
+        index = None
+        end = self.end_of(ch_i)
+        if self.kinds[self.i] == "[":
+            self.i += 1
+            self.nest()
+            index = self.expr()
+            self.depth -= 1
+            end = self.end_of(self.expect("]", "`]` to close the index"))
+        return S.ChannelRef(controller, self.texts[ch_i], index, start, end)
 
     def point(self) -> S.Point:
         start = self.starts[self.i]

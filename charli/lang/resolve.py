@@ -18,12 +18,12 @@ so one run reports them all.
 from __future__ import annotations
 
 from ..errors import CharliArityError, CharliError, CharliNameError, Source, did_you_mean
-from ..motion.track import InterpFn, InterpolatorTrack
+from ..motion.track import ControllerTrack, InterpFn, InterpolatorTrack
 from ..scene import description as D
 from ..types.base import Param, arity
 from . import syntax as S
 from .lexer import quote
-from .writer import fmt_number
+from .writer import fmt_number, write_expr
 
 _CATEGORY_NOUN = {"primitive": "a primitive", "transform": "a transform", "attribute": "an attribute",
                   "operation": "an operation"}
@@ -134,6 +134,10 @@ class Resolver:
             var = D.Variable(v.name, init, node, v.comments, v.start, v.end)
             if self.declare(scope, v.name, var, v.start, v.end):
                 node.variables.append(var)
+        for c in body.controls:
+            control = self.control(c, scope)
+            if control is not None and self.declare(scope, c.name, control, c.start, c.end):
+                node.controls.append(control)
         for child, d in children:
             inner = Scope(scope, child)
             for i, pname in enumerate(d.params):
@@ -381,6 +385,8 @@ class Resolver:
             return e
         if t is S.CallExpr:
             return self.call_expr(e, scope)
+        if t is S.ChannelRef:
+            return self.channel(e, scope)
         if t is S.Interp:
             return self.interp(e, scope)
         raise TypeError(f"unknown expression {e!r}")  # a bug in the parser, not user input
@@ -460,6 +466,56 @@ class Resolver:
             fns.append(InterpFn(f.name, fn, args, f.start, f.end))
         return InterpolatorTrack(cues, fns, e.start, e.end)
 
+    def control(self, c: S.ControlDecl, scope: Scope) -> D.Control | None:
+        """A `control` declaration: its kind looked up, its arguments resolved and checked."""
+        kind = self.registry.controllers.get(c.kind)
+        args = [self.expr(a, scope) for a in c.args]
+        if kind is None:
+            self.error(CharliNameError, f"unknown controller `{c.kind}`", c.kind_start, c.kind_start + len(c.kind),
+                       hint=did_you_mean(c.kind, self.registry.controllers)
+                       or "the shipped ones are " + ", ".join(sorted(self.registry.controllers)))
+            return None
+        self.check_args(kind, c.kind, args, c.kind_start, c.end if not c.args else c.args[-1].end + 1)
+        for a in args:
+            for sub in walk_expr(a):
+                if type(sub) is D.VarRef or type(sub) is ControllerTrack:
+                    self.error(CharliNameError, "a controller's arguments are evaluated as it steps, so they "
+                               "may use numbers, strings, points, interpolations, `time` and `frame`, but not "
+                               f"`{write_expr(sub)}`", sub.start, sub.end)
+        return D.Control(c.name, c.kind, kind, args, c.comments, c.start, c.end)
+
+    def channel(self, e: S.ChannelRef, scope: Scope) -> S.Expr:
+        """`name.channel[index]`: a value a declared controller writes."""
+        binding = scope.lookup(e.controller)
+        name_end = e.start + len(e.controller)
+        if type(binding) is not D.Control:
+            if binding is None:
+                self.unknown(e.controller, e.start, name_end, scope, "controller",
+                             extra=" (declare it with `control`)")
+            else:
+                self.error(CharliNameError, f"`{e.controller}` is {self.describe(binding)}, not a controller: "
+                           "only controllers have channels (`name.channel`)", e.start, name_end)
+            return e
+        kind = binding.kind
+        indexed = kind.channels.get(e.channel)
+        if indexed is None:
+            self.error(CharliNameError, f"controller `{e.controller}` ({binding.kind_name}) has no channel "
+                       f"`{e.channel}`", name_end + 1, e.end,
+                       hint=did_you_mean(e.channel, kind.channels)
+                       or "its channels are " + ", ".join(kind.channels))
+            return e
+        index = self.expr(e.index, scope) if e.index is not None else None
+        if indexed and index is None:
+            self.error(CharliArityError, f"channel `{e.controller}.{e.channel}` holds one value per "
+                       f"{kind.item_noun}: index it, as in `{e.controller}.{e.channel}[i]` (from 1)",
+                       e.start, e.end)
+        elif not indexed and index is not None:
+            self.error(CharliArityError, f"channel `{e.controller}.{e.channel}` holds a single value: "
+                       "it takes no index", e.start, e.end)
+        elif index is not None and kind_of(index) not in (None, "number"):
+            self.error(CharliArityError, "an index must be a number", index.start, index.end)
+        return ControllerTrack(binding, e.controller, e.channel, index, e.start, e.end)
+
     def limit_expr(self, e: S.Expr, scope: Scope) -> S.Expr:
         resolved = self.expr(e, scope)
         for sub in walk_expr(resolved):
@@ -473,7 +529,7 @@ class Resolver:
     # -------------------------------------------------------------------- messages
     def describe(self, binding) -> str:
         return {D.Node: "a model", D.Variable: "a variable", D.Parameter: "a parameter",
-                D.LoopVar: "a loop variable"}.get(type(binding), "a name")
+                D.LoopVar: "a loop variable", D.Control: "a controller"}.get(type(binding), "a name")
 
     def unknown(self, name: str, start: int, end: int, scope: Scope, what: str, extra: str = "",
                 extra_names=()) -> None:
@@ -516,6 +572,9 @@ def _walk(e):
             stack += x.args
         elif t is D.ModelValue:
             stack += x.args or ()
+        elif t is ControllerTrack or t is S.ChannelRef:
+            if x.index is not None:
+                stack.append(x.index)
         elif t is InterpolatorTrack or t is S.Interp:
             for c in x.cues:
                 stack += (c.value, c.time)

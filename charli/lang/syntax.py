@@ -103,6 +103,17 @@ class CallExpr(Expr):
 
 
 @dataclass(slots=True, repr=False)
+class ChannelRef(Expr):
+    """`name.channel` or `name.channel[index]`: a value a controller writes (resolved to a track)."""
+
+    controller: str
+    channel: str
+    index: Expr | None
+    start: int = field(default=-1, compare=False)
+    end: int = field(default=-1, compare=False)
+
+
+@dataclass(slots=True, repr=False)
 class Cue(Expr):
     """`value at time sec` or `value at frame n`: one key of an interpolation."""
 
@@ -238,10 +249,24 @@ class VarDecl:
 
 
 @dataclass(slots=True)
+class ControlDecl:
+    """`control name = kind(args);`: a high-level motion controller, declared at the top of a script."""
+
+    name: str
+    kind: str
+    args: list[Expr]
+    comments: Comments = field(default_factory=Comments)
+    start: int = field(default=-1, compare=False)
+    end: int = field(default=-1, compare=False)
+    kind_start: int = field(default=-1, compare=False)
+
+
+@dataclass(slots=True)
 class Body:
-    """`script` of the grammar: variables, then definitions, then statements."""
+    """`script` of the grammar: variables (and, in the script, controllers), then definitions, then statements."""
 
     vars: list[VarDecl] = field(default_factory=list)
+    controls: list[ControlDecl] = field(default_factory=list)
     defs: list["Definition"] = field(default_factory=list)
     stmts: list[Stmt] = field(default_factory=list)
     end_comments: list[str] = field(default_factory=list)

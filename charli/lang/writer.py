@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 
-from ..motion.track import InterpFn, InterpolatorTrack
+from ..motion.track import ControllerTrack, InterpFn, InterpolatorTrack
 from ..scene import description as D
 from . import syntax as S
 from .lexer import quote
@@ -86,6 +86,10 @@ def write_expr(e: S.Expr, indent: str = "") -> str:
         return e.name if e.args is None else f"{e.name}({_args(e.args, indent)})"
     if t is InterpolatorTrack or t is S.Interp:
         return _interp(e, indent)
+    if t is ControllerTrack or t is S.ChannelRef:
+        name = e.name if t is ControllerTrack else e.controller
+        index = "" if e.index is None else f"[{write_expr(e.index, indent)}]"
+        return f"{name}.{e.channel}{index}"
     raise TypeError(f"cannot write {type(e).__name__}")
 
 
@@ -227,6 +231,10 @@ def _node_body(node: D.Node, out: _Out, indent: str) -> None:
     for v in node.variables:
         init = f" = {write_expr(v.init, indent)}" if v.init is not None else ""
         out.line(f"var {v.name}{init};", indent, v.comments)
+    for c in node.controls:
+        out.line(f"control {c.name} = {c.kind_name}({_args(c.args, indent)});", indent, c.comments)
+    if node.controls and (node.definitions or node.items):
+        out.lines.append("")
     for d in node.definitions:
         _definition(d, out, indent)
         if node.parent is None:

@@ -4,7 +4,8 @@ Any number of a scene description may be replaced by a track. A track stands
 in an expression tree as a leaf whose value depends on the instant: the
 kernel asks it for its value at a time. This module holds the base class and
 the interpolator track, which the `{ v at t fn v at t ... }` specifications
-become; controller and valuator tracks join it with the motion issue.
+become; and the controller track, which reads a value a high-level
+controller writes (`sparks.x[i]`).
 """
 
 from __future__ import annotations
@@ -40,5 +41,23 @@ class InterpolatorTrack(Track):
 
     cues: list[Cue]
     fns: list[InterpFn]
+    start: int = field(default=-1, compare=False)
+    end: int = field(default=-1, compare=False)
+
+
+@dataclass(slots=True, repr=False)
+class ControllerTrack(Track):
+    """`name.channel` or `name.channel[index]`: a value written by a high-level controller.
+
+    `control` is the declaration (`charli.scene.description.Control`); the
+    kernel supplies, at each instant, the value the controller captured for
+    that frame (or its live value while the controller runs). `index` is an
+    expression counted from 1, present exactly when the channel is indexed.
+    """
+
+    control: Any = field(compare=False)
+    name: str
+    channel: str
+    index: Expr | None = None
     start: int = field(default=-1, compare=False)
     end: int = field(default=-1, compare=False)

@@ -89,6 +89,7 @@ def last_cue_time(description, fps: float) -> float | None:
     last = None
     for node in description.nodes():
         exprs = [v.init for v in node.variables if v.init is not None]
+        exprs += [a for c in node.controls for a in c.args]
         if node.limit is not None:
             exprs.append(node.limit)
         for item in items(node.items):
@@ -106,9 +107,18 @@ def last_cue_time(description, fps: float) -> float | None:
     return last
 
 
+CONTROLLED_SECONDS = 4.0
+"""How long a script runs when its controllers are all that move (no cue says how long)."""
+
+
 def animation_frames(kernel) -> range:
-    """Frames 0 to the last cue's frame, inclusive; frame 0 alone for a static scene."""
+    """Frames 0 to the last cue's frame, inclusive; frame 0 alone for a static scene.
+
+    A script whose only motion comes from its controllers runs `CONTROLLED_SECONDS`.
+    """
     last = last_cue_time(kernel.description, kernel.fps)
+    if (last is None or last <= 0) and kernel.description.root.controls:
+        last = CONTROLLED_SECONDS
     if last is None or last <= 0:
         return range(0, 1)
     return range(0, math.ceil(last * kernel.fps - 1e-6) + 1)

@@ -230,6 +230,31 @@ class Prototype(Item):
 
 
 @dataclass(slots=True, eq=False)
+class Control:
+    """`control name = kind(args);`: a high-level motion controller of the script.
+
+    `kind` is the registered controller class; `args` are expressions of
+    constants, interpolations, `time` and `frame`, which the controller
+    evaluates at the instants it steps (so its parameters are animatable).
+    """
+
+    name: str
+    kind_name: str
+    kind: Any = field(repr=False)
+    args: list[Expr]
+    comments: Comments = field(default_factory=Comments)
+    start: int = -1
+    end: int = -1
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Control):
+            return NotImplemented
+        return (self.name, self.kind_name, self.args) == (other.name, other.kind_name, other.args)
+
+    __hash__ = object.__hash__
+
+
+@dataclass(slots=True, eq=False)
 class Node:
     """One model definition (the script itself is the root node, with no name)."""
 
@@ -240,6 +265,7 @@ class Node:
     definitions: list["Node"] = field(default_factory=list)
     items: list[Item] = field(default_factory=list)
     limit: Expr | None = None
+    controls: list["Control"] = field(default_factory=list)  # only the script (root) declares them
     comments: Comments = field(default_factory=Comments)
     end_comments: list[str] = field(default_factory=list)
     start: int = -1
@@ -284,6 +310,7 @@ class Node:
                 and self.definitions == other.definitions
                 and self.items == other.items
                 and self.limit == other.limit
+                and self.controls == other.controls
                 and self.comments == other.comments
                 and self.end_comments == other.end_comments)
 

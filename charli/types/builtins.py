@@ -283,9 +283,21 @@ def noise(x: float) -> float:
     return gradient_noise(x)
 
 
-def _entry(name: str, fn, min_args: int, max_args: int | None = None) -> Builtin:
+def choose(i: float, values) -> float:
+    """choose(i, v1, v2, ...): the i-th value (from 1); only that one is evaluated.
+
+    `charli bake` writes an indexed controller channel as `choose(i, {...}, {...}, ...)`,
+    one interpolation per item. `values` is evaluated where indexed (the kernel passes
+    a lazy sequence).
+    """
+    if not float(i).is_integer() or not 1 <= i <= len(values):
+        raise CharliEvaluationError(f"choose({i:g}, ...) needs an index from 1 to {len(values)}")
+    return values[int(i) - 1]
+
+
+def _entry(name: str, fn, min_args: int, max_args: int | None = None, lazy: bool = False) -> Builtin:
     return Builtin(name, fn, min_args, min_args if max_args is None else max_args,
-                   (fn.__doc__ or "").strip())
+                   (fn.__doc__ or "").strip(), lazy)
 
 
 MAX_ARGS = 255
@@ -301,4 +313,5 @@ SHIPPED: tuple[Builtin, ...] = (
     _entry("clamp", clamp, 3), _entry("mix", mix, 3),
     _entry("pow", _pow, 2), _entry("exp", exp, 1), _entry("log", log, 1, 2),
     _entry("random", random, 1), _entry("noise", noise, 1),
+    _entry("choose", choose, 2, 1 << 20, lazy=True),
 )

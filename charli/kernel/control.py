@@ -1,0 +1,250 @@
+"""Running a script's controllers against its kernel: the event list, captures, replay, staleness.
+
+The kernel owns one `MotionControl` when its script declares controllers.
+Controllers start at time 0 and only go forward (the event list refuses the
+past), so the channels of frame n are known once the event list has passed
+frame n's notice; each frame notice *captures* every channel (thesis §4.2: one
+value per frame). Showing a frame again replays its capture without waking a
+controller. Between frames, and before the first, a controller track holds
+the capture of the frame under way (as `step` would).
+
+What each controller reads of the realisation is recorded (the instance
+paths it asked for, or everything when it read the realisation as a whole).
+An edit to a definition those paths pass through, or anything for a
+controller that read everything, makes its capture *stale*: the kernel keeps
+showing the capture, says so (`stale`, and a `CaptureStale` warning), and
+`rerun()` drops the captures so the controllers run again.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from typing import Any, Callable
+
+import numpy as np
+
+from ..errors import CharliError, CharliEvaluationError
+from ..motion.controller import Controller, snapshot
+from ..motion.events import CONTROLLER, FRAME, EventList
+from ..scene import description as D
+from .codegen import ExprCompiler, Runtime
+
+
+class CaptureStale(UserWarning):
+    """A controller's capture was made from inputs that an edit has since changed."""
+
+
+class _Context:
+    """The `ControlContext` one controller sees."""
+
+    def __init__(self, motion: "MotionControl", name: str, args_fn: Callable) -> None:
+        self.motion = motion
+        self.name = name
+        self._args_fn = args_fn
+        self.fps = motion.kernel.fps
+        self.frame_dt = 1.0 / self.fps
+
+    @property
+    def time(self) -> float:
+        return self.motion.events.now
+
+    def args(self) -> tuple:
+        t = self.time
+        return self._args_fn(None, _Instant(t, math.floor(t * self.fps + 1e-9)))
+
+    def schedule(self, time: float, action: Callable[[], Any], priority: int = CONTROLLER,
+                 label: str = "") -> None:
+        self.motion.events.schedule(time, self.motion.waking(self.name, action), priority,
+                                    owner=self.name, label=label or self.name)
+
+    def every(self, interval: float, action: Callable[[], Any], label: str = "") -> None:
+        """Run `action` at now + k·interval for k = 1, 2, ... (exact multiples: no drift over a long run)."""
+        if not (interval > 0 and math.isfinite(interval)):
+            raise CharliEvaluationError(f"a controller's step must be a positive time, not {interval!r}")
+        start = self.time
+        k = [0]
+
+        def tick():
+            action()
+            k[0] += 1
+            self.schedule(start + (k[0] + 1) * interval, tick, label=label)
+
+        self.schedule(start + interval, tick, label=label)
+
+    @property
+    def realisation(self):
+        self.motion.reads.setdefault(self.name, set()).add("*")
+        return self.motion.realisation_now()
+
+    def world_matrix(self, path: str) -> np.ndarray:
+        """The world matrix of the instance at `path` (`body/upper_body/arm#2`) at the current time."""
+        m, nodes = self.motion.instance(path)
+        self.motion.reads.setdefault(self.name, set()).update(nodes)
+        return m
+
+    def position(self, path: str) -> np.ndarray:
+        """Where the origin of the instance at `path` is, in world coordinates."""
+        return self.world_matrix(path)[:3, 3].copy()
+
+
+class _Instant:
+    """The traversal context a controller's arguments are evaluated in: a time and a frame."""
+
+    __slots__ = ("time", "frame", "channels", "channel_gen")
+
+    def __init__(self, time: float, frame: int) -> None:
+        self.time = time
+        self.frame = float(frame)
+        self.channels = {}
+        self.channel_gen = 0
+
+
+class MotionControl:
+    """The controllers of one kernel, their event list and their captures."""
+
+    def __init__(self, kernel, controls: list[D.Control]) -> None:
+        self.kernel = kernel
+        self.controls = {c.name: c for c in controls}
+        ec = ExprCompiler(None, Runtime(kernel.description.source), kernel.registry, kernel.fps, {})
+        self._arg_fns = {c.name: ec.function(c.args, kernel.description.root) for c in controls}
+        self.captures: dict[int, dict[str, dict]] = {}
+        self.reads: dict[str, set] = {}
+        self.stale: dict[str, str] = {}
+        self.wakes = 0            # controller actions run (a replayed frame wakes none)
+        self.generation = 0       # bumped when captures are dropped
+        self.running = False      # inside the event list: tracks read the controllers' live values
+        self._live_gen = 0
+        self.events = EventList(0.0)
+        self.controllers: dict[str, Controller] = {}
+        self.contexts: dict[str, _Context] = {}
+        self.next_frame = 0
+        self.started = False      # `reset()` starts the controllers (the kernel calls it once it holds us)
+
+    # -------------------------------------------------------------------- lifecycle
+    def reset(self) -> None:
+        """Forget the captures and start every controller again at time 0."""
+        self.captures.clear()
+        self.reads.clear()
+        self.stale.clear()
+        self.generation += 1
+        self.events = EventList(0.0)
+        self.controllers: dict[str, Controller] = {}
+        self.contexts: dict[str, _Context] = {}
+        self.next_frame = 0
+        self.running = True
+        self.started = True
+        try:
+            for name, c in self.controls.items():
+                ctl = c.kind(name)
+                ctx = _Context(self, name, self._arg_fns[name])
+                self.controllers[name] = ctl
+                self.contexts[name] = ctx
+                try:
+                    ctl.start(ctx)
+                except CharliError as err:
+                    raise self._placed(err, c) from None
+        finally:
+            self.running = False
+
+    def _placed(self, err: CharliError, c: D.Control) -> CharliError:
+        if err.source is None:
+            return err.located(self.kernel.description.source, c.start, c.end)
+        return err
+
+    def waking(self, name: str, action: Callable[[], Any]) -> Callable[[], Any]:
+        def run():
+            self.wakes += 1
+            self._live_gen += 1
+            try:
+                action()
+            except CharliError as err:
+                raise self._placed(err, self.controls[name]) from None
+        return run
+
+    # -------------------------------------------------------------------- values
+    def live(self) -> dict[str, dict]:
+        """Every controller's channels as they are now (the event list's current time)."""
+        out = {}
+        for name, ctl in self.controllers.items():
+            try:
+                out[name] = snapshot(ctl.values())
+            except CharliError as err:
+                raise self._placed(err, self.controls[name]) from None
+        return out
+
+    def channels_for(self, frame: int) -> tuple[dict, Any]:
+        """(channels, generation key) to realise `frame` with: its capture, running the event list to it."""
+        if not self.started:
+            self.reset()
+        if self.running:
+            return self.live(), ("live", self.generation, self._live_gen)
+        if frame < 0:
+            frame = 0  # before the start, tracks hold the first frame's values
+        if frame not in self.captures:
+            self.advance(frame)
+        return self.captures[frame], ("capture", self.generation, frame)
+
+    def advance(self, frame: int) -> None:
+        """Step the event list up to and including frame `frame`'s notice, capturing each frame on the way."""
+        fps = self.kernel.fps
+        self.running = True
+        try:
+            while self.next_frame <= frame:
+                n = self.next_frame
+                self.events.schedule(n / fps, lambda n=n: self._capture(n), FRAME, label=f"frame {n}")
+                self.next_frame += 1
+                self.events.run_until(n / fps, FRAME)
+        finally:
+            self.running = False
+
+    def _capture(self, n: int) -> None:
+        self.captures[n] = self.live()
+
+    # -------------------------------------------------------------------- reading the scene
+    def realisation_now(self):
+        """The realisation at the event list's current time, with the controllers' live values."""
+        k = self.kernel
+        t = self.events.now
+        if k._realisation is None or k._time != t or k._channel_key != ("live", self.generation, self._live_gen):
+            k._time = t
+            k._frame = math.floor(t * k.fps + 1e-9)
+            k._update()
+        return k._realisation
+
+    def instance(self, path: str) -> tuple[np.ndarray, set]:
+        """(world matrix, definitions its placement depends on) of the instance at `path`, now."""
+        r = self.realisation_now()
+        found = r.instance_frame(path)
+        if found is None:
+            paths = sorted(set(r.instance_paths()))
+            from ..errors import did_you_mean
+
+            raise CharliEvaluationError(f"no instance `{path}` in the realisation at {self.events.now:g} s",
+                                        hint=did_you_mean(path, paths) or (
+                                            "instance paths look like " + ", ".join(paths[:4])
+                                            if paths else "the realisation has no instances"))
+        matrix, items = found
+        nodes = {self.kernel.description.root}
+        for item in items[:-1]:
+            if type(getattr(item, "model", None)) is D.Node:
+                nodes.add(item.model)
+        return matrix, nodes
+
+    # -------------------------------------------------------------------- edits
+    def edited(self, nodes: set) -> None:
+        """An edit changed the bodies of `nodes`: mark the captures that read through them stale."""
+        for name, read in self.reads.items():
+            if name in self.stale:
+                continue
+            if "*" in read:
+                self.stale[name] = "it read the whole realisation, and the description was edited"
+            else:
+                hit = [n for n in nodes if n in read]
+                if hit:
+                    where = hit[0].path or "the script"
+                    self.stale[name] = f"an edit to {where} changed what it read"
+            if name in self.stale:
+                warnings.warn(f"the capture of controller `{name}` is stale: {self.stale[name]}; "
+                              "run again with `rerun()` (or `charli bake`)", CaptureStale, stacklevel=3)
+
