@@ -50,8 +50,14 @@ class _Context:
         return self.motion.events.now
 
     def args(self) -> tuple:
+        """The declaration's arguments evaluated now, with the defaults of those left out."""
         t = self.time
-        return self._args_fn(None, _Instant(t, math.floor(t * self.fps + 1e-9)))
+        given = self._args_fn(None, _Instant(t, math.floor(t * self.fps + 1e-9)))
+        params = self.motion.controls[self.name].kind.params
+        if len(given) < len(params) and not params[-1].variadic:
+            given += tuple(float(p.default) if isinstance(p.default, (int, float)) else p.default
+                           for p in params[len(given):])
+        return given
 
     def schedule(self, time: float, action: Callable[[], Any], priority: int = CONTROLLER,
                  label: str = "") -> None:

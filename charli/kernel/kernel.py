@@ -158,7 +158,17 @@ class Kernel:
             self._traversal.channels = channels
             self._traversal.channel_gen = self._channel_key = key
         previous = self._realisation
-        records, prims, world, patched = self._traversal.run(self._time, float(self._frame))
+        replay = self._traversal.frames.get((self._channel_key, self._time)) if self._motion else None
+        if replay is not None:
+            records, prims, world = replay
+            patched = False
+            self._traversal.live = None  # what is shown is no longer the live realisation: rebuild next
+            self._traversal.stats = {"records_evaluated": 0, "records_rebuilt": 0, "subtrees_skipped": 0,
+                                     "instances": 0, "casts_performed": 0, "patched": 0, "frames_replayed": 1}
+        else:
+            records, prims, world, patched = self._traversal.run(self._time, float(self._frame))
+            if self._motion is not None and self._channel_key[0] == "capture":
+                self._traversal.remember(self._channel_key, self._time, records, prims, world)
         if patched:
             self._realisation = Realisation(records, prims, world, dirty=self._traversal.dirty)
         else:

@@ -171,6 +171,8 @@ class Traversal:
         self.live_counters: list[int] | None = None
         self.arrays = None                    # (records, prims, world) of the live realisation
         self.dirty: dict | None = None        # what the last update changed, when it was a patch
+        self.frames: dict = {}                # (capture key, time) -> realised arrays, for replay
+        self.frames_held = 0                  # records held by `frames`
 
     # -------------------------------------------------------------------- caches
     def invalidate(self, nodes: set[int]) -> None:
@@ -186,6 +188,8 @@ class Traversal:
         for table in (self.cache, self.previous):
             for key in [k for k in table if stale(k)]:
                 del table[key]
+        self.frames.clear()
+        self.frames_held = 0
         program = self.program
         self.record_caches += [{} for _ in range(program.makers - len(self.record_caches))]
         self.const_records += [None] * (program.makers - len(self.const_records))
@@ -193,6 +197,26 @@ class Traversal:
         self.const_mods += [None] * (program.modifieds - len(self.const_mods))
         self.cast_caches += [{} for _ in range(program.casts - len(self.cast_caches))]
         self.live = None  # the shape may have changed: the next update rebuilds
+
+    FRAMES_BUDGET = 4_000_000
+    """How many records the replay memo may hold (references to shared records, plus world matrices)."""
+
+    def remember(self, capture_key, time: float, records: list, prims: list, world) -> None:
+        """Keep a frame realised from a capture, so showing it again replays it without a traversal.
+
+        The realisation of a captured frame depends only on the description,
+        the settings and the capture, and an edit or a new capture drops the
+        memo (`invalidate`, a new `Traversal`). Oldest frames go first beyond
+        `FRAMES_BUDGET` records.
+        """
+        key = (capture_key, time)
+        if key in self.frames or len(records) > self.FRAMES_BUDGET:
+            return
+        while self.frames and self.frames_held + len(records) > self.FRAMES_BUDGET:
+            old = self.frames.pop(next(iter(self.frames)))
+            self.frames_held -= len(old[0])
+        self.frames[key] = (list(records), list(prims), np.array(world))  # copies: patches write in place
+        self.frames_held += len(records)
 
     def cached(self, key):
         frag = self.cache.get(key)
