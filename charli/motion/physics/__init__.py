@@ -1,0 +1,10 @@
+"""The simulations behind the shipped high-level motion controllers: pure NumPy, no kernel.
+
+Each module holds one simulation: a frozen dataclass of its parameters
+(validated; a bad value raises `CharliEvaluationError`), a mutable state, and a
+class that steps it, with `reset()`, `state()` (a snapshot) and `set_state()`.
+The kernel's controllers wrap them; they know nothing of scripts.
+
+- `particles` — Reeves 1983 particle systems: stochastic emission, lifetimes and
+  velocities in a cone, gravity, drag, a bouncing ground, colour and size by age.
+"""
