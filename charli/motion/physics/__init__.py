@@ -7,4 +7,6 @@ The kernel's controllers wrap them; they know nothing of scripts.
 
 - `particles` — Reeves 1983 particle systems: stochastic emission, lifetimes and
   velocities in a cone, gravity, drag, a bouncing ground, colour and size by age.
+- `springs` — mass–spring chains (the whip held in an animated hand): velocity
+  Verlet with its stability bound, substeps, energy.
 """
