@@ -9,4 +9,6 @@ The kernel's controllers wrap them; they know nothing of scripts.
   velocities in a cone, gravity, drag, a bouncing ground, colour and size by age.
 - `springs` — mass–spring chains (the whip held in an animated hand): velocity
   Verlet with its stability bound, substeps, energy.
+- `ik` — inverse kinematics of a joint chain by CCD (with a Levenberg–Marquardt
+  step), joint limits, warm starts; angles in degrees for `rotatez(...)` chains.
 """
