@@ -69,29 +69,41 @@ class _Context:
         if not (interval > 0 and math.isfinite(interval)):
             raise CharliEvaluationError(f"a controller's step must be a positive time, not {interval!r}")
         start = self.time
+        fps = self.fps
         k = [0]
+
+        def at(j: int) -> float:
+            t = start + j * interval
+            f = round(t * fps)
+            return f / fps if abs(t * fps - f) < 1e-6 else t  # on a frame's time exactly, when it is one
 
         def tick():
             action()
             k[0] += 1
-            self.schedule(start + (k[0] + 1) * interval, tick, label=label)
+            self.schedule(at(k[0] + 1), tick, label=label)
 
-        self.schedule(start + interval, tick, label=label)
+        self.schedule(at(1), tick, label=label)
 
     @property
     def realisation(self):
         self.motion.reads.setdefault(self.name, set()).add("*")
         return self.motion.realisation_now()
 
-    def world_matrix(self, path: str) -> np.ndarray:
-        """The world matrix of the instance at `path` (`body/upper_body/arm#2`) at the current time."""
-        m, nodes = self.motion.instance(path)
+    def world_matrix(self, path: str, at: float | None = None) -> np.ndarray:
+        """The world matrix of the instance at `path` (`body/upper_body/arm#2`), now or at time `at`.
+
+        Reading another instant realises the scene then with the controllers'
+        current values: right for inputs that do not depend on the controllers
+        (a keyframed hand), which is what a controller stepping between frames
+        may read ahead instead of realising the scene at every sub-step.
+        """
+        m, nodes = self.motion.instance(path, self.time if at is None else float(at))
         self.motion.reads.setdefault(self.name, set()).update(nodes)
         return m
 
-    def position(self, path: str) -> np.ndarray:
-        """Where the origin of the instance at `path` is, in world coordinates."""
-        return self.world_matrix(path)[:3, 3].copy()
+    def position(self, path: str, at: float | None = None) -> np.ndarray:
+        """Where the origin of the instance at `path` is, in world coordinates (now, or at time `at`)."""
+        return self.world_matrix(path, at)[:3, 3].copy()
 
 
 class _Instant:
@@ -147,7 +159,12 @@ class MotionControl:
                 self.controllers[name] = ctl
                 self.contexts[name] = ctx
                 try:
-                    ctl.start(ctx)
+                    ctl.prepare(ctx.args())
+                except CharliError as err:
+                    raise self._placed(err, c) from None
+            for name, c in self.controls.items():
+                try:
+                    self.controllers[name].start(self.contexts[name])
                 except CharliError as err:
                     raise self._placed(err, c) from None
         finally:
@@ -208,25 +225,25 @@ class MotionControl:
         self.captures[n] = self.live()
 
     # -------------------------------------------------------------------- reading the scene
-    def realisation_now(self):
-        """The realisation at the event list's current time, with the controllers' live values."""
+    def realisation_now(self, t: float | None = None):
+        """The realisation at the event list's current time (or at `t`), with the controllers' live values."""
         k = self.kernel
-        t = self.events.now
+        t = self.events.now if t is None else t
         if k._realisation is None or k._time != t or k._channel_key != ("live", self.generation, self._live_gen):
             k._time = t
             k._frame = math.floor(t * k.fps + 1e-9)
             k._update()
         return k._realisation
 
-    def instance(self, path: str) -> tuple[np.ndarray, set]:
-        """(world matrix, definitions its placement depends on) of the instance at `path`, now."""
-        r = self.realisation_now()
+    def instance(self, path: str, t: float) -> tuple[np.ndarray, set]:
+        """(world matrix, definitions its placement depends on) of the instance at `path` at time t."""
+        r = self.realisation_now(t)
         found = r.instance_frame(path)
         if found is None:
             paths = sorted(set(r.instance_paths()))
             from ..errors import did_you_mean
 
-            raise CharliEvaluationError(f"no instance `{path}` in the realisation at {self.events.now:g} s",
+            raise CharliEvaluationError(f"no instance `{path}` in the realisation at {t:g} s",
                                         hint=did_you_mean(path, paths) or (
                                             "instance paths look like " + ", ".join(paths[:4])
                                             if paths else "the realisation has no instances"))

@@ -70,6 +70,13 @@ class Controller(ABC):
     def __init__(self, declared: str) -> None:
         self.declared = declared  # the name the script gave it
 
+    def prepare(self, args: tuple) -> None:
+        """Size the state from the arguments at the start time, before any controller starts.
+
+        A controller that starts may read the realisation, which reads every
+        controller's channels: so each must already have its initial values.
+        """
+
     @abstractmethod
     def start(self, ctx: ControlContext) -> None:
         """Set the state at `ctx.time` and schedule the first event notices."""

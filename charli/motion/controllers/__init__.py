@@ -1,10 +1,19 @@
 """The shipped high-level motion controllers (DESIGN.md §4), one module each.
 
+    particles    Reeves's particle systems: sparks from an emitter instance
+    springs      a mass–spring chain held by an animated instance (the whip)
+    reach        inverse kinematics: an arm whose hand reaches an animated target
     attachment   an object that changes parent at given times (Ostby)
+
+Each wraps a simulation of `charli.motion.physics` (pure NumPy) in the
+controller interface of `charli.motion.controller`.
 """
 
 from __future__ import annotations
 
 from .attachment import Attachment
+from .ik import Reach
+from .particles import Particles
+from .springs import Springs
 
-SHIPPED: list = [Attachment]
+SHIPPED: list = [Particles, Springs, Reach, Attachment]
