@@ -11,4 +11,6 @@ The kernel's controllers wrap them; they know nothing of scripts.
   Verlet with its stability bound, substeps, energy.
 - `ik` — inverse kinematics of a joint chain by CCD (with a Levenberg–Marquardt
   step), joint limits, warm starts; angles in degrees for `rotatez(...)` chains.
+- `flocking` — Reynolds 1987 boids: separation, alignment, cohesion by prioritised
+  acceleration allocation, optional goal and bounds; dense or KD-tree neighbours.
 """
