@@ -7,6 +7,7 @@ import time
 
 import numpy as np
 import pytest
+from scipy.integrate import solve_ivp
 
 from charli.errors import CharliEvaluationError
 from charli.motion.physics.particles import ParticleParameters, ParticleState, ParticleSystem
@@ -68,7 +69,7 @@ def test_emission_owes_fractions_so_the_count_does_not_depend_on_the_step():
 
 
 def test_rate_variance_keeps_the_mean_rate():
-    system = ParticleSystem(ParticleParameters(capacity=20000, rate=200, rate_variance=150, lifetime=100, **STILL))
+    system = ParticleSystem(ParticleParameters(capacity=100, rate=200, rate_variance=150, lifetime=0.1, **STILL))
     run(system, 50.0, 1 / 24)
     assert abs(system.state().emitted / 50.0 - 200) < 10      # measured 201.3 for seed 0
 
@@ -134,12 +135,11 @@ def test_drag_gives_the_exponential_approach_to_terminal_velocity():
     v = g / k + (v0 - g / k) * math.exp(-k * t)
     x = g / k * t + (v0 - g / k) * (1 - math.exp(-k * t)) / k
     assert np.allclose(system.velocity[0], v, atol=1e-12) and np.allclose(system.position[0], x, atol=1e-12)
-    # and against a fine explicit integration, so the closed form itself is checked
-    xe, ve, h = np.zeros(3), v0.copy(), 1e-5
-    for _ in range(int(t / h)):
-        ve += (g - k * ve) * h
-        xe += ve * h
-    assert np.allclose(system.position[0], xe, atol=2e-3)
+    # and against a numerical integration, so the closed form itself is checked
+    numeric = solve_ivp(lambda _, y: np.concatenate([y[3:], g - k * y[3:]]), (0.0, t), np.concatenate([np.zeros(3), v0]),
+                        rtol=1e-11, atol=1e-12)
+    assert np.allclose(system.position[0], numeric.y[:3, -1], atol=1e-8)
+    assert np.allclose(system.velocity[0], numeric.y[3:, -1], atol=1e-8)
 
 
 def test_a_ball_bounces_on_the_ground_losing_energy_by_restitution_squared():
