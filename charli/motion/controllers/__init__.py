@@ -3,6 +3,7 @@
     particles    Reeves's particle systems: sparks from an emitter instance
     springs      a mass–spring chain held by an animated instance (the whip)
     reach        inverse kinematics: an arm whose hand reaches an animated target
+    flock        Reynolds's boids following an animated leader
     attachment   an object that changes parent at given times (Ostby)
 
 Each wraps a simulation of `charli.motion.physics` (pure NumPy) in the
@@ -12,8 +13,9 @@ controller interface of `charli.motion.controller`.
 from __future__ import annotations
 
 from .attachment import Attachment
+from .flocking import Flocking
 from .ik import Reach
 from .particles import Particles
 from .springs import Springs
 
-SHIPPED: list = [Particles, Springs, Reach, Attachment]
+SHIPPED: list = [Particles, Springs, Reach, Flocking, Attachment]

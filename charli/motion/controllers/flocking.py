@@ -1,0 +1,67 @@
+"""`flock`: Reynolds's (1987) boids — separation, alignment, cohesion — following an animated leader.
+
+    control birds = flock("leader", 40);
+    for i = 1 to 40
+        bird rotatez(birds.pitch[i]) rotatey(birds.yaw[i]) translate(birds.x[i], birds.y[i], birds.z[i]);
+    end;
+
+The flock starts in a ball around the goal instance's position at the start
+and is pulled towards wherever that instance is (read every step; "" for no
+goal), within the rules' prioritised budget (`charli.motion.physics.flocking`).
+Channels, one item per boid from 1: position `x, y, z`, and the heading as
+`yaw` (degrees about Y) and `pitch` (degrees about Z) — for a model that looks
+down its local +X, `rotatez(pitch) rotatey(yaw)` turns it along its velocity.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...types.base import Param
+from ..controller import Controller
+from ..physics.flocking import Flock, FlockParameters
+
+
+class Flocking(Controller):
+    """flock(goal, count, radius, separation, alignment, cohesion, max_speed, goal_weight, spread, seed, substeps)."""
+
+    name = "flock"
+    params = (Param("goal", "string", ""), Param("count", default=40), Param("radius", default=2.0),
+              Param("separation", default=1.5), Param("alignment", default=1.0), Param("cohesion", default=1.0),
+              Param("max_speed", default=2.5), Param("goal_weight", default=1.0), Param("spread", default=2.0),
+              Param("seed", default=1), Param("substeps", default=2))
+    channels = {"x": True, "y": True, "z": True, "yaw": True, "pitch": True}
+    item_noun = "boid"
+
+    def __init__(self, declared: str) -> None:
+        super().__init__(declared)
+        self.flock: Flock | None = None
+
+    def prepare(self, args: tuple) -> None:
+        self.args = args
+        self.flock = Flock(self.parameters(args, (0.0, 0.0, 0.0)))
+
+    def parameters(self, args: tuple, centre) -> FlockParameters:
+        goal, count, radius, sep, ali, coh, vmax, gw, spread, seed, _ = args
+        return FlockParameters(count=int(count), radius=radius, separation_distance=0.3 * radius, max_force=2.0 * vmax,
+                               separation=sep, alignment=ali, cohesion=coh, max_speed=vmax, min_speed=0.3 * vmax,
+                               goal_weight=gw if goal else 0.0, spread=spread, centre=tuple(centre),
+                               speed=0.5 * vmax, seed=int(seed))
+
+    def start(self, ctx) -> None:
+        self.ctx = ctx
+        goal = self.args[0]
+        centre = ctx.position(goal) if goal else np.zeros(3)
+        self.flock = Flock(self.parameters(self.args, centre))
+        self.substeps = max(1, int(self.args[10]))
+        ctx.every(ctx.frame_dt / self.substeps, self.step, label="flock")
+
+    def step(self) -> None:
+        goal = self.args[0]
+        self.flock.step(self.ctx.frame_dt / self.substeps, self.ctx.position(goal) if goal else None)
+
+    def values(self):
+        x, v = self.flock.position, self.flock.velocity
+        yaw = np.degrees(np.arctan2(-v[:, 2], v[:, 0]))
+        pitch = np.degrees(np.arctan2(v[:, 1], np.hypot(v[:, 0], v[:, 2])))
+        return {"x": x[:, 0], "y": x[:, 1], "z": x[:, 2], "yaw": yaw, "pitch": pitch}
