@@ -13,4 +13,7 @@ The kernel's controllers wrap them; they know nothing of scripts.
   step), joint limits, warm starts; angles in degrees for `rotatez(...)` chains.
 - `flocking` — Reynolds 1987 boids: separation, alignment, cohesion by prioritised
   acceleration allocation, optional goal and bounds; dense or KD-tree neighbours.
+- `path` — path following: a Catmull–Rom spline (open or closed) by arc length,
+  with tangents, rotation-minimising or up-vector frames (+X forward, +Y up),
+  matrices and Euler angles, and a follower's distance along it.
 """
