@@ -82,3 +82,22 @@ def test_the_flock_holds_together_and_follows_its_leader():
         yaw = np.radians(cap["yaw"][0])
         v = k.controllers["birds"].flock.velocity[0]
         assert abs(np.cos(yaw) * v[0] - np.sin(yaw) * v[2] - np.hypot(v[0], v[2])) < 1e-9  # heading
+
+
+def test_the_glider_follows_its_path_by_arc_length_turned_along_it():
+    k = load("glider")
+    previous = None
+    for n in range(0, 145, 12):
+        k.goto_frame(n)
+        cap = k.captured("glider")[n]
+        placed = k.realisation.instance_frame("plane")[0]
+        pose = k.controllers["glider"].path.matrix(cap["distance"])
+        assert np.max(np.abs(placed - pose)) < 1e-9       # the script's rotations rebuild the path's frame
+        if previous is not None:  # the distance grows by the speed integrated over the frames between
+            assert cap["distance"] > previous
+        previous = cap["distance"]
+    # at constant speed the arc length is speed * time: hold the speed at 2
+    steady = charli.loads((EXAMPLES / "glider.charli").read_text().replace(
+        "{1 at 0 sec ease 3 at 3 sec ease 1.5 at 6 sec}", "2"))
+    steady.goto_frame(48)
+    assert abs(steady.captured("glider")[48]["distance"] - 4.0) < 1e-9

@@ -4,6 +4,7 @@
     springs      a mass–spring chain held by an animated instance (the whip)
     reach        inverse kinematics: an arm whose hand reaches an animated target
     flock        Reynolds's boids following an animated leader
+    path         an object following a 3D spline by arc length, turned along it
     attachment   an object that changes parent at given times (Ostby)
 
 Each wraps a simulation of `charli.motion.physics` (pure NumPy) in the
@@ -16,6 +17,7 @@ from .attachment import Attachment
 from .flocking import Flocking
 from .ik import Reach
 from .particles import Particles
+from .path import PathFollower
 from .springs import Springs
 
-SHIPPED: list = [Particles, Springs, Reach, Flocking, Attachment]
+SHIPPED: list = [Particles, Springs, Reach, Flocking, PathFollower, Attachment]
