@@ -172,7 +172,9 @@ class Kernel:
         if patched:
             self._realisation = Realisation(records, prims, world, dirty=self._traversal.dirty)
         else:
-            if previous is not None:  # keep what a diff against it needs (its attributes are computed now)
+            if previous is not None and replay is None:
+                # a rebuild may reuse arrays the previous one reads: keep what a diff against it needs
+                # (after a replay nothing writes into them any more: the next update rebuilds)
                 previous.attributes()
             self._realisation = Realisation(records, prims, world, previous=previous)
         self._updates += 1
