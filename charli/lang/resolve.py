@@ -159,8 +159,8 @@ class Resolver:
     def declare(self, scope: Scope, name: str, binding, start: int, end: int) -> bool:
         if name in scope.names:
             prior = scope.names[name]
-            what = {D.Node: "a model", D.Variable: "a variable", D.Parameter: "a parameter"}.get(
-                type(prior), "a name")
+            what = {D.Node: "a model", D.Variable: "a variable", D.Parameter: "a parameter",
+                    D.Control: "a controller"}.get(type(prior), "a name")
             self.error(CharliNameError, f"`{name}` is already declared here as {what}", start, end)
             return False
         scope.names[name] = binding

@@ -172,7 +172,21 @@ def bake(kernel, frames: range, tolerance: float = TOLERANCE) -> tuple[str, Bake
         if node.limit is not None:
             node.limit = rewrite(node.limit)
         node.items = rewrite(node.items)
-    copy.root.controls = []
+    # the controllers' comments, and a note of what was baked, go to whatever comes first now
+    from ..lang.writer import write_expr
+
+    note = [c.comments.leading for c in copy.root.controls]
+    lines = [line for lead in note for line in lead]
+    lines += [f"// baked by `charli bake` (frames 0 to {last}) from: control {c.name} = {c.kind_name}("
+              + ", ".join(write_expr(a) for a in c.args) + ");" for c in copy.root.controls]
+    root = copy.root
+    first = (root.variables[0] if root.variables else root.definitions[0] if root.definitions else
+             root.items[0] if root.items else None)
+    if first is not None:
+        first.comments.leading[:0] = lines
+    else:
+        root.end_comments[:0] = lines
+    root.controls = []
     text = write(copy)
     return text, BakeReport(frames, tuple(c.name for c in controls), stats["reads"], stats["tracks"],
                             stats["cues"], stats["max_error"])

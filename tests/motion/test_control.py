@@ -152,7 +152,8 @@ def test_an_edit_elsewhere_leaves_the_capture_fresh(registry):
 def test_bake_renders_the_same_frames_without_the_controller(registry):
     k = charli.loads(SCRIPT, registry=registry)
     text, report = bake(k, range(0, 49), tolerance=1e-4)
-    assert "control" not in text and "f." not in text
+    code = "\n".join(line for line in text.splitlines() if not line.startswith("//"))
+    assert "control" not in code and "f." not in code
     assert "choose(i, " in text
     assert report.reads == 3 and report.max_error <= 1e-4
     baked = charli.loads(text)  # the default registry: no `follow` is needed any more

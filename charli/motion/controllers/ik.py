@@ -26,8 +26,8 @@ class Reach(Controller):
     """reach(base, target, minimum, maximum, length...): joint angles that put the chain's end on the target."""
 
     name = "reach"
-    params = (Param("base", "string"), Param("target", "string"), Param("minimum", default=-180.0),
-              Param("maximum", default=180.0), Param("lengths", variadic=True, minimum=1))
+    params = (Param("base", "string"), Param("target", "string"), Param("minimum"), Param("maximum"),
+              Param("lengths", variadic=True, minimum=1))
     channels = {"angle": True, "error": False}
     item_noun = "joint"
 
