@@ -34,7 +34,7 @@ def main() -> None:
     out.mkdir(parents=True, exist_ok=True)
     rows = ["# Gallery", "", "One picture per example, rendered by Charli's gl renderer at the middle of each "
             "animation. Regenerate with `.venv/bin/python docs/make_gallery.py`.", ""]
-    for group in ("thesis", "modelling"):
+    for group in ("thesis", "modelling", "motion"):
         rows += [f"## examples/{group}", ""]
         for path in sorted((ROOT / "examples" / group).glob("*.charli")):
             k = charli.load(path)
