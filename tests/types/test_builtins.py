@@ -30,7 +30,7 @@ unit = st.floats(-1.0, 1.0)
 def test_table_is_complete_and_documented():
     assert set(B) == {"sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sqrt", "abs", "floor",
                       "ceil", "round", "min", "max", "clamp", "mix", "pow", "exp", "log",
-                      "random", "noise"}
+                      "random", "noise", "choose"}
     reg = Registry()
     for b in SHIPPED:
         assert isinstance(b, Builtin) and b.doc.startswith(b.name + "(")
@@ -167,3 +167,17 @@ def test_noise_zero_at_integers_smooth_and_not_trivial():
 @given(st.floats(-100.0, 100.0), st.integers(0, 2 ** 40))
 def test_gradient_noise_bounded_for_any_seed(x, seed):
     assert -1.0 <= gradient_noise(x, seed) <= 1.0
+
+
+def test_choose_evaluates_only_the_value_it_picks():
+    import charli
+
+    k = charli.loads("for i = 1 to 3 cube(choose(i, 1, 2, 1 / 0)); end;")
+    try:
+        k.goto_frame(0)
+    except charli.CharliError as err:  # the third is evaluated only for i = 3
+        assert "division by zero" in err.format() and "1 / 0" in err.format()
+    else:
+        raise AssertionError("the third value was never evaluated")
+    k = charli.loads("for i = 1 to 2 cube(choose(i, 1, 2, 1 / 0)); end;")
+    assert [r.params for r in k.goto_frame(0) if r.kind == "primitive"] == [(1.0,), (2.0,)]
