@@ -596,6 +596,8 @@ def scope_for(node: D.Node, loop_vars=()) -> Scope:
             scope.names[d.name] = d
         for v in n.variables:
             scope.names[v.name] = v
+        for c in n.controls:
+            scope.names[c.name] = c
         for p in n.params:
             scope.names[p.name] = p
     for lv in loop_vars:

@@ -260,3 +260,13 @@ def test_a_replayed_frame_is_not_traversed_again_and_an_edit_still_shows(registr
     r = k.goto_frame(6)
     assert k.stats.get("frames_replayed", 0) == 0 and "sphere( 0.5 )" in r.listing()
     assert k.stats["controller_wakes"] == 0
+
+
+def test_a_controller_attaches_through_the_api_to_an_item_parameter(registry):
+    k = charli.loads(SCRIPT.replace("dog translate(f.x, f.y, 0);", "dog translate(2, 0, 0);"),
+                     registry=registry)
+    dog = k.node("").items[1]
+    k.set_argument(dog, 1, "f.y", modifier=0)  # the second parameter of its translate, by position
+    assert "dog translate(2, f.y, 0);" in k.to_script()
+    k.goto_frame(24)
+    assert positions(k.realisation)[0][1] == k.captured("f")[24]["y"]
