@@ -41,8 +41,8 @@ def real(owner: str, name: str, value: Any, *, minimum: float | None = None,
     return value
 
 
-def integer(owner: str, name: str, value: Any, *, minimum: int = 0) -> int:
-    """An int of at least `minimum` (a float with an integral value is accepted)."""
+def integer(owner: str, name: str, value: Any, *, minimum: int = 0, maximum: int | None = None) -> int:
+    """An int within [minimum, maximum] (a float with an integral value is accepted)."""
     if isinstance(value, bool):
         raise fail(owner, f"`{name}` must be an integer, not {value!r}")
     if isinstance(value, (float, np.floating)) and float(value).is_integer():
@@ -51,6 +51,8 @@ def integer(owner: str, name: str, value: Any, *, minimum: int = 0) -> int:
         raise fail(owner, f"`{name}` must be an integer, not {value!r}")
     if value < minimum:
         raise fail(owner, f"`{name}` must be at least {minimum}, not {value}")
+    if maximum is not None and value > maximum:
+        raise fail(owner, f"`{name}` must be at most {maximum:,}, not {value:,}")
     return int(value)
 
 

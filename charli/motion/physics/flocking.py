@@ -37,6 +37,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.spatial import cKDTree
 
 from ._common import check_state, choice, copy_state, fail, integer, real, time_step, vector
@@ -73,7 +74,7 @@ class FlockParameters:
 
     def __post_init__(self) -> None:
         put = object.__setattr__
-        put(self, "count", integer(_OWNER, "count", self.count, minimum=1))
+        put(self, "count", integer(_OWNER, "count", self.count, minimum=1, maximum=1_000_000))
         for name in ("radius", "max_speed", "max_force"):
             put(self, name, real(_OWNER, name, getattr(self, name), minimum=0.0, strict=True))
         for name in ("separation_distance", "separation", "alignment", "cohesion", "min_speed", "goal_weight",
@@ -152,7 +153,7 @@ class Flock:
 
     # -- stepping ------------------------------------------------------------------------------
 
-    def step(self, dt: float, goal=None) -> None:
+    def step(self, dt: float, goal: ArrayLike | None = None) -> None:
         """Advance by dt seconds; `goal` (a point) replaces the parameters' goal for this step."""
         dt = time_step(_OWNER, dt)
         p, s = self.params, self._s

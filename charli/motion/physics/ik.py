@@ -49,6 +49,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ._common import check_state, copy_state, fail, integer, real, vector
 
@@ -78,8 +79,8 @@ class IKParameters:
         n = len(lengths)
         put(self, "lengths", lengths)
         axes = self.axes if self.axes is not None else [(0.0, 0.0, 1.0)] * n
-        if len(axes) != n:
-            raise fail(_OWNER, f"`axes` must give one axis for each of the {n} joints, not {len(axes)}")
+        if isinstance(axes, (str, bytes)) or not hasattr(axes, "__len__") or len(axes) != n:
+            raise fail(_OWNER, f"`axes` must give one axis for each of the {n} joints, not {axes!r}")
         put(self, "axes", tuple(vector(_OWNER, f"axes[{i + 1}]", a, nonzero=True) for i, a in enumerate(axes)))
         low = self._angles("minimum", self.minimum, -math.inf)
         high = self._angles("maximum", self.maximum, math.inf)
@@ -94,7 +95,7 @@ class IKParameters:
                 raise fail(_OWNER, f"joint {i + 1}: the rest angle {r:g} lies outside its limits [{lo:g}, {hi:g}]")
         put(self, "rest", rest)
         put(self, "tolerance", real(_OWNER, "tolerance", self.tolerance, minimum=0.0, strict=True))
-        put(self, "max_sweeps", integer(_OWNER, "max_sweeps", self.max_sweeps, minimum=1))
+        put(self, "max_sweeps", integer(_OWNER, "max_sweeps", self.max_sweeps, minimum=1, maximum=1_000_000))
 
     def _angles(self, name: str, values, default: float) -> tuple[float, ...]:
         n = len(self.lengths)
@@ -173,7 +174,7 @@ class IKChain:
             positions[i + 1] = positions[i] + frame[:, 0] * length
         return positions, axes
 
-    def positions(self, base=None) -> np.ndarray:
+    def positions(self, base: ArrayLike | None = None) -> np.ndarray:
         """(n + 1, 3) world positions of the joints and, last, of the end effector, for the current angles."""
         matrix = self._base(base)
         local, _ = self._forward(np.radians(self._s.angles))
@@ -195,7 +196,7 @@ class IKChain:
 
     # -- solving -------------------------------------------------------------------------------
 
-    def solve(self, target, base=None) -> np.ndarray:
+    def solve(self, target: ArrayLike, base: ArrayLike | None = None) -> np.ndarray:
         """The angles (degrees) putting the end effector on `target` (world), starting from the current pose."""
         target = np.asarray(vector(_OWNER, "target", target))
         matrix = self._base(base)

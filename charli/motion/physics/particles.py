@@ -44,6 +44,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ._common import check_state, copy_state, integer, orthonormal_basis, real, time_step, vector
 
@@ -85,7 +86,7 @@ class ParticleParameters:
 
     def __post_init__(self) -> None:
         put = object.__setattr__
-        put(self, "capacity", integer(_OWNER, "capacity", self.capacity, minimum=1))
+        put(self, "capacity", integer(_OWNER, "capacity", self.capacity, minimum=1, maximum=10_000_000))
         for name in ("rate", "rate_variance", "lifetime_variance", "speed", "speed_variance",
                      "emitter_radius", "drag", "opacity_variance", "size", "size_variance"):
             put(self, name, real(_OWNER, name, getattr(self, name), minimum=0.0))
@@ -186,7 +187,8 @@ class ParticleSystem:
 
     # -- stepping ------------------------------------------------------------------------------
 
-    def step(self, dt: float, emitter_position=(0.0, 0.0, 0.0), emitter_velocity=(0.0, 0.0, 0.0)) -> None:
+    def step(self, dt: float, emitter_position: ArrayLike = (0.0, 0.0, 0.0),
+             emitter_velocity: ArrayLike = (0.0, 0.0, 0.0)) -> None:
         """Advance by dt seconds: the living fly for dt, and new particles are born during it."""
         dt = time_step(_OWNER, dt)
         where = np.asarray(vector(_OWNER, "emitter_position", emitter_position))
@@ -205,7 +207,8 @@ class ParticleSystem:
         self._age()
         s.time += dt
 
-    def burst(self, count: int, emitter_position=(0.0, 0.0, 0.0), emitter_velocity=(0.0, 0.0, 0.0)) -> None:
+    def burst(self, count: int, emitter_position: ArrayLike = (0.0, 0.0, 0.0),
+              emitter_velocity: ArrayLike = (0.0, 0.0, 0.0)) -> None:
         """Emit `count` particles at once, all at the present instant (a firework's explosion)."""
         count = integer(_OWNER, "count", count)
         where = np.asarray(vector(_OWNER, "emitter_position", emitter_position))

@@ -40,6 +40,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.spatial.transform import Rotation
 
 from ._common import check_state, choice, copy_state, fail, integer, points, real, time_step, vector
@@ -80,7 +81,7 @@ class PathParameters:
         put(self, "alpha", real(_OWNER, "alpha", self.alpha, minimum=0.0, maximum=1.0))
         put(self, "frame", choice(_OWNER, "frame", self.frame, ("rmf", "up")))
         put(self, "up", vector(_OWNER, "up", self.up, nonzero=True))
-        put(self, "samples", integer(_OWNER, "samples", self.samples, minimum=4))
+        put(self, "samples", integer(_OWNER, "samples", self.samples, minimum=4, maximum=100_000))
         put(self, "speed", real(_OWNER, "speed", self.speed))
         put(self, "start", real(_OWNER, "start", self.start))
 
@@ -137,7 +138,7 @@ class SplinePath:
         arr = np.mod(arr, self.length) if self.params.closed else np.clip(arr, 0.0, self.length)
         return arr, scalar
 
-    def parameter(self, s) -> np.ndarray:
+    def parameter(self, s: ArrayLike) -> np.ndarray:
         """The spline parameter t = segment + u (0 at the first point, `segments` at the end) at distance s."""
         s, scalar = self._normalise(s)
         t = self._parameter(s)
@@ -157,7 +158,7 @@ class SplinePath:
                 break
         return segment + u
 
-    def at_parameter(self, t) -> np.ndarray:
+    def at_parameter(self, t: ArrayLike) -> np.ndarray:
         """Position at spline parameter t (segment + u); control point i is at t = i."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
         segment = np.clip(np.floor(t).astype(int), 0, self.segments - 1)
@@ -178,13 +179,13 @@ class SplinePath:
 
     # -- position, tangent, frames ---------------------------------------------------------------
 
-    def position(self, s) -> np.ndarray:
+    def position(self, s: ArrayLike) -> np.ndarray:
         """(3,) or (N, 3) the point at distance s along the path."""
         s, scalar = self._normalise(s)
         p = self._evaluate(*self._locate(s), 0)
         return p[0] if scalar else p
 
-    def tangent(self, s) -> np.ndarray:
+    def tangent(self, s: ArrayLike) -> np.ndarray:
         """(3,) or (N, 3) the unit tangent (the direction of travel) at distance s."""
         s, scalar = self._normalise(s)
         t = self._tangent(*self._locate(s))
@@ -216,7 +217,7 @@ class SplinePath:
             ups = _turn(ups, self._node_tangents, self._twist * self._table / self.length)
         self._node_ups = ups
 
-    def frame(self, s) -> np.ndarray:
+    def frame(self, s: ArrayLike) -> np.ndarray:
         """(3, 3) or (N, 3, 3) the frame at distance s, columns X (forward), Y (up) and Z = X × Y."""
         s, scalar = self._normalise(s)
         f = self._frame(s)
@@ -241,7 +242,7 @@ class SplinePath:
             y /= np.linalg.norm(y, axis=1, keepdims=True)
         return np.stack([x, y, np.cross(x, y)], axis=2), here
 
-    def matrix(self, s) -> np.ndarray:
+    def matrix(self, s: ArrayLike) -> np.ndarray:
         """(4, 4) or (N, 4, 4) the world matrix placing an object (+X forward, +Y up) at distance s."""
         s, scalar = self._normalise(s)
         m = np.zeros((len(s), 4, 4))
@@ -249,7 +250,7 @@ class SplinePath:
         m[:, 3, 3] = 1.0
         return m[0] if scalar else m
 
-    def euler(self, s) -> np.ndarray:
+    def euler(self, s: ArrayLike) -> np.ndarray:
         """(3,) or (N, 3) degrees (a, b, c) with frame = Rz(c) · Ry(b) · Rx(a); unwrapped along an array."""
         s, scalar = self._normalise(s)
         angles = Rotation.from_matrix(self._frame(s)).as_euler("xyz", degrees=True)   # extrinsic x, y, z

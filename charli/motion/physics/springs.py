@@ -37,6 +37,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ._common import check_state, copy_state, fail, integer, real, time_step, vector
 
@@ -64,7 +65,7 @@ class SpringParameters:
 
     def __post_init__(self) -> None:
         put = object.__setattr__
-        put(self, "count", integer(_OWNER, "count", self.count, minimum=2))
+        put(self, "count", integer(_OWNER, "count", self.count, minimum=2, maximum=100_000))
         for name in ("length", "mass", "stiffness"):
             put(self, name, real(_OWNER, name, getattr(self, name), minimum=0.0, strict=True))
         for name in ("bending", "damping", "drag"):
@@ -132,7 +133,7 @@ class SpringChain:
         p = self.params
         omega2 = 4.0 * (p.stiffness + p.bending) / p.mass
         gamma = 4.0 * p.damping * (2.0 if p.bending > 0 else 1.0) / p.mass + p.drag
-        return (math.sqrt(gamma * gamma + 4.0 * omega2) - gamma) / omega2
+        return 4.0 / (math.hypot(gamma, 2.0 * math.sqrt(omega2)) + gamma)   # the same, without cancellation
 
     def substeps_for(self, frame_dt: float) -> int:
         """How many equal steps to cut frame_dt into so each is at most SAFETY of the bound."""
@@ -141,7 +142,7 @@ class SpringChain:
 
     # -- stepping ------------------------------------------------------------------------------
 
-    def step(self, dt: float, anchor_position) -> None:
+    def step(self, dt: float, anchor_position: ArrayLike) -> None:
         """One velocity Verlet step of dt seconds, ending with mass 0 at anchor_position."""
         dt = time_step(_OWNER, dt)
         bound = self.max_stable_dt()
@@ -160,7 +161,7 @@ class SpringChain:
         s.velocity[0] = anchor_velocity
         s.time += dt
 
-    def advance(self, frame_dt: float, anchor_position) -> int:
+    def advance(self, frame_dt: float, anchor_position: ArrayLike) -> int:
         """frame_dt in substeps_for(frame_dt) steps, the anchor moved linearly to anchor_position."""
         n = self.substeps_for(frame_dt)
         start = self._s.position[0].copy()
