@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 from ..lang.resolve import is_literal, walk_expr
 from ..lang.syntax import Pseudo
 from ..motion.track import Track
+from ..motion.track import ValuatorTrack
 from ..scene import description as D
 
 
@@ -42,6 +43,8 @@ class NodeFacts:
     reads_time: bool = False                            # its closure reads time directly
     varying: bool = False                               # its realisation can change with time
     takes_models: bool = False                          # a parameter is instanced as a model
+    direct_valuators: set = field(default_factory=set)  # valuator tracks in this node's own code
+    valuators: frozenset = frozenset()                  # ... and in every node it may enter
 
 
 class Analysis:
@@ -184,6 +187,8 @@ def _reads(a: Analysis, facts: NodeFacts, e) -> None:
             facts.direct_time = True
         elif isinstance(sub, Track):
             facts.direct_time = True
+            if type(sub) is ValuatorTrack:
+                facts.direct_valuators.add(sub)
 
 
 def _items(a: Analysis, facts: NodeFacts, items: list[D.Item], control: tuple) -> None:
@@ -290,3 +295,6 @@ def _closures(a: Analysis) -> None:
         f.free = tuple(sorted(free.items(), key=lambda kv: (a.facts[kv[1]].depth, a.slot[kv[0]])))
         f.writes_outer = writes_outer
         f.reads_time = reads_time
+        # a valuator changes while time stands still: the cache keys of a node's body hold the values
+        # of every valuator its realisation reads
+        f.valuators = frozenset().union(*(g.direct_valuators for g in closure))

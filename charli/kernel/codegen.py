@@ -21,6 +21,7 @@ from ..errors import CharliEvaluationError, Source
 from ..lang.syntax import Binary, Number, Point, Pseudo, String, Unary
 from ..motion.interpolation import check_times, interpolate
 from ..motion.track import ControllerTrack, InterpolatorTrack, Track
+from ..motion.track import ValuatorTrack
 from ..scene import description as D
 
 
@@ -332,6 +333,8 @@ class ExprCompiler:
             return f"_rt.channel_at(C.channels, {name}, {channel}, {index}, {e.start}, {e.end})", "number"
         if isinstance(e, InterpolatorTrack):
             return self.track(e, node)
+        if t is ValuatorTrack:  # read the valuator's current value at every evaluation
+            return f"{self.const(e)}.value", "number"
         raise TypeError(f"cannot compile {t.__name__}")
 
     def limit_owner(self, node: D.Node) -> D.Node:

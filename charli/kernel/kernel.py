@@ -18,9 +18,9 @@ import os
 from ..errors import CharliError, CharliEvaluationError
 from ..lang.load import read_description
 from ..lang.writer import write
-from ..scene import edit
 from ..scene.description import Description
 from .control import MotionControl
+from .editing import EditingMixin
 from .program import Program
 from .realisation import Realisation
 from .registry import Registry
@@ -28,7 +28,7 @@ from .settings import Settings
 from .traverse import Traversal
 
 
-class Kernel:
+class Kernel(EditingMixin):
     """A loaded scene: description, registry, settings, and the realisation of the current instant."""
 
     def __init__(self, description: Description, registry: Registry | None = None, *, fps: float = 24,
@@ -254,41 +254,6 @@ class Kernel:
             self.compile()
             self._motion = MotionControl(self, self.description.root.controls)
         return self._motion
-
-    # -------------------------------------------------------------------- edits
-    def node(self, path: str = ""):
-        """The definition at a path such as `body/upper_body/arm` ("" is the script itself)."""
-        return edit.node_at(self.description, path)
-
-    def set_argument(self, item, index: int, value, modifier: int | None = None) -> None:
-        """Replace an argument of an item (or of its `modifier`-th modifier) with a number, a point,
-        or Charli source text; the next update shows it."""
-        node, items = edit.touched(self.description, item)
-        edit.set_argument(self.description, self.registry, item, index, value, modifier)
-        self._edited.add(node)
-        self._edited_items.update(map(id, items))
-
-    def insert_item(self, node, index: int, text: str):
-        """Insert a statement written as Charli into a node's body (a path or a node); returns the item."""
-        node = self.node(node) if isinstance(node, str) else node
-        item = edit.insert_item(self.description, self.registry, node, index, text)
-        self._edited.add(node)
-        return item
-
-    def append_operation(self, item, text: str) -> None:
-        """Append operations (`"pull(3)"`) to a primitive statement or its last cast; the next
-        update applies them, and to_script() writes them."""
-        node, items = edit.touched(self.description, item)
-        edit.append_operation(self.description, self.registry, item, text)
-        self._edited.add(node)
-        self._edited_items.update(map(id, items))
-
-    def remove_item(self, item) -> None:
-        """Take an item out of its body."""
-        node, items = edit.touched(self.description, item)
-        edit.remove_item(self.description, item)
-        self._edited.add(node)
-        self._edited_items.update(map(id, items))
 
     # -------------------------------------------------------------------- script
     def to_script(self) -> str:

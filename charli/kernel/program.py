@@ -43,6 +43,7 @@ class CNode:
         self.free_fn = None
         self.memo = not facts.writes_outer and not facts.takes_models
         self.reads_time = facts.reads_time
+        self.valuators = tuple(facts.valuators)  # their values key the body's cache, as time does
 
     def __repr__(self) -> str:
         return f"<CNode {self.node.path or '<script>'}>"
@@ -72,6 +73,8 @@ class CNode:
         key = (self.index, args, tuple([c[i] for i in self.reach_idx]), free)
         if self.reads_time:
             key += (T.time, T.frame, T.channel_gen)
+        if self.valuators:
+            key += tuple([v.value for v in self.valuators])
         return key
 
     def activation(self, static, args: tuple, T) -> list:
@@ -162,6 +165,8 @@ class Program:
             cn.__init__(new.facts[node], self.source)
             self.compile_node(cn)
         self.reusable = {}
+        for cn in self.cnodes:  # (the valuators a body reads change with edits inside the nodes it enters)
+            cn.valuators = tuple(new.facts[cn.node].valuators)
         affected = set(changed)
         for node, f in new.facts.items():
             if f.reach & changed:

@@ -43,6 +43,8 @@ def fmt_number(v: float) -> str:
 
 
 def _prec(e: S.Expr) -> int:
+    if hasattr(e, "as_charli"):  # a track written as what it stands for (a valuator: its number)
+        e = e.as_charli()
     t = type(e)
     if t is S.Binary:
         return _PREC[e.op]
@@ -90,6 +92,8 @@ def write_expr(e: S.Expr, indent: str = "") -> str:
         name = e.name if t is ControllerTrack else e.controller
         index = "" if e.index is None else f"[{write_expr(e.index, indent)}]"
         return f"{name}.{e.channel}{index}"
+    if hasattr(e, "as_charli"):  # a track written as what it stands for (a valuator: its number)
+        return write_expr(e.as_charli(), indent)
     raise TypeError(f"cannot write {type(e).__name__}")
 
 

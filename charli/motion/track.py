@@ -61,3 +61,34 @@ class ControllerTrack(Track):
     index: Expr | None = None
     start: int = field(default=-1, compare=False)
     end: int = field(default=-1, compare=False)
+
+
+# ---------------------------------------------------------------------------- valuator tracks
+
+
+@dataclass(slots=True, repr=False, eq=False)
+class ValuatorTrack(Track):
+    """A number an interactive user is controlling (thesis §3.4.2 "User Interaction").
+
+    Its value changes in real time, not in animation time: a UI sets `value`
+    while the animation's instant stands still, and the kernel re-realises that
+    instant. It stands where a number stood in the description; the writer
+    writes its current value, and releasing it puts that value back as a number
+    (`charli.kernel.editing`). Compared by identity: two valuators are never
+    the same one.
+    """
+
+    value: float
+    start: int = field(default=-1, compare=False)
+    end: int = field(default=-1, compare=False)
+
+    def __eq__(self, other: object) -> bool:
+        return self is other
+
+    __hash__ = object.__hash__
+
+    def as_charli(self) -> Expr:
+        """The number it stands for now, as written in a script."""
+        from ..lang.syntax import Number
+
+        return Number(self.value, self.start, self.end)

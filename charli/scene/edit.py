@@ -1,21 +1,113 @@
-"""Edits of a scene description: change an argument, insert or remove an item.
+"""Edits of a scene description: a request in, a list of reversible changes out.
 
-Each edit changes the description in place and returns the node whose body
-it touched, so the kernel can recompile that node alone and drop only the
-cached realisations that depend on it. Values are given as Python numbers,
-(x, y, z) tuples, or Charli source text, which is resolved in the scope of
-the item's body (so `"{ 0 at 0 sec ease 90 at 2 sec }"` or `"radius * 2"`
-work). The cursor and undo of the editing API build on these.
+Every edit is *planned* first: the request is checked and resolved (values
+given as Python numbers, (x, y, z) tuples, or Charli source text resolved in
+the scope of the place edited, so `"{ 0 at 0 sec ease 90 at 2 sec }"` or
+`"radius * 2"` work) and turned into `Change`s, which are applied only when
+the whole edit is valid, so a refused edit changes nothing. A change knows
+the node it touches and the items it changes, so the kernel recompiles those
+alone (`Program.recompile`), and it can be reverted, which is what undo is
+(`charli.kernel.editing`).
+
+Lists held by the description (arguments, modifiers) are replaced, never
+changed in place, so a change can keep the old list as its inverse;
+expression nodes are immutable and an edit builds new ones along the path to
+the part it replaces. Bodies (item lists), definitions, variables: changes
+insert and delete elements of the live lists, keeping the elements'
+identity, so undoing a removal brings back the very item.
 """
 
 from __future__ import annotations
 
-from ..errors import CharliArityError, CharliError
+import dataclasses
+from dataclasses import dataclass
+from typing import Any
+
+from ..errors import CharliArityError, CharliError, CharliNameError
 from ..lang import syntax as S
-from ..lang.resolve import kind_of, resolve_expression, resolve_statement
+from ..lang.writer import write_expr
+from ..lang.resolve import Resolver, Scope, _resolve_snippet, kind_of, resolve_expression, resolve_statement, \
+    scope_for, walk_expr
+from ..motion.track import InterpolatorTrack
+from ..types.base import arity
 from . import description as D
 
 _CALL_ITEMS = (D.Instance, D.PrimitiveItem, D.TransformItem, D.AttributeItem)
+_PARTS = {"x": 0, "y": 1, "z": 2, 0: 0, 1: 1, 2: 2}
+
+# ---------------------------------------------------------------------------- changes
+
+
+@dataclass(frozen=True, slots=True, kw_only=True, eq=False)
+class Change:
+    """One reversible change: `apply()` makes it, `revert()` takes it back.
+
+    node: the definition whose body or declarations it changes; items: the
+    items it changes, with the `if`/`for` items around them (compiled afresh).
+    """
+
+    node: D.Node
+    items: tuple = ()
+
+    def apply(self) -> None:
+        raise NotImplementedError
+
+    def revert(self) -> None:
+        raise NotImplementedError
+
+
+@dataclass(frozen=True, slots=True, kw_only=True, eq=False)
+class SetField(Change):
+    """`obj.attr` from `old` to `new` (an argument list, an initialiser, a condition, a limit...)."""
+
+    obj: Any
+    attr: str
+    old: Any
+    new: Any
+
+    def apply(self) -> None:
+        setattr(self.obj, self.attr, self.new)
+
+    def revert(self) -> None:
+        setattr(self.obj, self.attr, self.old)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True, eq=False)
+class Insert(Change):
+    """`element` into a live list (a body, a node's definitions or variables) at `index`."""
+
+    container: list
+    index: int
+    element: Any
+
+    def apply(self) -> None:
+        self.container.insert(self.index, self.element)
+
+    def revert(self) -> None:
+        del self.container[self.index]
+
+
+@dataclass(frozen=True, slots=True, kw_only=True, eq=False)
+class Delete(Change):
+    """`element` out of a live list at `index`."""
+
+    container: list
+    index: int
+    element: Any
+
+    def apply(self) -> None:
+        del self.container[self.index]
+
+    def revert(self) -> None:
+        self.container.insert(self.index, self.element)
+
+
+def apply_changes(changes: list[Change]) -> None:
+    for c in changes:
+        c.apply()
+
+
+# ---------------------------------------------------------------------------- finding things
 
 
 def node_at(description: D.Description, path: str = "") -> D.Node:
@@ -41,6 +133,12 @@ def touched(description: D.Description, item: D.Item) -> tuple[D.Node, tuple]:
     return node, (*around, item)
 
 
+def enclosing(description: D.Description, item: D.Item) -> D.Item | None:
+    """The `if` or `for` item whose body holds the item, or None at the top of a body."""
+    around = _locate(description, item)[4]
+    return around[-1] if around else None
+
+
 def _locate(description: D.Description, item: D.Item):
     for node in description.nodes():
         found = _find(node.items, item, (), ())
@@ -54,6 +152,8 @@ def _find(items: list, item, loops: tuple, around: tuple):
         if it is item:
             return items, i, loops, around
         t = type(it)
+        if t is D.Prototype and it.item is item:  # the stand-in's primitive: edited through its prototype
+            return items, i, loops, (*around, it)
         if t is D.If:
             found = (_find(it.then, item, loops, (*around, it))
                      or (_find(it.orelse, item, loops, (*around, it)) if it.orelse else None))
@@ -66,6 +166,19 @@ def _find(items: list, item, loops: tuple, around: tuple):
     return None
 
 
+def contains(description: D.Description, thing) -> bool:
+    """True when a node, item or variable is part of the description."""
+    if isinstance(thing, D.Node):
+        return any(n is thing for n in description.nodes())
+    if isinstance(thing, D.Variable):
+        return any(v is thing for n in description.nodes() for v in n.variables)
+    try:
+        _locate(description, thing)
+    except CharliError:
+        return False
+    return True
+
+
 def as_expression(value, node: D.Node, registry, loops: tuple = ()) -> S.Expr:
     """An expression node for a Python number, an (x, y, z) tuple, or Charli source text."""
     if isinstance(value, bool) or not isinstance(value, (int, float, tuple, str, S.Expr)):
@@ -73,26 +186,171 @@ def as_expression(value, node: D.Node, registry, loops: tuple = ()) -> S.Expr:
     if isinstance(value, S.Expr):
         return value
     if isinstance(value, (int, float)):
-        return S.Number(float(value))
+        return S.Number(_finite(value))
     if isinstance(value, tuple):
         if len(value) != 3:
             raise CharliError(f"a point has three parts, not {len(value)}")
-        return S.Point(*(S.Number(float(v)) for v in value))
+        return S.Point(*(S.Number(_finite(v)) for v in value))
     return resolve_expression(value, node, registry, loops)
 
 
-def set_argument(description: D.Description, registry, item: D.Item, index: int, value,
-                 modifier: int | None = None) -> D.Node:
-    """Replace argument `index` (from 0) of an item, or of its `modifier`-th modifier."""
-    node, _, _, loops = locate(description, item)
+def _finite(v) -> float:
+    import math
+
+    v = float(v)
+    if not math.isfinite(v):
+        raise CharliError(f"a Charli number is finite, not {v!r}")
+    return v
+
+
+# ---------------------------------------------------------------------------- addressing a number
+
+
+def stages(item) -> list:
+    """The holders of a statement's modifiers: the statement itself, then each of its casts."""
+    out = [item]
+    c = getattr(item, "cast", None)
+    while c is not None:
+        out.append(c)
+        c = c.next
+    return out
+
+
+def modifier_at(item, modifier: int):
+    """The `modifier`-th modifier written after a statement (from 0), counting those after its casts."""
+    if not isinstance(item, (D.Instance, D.PrimitiveItem)):
+        raise CharliError(f"a {_what(item)} has no modifiers")
+    mods = [m for s in stages(item) for m in s.modifiers]
+    if not 0 <= modifier < len(mods):
+        raise CharliArityError(f"`{item.name}` has {len(mods)} modifier(s); there is no modifier {modifier + 1}")
+    return mods[modifier]
+
+
+@dataclass(frozen=True, slots=True)
+class Slot:
+    """Where an expression stands: `holder.attr`, or `holder.attr[index]` for an argument list."""
+
+    holder: Any
+    attr: str
+    index: int | None = None
+
+    def get(self) -> S.Expr | None:
+        value = getattr(self.holder, self.attr)
+        return value if self.index is None else value[self.index]
+
+    def replaced(self, expr) -> Any:
+        """The attribute's new value with the expression at this slot replaced."""
+        if self.index is None:
+            return expr
+        args = list(getattr(self.holder, self.attr))
+        args[self.index] = expr
+        return args
+
+    def change(self, node: D.Node, items: tuple, expr) -> SetField:
+        return SetField(node=node, items=items, obj=self.holder, attr=self.attr,
+                        old=getattr(self.holder, self.attr), new=self.replaced(expr))
+
+
+def _what(item) -> str:
+    return {D.Instance: "reference", D.PrimitiveItem: "primitive statement", D.TransformItem: "transform statement",
+            D.AttributeItem: "attribute statement", D.Assign: "assignment", D.If: "`if`", D.For: "`for`",
+            D.Prototype: "prototype", D.Variable: "variable", D.Node: "definition"}.get(type(item), "item")
+
+
+def argument_slot(item, index: int, modifier: int | None = None) -> Slot:
+    """The slot of argument `index` (from 0) of an item, or of its `modifier`-th modifier."""
+    item = item.item if isinstance(item, D.Prototype) else item
     if not isinstance(item, _CALL_ITEMS):
-        raise CharliError(f"a {type(item).__name__} item has no arguments")
-    target = item if modifier is None else item.modifiers[modifier]
-    args = list(target.args or [])
-    if not 0 <= index < len(args):
-        raise CharliArityError(f"`{target.name}` has {len(args)} argument(s) here; there is no argument "
-                               f"{index + 1}")
-    expr = as_expression(value, node, registry, loops)
+        raise CharliError(f"a {_what(item)} has no arguments")
+    target = item if modifier is None else modifier_at(item, modifier)
+    n = len(target.args or ())
+    if not isinstance(index, int) or not 0 <= index < n:
+        raise CharliArityError(f"`{target.name}` has {n} argument(s) here; there is no argument "
+                               f"{index + 1 if isinstance(index, int) else index!r}")
+    return Slot(target, "args", index)
+
+
+def expression_slot(target, field: str | None = None) -> Slot:
+    """The slot of a non-argument expression: a variable's initialiser, an assignment's value, an `if`'s
+    condition, a `for`'s `first` or `last` bound, a definition's `limit`."""
+    t = type(target)
+    choices = {D.Variable: ("init",), D.Assign: ("value",), D.If: ("condition",), D.For: ("first", "last"),
+               D.Node: ("limit",)}.get(t)
+    if choices is None:
+        raise CharliError(f"a {_what(target)} holds its expressions as arguments: give the argument's index")
+    field = choices[0] if field is None and len(choices) == 1 else field
+    if field not in choices:
+        raise CharliError(f"a {_what(target)} has " + " and ".join(f"`{c}`" for c in choices)
+                          + (f", not `{field}`" if field is not None else ": say which"))
+    if t is D.Node and target.parent is None:
+        raise CharliError("the script itself has no limit: only a definition has one")
+    return Slot(target, field)
+
+
+def path_in(expr, part=None, cue: int | None = None) -> tuple:
+    """The steps from an expression to one number in it: a point's part and/or an interpolation's cue value.
+
+    `part` (0, 1, 2 or "x", "y", "z") picks a part of a point, `cue` (from 0)
+    the value of a cue; each is taken where it applies, so `<0, {...}, 0>` is
+    (part=1, cue=i) and `{<0, 0, 0> at 0 sec ...}` is (cue=i, part=0).
+    """
+    if part is not None and part not in _PARTS:
+        raise CharliError(f"a point's part is 0, 1, 2 or \"x\", \"y\", \"z\", not {part!r}")
+    steps: list = []
+    want_part, want_cue = part is not None, cue is not None
+    e = expr
+    while want_part or want_cue:
+        if want_part and type(e) is S.Point:
+            k = _PARTS[part]
+            steps.append(("part", k))
+            e = (e.x, e.y, e.z)[k]
+            want_part = False
+        elif want_cue and type(e) is InterpolatorTrack:
+            if not isinstance(cue, int) or not 0 <= cue < len(e.cues):
+                raise CharliError(f"the interpolation has {len(e.cues)} cues; there is no cue {cue!r} (from 0)")
+            steps.append(("cue", cue))
+            e = e.cues[cue].value
+            want_cue = False
+        else:
+            what = "a point" if want_part else "an interpolation"
+            raise CharliError(f"`{write_expr(e)}` is not {what}")
+    return tuple(steps)
+
+
+def get_at(expr, steps: tuple):
+    for kind, k in steps:
+        expr = (expr.x, expr.y, expr.z)[k] if kind == "part" else expr.cues[k].value
+    return expr
+
+
+def replace_at(expr, steps: tuple, new):
+    """A copy of `expr` with the part at `steps` replaced by `new` (the nodes along the path are new)."""
+    if not steps:
+        return new
+    (kind, k), rest = steps[0], steps[1:]
+    if kind == "part":
+        parts = [expr.x, expr.y, expr.z]
+        parts[k] = replace_at(parts[k], rest, new)
+        return dataclasses.replace(expr, x=parts[0], y=parts[1], z=parts[2])
+    cues = list(expr.cues)
+    cues[k] = dataclasses.replace(cues[k], value=replace_at(cues[k].value, rest, new))
+    return dataclasses.replace(expr, cues=cues)
+
+
+def where(description: D.Description, target) -> tuple[D.Node, tuple, tuple]:
+    """(node, changed items, loop variables in scope) for an item, variable or definition."""
+    if isinstance(target, D.Variable):
+        return target.node, (), ()
+    if isinstance(target, D.Node):
+        return target, (), ()
+    node, _, _, loops, around = _locate(description, target)
+    return node, (*around, target), loops
+
+
+# ---------------------------------------------------------------------------- arguments
+
+
+def _check_kind(target, index: int, expr) -> None:
     stype = getattr(target, "type", None)
     params = getattr(stype, "params", None) if not isinstance(target, D.Instance) else None
     if params:
@@ -101,47 +359,477 @@ def set_argument(description: D.Description, registry, item: D.Item, index: int,
         if k is not None and k != p.kind:
             raise CharliArityError(f"argument {index + 1} of `{target.name}` ({p.name}) must be a {p.kind}, "
                                    f"not a {k}")
-    args[index] = expr
-    target.args = args
-    return node
+
+
+def plan_set_argument(description, registry, item, index: int, value, modifier: int | None = None) -> list[Change]:
+    """Replace argument `index` (from 0) of an item, or of its `modifier`-th modifier."""
+    node, items, loops = where(description, item)
+    slot = argument_slot(item, index, modifier)
+    expr = as_expression(value, node, registry, loops)
+    _check_kind(slot.holder, index, expr)
+    return [slot.change(node, items, expr)]
+
+
+def _arity_check(target, n: int) -> None:
+    if isinstance(target, D.Instance):
+        raise CharliArityError(f"`{target.name}` takes as many arguments as the model has parameters "
+                               f"({len(target.model.params) if isinstance(target.model, D.Node) else 0}): set "
+                               "them instead")
+    lo, hi = arity(target.type.params)
+    if n < lo or (hi is not None and n > hi):
+        want = f"{lo}" if lo == hi else f"{lo} to {hi}" if hi is not None else f"at least {lo}"
+        raise CharliArityError(f"`{target.name}` takes {want} argument(s), so it cannot have {n}")
+
+
+def plan_insert_argument(description, registry, item, index: int, value,
+                         modifier: int | None = None) -> list[Change]:
+    """Insert an argument before argument `index` (at the end when -1) of an item or of a modifier."""
+    node, items, loops = where(description, item)
+    base = item.item if isinstance(item, D.Prototype) else item
+    if not isinstance(base, _CALL_ITEMS):
+        raise CharliError(f"a {_what(base)} has no arguments")
+    target = base if modifier is None else modifier_at(base, modifier)
+    args = list(target.args or [])
+    index = len(args) if index == -1 else index
+    if not 0 <= index <= len(args):
+        raise CharliArityError(f"`{target.name}` has {len(args)} argument(s): insert at 0 to {len(args)}")
+    _arity_check(target, len(args) + 1)
+    expr = as_expression(value, node, registry, loops)
+    _check_kind(target, index, expr)
+    args.insert(index, expr)
+    return [SetField(node=node, items=items, obj=target, attr="args", old=target.args, new=args)]
+
+
+def plan_remove_argument(description, item, index: int, modifier: int | None = None) -> list[Change]:
+    """Take out argument `index` of an item or of a modifier (within what its signature allows)."""
+    node, items, _ = where(description, item)
+    slot = argument_slot(item, index, modifier)
+    target = slot.holder
+    _arity_check(target, len(target.args) - 1)
+    args = list(target.args)
+    del args[index]
+    return [SetField(node=node, items=items, obj=target, attr="args", old=target.args,
+                     new=args if args or target.args is None else [])]
+
+
+def plan_replace_number(description, registry, target, index: int | None, value, modifier: int | None = None,
+                        part=None, cue: int | None = None) -> list[Change]:
+    """Replace one number (an argument, a part of a point, a cue value, an initialiser...) by an expression,
+    typically an interpolation specification: `{ 0 at 0 sec ease 90 at 2 sec }`."""
+    node, items, loops = where(description, target)
+    slot = argument_slot(target, index, modifier) if index is not None else expression_slot(target)
+    root = slot.get()
+    if root is None:
+        raise CharliError(f"the {_what(target)} has no expression there")
+    steps = path_in(root, part, cue)
+    old = get_at(root, steps)
+    if type(old) is not S.Number:
+        raise CharliError(f"there is no number there but `{write_expr(old)}`: set the whole expression instead")
+    expr = as_expression(value, node, registry, loops)
+    k = kind_of(expr)
+    if k is not None and k != "number":
+        raise CharliArityError(f"a number can only be replaced by a number, not a {k}")
+    return [slot.change(node, items, replace_at(root, steps, expr))]
+
+
+def plan_set_expression(description, registry, target, value, field: str | None = None) -> list[Change]:
+    """Replace a non-argument expression: a variable's initialiser (None removes it), an assignment's
+    value, an `if`'s condition, a `for`'s bound, a definition's `limit` (None removes it)."""
+    slot = expression_slot(target, field)
+    node, items, loops = where(description, target)
+    if value is None:
+        if slot.attr not in ("init", "limit"):
+            raise CharliError(f"a {_what(target)} must have its `{slot.attr}`")
+        return [SetField(node=node, items=items, obj=target, attr=slot.attr, old=slot.get(), new=None)]
+    if isinstance(target, D.Node):
+        expr = as_expression(value, target, registry)
+        for sub in walk_expr(expr):
+            if type(sub) is D.VarRef or (type(sub) is S.Pseudo and sub.id == "limit"):
+                raise CharliNameError("a limit is evaluated when a traversal starts, so it may use numbers, "
+                                      "interpolations, `time` and `frame`, but not "
+                                      f"`{sub.name if type(sub) is D.VarRef else 'limit'}`")
+    elif isinstance(target, D.Variable):
+        expr = as_expression(value, node, registry)
+        _check_declared_before(target, expr)
+    else:
+        expr = as_expression(value, node, registry, loops)
+    return [SetField(node=node, items=items, obj=target, attr=slot.attr, old=slot.get(), new=expr)]
+
+
+def _check_declared_before(var: D.Variable, expr) -> None:
+    """An initialiser sees the variables declared before its own (as the resolver does)."""
+    before = var.node.variables[:next((i for i, v in enumerate(var.node.variables) if v is var),
+                                      len(var.node.variables))]
+    for sub in walk_expr(expr):
+        if type(sub) is D.VarRef and type(sub.binding) is D.Variable and sub.binding.node is var.node \
+                and not any(sub.binding is v for v in before):
+            raise CharliNameError(f"`{var.name}` is declared before `{sub.name}`, so its initialiser cannot "
+                                  f"read it")
+
+
+# ---------------------------------------------------------------------------- modifiers
+
+
+def _resolve_modifiers(text: str, node: D.Node, registry, loops: tuple) -> list[D.Modifier]:
+    """Transforms, attributes and operations written as Charli (`"rotatey(30) pull(2)"`), resolved."""
+    def read(parser):
+        stmt = parser.call_stmt()
+        parser.expect(";", "`;`")
+        if stmt.cast is not None or not stmt.modifiers:
+            raise parser.error("write transforms, attributes or operations here", 0)
+        return stmt
+
+    def resolve_it(r: Resolver, stmt):
+        return r.modifiers(stmt.modifiers, scope_for(node, loops))
+
+    return _resolve_snippet(f"cube(1) {text.rstrip().rstrip(';')};", "<edit>", registry, read,
+                            "write transforms, attributes or operations here", resolve_it)
+
+
+def plan_insert_modifier(description, registry, item, index: int, text: str) -> list[Change]:
+    """Insert modifiers written as Charli (`"rotatey(30)"`, `"pull(3)"`) before modifier `index` of a
+    statement (counting those after its casts, as `modifier_at`; -1 appends them to the last stage)."""
+    node, items, loops = where(description, item)
+    if not isinstance(item, (D.Instance, D.PrimitiveItem)):
+        raise CharliError(f"a {_what(item)} takes no modifiers: only a reference or a primitive statement does")
+    holders = stages(item)
+    mods = _resolve_modifiers(text, node, registry, loops)
+    counts = [len(h.modifiers) for h in holders]
+    total = sum(counts)
+    if index == -1:
+        holder, at = holders[-1], counts[-1]
+    else:
+        if not 0 <= index <= total:
+            raise CharliArityError(f"`{item.name}` has {total} modifier(s): insert at 0 to {total}")
+        at = index
+        holder = holders[-1]
+        for h, n in zip(holders, counts):
+            if at <= n:
+                holder = h
+                break
+            at -= n
+    target = _stage_type(item, holder)
+    for m in mods:
+        if m.category == "operation" and (target is None or m.type.applies_to != target):
+            raise CharliNameError(f"`{m.name}` is an operation on {m.type.applies_to}; here it would apply to "
+                                  f"{'a model' if target is None else '`' + target + '`'}",
+                                  hint=f"cast it first: `{item.name} cast to {m.type.applies_to} {m.name}(...)`")
+    new = list(holder.modifiers)
+    new[at:at] = mods
+    return [SetField(node=node, items=items, obj=holder, attr="modifiers", old=holder.modifiers, new=new)]
+
+
+def _stage_type(item, holder) -> str | None:
+    if holder is item:
+        return item.type.name if isinstance(item, D.PrimitiveItem) else None
+    return holder.target
+
+
+def plan_remove_modifier(description, item, index: int) -> list[Change]:
+    """Take out the `index`-th modifier of a statement (counting those after its casts)."""
+    node, items, _ = where(description, item)
+    victim = modifier_at(item, index)
+    for holder in stages(item):
+        for i, m in enumerate(holder.modifiers):
+            if m is victim:
+                new = holder.modifiers[:i] + holder.modifiers[i + 1:]
+                return [SetField(node=node, items=items, obj=holder, attr="modifiers", old=holder.modifiers,
+                                 new=new)]
+    raise CharliError("that modifier is not in this statement")  # (modifier_at found it: unreachable)
+
+
+def plan_append_operation(description, registry, item, text: str) -> list[Change]:
+    """Append operations (`"pull(3)"`, `"select(<1, 0, 0>) pull(0.5)"`) to a primitive statement or to its
+    last cast: the interactive log of operations (thesis §3.4.1)."""
+    if not isinstance(item, (D.PrimitiveItem, D.Instance)):
+        raise CharliError("operations follow a primitive or a cast")
+    node, _, loops = where(description, item)
+    ops = _resolve_modifiers(text, node, registry, loops)
+    if any(m.category != "operation" for m in ops):
+        raise CharliError(f"`{text}` is not a list of operations")
+    target = _stage_type(item, stages(item)[-1])
+    if target is None or any(m.type.applies_to != target for m in ops):
+        raise CharliError(f"`{item.name}` is not a {ops[0].type.applies_to}: cast it first "
+                          f"(`{item.name} cast to {ops[0].type.applies_to}`)")
+    return plan_insert_modifier(description, registry, item, -1, text)
+
+
+# ---------------------------------------------------------------------------- items
+
+
+def body_of(description: D.Description, where_, branch: str | None = None) -> tuple[D.Node, list | None, tuple,
+                                                                                  tuple]:
+    """(node, body list, loop variables, `if`/`for` items around) for a node or an `if`/`for` item.
+
+    The list is None for the missing `else` of an `if` (an insertion creates it).
+    """
+    if isinstance(where_, D.Node):
+        if branch is not None:
+            raise CharliError("only an `if` has an `else` branch")
+        return where_, where_.items, (), ()
+    node, _, _, loops, around = _locate(description, where_)
+    around = (*around, where_)
+    if type(where_) is D.If:
+        if branch in (None, "then"):
+            return node, where_.then, loops, around
+        if branch == "else":
+            return node, where_.orelse, loops, around
+        raise CharliError(f"an `if` has the branches \"then\" and \"else\", not {branch!r}")
+    if type(where_) is D.For:
+        if branch is not None:
+            raise CharliError("a `for` has one body: give no branch")
+        return node, where_.body, (*loops, where_.var), around
+    raise CharliError(f"a {_what(where_)} has no body: statements go into a definition, an `if` or a `for`")
+
+
+def plan_insert_item(description, registry, where_, index: int, text: str,
+                     branch: str | None = None) -> tuple[list[Change], D.Item]:
+    """Insert a statement written as Charli into a body (a node's, or an `if`/`for` item's) at `index`
+    (at the end when -1); returns the changes and the new item."""
+    node, body, loops, around = body_of(description, where_, branch)
+    item = resolve_statement(text, node, registry, loops)
+    if isinstance(item, D.Prototype):
+        if body is not node.items:
+            raise CharliError("a prototype stands in the body of a definition itself, not inside `if` or `for`")
+        if node.parent is None:
+            raise CharliError("a prototype stands in for a model: write it inside a definition")
+        if node.prototype is not None:
+            raise CharliError(f"`{node.name}` already has a prototype")
+    changes: list[Change] = []
+    if body is None:  # the first statement of a new `else`
+        body = []
+        changes.append(SetField(node=node, items=around, obj=where_, attr="orelse", old=None, new=body))
+    if index < 0:
+        index = len(body)
+    if index > len(body):
+        raise CharliError(f"the body has {len(body)} statement(s): insert at 0 to {len(body)}")
+    changes.append(Insert(node=node, items=(*around, item), container=body, index=index, element=item))
+    return changes, item
+
+
+def plan_remove_item(description, item: D.Item) -> list[Change]:
+    """Take an item out of the body that holds it."""
+    node, container, index, _, around = _locate(description, item)
+    return [Delete(node=node, items=(*around, item), container=container, index=index, element=item)]
+
+
+# ---------------------------------------------------------------------------- definitions and variables
+
+
+def names_used(node: D.Node) -> set[str]:
+    """Every name written in a node's body and the bodies nested in it (statements, modifiers, values)."""
+    out: set[str] = set()
+
+    def exprs(e) -> None:
+        for sub in walk_expr(e):
+            name = getattr(sub, "name", None)
+            if isinstance(name, str):
+                out.add(name)
+            for f in getattr(sub, "fns", ()):
+                out.add(f.name)
+
+    def items(its) -> None:
+        from ..kernel.analysis import item_exprs
+
+        for it in its:
+            name = getattr(it, "name", None)
+            if isinstance(name, str):
+                out.add(name)
+            for s in stages(it) if isinstance(it, (D.Instance, D.PrimitiveItem)) else ():
+                out.update(m.name for m in s.modifiers)
+            for e in item_exprs(it):
+                exprs(e)
+            t = type(it)
+            if t is D.If:
+                items(it.then)
+                items(it.orelse or ())
+            elif t is D.For:
+                items(it.body)
+            elif t is D.Prototype:
+                items([it.item])
+
+    for n in node.walk():
+        for v in n.variables:
+            if v.init is not None:
+                exprs(v.init)
+        if n.limit is not None:
+            exprs(n.limit)
+        items(n.items)
+    return out
+
+
+def _check_new_name(node: D.Node, name: str, what: str) -> None:
+    import re
+
+    if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name):
+        raise CharliNameError(f"{name!r} is not a name: a letter or `_`, then letters, digits or `_`")
+    from ..lang.lexer import KEYWORDS
+
+    if name in KEYWORDS:
+        raise CharliNameError(f"`{name}` is a keyword of Charli: it cannot name {what}")
+    declared = {p.name for p in node.params} | {v.name for v in node.variables} | {d.name for d in node.definitions}
+    if name in declared:
+        raise CharliNameError(f"`{name}` is already declared in `{node.path or '<script>'}`")
+    if name in names_used(node):
+        # (conservative: a use of the name that meant something else would mean the new one when the script is
+        # read again)
+        raise CharliNameError(f"`{name}` is already used in `{node.path or '<script>'}`: a new {what} of that name "
+                              "would change what those uses mean", hint="choose another name")
+
+
+def plan_insert_variable(description, registry, node: D.Node, name: str, init=None,
+                         index: int = -1) -> tuple[list[Change], D.Variable]:
+    """Declare a variable in a node (after its others when -1), with an optional initialiser."""
+    _check_new_name(node, name, "variable")
+    index = len(node.variables) if index < 0 else index
+    if index > len(node.variables):
+        raise CharliError(f"`{node.path or '<script>'}` has {len(node.variables)} variable(s): insert at 0 to "
+                          f"{len(node.variables)}")
+    var = D.Variable(name, None, node)
+    if init is not None:
+        var.init = as_expression(init, node, registry)
+        before = node.variables[:index]
+        for sub in walk_expr(var.init):
+            if type(sub) is D.VarRef and type(sub.binding) is D.Variable and sub.binding.node is node \
+                    and not any(sub.binding is v for v in before):
+                raise CharliNameError(f"`{name}` would be declared before `{sub.name}`, so its initialiser cannot "
+                                      "read it")
+    return [Insert(node=node, container=node.variables, index=index, element=var)], var
+
+
+def _uses(description: D.Description, thing, skip: D.Node | None = None) -> list:
+    """Where a variable or a definition is used (outside `skip`, the definition itself)."""
+    from ..kernel.analysis import item_exprs
+
+    found: list = []
+
+    def exprs(e, at) -> None:
+        for sub in walk_expr(e):
+            if (type(sub) is D.VarRef and sub.binding is thing) or (type(sub) is D.ModelValue and sub.model is thing):
+                found.append(at)
+
+    def items(its, n) -> None:
+        for it in its:
+            if (type(it) is D.Instance and it.model is thing) or (type(it) is D.Assign and it.target is thing):
+                found.append(it)
+            for e in item_exprs(it):
+                exprs(e, it)
+            t = type(it)
+            if t is D.If:
+                items(it.then, n)
+                items(it.orelse or (), n)
+            elif t is D.For:
+                items(it.body, n)
+
+    for n in description.nodes():
+        if skip is not None and _inside(n, skip):
+            continue
+        for v in n.variables:
+            if v.init is not None:
+                exprs(v.init, v)
+        if n.limit is not None:
+            exprs(n.limit, n)
+        items(n.items, n)
+    return found
+
+
+def _inside(node: D.Node, outer: D.Node) -> bool:
+    while node is not None:
+        if node is outer:
+            return True
+        node = node.parent
+    return False
+
+
+def plan_remove_variable(description, var: D.Variable) -> list[Change]:
+    """Take out a variable that nothing reads or assigns."""
+    if _uses(description, var):
+        raise CharliNameError(f"`{var.name}` is still used: remove its uses first")
+    node = var.node
+    index = next(i for i, v in enumerate(node.variables) if v is var)
+    return [Delete(node=node, container=node.variables, index=index, element=var)]
+
+
+def resolve_definition(text: str, node: D.Node, registry) -> D.Node:
+    """A definition written as Charli (`def m(a) cube(a); end`), resolved in the scope of a node's body."""
+    def resolve_it(r: Resolver, d: S.Definition):
+        scope = scope_for(node)
+        child = D.Node(d.name, node, comments=d.comments)
+        scope.names[d.name] = child  # a definition sees itself (recursion) and its siblings
+        inner = Scope(scope, child)
+        for i, pname in enumerate(d.params):
+            param = D.Parameter(pname, i, child)
+            if r.declare(inner, pname, param, d.start, d.end):
+                child.params.append(param)
+        r.body(child, d.body, inner)
+        if d.limit is not None:
+            child.limit = r.limit_expr(d.limit, inner)
+        r.check_model_arguments()
+        return child
+
+    text = text.rstrip()
+    text = text if text.endswith(";") else text + ";"
+
+    def read(parser):
+        if parser.kinds[parser.i] != "def":
+            raise parser.error("expected a definition: `def name ... end;`")
+        return parser.definition()
+
+    return _resolve_snippet(text, "<edit>", registry, read, "write one definition here", resolve_it)
+
+
+def plan_insert_definition(description, registry, node: D.Node, text: str,
+                           index: int = -1) -> tuple[list[Change], D.Node]:
+    """Define a model (written as Charli) inside a node, after its others when -1."""
+    probe = resolve_definition(text, node, registry)
+    _check_new_name(node, probe.name, "definition")
+    index = len(node.definitions) if index < 0 else index
+    if index > len(node.definitions):
+        raise CharliError(f"`{node.path or '<script>'}` has {len(node.definitions)} definition(s): insert at 0 to "
+                          f"{len(node.definitions)}")
+    return [Insert(node=node, container=node.definitions, index=index, element=probe)], probe
+
+
+def plan_remove_definition(description, target: D.Node) -> list[Change]:
+    """Take out a definition that nothing outside it instances or passes."""
+    if target.parent is None:
+        raise CharliError("the script itself cannot be removed")
+    for n in target.walk():
+        used = _uses(description, n, skip=target)
+        if used:
+            raise CharliNameError(f"`{n.path}` is still used: remove its uses first")
+    parent = target.parent
+    index = next(i for i, d in enumerate(parent.definitions) if d is target)
+    return [Delete(node=parent, container=parent.definitions, index=index, element=target)]
+
+
+# ---------------------------------------------------------------------------- direct forms (plan and apply)
+
+
+def set_argument(description: D.Description, registry, item: D.Item, index: int, value,
+                 modifier: int | None = None) -> D.Node:
+    """Replace argument `index` (from 0) of an item, or of its `modifier`-th modifier; returns the node."""
+    changes = plan_set_argument(description, registry, item, index, value, modifier)
+    apply_changes(changes)
+    return changes[0].node
 
 
 def insert_item(description: D.Description, registry, node: D.Node, index: int, text: str) -> D.Item:
     """Insert a statement, written as Charli, into a node's body at `index` (at the end when -1)."""
-    item = resolve_statement(text, node, registry)
-    if isinstance(item, D.Prototype) and node.prototype is not None:
-        raise CharliError(f"`{node.name}` already has a prototype")
-    if index < 0:
-        index = len(node.items)
-    node.items.insert(index, item)
+    changes, item = plan_insert_item(description, registry, node, index, text)
+    apply_changes(changes)
     return item
 
 
 def remove_item(description: D.Description, item: D.Item) -> D.Node:
     """Take an item out of the body that holds it."""
-    node, container, index, _ = locate(description, item)
-    del container[index]
-    return node
+    changes = plan_remove_item(description, item)
+    apply_changes(changes)
+    return changes[0].node
 
 
 def append_operation(description: D.Description, registry, item: D.Item, text: str) -> D.Node:
-    """Append operations, written as Charli (`"pull(3)"`, `"select(<1, 0, 0>) pull(0.5)"`), to a
-    primitive statement or to its last cast: the interactive log of operations (thesis §3.4.1)."""
-    from ..lang.resolve import resolve_statement
-
-    node, _, _, loops = locate(description, item)
-    if not isinstance(item, (D.PrimitiveItem, D.Instance)):
-        raise CharliError("operations follow a primitive or a cast")
-    stage = item.cast
-    while stage is not None and stage.next is not None:
-        stage = stage.next
-    target = stage.target if stage is not None else (item.type.name if isinstance(item, D.PrimitiveItem) else None)
-    probe = resolve_statement(f"{target or 'mesh'}(\"x\") {text}" if target == "mesh" else
-                              f"cube(1) cast to {target or 'mesh'} {text}", node, registry, loops)
-    ops = probe.modifiers if target == "mesh" else probe.cast.modifiers
-    if not ops or any(m.category != "operation" for m in ops):
-        raise CharliError(f"`{text}` is not a list of operations")
-    if stage is None and target != "mesh":
-        raise CharliError(f"`{item.name}` is not a mesh: cast it first (`{item.name} cast to mesh`)")
-    (stage.modifiers if stage is not None else item.modifiers).extend(ops)
-    return node
+    """Append operations, written as Charli, to a primitive statement or to its last cast."""
+    changes = plan_append_operation(description, registry, item, text)
+    apply_changes(changes)
+    return changes[0].node
