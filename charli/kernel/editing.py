@@ -37,7 +37,7 @@ from ..lang.writer import write_expr
 from ..motion.track import ValuatorTrack
 from ..scene import description as D
 from ..scene import edit
-from .picking import Pick, Picker
+from .picking import Pick, Picker, made_by
 
 
 @dataclass(slots=True)
@@ -416,6 +416,34 @@ class EditingMixin:
         table = self._item_nodes()
         return self.picker.pick(r, origin, direction, lambda item: table.get(id(item)), int(parent_in_pick),
                                 tolerance)
+
+    def instances_of(self, item) -> list[int]:
+        """Indices (in `k.realisation.prims`) of the primitives a statement made, directly or inside the
+        instances it made (an `if` or `for`: everything its bodies made)."""
+        nested = []
+
+        def walk(it) -> None:
+            nested.append(it)
+            t = type(it)
+            if t is D.If:
+                for x in (*it.then, *(it.orelse or ())):
+                    walk(x)
+            elif t is D.For:
+                for x in it.body:
+                    walk(x)
+            elif t is D.Prototype:
+                nested.append(it.item)
+
+        walk(item)
+        return made_by(self.realisation, nested)
+
+    # -------------------------------------------------------------------- cursors
+    def cursor(self, node=None, item=None):
+        """A cursor at a definition (a node or its path; the script when None) or at an item."""
+        from ..scene.cursor import Cursor
+
+        node = self._as_node(node) if isinstance(node, str) else node
+        return Cursor(self, node, item)
 
     def _item_nodes(self) -> dict[int, D.Node]:
         """id(item) -> the definition holding it, for every item (kept until the next edit)."""

@@ -338,3 +338,23 @@ def _ray_segments(o: np.ndarray, d: np.ndarray, segs: np.ndarray, tol: float):
     dist = np.linalg.norm(on_seg - on_ray, axis=1)
     idx = np.nonzero(dist <= tol)[0]
     return t[idx], idx, on_seg[idx]
+
+
+def made_by(r: Realisation, items) -> list[int]:
+    """Indices (in `r.prims`) of the primitives that statements made, directly or inside the instances
+    they made: what an interface highlights when the cursor is on a statement."""
+    wanted = {id(it) for it in items}
+    out: list[int] = []
+    inside: list[bool] = []
+    j = -1
+    for rec in r.records:
+        k = rec.kind
+        if k is PUSH:
+            inside.append((inside[-1] if inside else False) or id(rec.item) in wanted)
+        elif k is POP:
+            inside.pop()
+        elif k is PRIMITIVE:
+            j += 1
+            if id(rec.item) in wanted or (inside and inside[-1]):
+                out.append(j)
+    return out

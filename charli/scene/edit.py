@@ -408,8 +408,7 @@ def plan_remove_argument(description, item, index: int, modifier: int | None = N
     _arity_check(target, len(target.args) - 1)
     args = list(target.args)
     del args[index]
-    return [SetField(node=node, items=items, obj=target, attr="args", old=target.args,
-                     new=args if args or target.args is None else [])]
+    return [SetField(node=node, items=items, obj=target, attr="args", old=target.args, new=args)]
 
 
 def plan_replace_number(description, registry, target, index: int | None, value, modifier: int | None = None,
