@@ -219,7 +219,7 @@ def stages(item) -> list:
 def modifier_at(item, modifier: int):
     """The `modifier`-th modifier written after a statement (from 0), counting those after its casts."""
     if not isinstance(item, (D.Instance, D.PrimitiveItem)):
-        raise CharliError(f"a {_what(item)} has no modifiers")
+        raise CharliError(f"{_what(item)} has no modifiers")
     mods = [m for s in stages(item) for m in s.modifiers]
     if not 0 <= modifier < len(mods):
         raise CharliArityError(f"`{item.name}` has {len(mods)} modifier(s); there is no modifier {modifier + 1}")
@@ -252,16 +252,18 @@ class Slot:
 
 
 def _what(item) -> str:
-    return {D.Instance: "reference", D.PrimitiveItem: "primitive statement", D.TransformItem: "transform statement",
-            D.AttributeItem: "attribute statement", D.Assign: "assignment", D.If: "`if`", D.For: "`for`",
-            D.Prototype: "prototype", D.Variable: "variable", D.Node: "definition"}.get(type(item), "item")
+    """What an item is, with its article: "a reference", "an `if`"."""
+    return {D.Instance: "a reference", D.PrimitiveItem: "a primitive statement",
+            D.TransformItem: "a transform statement", D.AttributeItem: "an attribute statement",
+            D.Assign: "an assignment", D.If: "an `if`", D.For: "a `for`", D.Prototype: "a prototype",
+            D.Variable: "a variable", D.Node: "a definition"}.get(type(item), "this item")
 
 
 def argument_slot(item, index: int, modifier: int | None = None) -> Slot:
     """The slot of argument `index` (from 0) of an item, or of its `modifier`-th modifier."""
     item = item.item if isinstance(item, D.Prototype) else item
     if not isinstance(item, _CALL_ITEMS):
-        raise CharliError(f"a {_what(item)} has no arguments")
+        raise CharliError(f"{_what(item)} has no arguments")
     target = item if modifier is None else modifier_at(item, modifier)
     n = len(target.args or ())
     if not isinstance(index, int) or not 0 <= index < n:
@@ -277,10 +279,10 @@ def expression_slot(target, field: str | None = None) -> Slot:
     choices = {D.Variable: ("init",), D.Assign: ("value",), D.If: ("condition",), D.For: ("first", "last"),
                D.Node: ("limit",)}.get(t)
     if choices is None:
-        raise CharliError(f"a {_what(target)} holds its expressions as arguments: give the argument's index")
+        raise CharliError(f"{_what(target)} holds its expressions as arguments: give the argument's index")
     field = choices[0] if field is None and len(choices) == 1 else field
     if field not in choices:
-        raise CharliError(f"a {_what(target)} has " + " and ".join(f"`{c}`" for c in choices)
+        raise CharliError(f"{_what(target)} has " + " and ".join(f"`{c}`" for c in choices)
                           + (f", not `{field}`" if field is not None else ": say which"))
     if t is D.Node and target.parent is None:
         raise CharliError("the script itself has no limit: only a definition has one")
@@ -387,7 +389,7 @@ def plan_insert_argument(description, registry, item, index: int, value,
     node, items, loops = where(description, item)
     base = item.item if isinstance(item, D.Prototype) else item
     if not isinstance(base, _CALL_ITEMS):
-        raise CharliError(f"a {_what(base)} has no arguments")
+        raise CharliError(f"{_what(base)} has no arguments")
     target = base if modifier is None else modifier_at(base, modifier)
     args = list(target.args or [])
     index = len(args) if index == -1 else index
@@ -419,7 +421,7 @@ def plan_replace_number(description, registry, target, index: int | None, value,
     slot = argument_slot(target, index, modifier) if index is not None else expression_slot(target)
     root = slot.get()
     if root is None:
-        raise CharliError(f"the {_what(target)} has no expression there")
+        raise CharliError(f"{_what(target)} has no expression there")
     steps = path_in(root, part, cue)
     old = get_at(root, steps)
     if type(old) is not S.Number:
@@ -438,7 +440,7 @@ def plan_set_expression(description, registry, target, value, field: str | None 
     node, items, loops = where(description, target)
     if value is None:
         if slot.attr not in ("init", "limit"):
-            raise CharliError(f"a {_what(target)} must have its `{slot.attr}`")
+            raise CharliError(f"{_what(target)} must have its `{slot.attr}`")
         return [SetField(node=node, items=items, obj=target, attr=slot.attr, old=slot.get(), new=None)]
     if isinstance(target, D.Node):
         expr = as_expression(value, target, registry)
@@ -490,7 +492,7 @@ def plan_insert_modifier(description, registry, item, index: int, text: str) -> 
     statement (counting those after its casts, as `modifier_at`; -1 appends them to the last stage)."""
     node, items, loops = where(description, item)
     if not isinstance(item, (D.Instance, D.PrimitiveItem)):
-        raise CharliError(f"a {_what(item)} takes no modifiers: only a reference or a primitive statement does")
+        raise CharliError(f"{_what(item)} takes no modifiers: only a reference or a primitive statement does")
     holders = stages(item)
     mods = _resolve_modifiers(text, node, registry, loops)
     counts = [len(h.modifiers) for h in holders]
@@ -578,7 +580,7 @@ def body_of(description: D.Description, where_, branch: str | None = None) -> tu
         if branch is not None:
             raise CharliError("a `for` has one body: give no branch")
         return node, where_.body, (*loops, where_.var), around
-    raise CharliError(f"a {_what(where_)} has no body: statements go into a definition, an `if` or a `for`")
+    raise CharliError(f"{_what(where_)} has no body: statements go into a definition, an `if` or a `for`")
 
 
 def plan_insert_item(description, registry, where_, index: int, text: str,
