@@ -179,7 +179,11 @@ class EditingMixin:
         raise CharliError(f"`{node.path or '<script>'}` declares no variable `{name}`")
 
     def _as_node(self, node) -> D.Node:
-        return self.node(node) if isinstance(node, str) else node
+        if isinstance(node, str):
+            return self.node(node)
+        if not isinstance(node, D.Node) or not edit.contains(self.description, node):
+            raise CharliError(f"give a definition of this scene, or its path, not {node!r}")
+        return node
 
     # -------------------------------------------------------------------- statements
     def insert_item(self, node, index: int, text: str, branch: str | None = None):
@@ -443,7 +447,7 @@ class EditingMixin:
         """A cursor at a definition (a node or its path; the script when None) or at an item."""
         from ..scene.cursor import Cursor
 
-        node = self._as_node(node) if isinstance(node, str) else node
+        node = self._as_node(node) if node is not None else None
         return Cursor(self, node, item)
 
     def _item_nodes(self) -> dict[int, D.Node]:

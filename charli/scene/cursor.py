@@ -123,6 +123,10 @@ class Cursor:
 
     def select(self, pick) -> "Cursor":
         """Go to the statement a pick names (`k.pick(...)[0]`)."""
+        from ..kernel.picking import Pick
+
+        if not isinstance(pick, Pick):
+            raise CharliError(f"select takes a pick (from `k.pick(...)`), not {pick!r}")
         return self.goto(pick.item)
 
     def null_item(self) -> "Cursor":

@@ -112,6 +112,8 @@ def apply_changes(changes: list[Change]) -> None:
 
 def node_at(description: D.Description, path: str = "") -> D.Node:
     """The definition at a path such as `body/upper_body/arm` (the script itself for "")."""
+    if not isinstance(path, str):
+        raise CharliError(f"a definition's path is text such as \"body/upper_body/arm\", not {path!r}")
     node = description.root
     for name in [p for p in path.split("/") if p]:
         child = node.definition(name)
@@ -194,6 +196,19 @@ def as_expression(value, node: D.Node, registry, loops: tuple = ()) -> S.Expr:
     return resolve_expression(value, node, registry, loops)
 
 
+def _index(i, what: str = "an index") -> int:
+    """An index given to an edit: a whole number (a bool or a float is refused, not truncated)."""
+    if isinstance(i, bool) or not isinstance(i, int):
+        raise CharliError(f"{what} is a whole number, not {i!r}")
+    return i
+
+
+def _text(text) -> str:
+    if not isinstance(text, str):
+        raise CharliError(f"write the edit as Charli text, not {text!r}")
+    return text
+
+
 def _finite(v) -> float:
     import math
 
@@ -220,6 +235,7 @@ def modifier_at(item, modifier: int):
     """The `modifier`-th modifier written after a statement (from 0), counting those after its casts."""
     if not isinstance(item, (D.Instance, D.PrimitiveItem)):
         raise CharliError(f"{_what(item)} has no modifiers")
+    modifier = _index(modifier, "a modifier's index")
     mods = [m for s in stages(item) for m in s.modifiers]
     if not 0 <= modifier < len(mods):
         raise CharliArityError(f"`{item.name}` has {len(mods)} modifier(s); there is no modifier {modifier + 1}")
@@ -266,9 +282,8 @@ def argument_slot(item, index: int, modifier: int | None = None) -> Slot:
         raise CharliError(f"{_what(item)} has no arguments")
     target = item if modifier is None else modifier_at(item, modifier)
     n = len(target.args or ())
-    if not isinstance(index, int) or not 0 <= index < n:
-        raise CharliArityError(f"`{target.name}` has {n} argument(s) here; there is no argument "
-                               f"{index + 1 if isinstance(index, int) else index!r}")
+    if not 0 <= _index(index, "an argument's index") < n:
+        raise CharliArityError(f"`{target.name}` has {n} argument(s) here; there is no argument {index + 1}")
     return Slot(target, "args", index)
 
 
@@ -341,10 +356,11 @@ def replace_at(expr, steps: tuple, new):
 
 def where(description: D.Description, target) -> tuple[D.Node, tuple, tuple]:
     """(node, changed items, loop variables in scope) for an item, variable or definition."""
-    if isinstance(target, D.Variable):
-        return target.node, (), ()
-    if isinstance(target, D.Node):
-        return target, (), ()
+    if isinstance(target, (D.Variable, D.Node)):
+        if not contains(description, target):
+            raise CharliError(f"that {'variable' if isinstance(target, D.Variable) else 'definition'} is not in "
+                              "this scene description")
+        return (target.node if isinstance(target, D.Variable) else target), (), ()
     node, _, _, loops, around = _locate(description, target)
     return node, (*around, target), loops
 
@@ -392,7 +408,7 @@ def plan_insert_argument(description, registry, item, index: int, value,
         raise CharliError(f"{_what(base)} has no arguments")
     target = base if modifier is None else modifier_at(base, modifier)
     args = list(target.args or [])
-    index = len(args) if index == -1 else index
+    index = len(args) if _index(index) == -1 else index
     if not 0 <= index <= len(args):
         raise CharliArityError(f"`{target.name}` has {len(args)} argument(s): insert at 0 to {len(args)}")
     _arity_check(target, len(args) + 1)
@@ -483,7 +499,7 @@ def _resolve_modifiers(text: str, node: D.Node, registry, loops: tuple) -> list[
     def resolve_it(r: Resolver, stmt):
         return r.modifiers(stmt.modifiers, scope_for(node, loops))
 
-    return _resolve_snippet(f"cube(1) {text.rstrip().rstrip(';')};", "<edit>", registry, read,
+    return _resolve_snippet(f"cube(1) {_text(text).rstrip().rstrip(';')};", "<edit>", registry, read,
                             "write transforms, attributes or operations here", resolve_it)
 
 
@@ -497,7 +513,7 @@ def plan_insert_modifier(description, registry, item, index: int, text: str) -> 
     mods = _resolve_modifiers(text, node, registry, loops)
     counts = [len(h.modifiers) for h in holders]
     total = sum(counts)
-    if index == -1:
+    if _index(index) == -1:
         holder, at = holders[-1], counts[-1]
     else:
         if not 0 <= index <= total:
@@ -565,6 +581,8 @@ def body_of(description: D.Description, where_, branch: str | None = None) -> tu
     The list is None for the missing `else` of an `if` (an insertion creates it).
     """
     if isinstance(where_, D.Node):
+        if not contains(description, where_):
+            raise CharliError("that definition is not in this scene description")
         if branch is not None:
             raise CharliError("only an `if` has an `else` branch")
         return where_, where_.items, (), ()
@@ -588,7 +606,7 @@ def plan_insert_item(description, registry, where_, index: int, text: str,
     """Insert a statement written as Charli into a body (a node's, or an `if`/`for` item's) at `index`
     (at the end when -1); returns the changes and the new item."""
     node, body, loops, around = body_of(description, where_, branch)
-    item = resolve_statement(text, node, registry, loops)
+    item = resolve_statement(_text(text), node, registry, loops)
     if isinstance(item, D.Prototype):
         if body is not node.items:
             raise CharliError("a prototype stands in the body of a definition itself, not inside `if` or `for`")
@@ -600,7 +618,7 @@ def plan_insert_item(description, registry, where_, index: int, text: str,
     if body is None:  # the first statement of a new `else`
         body = []
         changes.append(SetField(node=node, items=around, obj=where_, attr="orelse", old=None, new=body))
-    if index < 0:
+    if _index(index) < 0:
         index = len(body)
     if index > len(body):
         raise CharliError(f"the body has {len(body)} statement(s): insert at 0 to {len(body)}")
@@ -659,6 +677,12 @@ def names_used(node: D.Node) -> set[str]:
     return out
 
 
+def _member(description, thing, cls) -> None:
+    if not isinstance(thing, cls) or not contains(description, thing):
+        what = "variable" if cls is D.Variable else "definition"
+        raise CharliError(f"that is not a {what} of this scene description: {thing!r}")
+
+
 def _check_new_name(node: D.Node, name: str, what: str) -> None:
     import re
 
@@ -681,8 +705,9 @@ def _check_new_name(node: D.Node, name: str, what: str) -> None:
 def plan_insert_variable(description, registry, node: D.Node, name: str, init=None,
                          index: int = -1) -> tuple[list[Change], D.Variable]:
     """Declare a variable in a node (after its others when -1), with an optional initialiser."""
+    _member(description, node, D.Node)
     _check_new_name(node, name, "variable")
-    index = len(node.variables) if index < 0 else index
+    index = len(node.variables) if _index(index) < 0 else index
     if index > len(node.variables):
         raise CharliError(f"`{node.path or '<script>'}` has {len(node.variables)} variable(s): insert at 0 to "
                           f"{len(node.variables)}")
@@ -744,6 +769,7 @@ def _inside(node: D.Node, outer: D.Node) -> bool:
 
 def plan_remove_variable(description, var: D.Variable) -> list[Change]:
     """Take out a variable that nothing reads or assigns."""
+    _member(description, var, D.Variable)
     if _uses(description, var):
         raise CharliNameError(f"`{var.name}` is still used: remove its uses first")
     node = var.node
@@ -768,7 +794,7 @@ def resolve_definition(text: str, node: D.Node, registry) -> D.Node:
         r.check_model_arguments()
         return child
 
-    text = text.rstrip()
+    text = _text(text).rstrip()
     text = text if text.endswith(";") else text + ";"
 
     def read(parser):
@@ -782,9 +808,10 @@ def resolve_definition(text: str, node: D.Node, registry) -> D.Node:
 def plan_insert_definition(description, registry, node: D.Node, text: str,
                            index: int = -1) -> tuple[list[Change], D.Node]:
     """Define a model (written as Charli) inside a node, after its others when -1."""
+    _member(description, node, D.Node)
     probe = resolve_definition(text, node, registry)
     _check_new_name(node, probe.name, "definition")
-    index = len(node.definitions) if index < 0 else index
+    index = len(node.definitions) if _index(index) < 0 else index
     if index > len(node.definitions):
         raise CharliError(f"`{node.path or '<script>'}` has {len(node.definitions)} definition(s): insert at 0 to "
                           f"{len(node.definitions)}")
@@ -793,6 +820,7 @@ def plan_insert_definition(description, registry, node: D.Node, text: str,
 
 def plan_remove_definition(description, target: D.Node) -> list[Change]:
     """Take out a definition that nothing outside it instances or passes."""
+    _member(description, target, D.Node)
     if target.parent is None:
         raise CharliError("the script itself cannot be removed")
     for n in target.walk():

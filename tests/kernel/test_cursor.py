@@ -323,3 +323,33 @@ def test_the_statements_instances_are_found_for_highlighting():
     c = k.cursor()
     c.select(k.pick((-0.65, 0.75, 5), (0, 0, -1))[0])
     assert c.item is hand and c.node is k.node("body/upper_body/arm/lower_arm")
+
+
+def test_junk_given_to_the_editing_api_raises_only_charli_errors():
+    from hypothesis import given, settings, strategies as st
+
+    k = charli.loads(SCENE)
+    post = k.node("post")
+    junk = st.sampled_from([None, 0, -1, 7, 1.5, True, "", "x", "cube(", "{", (1, 2), [], {}, object(),
+                            post, post.items[0], k.node().items[1], k.node().variables[0],
+                            D.Node("stray"), float("nan")])
+    calls = [k.set_argument, k.insert_argument, k.remove_argument, k.replace_number, k.set_expression,
+             k.insert_item, k.remove_item, k.insert_modifier, k.remove_modifier, k.append_operation,
+             k.insert_definition, k.remove_definition, k.insert_variable, k.remove_variable, k.valuator,
+             k.variable, k.node, k.cursor, k.instances_of, lambda *a: k.pick(*a[:2]),
+             lambda *a: k.cursor().goto(*a[:2]), lambda *a: k.cursor().select(*a[:1])]
+
+    @settings(max_examples=300, deadline=None)
+    @given(st.sampled_from(calls), st.lists(junk, min_size=0, max_size=4))
+    def run(call, args):
+        try:
+            call(*args)
+        except CharliError:
+            pass
+        except TypeError as err:  # only a wrong number of Python arguments may be a TypeError
+            assert "argument" in str(err) and ("positional" in str(err) or "missing" in str(err)), err
+        for v in k.valuators:
+            v.release()
+        k.to_script()
+
+    run()
