@@ -23,7 +23,11 @@ in real time while the animation's instant stands still, and `k.refresh()`
 re-realises that instant through the incremental update, so only what reads
 the valuator is rebuilt. `v.release()` writes the final value back as a
 number, one undoable edit. Any other edit, undo or redo first releases the
-valuators in use (an edit must not capture a value still moving).
+valuators in use (an edit must not capture a value still moving). A bound
+number is not a constant: the checks a load makes of constants (cue times in
+order) apply to it where it is evaluated, as to any animated value. Every
+number can be addressed: `k.numbers()` lists them with their addresses and
+their spans in the text the script was read from (an editor's selection).
 """
 
 from __future__ import annotations
@@ -212,12 +216,12 @@ class EditingMixin:
         self._planned("remove argument", edit.plan_remove_argument, item, index, modifier)
 
     def replace_number(self, target, index: int | None, value, *, modifier: int | None = None, part=None,
-                       cue: int | None = None) -> None:
+                       cue: int | None = None, path=None) -> None:
         """Replace one number by an expression, typically an interpolation (`"{ 0 at 0 sec ease 90 at 2 sec }"`).
 
         The number is addressed as for `valuator`."""
         self._planned("animate number", edit.plan_replace_number, self.registry, target, index, value, modifier,
-                      part, cue)
+                      part, cue, path)
 
     def set_expression(self, target, value, field: str | None = None) -> None:
         """Replace an expression that is not an argument: a `Variable`'s initialiser, an assignment's value,
@@ -321,7 +325,7 @@ class EditingMixin:
 
     # -------------------------------------------------------------------- valuators
     def valuator(self, target, index: int | None = None, modifier: int | None = None, *, part=None,
-                 cue: int | None = None) -> Valuator:
+                 cue: int | None = None, path=None) -> Valuator:
         """Bind one number of the description to a valuator, and return it.
 
         Addressing: `target` an item and `index` its argument (from 0), or of
@@ -329,8 +333,9 @@ class EditingMixin:
         `Variable` (its initialiser), an assignment (its value), an `if` (its
         condition), a definition (its limit), with `index` None. Inside that
         expression, `part` (0-2 or "x"-"z") takes a part of a point and `cue`
-        (from 0) the value of a cue of an interpolation. What is addressed must
-        be a number.
+        (from 0) the value of a cue of an interpolation; any other number inside
+        it (in an operation, a cue's time, a function's argument) by a `path`
+        of steps, as `numbers()` gives them. What is addressed must be a number.
         """
         st = self._editing()
         node, items, _ = edit.where(self.description, target)
@@ -339,7 +344,7 @@ class EditingMixin:
         root = slot.get()
         if root is None:
             raise CharliError("there is no expression there to bind")
-        steps = edit.path_in(root, part, cue)
+        steps = edit.path_in(root, part, cue, path)
         old = edit.get_at(root, steps)
         if type(old) is ValuatorTrack:
             raise CharliError("that number is already bound to a valuator")
@@ -358,6 +363,11 @@ class EditingMixin:
         v = Valuator(self, track, session, slot.index, steps)
         session.valuators.append(v)
         return v
+
+    def numbers(self, target=None) -> list:
+        """The plain numbers of an item, a variable or a definition (or of the whole description), each with
+        its address for `valuator(**place.address)` and its span in the text the script was read from."""
+        return edit.numbers(self.description, target)
 
     @property
     def valuators(self) -> list[Valuator]:

@@ -306,13 +306,13 @@ class Cursor:
         self._kernel.set_expression(target, value, field)
 
     def replace_number(self, index: int | None, value, *, modifier: int | None = None, part=None,
-                       cue: int | None = None) -> None:
+                       cue: int | None = None, path=None) -> None:
         """Replace a number of the current item by an expression, such as an interpolation
         specification `{ 0 at 0 sec ease 90 at 2 sec }` (addressed as for `valuator`)."""
-        self._kernel.replace_number(self._current(), index, value, modifier=modifier, part=part, cue=cue)
+        self._kernel.replace_number(self._current(), index, value, modifier=modifier, part=part, cue=cue, path=path)
 
     def valuator(self, index: int | None = None, modifier: int | None = None, *, part=None,
-                 cue: int | None = None):
+                 cue: int | None = None, path=None):
         """Bind a number of the current item (or of the node's limit, with no item) to a valuator."""
         target = self.item if self.item is not None else self.node
-        return self._kernel.valuator(target, index, modifier, part=part, cue=cue)
+        return self._kernel.valuator(target, index, modifier, part=part, cue=cue, path=path)

@@ -304,13 +304,26 @@ def expression_slot(target, field: str | None = None) -> Slot:
     return Slot(target, field)
 
 
-def path_in(expr, part=None, cue: int | None = None) -> tuple:
-    """The steps from an expression to one number in it: a point's part and/or an interpolation's cue value.
+def path_in(expr, part=None, cue: int | None = None, path=None) -> tuple:
+    """The steps from an expression to one number in it.
 
     `part` (0, 1, 2 or "x", "y", "z") picks a part of a point, `cue` (from 0)
     the value of a cue; each is taken where it applies, so `<0, {...}, 0>` is
-    (part=1, cue=i) and `{<0, 0, 0> at 0 sec ...}` is (cue=i, part=0).
+    (part=1, cue=i) and `{<0, 0, 0> at 0 sec ...}` is (cue=i, part=0). Any
+    other number is reached by a `path` of steps, as `numbers()` gives them:
+    ("part", k), ("cue", k) (a cue's value), ("time", k) (a cue's time),
+    ("left", 0), ("right", 0), ("operand", 0), ("arg", k) (a function's or a
+    model value's argument).
     """
+    if path is not None:
+        if part is not None or cue is not None:
+            raise CharliError("address a number by a path, or by part= and cue=, not both")
+        try:
+            steps = tuple((str(kind), int(k)) for kind, k in path)
+        except (TypeError, ValueError):
+            raise CharliError(f"a path is a list of (step, index) pairs, not {path!r}") from None
+        get_at(expr, steps)
+        return steps
     if part is not None and part not in _PARTS:
         raise CharliError(f"a point's part is 0, 1, 2 or \"x\", \"y\", \"z\", not {part!r}")
     steps: list = []
@@ -323,7 +336,7 @@ def path_in(expr, part=None, cue: int | None = None) -> tuple:
             e = (e.x, e.y, e.z)[k]
             want_part = False
         elif want_cue and type(e) is InterpolatorTrack:
-            if not isinstance(cue, int) or not 0 <= cue < len(e.cues):
+            if isinstance(cue, bool) or not isinstance(cue, int) or not 0 <= cue < len(e.cues):
                 raise CharliError(f"the interpolation has {len(e.cues)} cues; there is no cue {cue!r} (from 0)")
             steps.append(("cue", cue))
             e = e.cues[cue].value
@@ -334,9 +347,31 @@ def path_in(expr, part=None, cue: int | None = None) -> tuple:
     return tuple(steps)
 
 
+def _children(e) -> list[tuple[tuple, object]]:
+    """The sub-expressions of an expression node, each with its step."""
+    t = type(e)
+    if t is S.Point:
+        return [(("part", 0), e.x), (("part", 1), e.y), (("part", 2), e.z)]
+    if t is InterpolatorTrack:
+        return ([(("cue", k), c.value) for k, c in enumerate(e.cues)]
+                + [(("time", k), c.time) for k, c in enumerate(e.cues)])
+    if t is S.Binary:
+        return [(("left", 0), e.left), (("right", 0), e.right)]
+    if t is S.Unary:
+        return [(("operand", 0), e.operand)]
+    if t is D.BuiltinCall or t is D.ModelValue:
+        return [(("arg", k), a) for k, a in enumerate(e.args or ())]
+    return []
+
+
 def get_at(expr, steps: tuple):
-    for kind, k in steps:
-        expr = (expr.x, expr.y, expr.z)[k] if kind == "part" else expr.cues[k].value
+    for step in steps:
+        for st, sub in _children(expr):
+            if st == step:
+                expr = sub
+                break
+        else:
+            raise CharliError(f"`{write_expr(expr)}` has no part {step!r}")
     return expr
 
 
@@ -349,9 +384,16 @@ def replace_at(expr, steps: tuple, new):
         parts = [expr.x, expr.y, expr.z]
         parts[k] = replace_at(parts[k], rest, new)
         return dataclasses.replace(expr, x=parts[0], y=parts[1], z=parts[2])
-    cues = list(expr.cues)
-    cues[k] = dataclasses.replace(cues[k], value=replace_at(cues[k].value, rest, new))
-    return dataclasses.replace(expr, cues=cues)
+    if kind in ("cue", "time"):
+        cues = list(expr.cues)
+        field = "value" if kind == "cue" else "time"
+        cues[k] = dataclasses.replace(cues[k], **{field: replace_at(getattr(cues[k], field), rest, new)})
+        return dataclasses.replace(expr, cues=cues)
+    if kind in ("left", "right", "operand"):
+        return dataclasses.replace(expr, **{kind: replace_at(getattr(expr, kind), rest, new)})
+    args = list(expr.args)
+    args[k] = replace_at(args[k], rest, new)
+    return dataclasses.replace(expr, args=args)
 
 
 def where(description: D.Description, target) -> tuple[D.Node, tuple, tuple]:
@@ -430,7 +472,7 @@ def plan_remove_argument(description, item, index: int, modifier: int | None = N
 
 
 def plan_replace_number(description, registry, target, index: int | None, value, modifier: int | None = None,
-                        part=None, cue: int | None = None) -> list[Change]:
+                        part=None, cue: int | None = None, path=None) -> list[Change]:
     """Replace one number (an argument, a part of a point, a cue value, an initialiser...) by an expression,
     typically an interpolation specification: `{ 0 at 0 sec ease 90 at 2 sec }`."""
     node, items, loops = where(description, target)
@@ -438,7 +480,7 @@ def plan_replace_number(description, registry, target, index: int | None, value,
     root = slot.get()
     if root is None:
         raise CharliError(f"{_what(target)} has no expression there")
-    steps = path_in(root, part, cue)
+    steps = path_in(root, part, cue, path)
     old = get_at(root, steps)
     if type(old) is not S.Number:
         raise CharliError(f"there is no number there but `{write_expr(old)}`: set the whole expression instead")
@@ -862,3 +904,104 @@ def append_operation(description: D.Description, registry, item: D.Item, text: s
     changes = plan_append_operation(description, registry, item, text)
     apply_changes(changes)
     return changes[0].node
+
+
+# ---------------------------------------------------------------------------- the numbers of a description
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class NumberPlace:
+    """One plain number of the description and its address (`k.valuator(**place.address)` binds it).
+
+    path: the steps from the argument (or initialiser, condition, limit) to
+    the number, as `path_in` takes them. start / end: its span in the text the
+    description was read from (-1 for a number an edit wrote; positions in
+    expressions edits rebuilt from text refer to that text, not the script).
+    """
+
+    target: Any
+    index: int | None
+    modifier: int | None
+    path: tuple
+    value: float
+    start: int
+    end: int
+
+    @property
+    def address(self) -> dict:
+        return {"target": self.target, "index": self.index, "modifier": self.modifier, "path": self.path}
+
+
+def _places_in(expr, target, index, modifier) -> list[NumberPlace]:
+    """Every number inside an expression, in written order, with its path."""
+    out: list[NumberPlace] = []
+
+    def visit(e, path: tuple) -> None:
+        if type(e) is S.Number:
+            out.append(NumberPlace(target, index, modifier, path, e.value, e.start, e.end))
+            return
+        kids = _children(e)
+        if type(e) is InterpolatorTrack:  # written order: value, then time, cue by cue
+            n = len(e.cues)
+            kids = [kids[i // 2 + (i % 2) * n] for i in range(2 * n)]
+        for step, sub in kids:
+            visit(sub, (*path, step))
+
+    visit(expr, ())
+    return out
+
+
+def numbers(description: D.Description, target=None) -> list[NumberPlace]:
+    """Every plain number of an item, a variable or a definition's own expressions (its limit, its
+    variables' initialisers), or of the whole description when `target` is None, in written order.
+    (Not a `for`'s bounds, which are set with `set_expression`.)"""
+    out: list[NumberPlace] = []
+
+    def of_item(it) -> None:
+        base = it.item if type(it) is D.Prototype else it
+        if isinstance(base, _CALL_ITEMS):
+            for i, a in enumerate(base.args or ()):
+                out.extend(_places_in(a, it, i, None))
+            if isinstance(base, (D.Instance, D.PrimitiveItem)):
+                mods = [m for s in stages(base) for m in s.modifiers]
+                for m, mod in enumerate(mods):
+                    for i, a in enumerate(mod.args or ()):
+                        out.extend(_places_in(a, it, i, m))
+        elif type(it) is D.Assign:
+            out.extend(_places_in(it.value, it, None, None))
+        elif type(it) is D.If:
+            out.extend(_places_in(it.condition, it, None, None))
+
+    def of_items(its) -> None:
+        for it in its:
+            of_item(it)
+            if type(it) is D.If:
+                of_items(it.then)
+                of_items(it.orelse or ())
+            elif type(it) is D.For:
+                of_items(it.body)
+
+    def of_node(n: D.Node, deep: bool) -> None:
+        for v in n.variables:
+            if v.init is not None:
+                out.extend(_places_in(v.init, v, None, None))
+        if deep:
+            for d in n.definitions:
+                of_node(d, True)
+            of_items(n.items)
+        if n.limit is not None:
+            out.extend(_places_in(n.limit, n, None, None))
+
+    if target is None:
+        of_node(description.root, True)
+    elif isinstance(target, D.Node):
+        _member(description, target, D.Node)
+        of_node(target, False)
+    elif isinstance(target, D.Variable):
+        _member(description, target, D.Variable)
+        if target.init is not None:
+            out.extend(_places_in(target.init, target, None, None))
+    else:
+        _locate(description, target)
+        of_item(target)
+    return out
