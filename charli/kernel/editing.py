@@ -41,7 +41,7 @@ from ..lang import syntax as S
 from ..lang.writer import write_expr
 from ..motion.track import ValuatorTrack
 from ..scene import description as D
-from ..scene import edit
+from ..scene import declare, edit
 from .picking import Pick, Picker, made_by
 
 
@@ -247,21 +247,21 @@ class EditingMixin:
     def insert_definition(self, node, text: str, index: int = -1) -> D.Node:
         """Define a model written as Charli (`"def leg(h) cube(1) scale(1, h, 1); end"`) inside a definition
         (a node or its path); returns its node. The next update compiles everything afresh."""
-        return self._planned("insert definition", edit.plan_insert_definition, self.registry,
+        return self._planned("insert definition", declare.plan_insert_definition, self.registry,
                              self._as_node(node), text, index)
 
     def remove_definition(self, node) -> None:
         """Take out a definition that nothing outside it uses."""
-        self._planned("remove definition", edit.plan_remove_definition, self._as_node(node))
+        self._planned("remove definition", declare.plan_remove_definition, self._as_node(node))
 
     def insert_variable(self, node, name: str, init=None, index: int = -1) -> D.Variable:
         """Declare a variable in a definition (after its others when -1), with an optional initialiser."""
-        return self._planned("insert variable", edit.plan_insert_variable, self.registry, self._as_node(node),
+        return self._planned("insert variable", declare.plan_insert_variable, self.registry, self._as_node(node),
                              name, init, index)
 
     def remove_variable(self, variable: D.Variable) -> None:
         """Take out a variable that nothing reads or assigns."""
-        self._planned("remove variable", edit.plan_remove_variable, variable)
+        self._planned("remove variable", declare.plan_remove_variable, variable)
 
     # -------------------------------------------------------------------- grouping, undo, redo
     @contextmanager

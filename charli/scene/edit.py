@@ -14,7 +14,8 @@ changed in place, so a change can keep the old list as its inverse;
 expression nodes are immutable and an edit builds new ones along the path to
 the part it replaces. Bodies (item lists), definitions, variables: changes
 insert and delete elements of the live lists, keeping the elements'
-identity, so undoing a removal brings back the very item.
+identity, so undoing a removal brings back the very item. Definitions and
+variables are edited by `charli.scene.declare`.
 """
 
 from __future__ import annotations
@@ -26,8 +27,8 @@ from typing import Any
 from ..errors import CharliArityError, CharliError, CharliNameError
 from ..lang import syntax as S
 from ..lang.writer import write_expr
-from ..lang.resolve import Resolver, Scope, _resolve_snippet, kind_of, resolve_expression, resolve_statement, \
-    scope_for, walk_expr
+from ..lang.resolve import Resolver, _resolve_snippet, kind_of, resolve_expression, resolve_statement, scope_for, \
+    walk_expr
 from ..motion.track import InterpolatorTrack
 from ..types.base import arity
 from . import description as D
@@ -179,6 +180,13 @@ def contains(description: D.Description, thing) -> bool:
     except CharliError:
         return False
     return True
+
+
+def require_member(description, thing, cls) -> None:
+    """Refuse a variable or definition that is not part of the description."""
+    if not isinstance(thing, cls) or not contains(description, thing):
+        what = "variable" if cls is D.Variable else "definition"
+        raise CharliError(f"that is not a {what} of this scene description: {thing!r}")
 
 
 def as_expression(value, node: D.Node, registry, loops: tuple = ()) -> S.Expr:
@@ -674,206 +682,6 @@ def plan_remove_item(description, item: D.Item) -> list[Change]:
     return [Delete(node=node, items=(*around, item), container=container, index=index, element=item)]
 
 
-# ---------------------------------------------------------------------------- definitions and variables
-
-
-def names_used(node: D.Node) -> set[str]:
-    """Every name written in a node's body and the bodies nested in it (statements, modifiers, values)."""
-    out: set[str] = set()
-
-    def exprs(e) -> None:
-        for sub in walk_expr(e):
-            name = getattr(sub, "name", None)
-            if isinstance(name, str):
-                out.add(name)
-            for f in getattr(sub, "fns", ()):
-                out.add(f.name)
-
-    def items(its) -> None:
-        from ..kernel.analysis import item_exprs
-
-        for it in its:
-            name = getattr(it, "name", None)
-            if isinstance(name, str):
-                out.add(name)
-            for s in stages(it) if isinstance(it, (D.Instance, D.PrimitiveItem)) else ():
-                out.update(m.name for m in s.modifiers)
-            for e in item_exprs(it):
-                exprs(e)
-            t = type(it)
-            if t is D.If:
-                items(it.then)
-                items(it.orelse or ())
-            elif t is D.For:
-                items(it.body)
-            elif t is D.Prototype:
-                items([it.item])
-
-    for n in node.walk():
-        for v in n.variables:
-            if v.init is not None:
-                exprs(v.init)
-        if n.limit is not None:
-            exprs(n.limit)
-        items(n.items)
-    return out
-
-
-def _member(description, thing, cls) -> None:
-    if not isinstance(thing, cls) or not contains(description, thing):
-        what = "variable" if cls is D.Variable else "definition"
-        raise CharliError(f"that is not a {what} of this scene description: {thing!r}")
-
-
-def _check_new_name(node: D.Node, name: str, what: str) -> None:
-    import re
-
-    if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name):
-        raise CharliNameError(f"{name!r} is not a name: a letter or `_`, then letters, digits or `_`")
-    from ..lang.lexer import KEYWORDS
-
-    if name in KEYWORDS:
-        raise CharliNameError(f"`{name}` is a keyword of Charli: it cannot name {what}")
-    declared = {p.name for p in node.params} | {v.name for v in node.variables} | {d.name for d in node.definitions}
-    if name in declared:
-        raise CharliNameError(f"`{name}` is already declared in `{node.path or '<script>'}`")
-    if name in names_used(node):
-        # (conservative: a use of the name that meant something else would mean the new one when the script is
-        # read again)
-        raise CharliNameError(f"`{name}` is already used in `{node.path or '<script>'}`: a new {what} of that name "
-                              "would change what those uses mean", hint="choose another name")
-
-
-def plan_insert_variable(description, registry, node: D.Node, name: str, init=None,
-                         index: int = -1) -> tuple[list[Change], D.Variable]:
-    """Declare a variable in a node (after its others when -1), with an optional initialiser."""
-    _member(description, node, D.Node)
-    _check_new_name(node, name, "variable")
-    index = len(node.variables) if _index(index) < 0 else index
-    if index > len(node.variables):
-        raise CharliError(f"`{node.path or '<script>'}` has {len(node.variables)} variable(s): insert at 0 to "
-                          f"{len(node.variables)}")
-    var = D.Variable(name, None, node)
-    if init is not None:
-        var.init = as_expression(init, node, registry)
-        before = node.variables[:index]
-        for sub in walk_expr(var.init):
-            if type(sub) is D.VarRef and type(sub.binding) is D.Variable and sub.binding.node is node \
-                    and not any(sub.binding is v for v in before):
-                raise CharliNameError(f"`{name}` would be declared before `{sub.name}`, so its initialiser cannot "
-                                      "read it")
-    return [Insert(node=node, container=node.variables, index=index, element=var)], var
-
-
-def _uses(description: D.Description, thing, skip: D.Node | None = None) -> list:
-    """Where a variable or a definition is used (outside `skip`, the definition itself)."""
-    from ..kernel.analysis import item_exprs
-
-    found: list = []
-
-    def exprs(e, at) -> None:
-        for sub in walk_expr(e):
-            if (type(sub) is D.VarRef and sub.binding is thing) or (type(sub) is D.ModelValue and sub.model is thing):
-                found.append(at)
-
-    def items(its, n) -> None:
-        for it in its:
-            if (type(it) is D.Instance and it.model is thing) or (type(it) is D.Assign and it.target is thing):
-                found.append(it)
-            for e in item_exprs(it):
-                exprs(e, it)
-            t = type(it)
-            if t is D.If:
-                items(it.then, n)
-                items(it.orelse or (), n)
-            elif t is D.For:
-                items(it.body, n)
-
-    for n in description.nodes():
-        if skip is not None and _inside(n, skip):
-            continue
-        for v in n.variables:
-            if v.init is not None:
-                exprs(v.init, v)
-        if n.limit is not None:
-            exprs(n.limit, n)
-        items(n.items, n)
-    return found
-
-
-def _inside(node: D.Node, outer: D.Node) -> bool:
-    while node is not None:
-        if node is outer:
-            return True
-        node = node.parent
-    return False
-
-
-def plan_remove_variable(description, var: D.Variable) -> list[Change]:
-    """Take out a variable that nothing reads or assigns."""
-    _member(description, var, D.Variable)
-    if _uses(description, var):
-        raise CharliNameError(f"`{var.name}` is still used: remove its uses first")
-    node = var.node
-    index = next(i for i, v in enumerate(node.variables) if v is var)
-    return [Delete(node=node, container=node.variables, index=index, element=var)]
-
-
-def resolve_definition(text: str, node: D.Node, registry) -> D.Node:
-    """A definition written as Charli (`def m(a) cube(a); end`), resolved in the scope of a node's body."""
-    def resolve_it(r: Resolver, d: S.Definition):
-        scope = scope_for(node)
-        child = D.Node(d.name, node, comments=d.comments)
-        scope.names[d.name] = child  # a definition sees itself (recursion) and its siblings
-        inner = Scope(scope, child)
-        for i, pname in enumerate(d.params):
-            param = D.Parameter(pname, i, child)
-            if r.declare(inner, pname, param, d.start, d.end):
-                child.params.append(param)
-        r.body(child, d.body, inner)
-        if d.limit is not None:
-            child.limit = r.limit_expr(d.limit, inner)
-        r.check_model_arguments()
-        return child
-
-    text = _text(text).rstrip()
-    text = text if text.endswith(";") else text + ";"
-
-    def read(parser):
-        if parser.kinds[parser.i] != "def":
-            raise parser.error("expected a definition: `def name ... end;`")
-        return parser.definition()
-
-    return _resolve_snippet(text, "<edit>", registry, read, "write one definition here", resolve_it)
-
-
-def plan_insert_definition(description, registry, node: D.Node, text: str,
-                           index: int = -1) -> tuple[list[Change], D.Node]:
-    """Define a model (written as Charli) inside a node, after its others when -1."""
-    _member(description, node, D.Node)
-    probe = resolve_definition(text, node, registry)
-    _check_new_name(node, probe.name, "definition")
-    index = len(node.definitions) if _index(index) < 0 else index
-    if index > len(node.definitions):
-        raise CharliError(f"`{node.path or '<script>'}` has {len(node.definitions)} definition(s): insert at 0 to "
-                          f"{len(node.definitions)}")
-    return [Insert(node=node, container=node.definitions, index=index, element=probe)], probe
-
-
-def plan_remove_definition(description, target: D.Node) -> list[Change]:
-    """Take out a definition that nothing outside it instances or passes."""
-    _member(description, target, D.Node)
-    if target.parent is None:
-        raise CharliError("the script itself cannot be removed")
-    for n in target.walk():
-        used = _uses(description, n, skip=target)
-        if used:
-            raise CharliNameError(f"`{n.path}` is still used: remove its uses first")
-    parent = target.parent
-    index = next(i for i, d in enumerate(parent.definitions) if d is target)
-    return [Delete(node=parent, container=parent.definitions, index=index, element=target)]
-
-
 # ---------------------------------------------------------------------------- direct forms (plan and apply)
 
 
@@ -995,10 +803,10 @@ def numbers(description: D.Description, target=None) -> list[NumberPlace]:
     if target is None:
         of_node(description.root, True)
     elif isinstance(target, D.Node):
-        _member(description, target, D.Node)
+        require_member(description, target, D.Node)
         of_node(target, False)
     elif isinstance(target, D.Variable):
-        _member(description, target, D.Variable)
+        require_member(description, target, D.Variable)
         if target.init is not None:
             out.extend(_places_in(target.init, target, None, None))
     else:

@@ -246,7 +246,8 @@ def test_modifiers_including_operations_after_a_cast():
 
 def test_expressions_and_limits():
     k = charli.loads("var s = 1;\ndef h\n    line(<-0.5, 0, 0>, <0.5, 0, 0>);\n    h translatex(-0.5) scalexyz(0.7);\n"
-                     "    h translatex(0.5) scalexyz(0.7);\n    limit 2;\nend;\nh;\ns = 2;\nif (s > 1)\n    cube(s);\nend;\nfor i = 1 to 2\n    sphere(i);\nend;\n")
+                     "    h translatex(0.5) scalexyz(0.7);\n    limit 2;\nend;\nh;\ns = 2;\n"
+                     "if (s > 1)\n    cube(s);\nend;\nfor i = 1 to 2\n    sphere(i);\nend;\n")
     k.goto_frame(0)
     assert k.realisation.count("primitive", "line") == 3
     c = k.cursor("h")
