@@ -97,6 +97,7 @@ class Valuator:
         if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
             raise CharliError(f"a valuator's value is a finite number, not {x!r}")
         self.track.value = float(x)  # (a Python float: generated code and records test `type(v) is float`)
+        self._kernel._valuator_moved()
 
     def release(self) -> float:
         """Write the final value into the description (and `to_script()`); returns it."""
@@ -400,6 +401,14 @@ class EditingMixin:
             else:
                 st.undo.append(Command("valuator", [logged]))
             st.redo.clear()
+
+    def _valuator_moved(self) -> None:
+        """Forget the frames kept for replay (realised from controllers' captures): they hold the old value."""
+        traversal = self.__dict__.get("_traversal")
+        frames = getattr(traversal, "frames", None)
+        if frames:
+            frames.clear()
+            traversal.frames_held = 0
 
     def _release_valuators(self) -> None:
         st = self.__dict__.get("_edit_state")

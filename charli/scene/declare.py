@@ -68,7 +68,8 @@ def _check_new_name(node: D.Node, name: str, what: str) -> None:
         raise CharliNameError(f"{name!r} is not a name: a letter or `_`, then letters, digits or `_`")
     if name in KEYWORDS:
         raise CharliNameError(f"`{name}` is a keyword of Charli: it cannot name {what}")
-    declared = {p.name for p in node.params} | {v.name for v in node.variables} | {d.name for d in node.definitions}
+    declared = ({p.name for p in node.params} | {v.name for v in node.variables} | {d.name for d in node.definitions}
+                | {c.name for c in node.controls})
     if name in declared:
         raise CharliNameError(f"`{name}` is already declared in `{node.path or '<script>'}`")
     if name in names_used(node):

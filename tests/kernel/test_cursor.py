@@ -354,3 +354,16 @@ def test_junk_given_to_the_editing_api_raises_only_charli_errors():
         k.to_script()
 
     run()
+
+
+def test_a_new_name_may_not_repeat_a_controllers():
+    script = (Path(__file__).resolve().parents[2] / "examples" / "motion" / "glider.charli").read_text()
+    k = charli.loads(script)
+    for bad in [lambda: k.insert_variable("", "glider"), lambda: k.insert_definition("", "def glider cube(1); end")]:
+        with pytest.raises(CharliError, match="already declared"):
+            bad()
+    k.insert_variable("", "span", 0.2)
+    k.set_argument(k.node("plane").items[1], 0, "span", modifier=0)
+    k.goto_frame(3)
+    assert [r.params[0] for r in k.realisation if r.name == "scale"][0] == 0.2
+    assert k.to_script().startswith("var span = 0.2;\n")

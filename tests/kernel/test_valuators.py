@@ -259,3 +259,25 @@ def test_every_number_of_a_script_can_be_found_by_its_span_and_bound():
     assert nine.path == (("right", 0),) and nine.value == 10
     k.replace_number(if_item, None, "{ 0 at 0 sec step 20 at 1 sec }", path=nine.path)
     assert "if (g > { 0 at 0 sec step 20 at 1 sec })" in k.to_script()
+
+
+def test_a_valuator_moved_on_a_frame_replayed_from_a_capture():
+    script = (Path(__file__).resolve().parents[2] / "examples" / "motion" / "glider.charli").read_text()
+    k = charli.loads(script)
+    for f in (0, 5, 6, 5):  # frame 5 shown again: replayed from its capture
+        k.goto_frame(f)
+    assert k.stats.get("frames_replayed") == 1
+    wing = k.node("plane").items[1]
+    v = k.valuator(wing, 0, modifier=0)  # the wing's span, scale(0.2, ...)
+    k.refresh()
+    for x in (0.5, 0.9):
+        v.value = x
+        k.refresh()
+        assert [r.params[0] for r in k.realisation if r.name == "scale"][0] == x
+        k.goto_frame(6)
+        k.goto_frame(5)
+        assert [r.params[0] for r in k.realisation if r.name == "scale"][0] == x
+    fresh = charli.loads(k.to_script())
+    for f in (0, 5):
+        fresh.goto_frame(f)
+    assert snapshot(k) == snapshot(fresh)
