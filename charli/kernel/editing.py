@@ -159,8 +159,17 @@ class EditingMixin:
         if st.group is not None:
             st.group.changes.extend(changes)
         else:
-            st.undo.append(Command(label, list(changes)))
+            self._log(Command(label, list(changes)))
         st.redo.clear()
+
+    undo_limit = 1000
+    """How many steps undo can take back (the oldest are forgotten beyond it)."""
+
+    def _log(self, cmd: Command) -> None:
+        undo = self._editing().undo
+        undo.append(cmd)
+        if len(undo) > self.undo_limit:
+            del undo[:len(undo) - self.undo_limit]
 
     def _planned(self, label: str, plan, *args):
         """Release the valuators in use, plan an edit, apply it and log it; returns what the plan made."""
@@ -278,7 +287,7 @@ class EditingMixin:
         finally:
             group, st.group = st.group, None
             if group.changes:
-                st.undo.append(group)
+                self._log(group)
                 st.redo.clear()
 
     def undo(self) -> bool:
@@ -399,7 +408,7 @@ class EditingMixin:
             if st.group is not None:
                 st.group.changes.append(logged)
             else:
-                st.undo.append(Command("valuator", [logged]))
+                self._log(Command("valuator", [logged]))
             st.redo.clear()
 
     def _valuator_moved(self) -> None:

@@ -209,3 +209,14 @@ def test_undo_follows_the_incremental_update():
     assert k._program is program  # recompiled in place: only the edited statement compiled afresh
     assert k.stats["records_rebuilt"] == 2  # its cube and its translate
     assert [r.params for r in k.realisation if r.name == "cube"][7] == (1.0,)
+
+
+def test_undo_remembers_a_bounded_number_of_steps():
+    k = charli.loads("cube(1);\n")
+    k.undo_limit = 5
+    for i in range(8):
+        k.set_argument(k.node().items[0], 0, i + 2)
+    assert len(k.history()) == 5
+    while k.undo():
+        pass
+    assert k.to_script() == "cube(4);\n"  # back to the oldest step remembered
