@@ -11,8 +11,10 @@ The keyframes are *linear cues at the frames a Douglas–Peucker reduction
 keeps*: every captured frame's value is reproduced within `tolerance`
 (absolute, in the channel's units; default 1e-4), the cues kept are exact
 captured values, and a tolerance of 0 keeps every frame where the motion
-bends (so every frame is exact). A channel that never changes is written as
-its number. An indexed channel read as `sparks.x[i]` becomes
+bends (the frames between are then exact to rounding). With `exact=True` a cue stands at every frame where the value
+changes (and at both ends of each run where it holds), so every frame's value
+is the captured one bit for bit: what the frame farm sends its workers. A
+channel that never changes is written as its number. An indexed channel read as `sparks.x[i]` becomes
 `choose(i, {...}, {...}, ...)` — one interpolation per item, only the one
 indexed is evaluated; with a constant index it becomes that item's
 interpolation.
@@ -71,13 +73,28 @@ def keyframes(values: np.ndarray, tolerance: float) -> list[int]:
     return np.flatnonzero(keep).tolist()
 
 
-def _track(frames: list[int], values: np.ndarray, tolerance: float, linear, stats: dict):
-    """The expression for one series of captured values: a number, or linear cues at frames."""
+def exact_keyframes(values: np.ndarray) -> list[int]:
+    """Indices where the value changes or a run of equal values starts or ends: linear cues there
+    give back every sample exactly (at a cue's own time the value is the cue's)."""
+    n = len(values)
+    if n <= 2:
+        return list(range(n))
+    differs = values[1:] != values[:-1]
+    keep = np.zeros(n, dtype=bool)
+    keep[0] = keep[-1] = True
+    keep[1:] |= differs
+    keep[:-1] |= differs
+    return np.flatnonzero(keep).tolist()
+
+
+def _track(frames: list[int], values: np.ndarray, tolerance: float | None, linear, stats: dict):
+    """The expression for one series of captured values: a number, or linear cues at frames
+    (all that change, when tolerance is None)."""
     if np.all(values == values[0]):
         stats["tracks"] += 1
         stats["cues"] += 1
         return Number(float(values[0]))
-    keep = keyframes(values, tolerance)
+    keep = exact_keyframes(values) if tolerance is None else keyframes(values, tolerance)
     kept = values[keep]
     approx = np.interp(np.arange(len(values)), keep, kept)
     stats["max_error"] = max(stats["max_error"], float(np.max(np.abs(approx - values))))
@@ -88,9 +105,12 @@ def _track(frames: list[int], values: np.ndarray, tolerance: float, linear, stat
     return InterpolatorTrack(cues, fns)
 
 
-def bake(kernel, frames: range, tolerance: float = TOLERANCE) -> tuple[str, BakeReport]:
-    """(the baked script, what was written) for `kernel`'s script over `frames` (from frame 0)."""
-    if not (tolerance >= 0):
+def bake(kernel, frames: range, tolerance: float = TOLERANCE, exact: bool = False) -> tuple[str, BakeReport]:
+    """(the baked script, what was written) for `kernel`'s script over `frames` (from frame 0);
+    `exact` keeps a cue at every frame that changes, so each frame's value is the captured one."""
+    if exact:
+        tolerance = None
+    elif not (tolerance >= 0):
         raise CharliEvaluationError(f"a bake tolerance is 0 or more, not {tolerance!r}")
     description = kernel.description
     controls = description.root.controls

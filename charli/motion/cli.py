@@ -20,8 +20,10 @@ from ..fileio import write_atomic
 @click.option("--tolerance", type=float, default=None,
               help="Largest difference from a captured value, in the channel's units (default 1e-4; "
                    "0 keeps every frame where the motion bends).")
+@click.option("--exact", is_flag=True,
+              help="A cue at every frame where a value changes: every frame exactly as captured.")
 def bake_command(file: str, output: str, frames_text: str | None, fps: float | None,
-                 tolerance: float | None) -> None:
+                 tolerance: float | None, exact: bool) -> None:
     """Run the controllers of FILE and write a script with their motion as editable keyframes."""
     from ..kernel.kernel import load
     from ..render.loop import animation_frames, parse_frames
@@ -31,7 +33,7 @@ def bake_command(file: str, output: str, frames_text: str | None, fps: float | N
         k = load(file, **({} if fps is None else {"fps": fps}))
         default = animation_frames(k)
         frames = parse_frames(frames_text, default) if frames_text else default
-        text, report = bake(k, frames, TOLERANCE if tolerance is None else tolerance)
+        text, report = bake(k, frames, TOLERANCE if tolerance is None else tolerance, exact=exact)
         write_atomic(output, text)
     except CharliError as err:
         click.echo(err.format(), err=True)

@@ -11,7 +11,7 @@ import charli
 from charli.errors import CharliError
 from charli.kernel.control import CaptureStale
 from charli.kernel.registry import Registry
-from charli.motion.bake import bake, keyframes
+from charli.motion.bake import bake, exact_keyframes, keyframes
 from charli.motion.controller import Controller
 from charli.motion.events import FRAME, EventList
 from charli.types.base import Param
@@ -162,9 +162,9 @@ def test_bake_renders_the_same_frames_without_the_controller(registry):
         assert max(float(np.abs(x - y).max()) for x, y in zip(a, b)) <= 1e-4
 
 
-def test_bake_with_tolerance_zero_is_exact_at_every_frame(registry):
+def test_an_exact_bake_gives_every_frame_bit_for_bit(registry):
     k = charli.loads(SCRIPT, registry=registry)
-    text, report = bake(k, range(0, 25), tolerance=0)
+    text, report = bake(k, range(0, 25), exact=True)
     baked = charli.loads(text)
     for n in range(25):
         assert [p.tolist() for p in positions(k.goto_frame(n))] == \
@@ -174,6 +174,7 @@ def test_bake_with_tolerance_zero_is_exact_at_every_frame(registry):
 def test_keyframes_keep_what_linear_interpolation_needs():
     v = np.array([0, 1, 2, 3, 3, 3, 10.0])
     assert keyframes(v, 0.0) == [0, 3, 5, 6]
+    assert exact_keyframes(v) == [0, 1, 2, 3, 5, 6]
     t = np.linspace(0, 1, 50)
     keep = keyframes(t ** 2, 1e-3)
     approx = np.interp(np.arange(50), keep, (t ** 2)[keep])
