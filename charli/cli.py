@@ -161,12 +161,24 @@ def realise(file: str, frame: int | None, time_: float | None, fps: float | None
               help="Multisample anti-aliasing samples of the gl renderer (default 4; 0 for none).")
 @click.option("--progress/--no-progress", default=None,
               help="Show a progress bar (default: when standard error is a terminal).")
+@click.option("--workers", type=click.IntRange(1), default=None, metavar="N",
+              help="Render on a frame farm: a local Dask cluster of N worker processes.")
+@click.option("--scheduler", default=None, metavar="tcp://HOST:PORT",
+              help="Render on the frame farm of an existing Dask cluster (see docs/farm.md).")
+@click.option("--chunk", type=click.IntRange(1), default=None, metavar="FRAMES",
+              help="Frames per farm task (default: about four chunks a worker).")
 def render(file: str, output: str, frames_text: str | None, fps: float | None, size_text: str,
-           renderer: str | None, background: str | None, samples: int | None, progress: bool | None) -> None:
-    """Render FILE into OUT: a video, a GIF, PNG frames or one picture."""
+           renderer: str | None, background: str | None, samples: int | None, progress: bool | None,
+           workers: int | None, scheduler: str | None, chunk: int | None) -> None:
+    """Render FILE into OUT: a video, a GIF, PNG frames or one picture (on a farm with --workers
+    or --scheduler)."""
     from .render.base import DEFAULT_BACKGROUND, check_colour, parse_size
     from .render.loop import animation_frames, parse_frames, render as render_frames
 
+    if workers is not None and scheduler is not None:
+        raise click.UsageError("give --workers or --scheduler, not both")
+    if chunk is not None and workers is None and scheduler is None:
+        raise click.UsageError("--chunk is for farm renders: give --workers or --scheduler too")
     try:
         size = parse_size(size_text)
         bg = check_colour(background, "background") if background is not None else DEFAULT_BACKGROUND
@@ -175,8 +187,15 @@ def render(file: str, output: str, frames_text: str | None, fps: float | None, s
         options = {"samples": samples} if samples is not None and renderer in (None, "gl") else {}
         if options and output.lower().endswith(".svg"):
             options = {}
-        result = render_frames(k, output, frames=frames, renderer=renderer, size=size, background=bg,
-                               progress=progress, **options)
+        if workers is not None or scheduler is not None:
+            from .render.farm import farm, farm_source
+
+            result = farm(k, output, workers=workers, scheduler=scheduler, frames=frames, renderer=renderer,
+                          size=size, background=bg, chunk=chunk, source=farm_source(file), progress=progress,
+                          **options)
+        else:
+            result = render_frames(k, output, frames=frames, renderer=renderer, size=size, background=bg,
+                                   progress=progress, **options)
     except CharliError as err:
         _report(err)
         sys.exit(1)
