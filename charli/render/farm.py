@@ -83,6 +83,7 @@ CHUNKS_PER_WORKER = 4
 MAX_CHUNK = 240            # frames: ten seconds of film at 24 frames a second
 RETRIES = 2                # further tries of a chunk that raised (a worker's death is counted apart)
 POLL = 0.1                 # seconds between checks for Ctrl-C while waiting
+READ_PATIENCE = 10.0       # seconds to wait for a frame reported written to show in a network folder
 
 
 # ------------------------------------------------------------------ what goes to the workers
@@ -119,17 +120,13 @@ class Job:
 class ChunkReport:
     """What one run of a chunk did and how long its parts took (seconds)."""
 
-    start: int                  # the first frame
-    stop: int                   # one past the last
+    frames: range               # the chunk's frames
     pid: int                    # the worker process
     load: float                 # loading and compiling the script (0 when the worker had it)
     context: float              # making the renderer and its GL context (0 when the worker had it)
-    first_frame: float          # from the chunk's start to its first frame written
+    first_frame: float          # from the kernel and renderer being ready to the first frame written
     seconds: float              # the whole chunk, load and context included
-
-    @property
-    def frames(self) -> int:
-        return self.stop - self.start
+    cpu: float                  # CPU seconds of the worker process (all its threads) over the chunk
 
     @property
     def cold(self) -> bool:
@@ -213,19 +210,20 @@ class Stage(WorkerPlugin):
             except Exception:
                 pass
 
-    def render(self, start: int, stop: int) -> ChunkReport | ChunkFailure:
-        """Render frames start..stop-1 into the job's frame files, logging each as it is written."""
+    def render(self, frames: range) -> ChunkReport | ChunkFailure:
+        """Render a chunk's frames into the job's frame files, logging each as it is written."""
         from .loop import pictures
 
         job, pid = self.job, os.getpid()
         log = self.worker.log_event
-        begun = time.perf_counter()
-        log(job.topic, {"kind": "start", "start": start, "pid": pid})
+        begun, cpu = time.perf_counter(), time.process_time()
+        log(job.topic, {"kind": "start", "first": frames[0], "pid": pid})
         report = {"load": 0.0, "context": 0.0, "first_frame": 0.0}
         raw = job.target.endswith(".npy")
         try:
             kernel, renderer = self._scene(report)
-            for f, pixels in pictures(kernel, renderer, range(start, stop)):
+            ready = time.perf_counter()
+            for f, pixels in pictures(kernel, renderer, frames):
                 name = job.target % f
                 if raw:
                     with atomic_path(name, suffix=".tmp") as tmp, open(tmp, "wb") as out:
@@ -233,7 +231,7 @@ class Stage(WorkerPlugin):
                 else:
                     write_atomic(name, png_bytes(pixels))
                 if not report["first_frame"]:
-                    report["first_frame"] = time.perf_counter() - begun
+                    report["first_frame"] = time.perf_counter() - ready
                 log(job.topic, {"kind": "frame", "frame": f, "pid": pid})
         except CharliError as err:
             self._drop()
@@ -241,18 +239,18 @@ class Stage(WorkerPlugin):
         except BaseException:
             self._drop()
             raise
-        return ChunkReport(start, stop, pid, report["load"], report["context"], report["first_frame"],
-                           time.perf_counter() - begun)
+        return ChunkReport(frames, pid, report["load"], report["context"], report["first_frame"],
+                           time.perf_counter() - begun, time.process_time() - cpu)
 
 
-def render_chunk(stage: str, start: int, stop: int) -> ChunkReport | ChunkFailure:
+def render_chunk(stage: str, frames: range) -> ChunkReport | ChunkFailure:
     """The Dask task of one chunk: find the run's Stage on this worker and render the frames."""
     from distributed import get_worker
 
     plugin = get_worker().plugins.get(stage)
     if plugin is None:
         raise RuntimeError(f"the worker has no plugin {stage!r}: was it registered?")
-    return plugin.render(start, stop)
+    return plugin.render(frames)
 
 
 # ------------------------------------------------------------------ the client's side
@@ -306,7 +304,8 @@ def _cluster(workers: int | None, scheduler: str | None):
             client = Client(scheduler, timeout=10)
         except (OSError, TimeoutError, ValueError) as exc:
             raise CharliError(f"cannot reach the Dask scheduler at {scheduler}: {exc}",
-                              hint="give its address as tcp://HOST:PORT") from None
+                              hint="is its scheduler running (`dask scheduler`) and reachable from "
+                                   "here? Its address is written tcp://HOST:PORT") from None
         try:
             yield client
         finally:
@@ -351,7 +350,7 @@ def _sweep(pattern: str, frames: range) -> None:
 
 def _lost(exc: BaseException, job: range) -> CharliError:
     """The CharliError for a chunk that Dask gave up on."""
-    what = f"frames {job.start} to {job.stop - 1}"
+    what = f"frames {job[0]} to {job[-1]}"
     if type(exc).__name__ == "KilledWorker":
         return CharliError(f"the workers rendering {what} died again and again; gave up",
                            hint="a worker dies when it runs out of memory or its GL driver crashes; "
@@ -410,15 +409,22 @@ def farm(kernel, output, *, workers: int | None = None, scheduler: str | None = 
               name, {"size": size, "background": background, "camera": camera, **options},
               target, f"charli-farm-{token}")
     folder = os.path.dirname(target)
+    sink = None
     try:
-        os.makedirs(folder, exist_ok=True)
-    except OSError as exc:
-        raise CharliFileError(f"cannot make the folder {folder}: {exc.strerror or exc}", file=folder) from None
-    try:
+        try:
+            os.makedirs(folder, exist_ok=True)
+        except OSError as exc:
+            raise CharliFileError(f"cannot make the folder {folder}: {exc.strerror or exc}",
+                                  file=folder) from None
+        # the output is opened first: what it refuses (an odd size for H.264, say) costs no cluster
+        sink = sink_for(output, kernel.fps, size) if scratch is not None else None
         with _cluster(workers, scheduler) as client:
             startup = time.perf_counter() - started
-            return _run(client, job, frames, kind, output, kernel.fps, size, chunk, progress, on_frame,
-                        started, startup)
+            return _run(client, job, frames, sink, output, size, chunk, progress, on_frame, started, startup)
+    except BaseException:
+        if sink is not None:
+            sink.abort()
+        raise
     finally:
         if scratch is not None:
             shutil.rmtree(scratch, ignore_errors=True)
@@ -426,9 +432,10 @@ def farm(kernel, output, *, workers: int | None = None, scheduler: str | None = 
             _sweep(target, frames)
 
 
-def _run(client, job: Job, frames: range, kind: str, output: str, fps: float, size, chunk: int | None,
-         progress, on_frame, started: float, startup: float) -> FarmResult:
-    """Submit the chunks, follow their progress, assemble the output; cancel everything on failure."""
+def _run(client, job: Job, frames: range, sink, output: str, size, chunk: int | None, progress, on_frame,
+         started: float, startup: float) -> FarmResult:
+    """Submit the chunks, follow their progress, assemble into `sink` (None: the frames are the
+    output); cancel every chunk on failure."""
     from .loop import _progress
 
     threads = sum(client.nthreads().values()) or 1
@@ -440,7 +447,7 @@ def _run(client, job: Job, frames: range, kind: str, output: str, fps: float, si
     client.subscribe_topic(job.topic, lambda event: inbox.put(("event", event[1])))
     futures = {}
     for i, part in enumerate(parts):
-        fut = client.submit(render_chunk, stage, part.start, part.stop, key=f"{stage}-{part.start}",
+        fut = client.submit(render_chunk, stage, part, key=f"{stage}-{part[0]}",
                             retries=RETRIES, priority=len(parts) - i, pure=False)
         futures[fut.key] = (fut, part)
         fut.add_done_callback(lambda f: inbox.put(("done", f.key)))
@@ -448,7 +455,6 @@ def _run(client, job: Job, frames: range, kind: str, output: str, fps: float, si
     reports: dict[int, ChunkReport] = {}
     runs = 0
     bar = _progress(progress, len(frames), os.path.basename(output))
-    sink = sink_for(output, fps, size) if kind != "sequence" else None
     last_chunk = started
     try:
         order = iter(frames)
@@ -472,7 +478,7 @@ def _run(client, job: Job, frames: range, kind: str, output: str, fps: float, si
                     raise _lost(exc, part) from None
                 if isinstance(result, ChunkFailure):
                     raise WorkerError(result.text)
-                reports[part.start] = result
+                reports[part[0]] = result
                 last_chunk = time.perf_counter()
                 fresh.extend(f for f in part if f not in done)
             for f in fresh:
@@ -492,8 +498,6 @@ def _run(client, job: Job, frames: range, kind: str, output: str, fps: float, si
         else:
             files = [job.target % f for f in frames]
     except BaseException:
-        if sink is not None:
-            sink.abort()
         client.cancel([fut for fut, _ in futures.values()])
         raise
     finally:
@@ -506,17 +510,26 @@ def _run(client, job: Job, frames: range, kind: str, output: str, fps: float, si
                 pass
     end = time.perf_counter()
     return FarmResult(output, len(frames), end - started, files,
-                      tuple(reports[p.start] for p in parts), runs, threads, startup, end - last_chunk)
+                      tuple(reports[p[0]] for p in parts), runs, threads, startup, end - last_chunk)
 
 
 def _read_frame(path: str, size) -> np.ndarray:
     """A raw frame a worker wrote, removed once read (the folder goes at the end anyway)."""
-    try:
-        pixels = np.load(path, allow_pickle=False)
-    except (OSError, ValueError) as exc:
-        raise CharliFileError(f"cannot read the rendered frame {path}: {exc}",
-                              hint="the folder of the output must be shared by the client and every "
-                                   "worker, at the same path", file=path) from None
+    waited = 0.0
+    while True:
+        try:
+            pixels = np.load(path, allow_pickle=False)
+            break
+        except FileNotFoundError:
+            # a network folder may show a file renamed into place by another machine a little late
+            if waited >= READ_PATIENCE:
+                raise CharliFileError(f"the rendered frame {path} is not there",
+                                      hint="the folder of the output must be shared by the client and "
+                                           "every worker, at the same path", file=path) from None
+            time.sleep(0.05)
+            waited += 0.05
+        except (OSError, ValueError) as exc:
+            raise CharliFileError(f"cannot read the rendered frame {path}: {exc}", file=path) from None
     try:
         os.unlink(path)
     except OSError:

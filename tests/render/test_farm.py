@@ -123,7 +123,7 @@ def test_frames_identical_to_one_process(gl, scene, tmp_path, cluster):
                   source=farm_source(scene))
     assert pattern_hashes(pattern) == reference
     assert sorted(os.listdir(tmp_path / "farm")) == sorted(os.path.basename(pattern % f) for f in FRAMES)
-    assert [(r.start, r.stop) for r in result.reports] == [(p.start, p.stop) for p in chunks(FRAMES, 3)]
+    assert [r.frames for r in result.reports] == chunks(FRAMES, 3)
     assert len({r.pid for r in result.reports}) == 2            # both workers took chunks
     assert sum(r.cold for r in result.reports) == 2             # each loaded the script once
 
