@@ -24,10 +24,11 @@ How a run goes:
 - Every frame is written atomically (`charli.fileio`) into a folder that the
   client and all workers see at the same path: the PNG files of a pattern
   output themselves, or, for a video or GIF, raw frames (NumPy `.npy`, no
-  compression: a third of a PNG's encoding time is saved on the workers and
-  its decoding on the client) in a hidden folder beside the output, removed
-  at the end. A chunk that runs twice (its worker was killed, Dask ran it
-  again) writes the same bytes again, so outputs are idempotent.
+  compression: a worker saves the 25 ms of encoding a 720p PNG, a fifth of a
+  frame's cost, and the client the 9 ms of decoding it) in a hidden folder
+  beside the output, removed at the end. A chunk that runs twice (its
+  worker was killed, Dask ran it again) writes the same bytes again, so
+  outputs are idempotent.
 - A lost chunk is run again: Dask reschedules the tasks of a worker that died
   (up to `distributed.scheduler.allowed-failures` times, 3 by default), and a
   chunk that raised anything but a `CharliError` is retried (`RETRIES`). A

@@ -6,6 +6,7 @@ import logging
 import os
 import signal
 
+import distributed
 import numpy as np
 import pytest
 from click.testing import CliRunner
@@ -15,8 +16,6 @@ import charli
 from charli.cli import main
 from charli.render.farm import MAX_CHUNK, chunk_size, chunks, farm, farm_source, local_cluster_options
 from charli.render.loop import render
-
-distributed = pytest.importorskip("distributed")
 
 # an animated recursive H (every level moves), a spinning mesh read from a file beside the script
 # (the workers must find it there) and a sliding cube; no camera: the farm holds the same default
