@@ -191,7 +191,8 @@ def render(file: str, output: str, frames_text: str | None, fps: float | None, s
             from .render.farm import farm, farm_source
 
             result = farm(k, output, workers=workers, scheduler=scheduler, frames=frames, renderer=renderer,
-                          size=size, background=bg, chunk=chunk, source=farm_source(file), progress=progress,
+                          size=size, background=bg, chunk=chunk, progress=progress,
+                          source=farm_source(k if k.description.root.controls else file, frames),
                           **options)
         else:
             result = render_frames(k, output, frames=frames, renderer=renderer, size=size, background=bg,

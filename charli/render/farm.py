@@ -88,19 +88,38 @@ READ_PATIENCE = 10.0       # seconds to wait for a frame reported written to sho
 
 
 # ------------------------------------------------------------------ what goes to the workers
-def farm_source(scene) -> str:
+def farm_source(scene, frames: range | None = None) -> str:
     """The script text sent to the workers: a kernel's description as written by `to_script()`,
-    or a file's text (comments do not change what renders)."""
-    from ..kernel.kernel import Kernel
+    or a file's text (comments do not change what renders).
+
+    A script with controllers is baked first (`charli.motion.bake`, exact: a
+    cue at every frame that changes), up to the last of `frames` (default the
+    animation's): the controllers run once, here, and each chunk renders its
+    frames from keyframes, independent of the others and the same, bit for
+    bit, as the frames one process renders from the captures.
+    """
+    from ..kernel.kernel import Kernel, load
 
     if isinstance(scene, Kernel):
-        return scene.to_script()
-    path = os.fspath(scene)
-    try:
-        with open(path, encoding="utf-8") as f:
-            return f.read()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise CharliFileError(f"cannot read {path}: {exc}", file=path) from None
+        kernel, text = scene, None
+    else:
+        path = os.fspath(scene)
+        try:
+            with open(path, encoding="utf-8") as f:
+                text = f.read()
+        except (OSError, UnicodeDecodeError) as exc:
+            raise CharliFileError(f"cannot read {path}: {exc}", file=path) from None
+        if "control" not in text:  # no controller can be declared: the file as written
+            return text
+        kernel = load(path)
+    if not kernel.description.root.controls:
+        return text if text is not None else kernel.to_script()
+    from ..motion.bake import bake
+    from .loop import animation_frames
+
+    frames = animation_frames(kernel) if frames is None else frames
+    baked, _ = bake(kernel, range(0, frames.stop), exact=True)
+    return baked
 
 
 @dataclass(frozen=True, slots=True)
@@ -398,7 +417,7 @@ def farm(kernel, output, *, workers: int | None = None, scheduler: str | None = 
     if not isinstance(name, str):
         raise CharliError("a farm's renderer is given by name (gl, svg or pov)")
     camera = options.pop("camera", None) or hold_camera(kernel, frames, size)
-    text = farm_source(kernel) if source is None else source
+    text = farm_source(kernel, frames) if source is None else source
     described = kernel.description.source
     filename = described.filename if described is not None else "<string>"
     s = kernel.settings

@@ -127,6 +127,21 @@ def test_frames_identical_to_one_process(gl, scene, tmp_path, cluster):
     assert sum(r.cold for r in result.reports) == 2             # each loaded the script once
 
 
+def test_a_script_with_controllers_is_baked_and_renders_the_same_frames(gl, tmp_path, cluster):
+    from pathlib import Path
+
+    address, _ = cluster
+    cup = Path(__file__).parents[2] / "examples" / "motion" / "cup.charli"
+    frames = range(40, 56)                                    # the hand takes the cup at frame 48
+    reference = pattern_hashes(single(str(cup), str(tmp_path / "one" / "%03d.png"), frames), frames)
+    k = charli.load(cup)
+    text = farm_source(k, frames)
+    assert "\ncontrol carry" in "\n" + cup.read_text() and "\ncontrol carry" not in text and "carry." not in text
+    pattern = str(tmp_path / "farm" / "%03d.png")
+    farm(k, pattern, scheduler=address, frames=frames, size=SIZE, chunk=4, source=text)
+    assert pattern_hashes(pattern, frames) == reference       # chunks independent: no controller runs there
+
+
 def test_video_assembled_in_frame_order(gl, scene, tmp_path, cluster):
     address, _ = cluster
     one = single(scene, str(tmp_path / "one.mp4"))
