@@ -505,7 +505,7 @@ class InstancePiece(Piece):
             finally:
                 counters[index] += 1
             if key is not None:
-                T.cache[key] = frag
+                T.keep(key, frag)
         else:
             T.stats["subtrees_skipped"] += 1
         out = b.records
@@ -584,7 +584,7 @@ class InstancePiece(Piece):
                 counters[index] += 1
             T.stats["instances"] += 1
             if key is not None:
-                T.cache[key] = frag
+                T.keep(key, frag)
         n_rec, n_prim = len(frag.records), len(frag.prims)
         if n_rec != len(e.child.records) or n_prim != len(e.child.prims):
             return False
@@ -637,7 +637,7 @@ class RunPiece(Piece):
             sub = Builder(b.limit, b.source)
             yield from realise_pieces(T, self.pieces, F, sub)
             frag = sub.finish()
-            T.cache[key] = frag
+            T.keep(key, frag)
         else:
             T.stats["subtrees_skipped"] += 1
         b.fragment(frag, b.ctm, None)
@@ -815,7 +815,7 @@ class ConsumerPiece(Piece):
                 finally:
                     T.counters[cn.index] += 1
                 if key is not None:
-                    T.cache[key] = frag
+                    T.keep(key, frag)
             frags.append(frag)
         numbers = tuple(a for i, a in enumerate(args) if i not in self.model_slots)
         cache = T.cast_caches[self.index]

@@ -172,6 +172,8 @@ class Traversal:
         self.arrays = None                    # (records, prims, world) of the live realisation
         self.dirty: dict | None = None        # what the last update changed, when it was a patch
         self.frames: dict = {}                # (capture key, time) -> realised arrays, for replay
+        self.kept = 0                         # records held by `cache`
+        self.largest = 0                      # records of the largest fragment made
         self.frames_held = 0                  # records held by `frames`
 
     # -------------------------------------------------------------------- caches
@@ -190,6 +192,7 @@ class Traversal:
                 del table[key]
         self.frames.clear()
         self.frames_held = 0
+        self.kept = sum(len(f.records) for f in self.cache.values())
         program = self.program
         self.record_caches += [{} for _ in range(program.makers - len(self.record_caches))]
         self.const_records += [None] * (program.makers - len(self.const_records))
@@ -218,12 +221,39 @@ class Traversal:
         self.frames[key] = (list(records), list(prims), np.array(world))  # copies: patches write in place
         self.frames_held += len(records)
 
+    KEEP_SLACK = 100_000
+    """Records the fragment cache may hold beyond `KEEP_FACTOR` times the largest fragment seen."""
+
+    KEEP_FACTOR = 4
+
+    def keep(self, key, frag: Fragment) -> None:
+        """Cache a fragment, within a budget of records proportional to the largest fragment made.
+
+        A scene reuses what it caches at most a few times over (the H fractal's
+        levels add up to twice its whole), but a chain nested 10,000 deep would
+        cache every suffix of itself — quadratic memory. Beyond the budget the
+        fragments cached first go first: those are the inner ones, which the
+        outer ones made since contain (an evicted fragment is rebuilt if it is
+        needed again: correct, only slower).
+        """
+        n = len(frag.records)
+        if n > self.largest:
+            self.largest = n
+        budget = self.KEEP_FACTOR * self.largest + self.KEEP_SLACK
+        cache = self.cache
+        while cache and self.kept + n > budget:
+            old = cache.pop(next(iter(cache)))
+            self.kept -= len(old.records)
+        cache[key] = frag
+        self.kept += n
+
     def cached(self, key):
         frag = self.cache.get(key)
         if frag is None:
             frag = self.previous.pop(key, None)
             if frag is not None:
                 self.cache[key] = frag
+                self.kept += len(frag.records)
         return frag
 
     # -------------------------------------------------------------------- updates
@@ -272,6 +302,7 @@ class Traversal:
     def rotate(self) -> None:
         self.previous = self.cache
         self.cache = {}
+        self.kept = 0
         self.cache_floor = max(1000, len(self.previous))
 
     cache_floor = 1000

@@ -400,3 +400,16 @@ def test_mesh_file_is_read_relative_to_the_script(tmp_path):
     script.write_text('mesh("tri.obj") translatex(1);\n')
     k = charli.load(script)
     assert prims(k)[0].vertices.shape == (3, 3)
+
+
+def test_a_deep_chain_caches_a_bounded_number_of_records():
+    # every level of a chain is a suffix of the one above: caching them all would hold n²/2 records
+    chain = "def c\n  cube(1);\n  c translatey(1);\n  limit 3000;\nend;\nc;\n"
+    k = charli.loads(chain)
+    r = k.goto_frame(0)
+    T = k._traversal
+    held = sum(len(f.records) for f in T.cache.values()) + sum(len(f.records) for f in T.previous.values())
+    assert held <= 2 * (T.KEEP_FACTOR * len(r) + T.KEEP_SLACK)
+    assert held < 3000 * 3000 // 2 // 4
+    k.goto_frame(1)  # and the static chain is still not traversed again
+    assert k.stats["records_rebuilt"] == 0
