@@ -6,7 +6,11 @@ result is cached by the record (records are values: the same record is cast
 once, however many instances and frames share it). Blobs left for automatic
 casting are soft objects of one field: they are polygonised *together*, so
 they blend, and the combined surface depends on every blob's place — it is
-volatile, recomputed whenever any blob or its world matrix changed.
+volatile, recomputed whenever any blob or its world matrix changed, following
+change (thesis §3.4.4): re-marched only around the blobs that moved, the rest
+of the surface kept (`softobjects.BlobSurfaces`, one per accepted set of
+types). `casts_performed` counts the conversions run, a blend followed from
+the last one included.
 """
 
 from __future__ import annotations
@@ -29,6 +33,7 @@ class AutoCaster:
         self.settings = settings
         self.by_record: dict = {}   # id(record) -> (record, [converted records])
         self.blended: dict = {}     # blob inputs -> the blended mesh record
+        self.follow: dict = {}      # accepts -> what the blend's conversions keep to follow change
         self.previous: dict = {}    # accepts -> the last realisation made for it
         self.casts_performed = 0
 
@@ -100,7 +105,7 @@ class AutoCaster:
         except np.linalg.LinAlgError:
             back, place = IDENTITY, IDENTITY
         pieces = [(r.prims[i].geometry, back @ r.world[i]) for i in indices]
-        geometries = apply_chain(chain, pieces, self.settings.build)
+        geometries = apply_chain(chain, pieces, self.settings.build, self.follow.setdefault(accepts, {}))
         self.casts_performed += 1
         target = reg.primitives[chain[-1].target]
         first = r.prims[indices[0]]

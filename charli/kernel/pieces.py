@@ -654,12 +654,19 @@ class CastStage:
     In: the primitives being cast, by type, each as (Geometry, matrix into
     the cast's coordinates) — one for a cast after a primitive, all of a
     model's secondary realisation for a cast after a reference (thesis
-    §4.5.2). Out: the records of the result. Two caches, in the traversal:
-    the conversion by its input (the primitive record, or the model's
-    fragment — both values, so an unchanged input is the same object), and
-    the result of the operations by (conversion, evaluated operation
-    arguments): changing only an operation's argument re-applies the
-    operations without casting again (thesis §3.4.4).
+    §4.5.2). Out: the records of the result. Three caches, in the traversal
+    (`T.cast_caches[index]`, one dict per cast in the script): the conversion
+    by its input (the primitive record, or the model's fragment — both
+    values, so an unchanged input is the same object); the result of the
+    operations by (conversion, evaluated operation arguments): changing only
+    an operation's argument re-applies the operations without casting again;
+    and, under "follow", what conversions that work following change keep
+    from one cast to the next (thesis §3.4.4): a model of blobs whose input
+    changed because one blob moved is re-marched only around that blob.
+    `T.stats["casts_performed"]` counts the conversions run: one per cast
+    whose input changed, whether computed from nothing or following change
+    (so 0 in a frame where nothing feeding a cast changed, and 1 for a blob
+    model in which one blob moved, however little of it was re-marched).
     `target` None: operations on a primitive of their own type, no conversion.
     """
 
@@ -694,17 +701,15 @@ class CastStage:
     def run(self, T, F, pieces: dict, key) -> list[Record]:
         """The records of the cast result; `key` is the input object (a record or a fragment)."""
         caches = T.cast_caches[self.index]
-        converted = caches.get(("in", id(key)))
+        converted = _recall(caches, ("in", id(key)))
         if converted is None or converted[0] is not key:
             geometries = self.convert(pieces, T)
             converted = (key, geometries)
-            if len(caches) > 64:
-                caches.clear()
-            caches[("in", id(key))] = converted
+            _remember(caches, ("in", id(key)), converted)
         geometries = converted[1]
         args = tuple(fn(F, T) + extra if fn is not None else const for _, _, fn, const, _, extra in self.ops)
         out_key = ("out", id(geometries), args)
-        done = caches.get(out_key)
+        done = _recall(caches, out_key)
         if done is None or done[0] is not geometries:
             shaped = self.shape(geometries, args, T)
             if self.next is not None:
@@ -716,7 +721,7 @@ class CastStage:
                     records[0].group = len(records)  # the group's first record references its last
                 T.stats["records_rebuilt"] += len(records)
             done = (geometries, records)
-            caches[out_key] = done
+            _remember(caches, out_key, done)
         return done[1]
 
     def convert(self, pieces: dict, T) -> list:
@@ -725,11 +730,12 @@ class CastStage:
         if self.target is None:
             return [g for group in pieces.values() for g, _ in group]
         results = []
+        memo = T.cast_caches[self.index].setdefault("follow", {})
         for source_type, group in pieces.items():
             chain = self.chain_from(source_type)
             placed = [(g, IDENTITY if m is None else m) for g, m in group]
             try:
-                results += apply_chain(chain, placed, self.settings.build)
+                results += apply_chain(chain, placed, self.settings.build, memo)
             except CharliError as err:
                 raise err if err.source is not None else err.located(self.source, *self.span) from None
         T.stats["casts_performed"] += 1
@@ -752,6 +758,26 @@ class CastStage:
                     raise err if err.source is not None else err.located(self.source, *span) from None
             out.append(state.to_geometry())
         return out
+
+
+CAST_CACHE_LIMIT = 64
+"""Inputs and results one cast remembers (beyond, the least recently used are dropped one by one)."""
+
+
+def _recall(caches: dict, key):
+    """A cast cache's entry, made the most recently used; None when absent."""
+    hit = caches.pop(key, None)
+    if hit is not None:
+        caches[key] = hit
+    return hit
+
+
+def _remember(caches: dict, key, value) -> None:
+    """Store an entry in a cast cache, dropping the least recently used beyond `CAST_CACHE_LIMIT`
+    (what the cast keeps to follow change, under "follow", is never dropped)."""
+    caches[key] = value
+    while len(caches) > CAST_CACHE_LIMIT + ("follow" in caches):
+        del caches[next(k for k in caches if k != "follow")]
 
 
 def cast_pieces(frag) -> dict:

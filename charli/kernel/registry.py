@@ -44,12 +44,19 @@ class Builtin:
 
 @dataclass(frozen=True, slots=True)
 class Conversion:
-    """A cast from one primitive type to another, with a cost for chain search."""
+    """A cast from one primitive type to another, with a cost for chain search.
+
+    `follow`, when given, is the same conversion working following change:
+    `follow(pieces, settings, state) -> (result, state)`, where `state` is
+    what it returned the last time the same cast ran (None the first time);
+    it must return what `convert(pieces, settings)` would.
+    """
 
     source: str
     target: str
     convert: Callable[..., Any]
     cost: float = 1.0
+    follow: Callable[..., Any] | None = None
 
 
 class Registry:

@@ -19,6 +19,13 @@ read with `getattr` when present: `blob_resolution`, `blob_threshold`,
 primitives of the target type, e.g. one polygon per face), in the cast's
 coordinates; the caller places them under the cast's own matrix.
 
+**Following change.** A conversion may also have a `follow(pieces, settings,
+state) -> (result, state)`: the same result, computed from what it kept the
+last time the same cast ran (`state`, None the first time). `apply_chain`
+uses it when its caller passes a `memo` (one dict per cast, kept by the
+kernel). The blob conversion follows change: a model of blobs of which one
+moved is polygonised again only around that blob.
+
 **A "mesh" Geometry is a welded triangle mesh**: faces are triangles
 (`Geometry.from_triangles`), vertices that coincide within
 `conversions.DEFAULT_TOLERANCE` are one shared vertex (so a mesh operation
@@ -42,7 +49,8 @@ The shipped conversions (cost 1 each, so the cheapest chain is the shortest):
             all the blobs of the pieces polygonised TOGETHER (so they blend) by
             `softobjects.polygonise_blobs`: each blob's centre placed by its matrix,
             its radius scaled by the matrix's mean scale |det|^(1/3) (a non-uniform
-            scale does not make an ellipsoidal blob), its strength kept
+            scale does not make an ellipsoidal blob), its strength kept; following
+            change through `softobjects.BlobSurfaces` (the same mesh)
 """
 
 from __future__ import annotations
@@ -57,7 +65,7 @@ from ..errors import CharliEvaluationError
 from ..kernel.registry import Conversion
 from .base import BuildSettings, Geometry
 from .conversions import DEFAULT_TOLERANCE, lines_to_tube, mesh_to_polygons, polygons_to_mesh, weld, place_vertices
-from .softobjects import BlobGeometry, blob_settings, polygonise_blobs
+from .softobjects import BlobGeometry, BlobSurfaces, blob_settings, polygonise_blobs
 
 TUBE_RADIUS = 0.05
 """Radius of the tube a line becomes when cast to a mesh, in scene units (unless settings say)."""
@@ -132,16 +140,22 @@ def lines_to_mesh(pieces: Pieces, settings=None) -> Geometry:
 
 def blob_data(pieces: Pieces) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(centres (B, 3), radii (B,), strengths (B,)) of blob pieces placed by their matrices."""
-    centres, radii, strengths = [], [], []
-    for g, matrix in pieces:
+    for g, _ in pieces:
         if not isinstance(g, BlobGeometry):
             raise CharliEvaluationError(f"cast blob to mesh: {g!r} is not a blob")
-        m = np.asarray(matrix, dtype=np.float64).reshape(4, 4)
-        centres.append(_place(g.centre[None, :], m)[0])
-        radii.append(g.radius * abs(float(np.linalg.det(m[:3, :3]))) ** (1.0 / 3.0))
-        strengths.append(g.strength)
-    return (np.array(centres, dtype=np.float64).reshape(-1, 3), np.array(radii, dtype=np.float64),
-            np.array(strengths, dtype=np.float64))
+    if not pieces:
+        return np.zeros((0, 3)), np.zeros(0), np.zeros(0)
+    m = np.array([matrix for _, matrix in pieces], dtype=np.float64).reshape(-1, 4, 4)
+    c = np.array([g.centre for g, _ in pieces], dtype=np.float64)
+    # all the blobs at once: centre carried by its matrix (as `place_vertices`), radius by its mean scale
+    centres = np.einsum("bij,bj->bi", m[:, :3, :3], c) + m[:, :3, 3]
+    projective = (m[:, 3] != (0.0, 0.0, 0.0, 1.0)).any(axis=1)
+    if projective.any():
+        w = np.einsum("bj,bj->b", m[:, 3, :3], c) + m[:, 3, 3]
+        centres[projective] /= w[projective, None]
+    scale = np.abs(np.linalg.det(m[:, :3, :3])) ** (1.0 / 3.0)
+    radii = np.array([g.radius for g, _ in pieces], dtype=np.float64) * scale
+    return centres, radii, np.array([g.strength for g, _ in pieces], dtype=np.float64)
 
 
 def blobs_to_mesh(pieces: Pieces, settings=None) -> Geometry:
@@ -149,6 +163,14 @@ def blobs_to_mesh(pieces: Pieces, settings=None) -> Geometry:
     resolution, threshold = blob_settings(settings)
     centres, radii, strengths = blob_data(pieces)
     return polygonise_blobs(centres, radii, strengths, resolution, threshold)
+
+
+def follow_blobs_to_mesh(pieces: Pieces, settings, state: BlobSurfaces | None) -> tuple[Geometry, BlobSurfaces]:
+    """`blobs_to_mesh` following change: the same mesh, re-marched only where blobs changed."""
+    resolution, threshold = blob_settings(settings)
+    centres, radii, strengths = blob_data(pieces)
+    surfaces = state if isinstance(state, BlobSurfaces) else BlobSurfaces()
+    return surfaces.polygonise(centres, radii, strengths, resolution, threshold), surfaces
 
 
 SURFACE_TYPES = ("polygon", "cube", "sphere", "cylinder", "cone", "torus", "grid", "morph", "lathe")
@@ -159,7 +181,7 @@ SHIPPED_CONVERSIONS: list[Conversion] = [
     Conversion("mesh", "polygon", mesh_to_polygon, 1.0),
     Conversion("line", "mesh", lines_to_mesh, 1.0),
     Conversion("polyline", "mesh", lines_to_mesh, 1.0),
-    Conversion("blob", "mesh", blobs_to_mesh, 1.0),
+    Conversion("blob", "mesh", blobs_to_mesh, 1.0, follow=follow_blobs_to_mesh),
 ]
 """The conversions Charli ships, for `Registry.register` (see the module docstring)."""
 
@@ -201,14 +223,18 @@ def find_chain(conversions, source: str, targets) -> list[Conversion] | None:
     return None
 
 
-def apply_chain(chain, pieces: Pieces, settings=None) -> list[Geometry]:
+def apply_chain(chain, pieces: Pieces, settings=None, memo: dict | None = None) -> list[Geometry]:
     """Run conversions in order: the first on `pieces`, each next one on the previous results
     (under identity matrices). Returns the last results as a list (the pieces' geometries
-    themselves for an empty chain)."""
+    themselves for an empty chain). With `memo` (a dict the caller keeps for one cast), the
+    conversions that can follow change do, keeping their state in it."""
     current: list = list(pieces)
     results: list[Geometry] = [g for g, _ in current]
-    for conv in chain:
-        out = conv.convert(current, settings)
+    for step, conv in enumerate(chain):
+        if memo is not None and conv.follow is not None:
+            out, memo[step, conv] = conv.follow(current, settings, memo.get((step, conv)))
+        else:
+            out = conv.convert(current, settings)
         results = list(out) if isinstance(out, (list, tuple)) else [out]
         current = [(g, _IDENTITY) for g in results]
     return results

@@ -67,7 +67,7 @@ import numpy as np
 
 from ..errors import CharliEvaluationError
 from .base import BuildSettings, Geometry, Param, Primitive
-from .conversions import weld
+from .polygonise import LatticeSurface
 
 A, B, C = -4.0 / 9.0, 17.0 / 9.0, -22.0 / 9.0
 """The coefficients of the Wyvills' field function: C(r) = A q³ + B q² + C q + 1, q = (r/R)²."""
@@ -79,7 +79,33 @@ RESOLUTION = 64
 """Cells along the longest side of the blobs' bounding box, by default."""
 
 MAX_RESOLUTION = 256
-"""The finest polygonisation grid: 259³ samples of 4 bytes, about 70 MB."""
+"""The finest polygonisation grid: at most 261³ samples."""
+
+GRADES = 8
+"""Cell sizes are powers of 2^(1/GRADES): the lattice stays put while the blobs' box changes a little."""
+
+_GRADE = tuple(2.0 ** (m / GRADES) for m in range(GRADES))
+
+SURFACES_KEPT = 4
+"""Polygonisations one `BlobSurfaces` keeps to follow (one cast reached with that many sets of blobs)."""
+
+FOLLOW_LIMIT = 0.5
+"""Following change re-marches at most this fraction of the grid's cubes; beyond, it builds afresh."""
+
+FIELD_BITS = 32
+"""The field is summed in fixed point, in integers of threshold / 2^FIELD_BITS (exact in any order)."""
+
+LEVEL = 1 << FIELD_BITS
+"""The threshold in those integers."""
+
+FIELD_KEPT = 1 << 22
+"""The most samples of field (8 bytes each) a kept polygonisation holds to follow change."""
+
+FIELD_MARGIN = 4
+"""Lattice points of field kept beyond the blobs' box on each side when it has to grow."""
+
+_FAR = float(1 << 40)
+"""The farthest lattice index (in cells from the origin) blobs may reach."""
 
 _CHUNK = 1 << 22
 """Point × blob pairs evaluated at once by `wyvill_field` (bounds its temporary memory)."""
@@ -152,7 +178,7 @@ def iso_radius(radius: float, strength: float, threshold: float = THRESHOLD) -> 
     return radius * math.sqrt(0.5 * (lo + hi))
 
 
-# -- polygonisation -------------------------------------------------------------------------
+# -- the lattice ----------------------------------------------------------------------------
 def _empty() -> Geometry:
     v = np.zeros((0, 3))
     v.flags.writeable = False
@@ -169,91 +195,361 @@ def _check_resolution(resolution: float) -> int:
     return n
 
 
-def sample_grid(centres, radii, strengths, resolution: int = RESOLUTION
-                ) -> tuple[np.ndarray, np.ndarray, float] | None:
-    """The summed field on the polygonisation grid: (values, origin, cell) or None.
+def _check_threshold(threshold: float) -> float:
+    threshold = float(threshold)
+    if not threshold > 0.0 or not math.isfinite(threshold):
+        raise CharliEvaluationError(f"the blob threshold must be a positive number, not {threshold!r}")
+    return threshold
 
-    values (nx, ny, nz) float32 is the field at origin + (i, j, k) · cell; the
-    grid covers the bounding box of the blobs of positive strength plus one
-    cell on every side, with `resolution` cells along the box's longest side.
-    None when no blob has a positive strength and radius (there is no surface).
+
+def snapped_cell(nominal: float) -> float:
+    """The smallest cell size of the form 2^(m / GRADES), m an integer, that is at least `nominal` (> 0)."""
+    m = math.ceil(GRADES * math.log2(nominal))
+    size = lambda m: math.ldexp(_GRADE[m % GRADES], m // GRADES)  # noqa: E731
+    while size(m) < nominal:       # log2 rounded down across a grade
+        m += 1
+    while size(m - 1) >= nominal:  # or up
+        m -= 1
+    return size(m)
+
+
+def _lattice_box(centres: np.ndarray, radii: np.ndarray, cell: float) -> tuple[np.ndarray, np.ndarray]:
+    """(first, last) (B, 3) int64: the lattice points within each blob's reach on every axis."""
+    first = np.ceil((centres - radii[:, None]) / cell)
+    last = np.floor((centres + radii[:, None]) / cell)
+    return (np.clip(first, -_FAR, _FAR).astype(np.int64), np.clip(last, -_FAR, _FAR).astype(np.int64))
+
+
+def lattice(centres, radii, strengths, resolution: int = RESOLUTION
+            ) -> tuple[float, np.ndarray, np.ndarray] | None:
+    """The polygonisation grid of blobs: (cell, lo, hi), or None when nothing can reach the level.
+
+    cell: the snapped cell size (the module docstring's "grid"); lo, hi (3,)
+    int64: the first and last lattice points of the box sampled, the bounding
+    box of the blobs of positive strength and radius widened to the lattice
+    and by one cell more on every side. Point (i, j, k) is at (i, j, k) · cell.
     """
     c, r, s = _blob_arrays(centres, radii, strengths)
     n_cells = _check_resolution(resolution)
     positive = (s > 0.0) & (r > 0.0)
     if not positive.any():
         return None
-    lo = (c[positive] - r[positive, None]).min(axis=0)
-    hi = (c[positive] + r[positive, None]).max(axis=0)
-    size = hi - lo
-    cell = float(size.max()) / n_cells
-    if not cell > 0.0:
+    low = (c[positive] - r[positive, None]).min(axis=0)
+    high = (c[positive] + r[positive, None]).max(axis=0)
+    nominal = float((high - low).max()) / n_cells
+    if not nominal > 0.0:
         return None
-    # cells per axis covering each side (centred on the box), plus one cell of margin each side
-    counts = np.maximum(np.ceil(size / cell - 1e-9).astype(np.int64), 1)
-    origin = (lo + hi) / 2.0 - (counts / 2.0 + 1.0) * cell
-    shape = tuple(int(k) + 3 for k in counts)   # counts + 1 points, + 2 margin points
-    values = np.zeros(shape, dtype=np.float32)
-    live = r > 0.0
-    for centre, radius, strength in zip(c[live], r[live], s[live]):
-        first = np.maximum(np.ceil((centre - radius - origin) / cell).astype(np.int64), 0)
-        last = np.minimum(np.floor((centre + radius - origin) / cell).astype(np.int64),
-                          np.array(shape) - 1)
-        if (last < first).any():
-            continue
-        inv = 1.0 / (radius * radius)
-        axes = []
-        for axis in range(3):
-            coords = origin[axis] + np.arange(first[axis], last[axis] + 1) * cell
-            axes.append(((coords - centre[axis]) ** 2 * inv).astype(np.float32))
-        q = axes[0][:, None, None] + axes[1][None, :, None] + axes[2][None, None, :]
-        np.minimum(q, np.float32(1.0), out=q)
-        field = 1.0 - q
-        field *= field
-        field *= 1.0 - np.float32(4.0 / 9.0) * q
-        field *= np.float32(strength)
-        values[first[0]:last[0] + 1, first[1]:last[1] + 1, first[2]:last[2] + 1] += field
-    return values, origin, cell
+    cell = snapped_cell(nominal)
+    lo, hi = np.floor(low / cell) - 1.0, np.ceil(high / cell) + 1.0
+    if max(np.abs(lo).max(), np.abs(hi).max()) > _FAR:
+        raise CharliEvaluationError(
+            f"blobs {float(np.abs(np.concatenate([low, high])).max()):g} from the origin are too far "
+            f"for their size to polygonise (more than 2^40 cells of {cell:g})")
+    return cell, lo.astype(np.int64), hi.astype(np.int64)
 
 
+def contribution(centre: np.ndarray, radius: float, scaled: float, cell: float, first, last) -> np.ndarray:
+    """One blob's field at the lattice points first..last (int triples), in fixed point: int64.
+
+    `scaled` is the strength times the fixed-point scale (`LatticeField.scale`):
+    the value at a point is rint(scaled · C(r)), C the Wyvills' function of
+    the module docstring, the point's coordinates computed from its lattice
+    index alone (so the same point gets the same integer from any box).
+    """
+    inv = 1.0 / (radius * radius)
+    ax = [(np.arange(first[d], last[d] + 1) * cell - centre[d]) ** 2 * inv for d in range(3)]
+    q = ax[0][:, None, None] + ax[1][None, :, None] + ax[2][None, None, :]
+    np.minimum(q, 1.0, out=q)
+    field = 1.0 - q
+    field *= field
+    q *= -4.0 / 9.0
+    q += 1.0
+    field *= q
+    field *= scaled
+    return np.rint(field, out=field).astype(np.int64)
+
+
+class LatticeField:
+    """The blobs' summed field at lattice points, box by box, in fixed point.
+
+    `field(lo, hi)` -> (nx, ny, nz) int64: the field at the points lo..hi in
+    units of threshold / 2^FIELD_BITS (so the level is `LEVEL`), each blob's
+    share rounded to an integer (`contribution`) and the shares added. Integer
+    sums are exact whatever their order, so a field kept and changed blob by
+    blob (one share taken away, another added) stays equal, bit for bit, to
+    the field summed afresh.
+    """
+
+    __slots__ = ("centres", "radii", "strengths", "cell", "scale", "first", "last")
+
+    def __init__(self, centres: np.ndarray, radii: np.ndarray, strengths: np.ndarray, cell: float,
+                 threshold: float) -> None:
+        live = radii > 0.0
+        self.centres, self.radii, self.strengths = centres[live], radii[live], strengths[live]
+        self.cell = float(cell)
+        self.scale = LEVEL / float(threshold)
+        total = float(np.abs(self.strengths).sum())
+        if total * self.scale >= 2.0 ** 62:
+            raise CharliEvaluationError(
+                f"blob strengths add up to {total:g}, more than 2^{62 - FIELD_BITS} times the threshold "
+                f"({float(threshold):g}): too strong to polygonise")
+        self.first, self.last = _lattice_box(self.centres, self.radii, self.cell)
+
+    def add(self, values: np.ndarray, lo, index: int, sign: int = 1) -> None:
+        """Add (sign −1: take away) live blob `index`'s share into `values`, whose first point is lo."""
+        add_share(values, lo, self.centres[index], self.radii[index], self.strengths[index] * self.scale,
+                  self.cell, self.first[index], self.last[index], sign)
+
+    def __call__(self, lo, hi) -> np.ndarray:
+        lo = np.asarray(lo, dtype=np.int64)
+        hi = np.asarray(hi, dtype=np.int64)
+        values = np.zeros(tuple(int(n) for n in hi - lo + 1), dtype=np.int64)
+        for b in np.flatnonzero(((self.last >= lo) & (self.first <= hi)).all(axis=1)):
+            self.add(values, lo, b)
+        return values
+
+
+def add_share(values: np.ndarray, lo, centre, radius: float, scaled: float, cell: float, first, last,
+              sign: int = 1) -> None:
+    """Add one blob's `contribution` (sign −1: take it away) into `values` (first point lo), clipped."""
+    f = np.maximum(first, lo)
+    l = np.minimum(last, np.asarray(lo) + values.shape - 1)
+    if (l < f).any():
+        return
+    share = contribution(centre, radius, scaled, cell, f, l)
+    a, z = f - lo, l - lo + 1
+    target = values[a[0]:z[0], a[1]:z[1], a[2]:z[2]]
+    if sign > 0:
+        target += share
+    else:
+        target -= share
+
+
+def sample_grid(centres, radii, strengths, resolution: int = RESOLUTION, threshold: float = THRESHOLD
+                ) -> tuple[np.ndarray, np.ndarray, float] | None:
+    """The summed field on the polygonisation grid: (values, origin, cell) or None.
+
+    values (nx, ny, nz) float64 is the field at origin + (i, j, k) · cell, the
+    points of `lattice`'s box, as the polygonisation sums it (each blob's share
+    rounded to a multiple of threshold / 2^FIELD_BITS); None when no blob has
+    a positive strength and radius (there is no surface).
+    """
+    threshold = _check_threshold(threshold)
+    grid = lattice(centres, radii, strengths, resolution)
+    if grid is None:
+        return None
+    cell, lo, hi = grid
+    c, r, s = _blob_arrays(centres, radii, strengths)
+    field = LatticeField(c, r, s, cell, threshold)
+    return field(lo, hi) / field.scale, lo * cell, cell
+
+
+# -- polygonisation -------------------------------------------------------------------------
 def polygonise_blobs(centres, radii, strengths, resolution: int = RESOLUTION,
                      threshold: float = THRESHOLD) -> Geometry:
     """The surface where the blobs' summed field equals `threshold`, as one welded mesh.
 
     centres (B, 3), radii (B,), strengths (B,) in, in one coordinate system;
     a Geometry out in the same coordinates: vertices (K, 3) and triangles
-    (M, 3), counter-clockwise seen from outside, closed, built from the field
-    sampled on the grid of `sample_grid` (`resolution` cells along the
-    longest side of the blobs' bounding box, 2 to 256) by marching cubes at
-    level `threshold` (> 0). Blobs whose fields overlap blend into one
-    surface; an empty Geometry when the field nowhere exceeds the threshold.
+    (M, 3), counter-clockwise seen from outside, closed, marched on the
+    lattice of `lattice` (at most `resolution` cells along the longest side
+    of the blobs' bounding box, 2 to 256) at level `threshold` (> 0). Blobs
+    whose fields overlap blend into one surface; an empty Geometry when the
+    field nowhere exceeds the threshold. Always the same mesh, array for
+    array, as `BlobSurfaces.polygonise` gives for these blobs.
     """
-    threshold = float(threshold)
-    if not threshold > 0.0 or not math.isfinite(threshold):
-        raise CharliEvaluationError(f"the blob threshold must be a positive number, not {threshold!r}")
-    grid = sample_grid(centres, radii, strengths, resolution)
+    threshold = _check_threshold(threshold)
+    c, r, s = _blob_arrays(centres, radii, strengths)
+    grid = lattice(c, r, s, resolution)
     if grid is None:
         return _empty()
-    values, origin, cell = grid
-    top, bottom = float(values.max()), float(values.min())
-    if top <= threshold:
-        return _empty()
-    # no sample on the level itself: several cube edges would put a vertex on that grid point
-    band = np.float32(1e-4 * (top - bottom))
-    level = np.float32(threshold)
-    near = np.abs(values - level) < band
-    if near.any():
-        values[near] = level - band
+    cell, lo, hi = grid
+    surface = LatticeSurface(cell, LEVEL)
+    surface.build(LatticeField(c, r, s, cell, threshold)(lo, hi), lo)
+    return surface.geometry()
 
-    from skimage import measure  # deferred: only scenes with soft objects pay for the import
 
-    vertices, faces, _, _ = measure.marching_cubes(values, level=threshold, gradient_direction="ascent")
-    vertices = np.asarray(vertices, dtype=np.float64) * cell + origin
-    faces = np.asarray(faces, dtype=np.int64)
-    # coincident vertices (none expected) merged, faces that then repeat a vertex dropped
-    vertices, faces = weld(vertices, faces, 1e-7 * cell, drop_unused=True)
-    vertices.flags.writeable = False
-    return Geometry.from_triangles(vertices, faces)
+class _Kept:
+    """One polygonisation kept by `BlobSurfaces`: its blobs, lattice, surface and (if small) field."""
+
+    __slots__ = ("centres", "radii", "strengths", "threshold", "cell", "surface", "field", "flo")
+
+    def __init__(self, c, r, s, threshold, cell, surface, field, flo) -> None:
+        self.centres, self.radii, self.strengths = c, r, s
+        self.threshold, self.cell, self.surface = threshold, cell, surface
+        self.field, self.flo = field, flo  # int64 samples of points flo.., or None
+
+    def read(self, lo, hi) -> np.ndarray:
+        """The kept field at points lo..hi; 0 beyond what is kept (beyond the blobs' box: below the level)."""
+        fhi = self.flo + self.field.shape - 1
+        if (lo >= self.flo).all() and (hi <= fhi).all():
+            a, z = lo - self.flo, hi - self.flo + 1
+            return self.field[a[0]:z[0], a[1]:z[1], a[2]:z[2]]
+        out = np.zeros(tuple(int(n) for n in hi - lo + 1), dtype=np.int64)
+        f, l = np.maximum(lo, self.flo), np.minimum(hi, fhi)
+        if (l >= f).all():
+            a, z, c, d = f - lo, l - lo + 1, f - self.flo, l - self.flo + 1
+            out[a[0]:z[0], a[1]:z[1], a[2]:z[2]] = self.field[c[0]:d[0], c[1]:d[1], c[2]:d[2]]
+        return out
+
+    def follow(self, field: LatticeField, changed: np.ndarray, c, r, s, lo, hi) -> None:
+        """Bring the kept field to the new blobs (old shares of the changed ones out, new ones in),
+        and widen it to cover the blobs' box lo..hi; or drop it when that would exceed `FIELD_KEPT`."""
+        if self.field is None:
+            return
+        scale, cell = field.scale, self.cell
+        old_first, old_last = _lattice_box(self.centres, self.radii, cell)
+        new_first, new_last = _lattice_box(c, r, cell)
+        for b in np.flatnonzero(changed):
+            if self.radii[b] > 0.0:
+                add_share(self.field, self.flo, self.centres[b], self.radii[b], self.strengths[b] * scale, cell,
+                          old_first[b], old_last[b], -1)
+            if r[b] > 0.0:
+                add_share(self.field, self.flo, c[b], r[b], s[b] * scale, cell, new_first[b], new_last[b])
+        fhi = self.flo + self.field.shape - 1
+        if (lo >= self.flo).all() and (hi <= fhi).all():
+            return
+        wlo = np.minimum(self.flo, lo - FIELD_MARGIN)
+        whi = np.maximum(fhi, hi + FIELD_MARGIN)
+        if float(np.prod(whi - wlo + 1)) > FIELD_KEPT:
+            self.field = None
+            return
+        wide = np.zeros(tuple(int(n) for n in whi - wlo + 1), dtype=np.int64)
+        a, z = self.flo - wlo, fhi - wlo + 1
+        wide[a[0]:z[0], a[1]:z[1], a[2]:z[2]] = self.field
+        for blo, bhi in _around(self.flo, fhi, wlo, whi):  # the new points: summed afresh
+            part = field(blo, bhi)
+            a, z = blo - wlo, bhi - wlo + 1
+            wide[a[0]:z[0], a[1]:z[1], a[2]:z[2]] = part
+        self.field, self.flo = wide, wlo
+
+
+def _around(lo, hi, wlo, whi) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Boxes covering the points of wlo..whi that are not in lo..hi (which lies within it), at most six."""
+    out = []
+    inner_lo, inner_hi = wlo.copy(), whi.copy()
+    for d in range(3):
+        if wlo[d] < lo[d]:
+            blo, bhi = inner_lo.copy(), inner_hi.copy()
+            bhi[d] = lo[d] - 1
+            out.append((blo, bhi))
+        if whi[d] > hi[d]:
+            blo, bhi = inner_lo.copy(), inner_hi.copy()
+            blo[d] = hi[d] + 1
+            out.append((blo, bhi))
+        inner_lo[d], inner_hi[d] = lo[d], hi[d]
+    return out
+
+
+def _clusters(boxes: list[tuple[np.ndarray, np.ndarray]]) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Boxes of changed points merged until each can be re-marched on its own.
+
+    Two boxes are kept apart only when, along some axis, a gap of at least
+    two points separates them: then the cubes re-marched for one (a point
+    beyond it on every side) touch no point the other changed.
+    """
+    out = [(a.copy(), b.copy()) for a, b in boxes]
+    merged = True
+    while merged:
+        merged = False
+        for x in range(len(out)):
+            for y in range(x + 1, len(out)):
+                (a, b), (c, d) = out[x], out[y]
+                if ((c <= b + 1) & (a <= d + 1)).all():
+                    out[x] = (np.minimum(a, c), np.maximum(b, d))
+                    del out[y]
+                    merged = True
+                    break
+            if merged:
+                break
+    return out
+
+
+class BlobSurfaces:
+    """Polygonisations of blobs kept to follow their change (thesis §3.4.4): one cast's memory.
+
+    `polygonise(centres, radii, strengths, resolution, threshold)` returns
+    what `polygonise_blobs` would, array for array. When the blobs are as
+    many, on the same lattice, as in a polygonisation it keeps, it works
+    following change: the kept field loses the shares of the blobs that
+    changed and gains their new ones, only within their reach; the cubes
+    with a corner there (around each changed blob's old and new place) are
+    marched again; every other triangle and vertex is reused. When no blob
+    changed, it returns the very Geometry it returned before.
+
+    Memory: up to `capacity` polygonisations (a cast reached with several
+    sets of blobs in one frame keeps one for each), the least recently used
+    dropped first. Each holds its mesh (shared with the Geometry handed
+    out), one int64 key per vertex and per triangle, and its field when that
+    has at most `FIELD_KEPT` samples (beyond, the field around the changed
+    blobs is summed afresh from all the blobs, to the same integers).
+
+    `marched`: the cubes marched by the last call (0 when nothing changed);
+    `followed`: whether the last call updated a kept polygonisation.
+    """
+
+    __slots__ = ("capacity", "kept", "marched", "followed")
+
+    def __init__(self, capacity: int = SURFACES_KEPT) -> None:
+        self.capacity = int(capacity)
+        self.kept: list[_Kept] = []   # least recently used first
+        self.marched = 0
+        self.followed = False
+
+    def polygonise(self, centres, radii, strengths, resolution: int = RESOLUTION,
+                   threshold: float = THRESHOLD) -> Geometry:
+        threshold = _check_threshold(threshold)
+        c, r, s = _blob_arrays(centres, radii, strengths)
+        self.marched, self.followed = 0, False
+        grid = lattice(c, r, s, resolution)
+        if grid is None:
+            return _empty()
+        cell, lo, hi = grid
+        best, best_cost, best_boxes, best_changed = None, FOLLOW_LIMIT * float(np.prod(hi - lo + 1)), None, None
+        for kept in reversed(self.kept):
+            if kept.cell != cell or kept.threshold != threshold or len(kept.radii) != len(r):
+                continue
+            changed = (kept.centres != c).any(axis=1) | (kept.radii != r) | (kept.strengths != s)
+            if not changed.any():
+                self._touch(kept)
+                return kept.surface.geometry()
+            boxes = []
+            for cs, rs in ((kept.centres, kept.radii), (c, r)):
+                live = changed & (rs > 0.0)
+                first, last = _lattice_box(cs[live], rs[live], cell)
+                boxes += list(zip(first, last))
+            clusters = _clusters(boxes)
+            cost = sum(float(np.prod(b - a + 3)) for a, b in clusters)
+            if cost <= best_cost:
+                best, best_cost, best_boxes, best_changed = kept, cost, clusters, changed
+        field = LatticeField(c, r, s, cell, threshold)
+        if best is not None:
+            best.follow(field, best_changed, c, r, s, lo, hi)
+            sample = best.read if best.field is not None else field
+            surface, marched = best.surface, 0
+            for a, b in best_boxes:
+                if not surface.update(sample, a, b):
+                    break
+                marched += surface.marched
+            else:
+                best.centres, best.radii, best.strengths = c, r, s
+                self._touch(best)
+                self.marched, self.followed = marched, True
+                return surface.geometry()
+            self.kept.remove(best)  # could not follow (beyond the keys' span): made afresh below
+        values = field(lo, hi)
+        surface = LatticeSurface(cell, LEVEL)
+        surface.build(values, lo)
+        self.marched = surface.marched
+        if self.capacity > 0:
+            kept_field = values if values.size <= FIELD_KEPT else None
+            self.kept.append(_Kept(c, r, s, threshold, cell, surface, kept_field, lo))
+            del self.kept[:-self.capacity]
+        return surface.geometry()
+
+    def _touch(self, kept: _Kept) -> None:
+        self.kept.remove(kept)
+        self.kept.append(kept)
 
 
 # -- the primitive --------------------------------------------------------------------------

@@ -182,16 +182,16 @@ def test_nothing_to_polygonise_gives_an_empty_mesh():
 
 def test_resolution_counts_cells_along_the_longest_side():
     values, origin, cell = sample_grid(ORIGIN, [1.0], [1.0], resolution=64)
-    assert values.shape == (67, 67, 67) and values.dtype == np.float32
-    assert cell == pytest.approx(2.0 / 64)
+    assert values.shape == (67, 67, 67) and values.dtype == np.float64
+    assert cell == 2.0 / 64                     # 2^-5: a grade of the snapped sizes, kept as it is
     assert np.allclose(origin, -(1.0 + cell))   # one cell of margin beyond the box
     values, origin, cell = sample_grid([[0, 0, 0], [3, 0, 0]], [1.0, 1.0], [1.0, 1.0], resolution=40)
-    assert cell == pytest.approx(5.0 / 40)
+    assert cell == 5.0 / 40
     assert values.shape == (43, 19, 19)         # 16 cells cover 2 units, plus margin and ends
     assert values[0].max() == values[-1].max() == values[:, 0].max() == 0.0
     points = origin + np.argwhere(values >= 0)[:50] * cell
     assert np.allclose(values.reshape(-1)[:50], wyvill_field(points, [[0, 0, 0], [3, 0, 0]], [1, 1], [1, 1]),
-                       atol=1e-6)
+                       atol=1e-9)
 
 
 def test_finer_resolution_is_closer_to_the_sphere():
@@ -272,8 +272,8 @@ def test_any_blobs_polygonise_to_closed_oriented_meshes(blobs, resolution):
     strengths = np.array([s for _, _, s in blobs], dtype=float) / 10
     g = polygonise_blobs(centres, radii, strengths, resolution=resolution)
     if len(g.vertices) == 0:
-        grid = sample_grid(centres, radii, strengths, resolution)  # nothing reaches the level
-        assert grid is None or grid[0].max() <= 0.5 + 1e-4 * (grid[0].max() - grid[0].min())
+        grid = sample_grid(centres, radii, strengths, resolution)  # nothing exceeds the level
+        assert grid is None or grid[0].max() <= 0.5
         return
     m = as_trimesh(g)
     assert m.is_watertight and m.is_winding_consistent and m.volume > 0
