@@ -1,13 +1,14 @@
 """Marching cubes on a fixed lattice, from nothing or following change (thesis §3.4.4).
 
-In: a scalar field sampled at the points of an unbounded cubic lattice — point
-(i, j, k), integers, at (i, j, k) · cell — through `sample(lo, hi)`, which
-returns the values (nx, ny, nz) float64 at the points lo..hi (inclusive, int
-triples); a level; the box of points outside which the field is below the
-level. Out: the surface where the field crosses the level, as a welded
+In: a scalar field sampled at the points of an unbounded cubic lattice —
+point (i, j, k), integers, at (i, j, k) · cell — and a level: a box of
+samples (nx, ny, nz) (any real numbers; the soft objects give int64, fixed
+point) at the points lo.. of the lattice, the field below the level beyond
+it. Out: the surface where the field crosses the level, as a welded
 triangle mesh (`LatticeSurface.geometry()`), kept so that when the field
-changes only in some boxes of points (`LatticeSurface.update`) the cubes
-there alone are marched again and every other triangle and vertex is reused.
+changes only in a box of points (`LatticeSurface.update`, which reads the
+new samples there through `sample(lo, hi)`) the cubes there alone are
+marched again and every other triangle and vertex is reused.
 
     CASES, COUNTS                   the cube table: triangles (as cube edges) of each of the 256 cases
     march(values, level, lo, cell)  one box of samples -> its triangles and crossing edges
@@ -40,12 +41,14 @@ Decisions, with their reasons:
   so a surface updated box by box is the same mesh, array for array, as
   one built from nothing at the same lattice — provided `sample` gives each
   point the same value however the box around it is drawn (the soft
-  objects' sampler adds its blobs in one fixed order).
+  objects' field is summed in integers, exact in any order).
 
 Speed: the cubes of a box are classified and their triangles looked up in
-whole-array operations, with no per-cube Python. A box of 67³ samples
-(20 blobs at resolution 64) marches in about 3 ms, twice as fast as
-scikit-image's `marching_cubes` followed by a weld by position.
+whole-array operations, with no per-cube Python. A box of 62 × 67 × 63
+samples (20 blobs at resolution 64, 10,600 vertices) marches in about 2.5 ms,
+where scikit-image's `marching_cubes` takes about 5 ms and the weld by
+position its output needs about 3 ms more. An update of the cubes around
+one blob of the 20 (7 % of them) takes about 1 ms, merging included.
 """
 
 from __future__ import annotations
@@ -56,6 +59,9 @@ from .base import Geometry
 
 T_MIN = 1e-4
 """The nearest a vertex comes to either end of its edge, as a fraction of the edge."""
+
+_DENSE = 1 << 22
+"""Edges of a box up to which vertices are numbered through a table over all of them (32 MB)."""
 
 _BITS = 20
 _SPAN = 1 << _BITS
@@ -172,32 +178,36 @@ CASES, COUNTS = _table()
 COUNTS (256,): how many. Case 0 and 255 have none; no case has more than T."""
 
 _FLAT = CASES[np.arange(CASES.shape[1])[None, :] < COUNTS[:, None]]   # every case's triangles, in turn
+_BASE = CORNERS[EDGES[:, 0]]                                            # each cube edge's lower corner
 _START = np.cumsum(COUNTS) - COUNTS                                     # where each case's begin
 
 
 # -- one box --------------------------------------------------------------------------------
 class Marched:
-    """What marching one box of samples found (indices local to the box).
+    """What marching one box of samples found, indices local to the box.
 
-    cells (M,): each triangle's cube, flat in the box's (nx−1, ny−1, nz−1)
-    cubes, ascending; edges (M, 3): each triangle's vertices as edges, flat
-    in (nx, ny, nz, 3) (a point, then its axis); crossing (K,): the edges the
-    surface crosses, flat likewise, ascending; positions (K, 3): the vertex
-    on each, in world units.
+    Triangles (M): `cubes` (M, 3) the cube of each (its lowest point, in the
+    box), in ascending order; `edges` (M, 3) its vertices, as edges flat in
+    (nx, ny, nz, 3) (a point, then its axis). Vertices (K): `crossing` (K,)
+    the edges the surface crosses, flat likewise, ascending; `points` (K, 3)
+    and `axes` (K,) the same edges as a point and an axis; `positions`
+    (K, 3) the vertex on each, in world units.
     """
 
-    __slots__ = ("cells", "edges", "crossing", "positions")
+    __slots__ = ("cubes", "edges", "crossing", "points", "axes", "positions")
 
-    def __init__(self, cells, edges, crossing, positions) -> None:
-        self.cells, self.edges, self.crossing, self.positions = cells, edges, crossing, positions
+    def __init__(self, cubes, edges, crossing, points, axes, positions) -> None:
+        self.cubes, self.edges, self.crossing = cubes, edges, crossing
+        self.points, self.axes, self.positions = points, axes, positions
 
 
-def march(values: np.ndarray, level: float, lo, cell: float) -> Marched:
+def march(values: np.ndarray, level, lo, cell: float) -> Marched:
     """March the cubes of one box of samples: values (nx, ny, nz) at lattice points lo + (i, j, k).
 
     Every cube of the box and every edge of its points are looked at; the
-    vertex on a crossing edge is computed from the global lattice index, so
-    the same edge gets the same position bit for bit from any box holding it.
+    vertex on a crossing edge is computed from the values at its ends and
+    its global lattice index alone, so the same edge gets the same position
+    bit for bit from any box holding it.
     """
     nx, ny, nz = values.shape
     inside = values > level
@@ -206,44 +216,45 @@ def march(values: np.ndarray, level: float, lo, cell: float) -> Marched:
     code = bits[:, :, :-1] | (bits[:, :, 1:] << np.uint8(4))
     code = code[:, :-1] | (code[:, 1:] << np.uint8(2))
     code = code[:-1] | (code[1:] << np.uint8(1))
-    code = code.reshape(-1)
-    active = np.flatnonzero((code - np.uint8(1)) < np.uint8(254))  # not 0 (all out), not 255 (all in)
-    case = code[active]
+    active = np.flatnonzero((code.reshape(-1) - np.uint8(1)) < np.uint8(254))  # not all out, not all in
+    case = code.reshape(-1)[active]
     counts = COUNTS[case]
-    cells = np.repeat(active, counts)
     first = np.cumsum(counts) - counts  # where each cube's triangles start among the M
-    rows = _FLAT[np.repeat(_START[case] - first, counts) + np.arange(len(cells))]  # (M, 3) cube edges
-    ci, rest = np.divmod(cells, (ny - 1) * (nz - 1))
+    rows = _FLAT[np.repeat(_START[case] - first, counts) + np.arange(int(counts.sum()))]  # (M, 3) cube edges
+    ci, rest = np.divmod(active, (ny - 1) * (nz - 1))
     cj, ck = np.divmod(rest, nz - 1)
-    point = (ci * ny + cj) * nz + ck
-    base = CORNERS[EDGES[:, 0]]
-    edge_flat = ((base[:, 0] * ny + base[:, 1]) * nz + base[:, 2]) * 3 + EDGE_AXIS  # (12,)
-    edges = point[:, None] * 3 + edge_flat[rows]
+    cubes = np.repeat(np.stack([ci, cj, ck], axis=1), counts, axis=0)
+    point = np.repeat(((ci * ny + cj) * nz + ck) * 3, counts)
+    edge_flat = ((_BASE[:, 0] * ny + _BASE[:, 1]) * nz + _BASE[:, 2]) * 3 + EDGE_AXIS  # (12,)
+    edges = point[:, None] + edge_flat[rows]
 
     across = np.zeros((nx, ny, nz, 3), dtype=bool)
     np.not_equal(inside[:-1], inside[1:], out=across[:-1, :, :, 0])
     np.not_equal(inside[:, :-1], inside[:, 1:], out=across[:, :-1, :, 1])
     np.not_equal(inside[:, :, :-1], inside[:, :, 1:], out=across[:, :, :-1, 2])
     crossing = np.flatnonzero(across)
-    positions = edge_positions(values, level, lo, cell, crossing)
-    return Marched(cells, edges, crossing, positions)
-
-
-def edge_positions(values: np.ndarray, level: float, lo, cell: float, crossing: np.ndarray) -> np.ndarray:
-    """(K, 3) world positions of the vertices on crossing edges (flat in (nx, ny, nz, 3))."""
-    nx, ny, nz = values.shape
-    p, axis = np.divmod(crossing, 3)
-    stride = np.array([ny * nz, nz, 1])[axis]
-    flat = values.reshape(-1)
-    v0 = flat[p]
-    t = (level - v0) / (flat[p + stride] - v0)
-    np.clip(t, T_MIN, 1.0 - T_MIN, out=t)
+    p, axes = np.divmod(crossing, 3)
     i, rest = np.divmod(p, ny * nz)
     j, k = np.divmod(rest, nz)
-    grid = np.stack([i + lo[0], j + lo[1], k + lo[2]], axis=1).astype(np.float64)
-    grid[np.arange(len(p)), axis] += t
-    grid *= cell
-    return grid
+    points = np.stack([i, j, k], axis=1)
+    # the vertex t of the way along its edge, from the values at both ends (t kept off the ends)
+    flat = values.reshape(-1)
+    v0 = flat[p]
+    t = (level - v0) / (flat[p + np.array([ny * nz, nz, 1])[axes]] - v0)
+    np.clip(t, T_MIN, 1.0 - T_MIN, out=t)
+    positions = (points + np.asarray(lo)).astype(np.float64)
+    positions[np.arange(len(p)), axes] += t
+    positions *= cell
+    return Marched(cubes, edges, crossing, points, axes, positions)
+
+
+def _numbered(m: Marched, size: int, numbers: np.ndarray) -> np.ndarray:
+    """The triangles of `m` as vertex numbers, given the number of each crossing edge (K,)."""
+    if size * 3 <= _DENSE:  # a table over every edge of the box: one write, one read
+        index = np.empty(size * 3, dtype=np.int64)
+        index[m.crossing] = numbers
+        return index[m.edges]
+    return numbers[np.searchsorted(m.crossing, m.edges)]  # a big box: no table of its size
 
 
 # -- a surface kept across changes ----------------------------------------------------------
@@ -292,24 +303,18 @@ class LatticeSurface:
         lo = np.asarray(lo, dtype=np.int64)
         self.anchor = lo + np.array(values.shape) // 2 - _SPAN // 2
         m = march(values, self.level, lo, self.cell)
-        index = np.empty(values.size * 3, dtype=np.int64)
-        index[m.crossing] = np.arange(len(m.crossing))
-        self.vkeys = self._keys(m.crossing, values.shape, lo, edges=True)
+        self.vkeys = self._keys(m.points, lo, m.axes)
         self.vertices = m.positions
-        self.ckeys = self._keys(m.cells, tuple(n - 1 for n in values.shape), lo, edges=False)
-        self.faces = index[m.edges]
+        self.ckeys = self._keys(m.cubes, lo)
+        self.faces = _numbered(m, values.size, np.arange(len(m.crossing)))
         self.marched = int(np.prod([n - 1 for n in values.shape]))
         self._geometry = None
 
-    def _keys(self, flat: np.ndarray, shape, lo, *, edges: bool) -> np.ndarray:
-        """Surface keys of flat indices into a box of `shape` points (edges: (…, 3) with an axis last)."""
-        if edges:
-            flat, axis = np.divmod(flat, 3)
-        i, rest = np.divmod(flat, shape[1] * shape[2])
-        j, k = np.divmod(rest, shape[2])
+    def _keys(self, points: np.ndarray, lo, axes: np.ndarray | None = None) -> np.ndarray:
+        """Surface keys of points (N, 3) of a box whose first point is lo: of cubes, or with axes, of edges."""
         r = np.asarray(lo, dtype=np.int64) - self.anchor
-        key = ((i + r[0]) * _SPAN + (j + r[1])) * _SPAN + (k + r[2])
-        return key * 3 + axis if edges else key
+        key = (points[:, 0] * _SPAN + points[:, 1]) * _SPAN + points[:, 2] + ((r[0] * _SPAN + r[1]) * _SPAN + r[2])
+        return key if axes is None else key * 3 + axes
 
     def _unkey(self, key: np.ndarray, *, edges: bool):
         """Lattice indices (i, j, k) (and the axis, for edges) of surface keys."""
@@ -339,13 +344,10 @@ class LatticeSurface:
         m = march(values, self.level, lo, self.cell)
         shape = values.shape
         # the new vertices: on the box's crossing edges with an end among the changed points
-        p, axis = np.divmod(m.crossing, 3)
-        i, rest = np.divmod(p, shape[1] * shape[2])
-        j, k = np.divmod(rest, shape[2])
-        changed = (((i >= 1) & (i <= shape[0] - 2)) | (axis == 0)) & \
-                  (((j >= 1) & (j <= shape[1] - 2)) | (axis == 1)) & \
-                  (((k >= 1) & (k <= shape[2] - 2)) | (axis == 2))
-        box_keys = self._keys(m.crossing, shape, lo, edges=True)
+        between = (m.points >= 1) & (m.points <= np.array(shape) - 2)
+        between[np.arange(len(m.axes)), m.axes] = True  # along its own axis an edge always has an end there
+        changed = between.all(axis=1)
+        box_keys = self._keys(m.points, lo, m.axes)
         new_keys = box_keys[changed]
         new_pos = m.positions[changed]
         # everything that may go lies in the slab of lattice x from a − 1 to b: a run of each array
@@ -377,16 +379,14 @@ class LatticeSurface:
         at = np.searchsorted(vkeys, box_keys)
         if len(at) and (at[-1] >= len(vkeys) or not np.array_equal(vkeys[at], box_keys)):
             return False  # the kept surface disagrees with the field at the box's border
-        index = np.empty(values.size * 3, dtype=np.int64)
-        index[m.crossing] = at
         # the slab's triangles: the kept (renumbered) and the new merged in cube order; before the
         # slab, triangles keep their vertices' numbers, but for the layer just before it, whose
         # cubes reach the slab's first vertices; after it, every number moves by the same shift
         tp = int(np.searchsorted(self.ckeys, (r0 - 1) * _SPAN * _SPAN))
         ckeys = np.concatenate([self.ckeys[t0:t1][tkeep],
-                                self._keys(m.cells, tuple(n - 1 for n in shape), lo, edges=False)])
+                                self._keys(m.cubes, lo)])
         torder = np.argsort(ckeys, kind="stable")
-        middle = np.concatenate([renumber[self.faces[t0:t1][tkeep]], index[m.edges]])[torder]
+        middle = np.concatenate([renumber[self.faces[t0:t1][tkeep]], _numbered(m, values.size, at)])[torder]
         after = len(self.faces) - t1
         faces = np.empty((t0 + len(middle) + after, 3), dtype=np.int64)
         faces[:tp] = self.faces[:tp]

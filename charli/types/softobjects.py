@@ -4,12 +4,16 @@ In: blobs as centres (B, 3), radii (B,) and strengths (B,), in one coordinate
 system. Out: the summed field at points, or a `Geometry` of the surface where
 the field equals a threshold. The kernel decides which blobs are polygonised
 together (the blobs of one cast model, or the blobs left for automatic
-casting); nothing here knows about scripts.
+casting) and keeps, per cast, a `BlobSurfaces` to follow their change;
+nothing here knows about scripts.
 
     wyvill_field(points, centres, radii, strengths)        the summed field at points (N,)
     iso_radius(radius, strength, threshold)                where a lone blob's surface lies
+    lattice(centres, radii, strengths, resolution)         the grid: cell size and box of points
     polygonise_blobs(centres, radii, strengths, resolution, threshold)
                                                            the blended surface as one mesh
+    BlobSurfaces                                           the same, following change: kept
+                                                           polygonisations updated where blobs moved
     Blob                                                   the `blob(<c>, radius, strength)` primitive
     BlobGeometry                                           a lone blob's (lazily built) mesh,
                                                            carrying its centre, radius, strength
@@ -30,33 +34,69 @@ Decisions, with their reasons:
 - **The threshold** (default `THRESHOLD` = 0.5) is the field value on the
   surface. A lone blob of strength 1 is then a sphere of radius R/2; one
   of strength s <= threshold makes nothing.
-- **The grid**: the field is sampled on a cubic grid covering the bounding
+- **The grid is a snapped lattice.** Samples are taken at the points
+  (i, j, k) · cell of one lattice, i, j, k integers, covering the bounding
   box of the blobs of positive strength (each centre ± R: outside it the
-  field is 0, below any positive threshold, so the surface lies inside),
-  plus a margin of one cell on every side, so the surface is closed.
-  `resolution` is the number of cells along the longest side of that box
-  (default `RESOLUTION` = 64, from 2 to `MAX_RESOLUTION` = 256); cells are
-  cubes, so the shorter sides get proportionally fewer. Details smaller
-  than about a cell (a blob far smaller than the whole group, two blobs
-  nearly touching) are lost or merged.
-- **Marching cubes** is scikit-image's `measure.marching_cubes` (Lewiner et
-  al. 2003, topologically consistent), at level = threshold; its vertices
-  are mapped back to world units (grid index × cell + origin). Grid values
-  within 10⁻⁴ of the field's range of the threshold are moved just below it,
-  so no surface vertex falls on a grid point (where the vertices of several
-  cube edges would coincide and faces would have no area).
+  field is at most 0, below any positive threshold, so the surface lies
+  inside) plus at least one cell on every side, so the surface is closed.
+  The cell is the nominal one (the box's longest side / `resolution`)
+  rounded *up* to a power of 2^(1/8) (`GRADES` = 8, `snapped_cell`): so
+  `resolution` (default `RESOLUTION` = 64, from 2 to `MAX_RESOLUTION` =
+  256) is the most cells along the longest side, and at least 92 % of it
+  (59 to 64 at 64). Details smaller than about a cell (a blob far smaller
+  than the whole group, two blobs nearly touching) are lost or merged.
+  *This changes the output* from the grid fitted exactly to the bounding
+  box used before (a cell up to 9 % larger, and lattice points at whole
+  multiples of it rather than at the box's corner), and the change is
+  kept on purpose, for every polygonisation, fresh or not: while one blob
+  moves, the box changes a little every frame, and a grid fitted to it
+  moved every sample, so nothing computed the frame before could be reused;
+  the snapped lattice stays put until the box grows or shrinks by a grade,
+  and a frame's mesh depends only on that frame's blobs, never on the
+  frames before (the same mesh whether followed or made afresh). The price
+  is that a group moved as a whole is sampled at other points, so its mesh
+  is not exactly the moved mesh (a cast model moved by its instance's
+  transforms is unaffected: it is cast in its own coordinates).
+- **The field is summed in fixed point**: each blob's share at a point
+  rounded to an integer number of threshold / 2^32 (`FIELD_BITS`), the
+  shares added as int64, the level `LEVEL` = 2^32. Integer sums do not
+  depend on their order, so a field kept from one frame to the next, one
+  blob's old share taken away and its new one added, is exactly the field
+  summed afresh — and stays so however long it is kept. (Strengths adding
+  up to more than 2^30 times the threshold are refused.) The rounding,
+  10⁻¹⁰ of the threshold, moves the surface by far less than a cell.
+- **Marching cubes** is Charli's own (`charli.types.polygonise`): a cube
+  table built so that neighbouring cubes always agree (closed 2-manifold
+  surfaces whatever the field), vertices on lattice edges shared by
+  construction (no weld by position), each kept at least 10⁻⁴ of its edge
+  from either end (so no vertex falls on a lattice point, where several
+  edges' vertices would coincide and faces would have no area). It is
+  faster than scikit-image's `measure.marching_cubes` with the weld that
+  had to follow it, and it gives each vertex and triangle a lattice key, so
+  a part of the surface can be replaced.
+- **Following change** (`BlobSurfaces`, thesis §3.4.4): when the blobs of a
+  cast are as many as last time and on the same lattice, the field is
+  changed only within the reach of the blobs that changed (old and new
+  places), the cubes with a corner there are marched again, and every
+  other triangle and vertex is reused; beyond `FOLLOW_LIMIT` (half the
+  grid's cubes) it builds afresh. The result is the same mesh, array for
+  array, that `polygonise_blobs` makes for the same blobs.
 - **The result** is a welded triangle mesh: vertices shared between the
   triangles that meet there, no two vertices at the same position, faces
   counter-clockwise seen from outside (the right-hand rule gives the outward
   normal; the enclosed volume is positive, and a hole cut by a negative blob
-  faces into the hole). Every surface is closed (watertight), since the
-  field is 0 at the edge of the grid.
+  faces into the hole); vertices in the order of their lattice edges,
+  triangles in the order of their cubes. Every surface is closed
+  (watertight), since the field is below the level at the edge of the grid.
 
-Speed: sampling adds each blob's field only into the block of grid points
-within its radius (separable squared distances, one broadcast per blob), then
-one marching cubes pass. Measured: 20 blobs at resolution 64 take about 11 ms
-(1.3 ms sampling, 5 ms marching cubes, the rest mapping and welding), 57 ms
-at 128.
+Speed (20 blobs at resolution 64, 10,600 vertices, one CPU busy with other
+work too): polygonised from nothing in about 5 ms (1.7 ms summing the field,
+2.5 ms marching, the rest numbering), against about 10 ms for the scikit-image
+marching cubes and weld this replaced; 38 ms at resolution 128 (51 before).
+Following one blob that moves, 1.4 ms a frame (7 % of the cubes marched
+again). In the kernel (`bench/cast.py`): a frame in which one blob of the 20
+moves costs about 0.3 to 0.4 of a frame recomputed from nothing; a frame in
+which nothing changed, about 0.4 % of one.
 """
 
 from __future__ import annotations
@@ -409,8 +449,8 @@ class _Kept:
         fhi = self.flo + self.field.shape - 1
         if (lo >= self.flo).all() and (hi <= fhi).all():
             return
-        wlo = np.minimum(self.flo, lo - FIELD_MARGIN)
-        whi = np.maximum(fhi, hi + FIELD_MARGIN)
+        wlo = np.where(lo < self.flo, lo - FIELD_MARGIN, self.flo)  # wider only where it has to be
+        whi = np.where(hi > fhi, hi + FIELD_MARGIN, fhi)
         if float(np.prod(whi - wlo + 1)) > FIELD_KEPT:
             self.field = None
             return
@@ -499,7 +539,7 @@ class BlobSurfaces:
     def polygonise(self, centres, radii, strengths, resolution: int = RESOLUTION,
                    threshold: float = THRESHOLD) -> Geometry:
         threshold = _check_threshold(threshold)
-        c, r, s = _blob_arrays(centres, radii, strengths)
+        c, r, s = (a.copy() for a in _blob_arrays(centres, radii, strengths))  # kept: the caller's may change
         self.marched, self.followed = 0, False
         grid = lattice(c, r, s, resolution)
         if grid is None:
@@ -627,8 +667,9 @@ class Blob(Primitive):
     of strength 1 is a ball of radius R/2, and one of strength 0.5 or less
     is invisible; blobs whose radii overlap melt into one smooth shape.
     The blobs of a model cast to a mesh (`cast to mesh`) are polygonised
-    together, by marching cubes on a grid of 64 cells along the longest side
-    of their bounding box.
+    together, by marching cubes on a grid of at most 64 cells along the
+    longest side of their bounding box; when only some of them move, only
+    the surface around those is made again.
     """
 
     name = "blob"

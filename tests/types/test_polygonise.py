@@ -25,6 +25,19 @@ def assert_closed_and_oriented(g) -> None:
     assert all((b, a) in forward for a, b in forward), "an edge with one triangle: a hole"
     assert np.all((f[:, 0] != f[:, 1]) & (f[:, 1] != f[:, 2]) & (f[:, 2] != f[:, 0]))
     assert np.array_equal(np.unique(f), np.arange(len(g.vertices))), "unused vertices"
+    # a 2-manifold: around each vertex its triangles make one fan (their far edges one cycle)
+    after: dict = {}
+    for a, b, c in f.tolist():
+        after.setdefault(a, {})[b] = c
+        after.setdefault(b, {})[c] = a
+        after.setdefault(c, {})[a] = b
+    for ring in after.values():
+        start = x = next(iter(ring))
+        for n in range(1, len(ring) + 1):
+            x = ring[x]
+            if x == start:
+                break
+        assert n == len(ring), "triangles meet at a vertex without sharing edges"
 
 
 def padded(inner: np.ndarray, below=-1.0) -> np.ndarray:
@@ -162,7 +175,10 @@ def test_an_update_beyond_the_span_of_keys_is_refused():
 def test_march_reports_every_crossing_edge_once():
     values = padded(np.array([[[1.0, 1.0], [1.0, -1.0]]]))
     m = march(values, 0.0, (0, 0, 0), 1.0)
-    assert np.all(np.diff(m.crossing) > 0) and np.all(np.diff(m.cells) >= 0)
+    assert np.all(np.diff(m.crossing) > 0)
+    assert np.all(np.diff(np.ravel_multi_index(m.cubes.T, np.array(values.shape) - 1)) >= 0)
+    assert np.array_equal(np.ravel_multi_index(np.column_stack([m.points, m.axes]).T, values.shape + (3,)),
+                          m.crossing)
     assert set(np.unique(m.edges).tolist()) == set(m.crossing.tolist())
     assert m.positions.shape == (len(m.crossing), 3)
 
