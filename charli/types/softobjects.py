@@ -412,11 +412,11 @@ def polygonise_blobs(centres, radii, strengths, resolution: int = RESOLUTION,
 class _Kept:
     """One polygonisation kept by `BlobSurfaces`: its blobs, lattice, surface and (if small) field."""
 
-    __slots__ = ("centres", "radii", "strengths", "threshold", "cell", "surface", "field", "flo")
+    __slots__ = ("centres", "radii", "strengths", "threshold", "cell", "lo", "hi", "surface", "field", "flo")
 
-    def __init__(self, c, r, s, threshold, cell, surface, field, flo) -> None:
+    def __init__(self, c, r, s, threshold, cell, lo, hi, surface, field, flo) -> None:
         self.centres, self.radii, self.strengths = c, r, s
-        self.threshold, self.cell, self.surface = threshold, cell, surface
+        self.threshold, self.cell, self.lo, self.hi, self.surface = threshold, cell, lo, hi, surface
         self.field, self.flo = field, flo  # int64 samples of points flo.., or None
 
     def read(self, lo, hi) -> np.ndarray:
@@ -553,11 +553,15 @@ class BlobSurfaces:
             if not changed.any():
                 self._touch(kept)
                 return kept.surface.geometry()
+            # the points whose field changed, within the grids of then and now (beyond both the
+            # field is below the level next to every point of the surface: nothing to march there)
+            ulo, uhi = np.minimum(kept.lo, lo), np.maximum(kept.hi, hi)
             boxes = []
             for cs, rs in ((kept.centres, kept.radii), (c, r)):
                 live = changed & (rs > 0.0)
                 first, last = _lattice_box(cs[live], rs[live], cell)
-                boxes += list(zip(first, last))
+                first, last = np.maximum(first, ulo), np.minimum(last, uhi)
+                boxes += [(f, l) for f, l in zip(first, last) if (f <= l).all()]
             clusters = _clusters(boxes)
             cost = sum(float(np.prod(b - a + 3)) for a, b in clusters)
             if cost <= best_cost:
@@ -572,7 +576,7 @@ class BlobSurfaces:
                     break
                 marched += surface.marched
             else:
-                best.centres, best.radii, best.strengths = c, r, s
+                best.centres, best.radii, best.strengths, best.lo, best.hi = c, r, s, lo, hi
                 self._touch(best)
                 self.marched, self.followed = marched, True
                 return surface.geometry()
@@ -583,7 +587,7 @@ class BlobSurfaces:
         self.marched = surface.marched
         if self.capacity > 0:
             kept_field = values if values.size <= FIELD_KEPT else None
-            self.kept.append(_Kept(c, r, s, threshold, cell, surface, kept_field, lo))
+            self.kept.append(_Kept(c, r, s, threshold, cell, lo, hi, surface, kept_field, lo))
             del self.kept[:-self.capacity]
         return surface.geometry()
 
