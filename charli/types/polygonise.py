@@ -48,7 +48,7 @@ whole-array operations, with no per-cube Python. A box of 62 × 67 × 63
 samples (20 blobs at resolution 64, 10,600 vertices) marches in about 2.5 ms,
 where scikit-image's `marching_cubes` takes about 5 ms and the weld by
 position its output needs about 3 ms more. An update of the cubes around
-one blob of the 20 (7 % of them) takes about 1 ms, merging included.
+one blob of the 20 (7 % of them) takes 1 to 2 ms, merging included.
 """
 
 from __future__ import annotations
@@ -69,18 +69,24 @@ _SPAN = 1 << _BITS
 
 
 # -- the cube table -------------------------------------------------------------------------
-CORNERS = np.array([(c & 1, (c >> 1) & 1, (c >> 2) & 1) for c in range(8)], dtype=np.int64)
+def _read_only(a: np.ndarray) -> np.ndarray:
+    a.flags.writeable = False
+    return a
+
+
+CORNERS = _read_only(np.array([(c & 1, (c >> 1) & 1, (c >> 2) & 1) for c in range(8)], dtype=np.int64))
 """(8, 3): corner c of a cube is at offset (c & 1, c >> 1 & 1, c >> 2 & 1) from its lowest corner."""
 
-EDGES = np.array([(c, c | (1 << a)) for a in range(3) for c in range(8) if not c >> a & 1], dtype=np.int64)
+EDGES = _read_only(np.array([(c, c | (1 << a)) for a in range(3) for c in range(8) if not c >> a & 1],
+                            dtype=np.int64))
 """(12, 2): the corners of each cube edge, the lower first; edges 0-3 along x, 4-7 along y, 8-11 along z."""
 
-EDGE_AXIS = np.repeat(np.arange(3), 4)
+EDGE_AXIS = _read_only(np.repeat(np.arange(3), 4))
 """(12,): the axis each cube edge runs along."""
 
 
-_EDGE_PAIRS = [tuple(int(c) for c in e) for e in EDGES]
-_MIDPOINTS = [tuple((((a >> d) & 1) + ((b >> d) & 1)) / 2.0 for d in range(3)) for a, b in _EDGE_PAIRS]
+_EDGE_PAIRS = tuple(tuple(int(c) for c in e) for e in EDGES)
+_MIDPOINTS = tuple(tuple((((a >> d) & 1) + ((b >> d) & 1)) / 2.0 for d in range(3)) for a, b in _EDGE_PAIRS)
 
 
 def _loops(mask: int) -> list[list[int]]:
@@ -130,7 +136,7 @@ def _loops(mask: int) -> list[list[int]]:
     return loops
 
 
-_FACES_OF = [{(u, a >> u & 1) for u in range(3) if (a ^ b) >> u & 1 == 0} for a, b in _EDGE_PAIRS]
+_FACES_OF = tuple(frozenset((u, a >> u & 1) for u in range(3) if (a ^ b) >> u & 1 == 0) for a, b in _EDGE_PAIRS)
 """The two cube faces, as (axis, side), that each cube edge lies on."""
 
 
@@ -168,18 +174,16 @@ def _table() -> tuple[np.ndarray, np.ndarray]:
         if triangles:
             table[m, :len(triangles)] = triangles
     counts = np.array([len(t) for t in cases], dtype=np.int64)
-    table.flags.writeable = False
-    counts.flags.writeable = False
-    return table, counts
+    return _read_only(table), _read_only(counts)
 
 
 CASES, COUNTS = _table()
 """CASES (256, T, 3): the triangles of each case (bit c set: corner c inside) as cube edges, −1 padded;
 COUNTS (256,): how many. Case 0 and 255 have none; no case has more than T."""
 
-_FLAT = CASES[np.arange(CASES.shape[1])[None, :] < COUNTS[:, None]]   # every case's triangles, in turn
-_BASE = CORNERS[EDGES[:, 0]]                                            # each cube edge's lower corner
-_START = np.cumsum(COUNTS) - COUNTS                                     # where each case's begin
+_FLAT = _read_only(CASES[np.arange(CASES.shape[1])[None, :] < COUNTS[:, None]])  # all cases' triangles
+_START = _read_only(np.cumsum(COUNTS) - COUNTS)                                  # where each case's begin
+_BASE = _read_only(CORNERS[EDGES[:, 0]])                                         # each edge's lower corner
 
 
 # -- one box --------------------------------------------------------------------------------
@@ -275,9 +279,9 @@ class LatticeSurface:
 
     __slots__ = ("cell", "level", "anchor", "vkeys", "vertices", "ckeys", "faces", "marched", "_geometry")
 
-    def __init__(self, cell: float, level: float) -> None:
+    def __init__(self, cell: float, level) -> None:
         self.cell = float(cell)
-        self.level = float(level)
+        self.level = level  # of the samples' kind: integer samples are compared and differenced exactly
         self.anchor = np.zeros(3, dtype=np.int64)
         self.vkeys = np.zeros(0, dtype=np.int64)       # (K,) edge keys, ascending
         self.vertices = np.zeros((0, 3))               # (K, 3)

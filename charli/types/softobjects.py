@@ -93,10 +93,10 @@ Speed (20 blobs at resolution 64, 10,600 vertices, one CPU busy with other
 work too): polygonised from nothing in about 5 ms (1.7 ms summing the field,
 2.5 ms marching, the rest numbering), against about 10 ms for the scikit-image
 marching cubes and weld this replaced; 38 ms at resolution 128 (51 before).
-Following one blob that moves, 1.4 ms a frame (7 % of the cubes marched
-again). In the kernel (`bench/cast.py`): a frame in which one blob of the 20
-moves costs about 0.3 to 0.4 of a frame recomputed from nothing; a frame in
-which nothing changed, about 0.4 % of one.
+Following one blob that moves, about 1.4 ms a frame (7 % of the cubes
+marched again). In the kernel (`bench/cast.py`): a frame in which one blob of
+the 20 moves costs about 0.4 of a frame recomputed from nothing (2.5 ms
+against 6.3); a frame in which nothing changed, about 0.6 % of one.
 """
 
 from __future__ import annotations
