@@ -3,7 +3,7 @@ PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: demo test clean
+.PHONY: demo test clean studio-assets
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -26,3 +26,7 @@ test: $(VENV)/.dev-installed
 
 clean:
 	rm -rf $(VENV) out .pytest_cache .hypothesis
+
+# the studio's page (charli/studio/static/, committed): bundled from npm packages (three, CodeMirror)
+studio-assets:
+	cd frontend && npm ci && npm run build

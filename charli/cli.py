@@ -209,6 +209,26 @@ def render(file: str, output: str, frames_text: str | None, fps: float | None, s
                f"in {result.seconds:.2f} s ({result.fps:.1f} frames/s)")
 
 
+@main.command()
+@click.argument("file", type=click.Path(dir_okay=False))
+@click.option("--port", type=click.IntRange(0, 65535), default=0, show_default=True,
+              help="Port to listen on (0: a free one).")
+@click.option("--host", default=None, metavar="H",
+              help="Listen on H instead of 127.0.0.1; then a token, printed in the URL, is required.")
+@click.option("--allow-dir", is_flag=True, help="Also let the page open the .charli scripts beside FILE.")
+def studio(file: str, port: int, host: str | None, allow_dir: bool) -> None:
+    """Edit FILE in the web studio: script and scene side by side. Prints the URL to open."""
+    from .studio.server import serve
+
+    try:
+        serve(file, host=host, port=port, allow_dir=allow_dir)
+    except CharliError as err:
+        _report(err)
+        sys.exit(1)
+    except KeyboardInterrupt:
+        pass
+
+
 from .export.cli import export_command  # noqa: E402
 
 main.add_command(export_command)

@@ -1,0 +1,236 @@
+"""The script a studio edits: its text as edited, its state on disk, saving, and changes from outside.
+
+In: the path the studio was started with (and, with `allow_dir`, the names of
+scripts beside it), the editor's text. Out: saves that lose nothing — an
+atomic write, the previous version kept as `FILE~`; when the file changed on
+disk since it was read or written (another editor, a `git checkout`), a save
+is refused as a *conflict* and the user chooses: reload the disk's version,
+keep both (theirs is written beside as `NAME.mine.charli` and the editor
+takes the disk's), or overwrite (the disk's version becomes the backup).
+
+What may be touched: the script itself, its backup and the keep-both copies
+beside it; with `allow_dir`, other `.charli` scripts in the same folder,
+by plain name (no separators, no `..`, no links out of the folder). Nothing
+else is read or written.
+
+The editor's text has `\\n` line ends (CodeMirror's); a file written with
+`\\r\\n` is written back with them.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import threading
+from dataclasses import dataclass
+
+from ..errors import CharliFileError
+from ..fileio import write_atomic
+
+SUFFIX = ".charli"
+MAX_SCRIPT = 16 * 1024 * 1024
+MAX_COPIES = 100
+
+
+@dataclass(frozen=True, slots=True)
+class DiskState:
+    """What the file held when last read or written: its bytes' digest (None: no file), its text
+    with `\\n` line ends, and the line end and byte-order mark it had."""
+
+    digest: bytes | None
+    text: str
+    newline: str = "\n"
+    bom: bool = False
+
+
+@dataclass(frozen=True, slots=True)
+class Outcome:
+    """What a save or a resolution did: `status` is "saved", "conflict", "reloaded" or "unchanged";
+    `text` the disk's text (conflict, reloaded); `copy` the keep-both copy written; `backup` the
+    backup written."""
+
+    status: str
+    text: str | None = None
+    copy: str | None = None
+    backup: str | None = None
+
+
+def _digest(data: bytes | None) -> bytes | None:
+    return None if data is None else hashlib.blake2b(data, digest_size=20).digest()
+
+
+def _decode(data: bytes | None, path: str) -> DiskState:
+    if data is None:
+        return DiskState(None, "")
+    bom = data.startswith(b"\xef\xbb\xbf")
+    try:
+        raw = data[3:].decode("utf-8") if bom else data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise CharliFileError(f"cannot read {path}: it is not UTF-8 text ({exc.reason} at byte {exc.start})",
+                              file=path) from None
+    newline = "\r\n" if "\r\n" in raw else "\n"
+    return DiskState(_digest(data), raw.replace("\r\n", "\n").replace("\r", "\n"), newline, bom)
+
+
+class Session:
+    """One script being edited: the buffer (`text`, `version`) and the disk state it is based on.
+
+    Methods are safe to call from several threads (each connection's work runs in a worker thread).
+    """
+
+    def __init__(self, path: str | os.PathLike, allow_dir: bool = False) -> None:
+        real = os.path.realpath(os.fspath(path))
+        self.directory = os.path.dirname(real)
+        if not os.path.isdir(self.directory):
+            raise CharliFileError(f"cannot edit {os.fspath(path)}: no folder {self.directory}", file=os.fspath(path))
+        if os.path.exists(real) and not os.path.isfile(real):
+            raise CharliFileError(f"cannot edit {os.fspath(path)}: it is not a file", file=os.fspath(path))
+        self.allow_dir = allow_dir
+        self.lock = threading.RLock()
+        self.path = real
+        self.base = _decode(self._read(), real)
+        self.text = self.base.text
+        self.version = 0
+
+    # ---------------------------------------------------------------- paths
+    @property
+    def name(self) -> str:
+        return os.path.basename(self.path)
+
+    @property
+    def backup_path(self) -> str:
+        return self.path + "~"
+
+    def sibling(self, name: str) -> str:
+        """The path of a script beside this one, given by plain name (raises CharliFileError unless
+        `allow_dir` is on and the name is a `.charli` file in the same folder)."""
+        if not self.allow_dir:
+            raise CharliFileError("this studio edits one script only (start it with --allow-dir to open "
+                                  "the scripts beside it)")
+        bad = (not name or name != os.path.basename(name) or "/" in name or "\\" in name or "\0" in name
+               or name in (".", "..") or name.startswith(".") or not name.endswith(SUFFIX))
+        if bad:
+            raise CharliFileError(f"cannot open {name!r}: give the name of a {SUFFIX} script in this folder")
+        path = os.path.join(self.directory, name)
+        real = os.path.realpath(path)
+        if os.path.dirname(real) != self.directory:
+            raise CharliFileError(f"cannot open {name!r}: it leads out of this folder")
+        return real
+
+    def scripts(self) -> list[str]:
+        """The scripts beside this one that may be opened (with `allow_dir`), by name."""
+        if not self.allow_dir:
+            return []
+        names = []
+        for entry in sorted(os.listdir(self.directory)):
+            try:
+                if self.sibling(entry) and os.path.isfile(os.path.join(self.directory, entry)):
+                    names.append(entry)
+            except CharliFileError:
+                continue
+        return names
+
+    def _copy_path(self) -> str:
+        stem = self.name[:-len(SUFFIX)] if self.name.endswith(SUFFIX) else self.name
+        for n in range(1, MAX_COPIES + 1):
+            path = os.path.join(self.directory, f"{stem}.mine{'' if n == 1 else n}{SUFFIX}")
+            if not os.path.lexists(path):
+                return path
+        raise CharliFileError(f"cannot keep both: {MAX_COPIES} copies of {self.name} are there already")
+
+    # ---------------------------------------------------------------- disk
+    def _read(self, path: str | None = None) -> bytes | None:
+        path = path or self.path
+        try:
+            if os.path.getsize(path) > MAX_SCRIPT:
+                raise CharliFileError(f"cannot read {path}: larger than {MAX_SCRIPT // (1024 * 1024)} MB", file=path)
+            with open(path, "rb") as f:
+                return f.read()
+        except FileNotFoundError:
+            return None
+        except OSError as exc:
+            raise CharliFileError(f"cannot read {path}: {exc.strerror or exc}", file=path) from None
+
+    def _encoded(self, text: str, like: DiskState) -> bytes:
+        body = (text.replace("\n", like.newline) if like.newline != "\n" else text).encode("utf-8")
+        return b"\xef\xbb\xbf" + body if like.bom else body
+
+    @property
+    def dirty(self) -> bool:
+        """Whether the buffer differs from what the file held when last read or written."""
+        return self.text != self.base.text
+
+    def edit(self, text: str) -> int:
+        """Replace the buffer; its new version."""
+        with self.lock:
+            self.text = text
+            self.version += 1
+            return self.version
+
+    def disk_change(self) -> DiskState | None:
+        """The file's state when it changed on disk since last read or written, else None."""
+        with self.lock:
+            data = self._read()
+            if _digest(data) == self.base.digest:
+                return None
+            return _decode(data, self.path)
+
+    # ---------------------------------------------------------------- saving and resolving
+    def save(self) -> Outcome:
+        """Write the buffer (atomically, the previous version kept as FILE~), unless the file changed
+        on disk meanwhile: then a conflict, with the disk's text, and nothing written."""
+        with self.lock:
+            data = self._read()
+            if _digest(data) != self.base.digest:
+                return Outcome("conflict", text=_decode(data, self.path).text)
+            return self._write(data)
+
+    def _write(self, previous: bytes | None) -> Outcome:
+        backup = None
+        if previous is not None:
+            write_atomic(self.backup_path, previous)
+            backup = self.backup_path
+        like = self.base if self.base.digest is not None else DiskState(None, "")
+        data = self._encoded(self.text, like)
+        write_atomic(self.path, data)
+        self.base = DiskState(_digest(data), self.text, like.newline, like.bom)
+        return Outcome("saved", backup=backup)
+
+    def resolve(self, action: str) -> Outcome:
+        """After a conflict or a change on disk: "reload" (the buffer takes the disk's text),
+        "keep-both" (the buffer is written beside as NAME.mine.charli, then reloaded) or "overwrite"
+        (the buffer is written; the disk's version becomes the backup)."""
+        with self.lock:
+            if action == "overwrite":
+                return self._write(self._read())
+            copy = None
+            if action == "keep-both":
+                copy = self._copy_path()
+                write_atomic(copy, self._encoded(self.text, self.base))
+            elif action != "reload":
+                raise CharliFileError(f"no such resolution {action!r}")
+            self.base = _decode(self._read(), self.path)
+            self.text = self.base.text
+            self.version += 1
+            return Outcome("reloaded", text=self.text, copy=copy)
+
+    def take_disk(self, state: DiskState) -> None:
+        """Follow a change on disk (the buffer was clean): the buffer becomes the disk's text."""
+        with self.lock:
+            self.base = state
+            self.text = state.text
+            self.version += 1
+
+    def switch(self, name: str) -> Outcome:
+        """Edit another script beside this one (`allow_dir`); refused while the buffer has unsaved edits."""
+        with self.lock:
+            path = self.sibling(name)
+            if self.dirty:
+                raise CharliFileError(f"save {self.name} first: it has unsaved edits")
+            if not os.path.isfile(path):
+                raise CharliFileError(f"cannot open {name!r}: no such script")
+            self.base = _decode(self._read(path), path)
+            self.path = path
+            self.text = self.base.text
+            self.version += 1
+            return Outcome("reloaded", text=self.text)

@@ -1,0 +1,304 @@
+"""One viewport's scene: the script's text, its kernel at the current frame, and the client's mirror.
+
+In: the editor's text, frame requests, number drags, rays, cursor spans.
+Out: diagnostics, scene packets (through `Mirror`), the statement a ray picks,
+the instances a statement makes, the outline of the definitions.
+
+The text is the truth: every edit of the editor's text is parsed again, and
+when it parses the description (a new kernel) replaces the old one at the
+same frame; when it does not, the diagnostics go back and the last good scene
+stays. A drag of a number is fast: the number's argument is found once (the
+innermost call whose argument holds it) and each new value is set on that
+argument through the kernel's editing API, so the incremental update redoes
+only what depends on it. A number the editing API cannot reach (a `var`
+initialiser, a `limit`, a cast's operation) is dragged by parsing the text
+with the number replaced. Releasing ends the drag; the editor then writes
+the number into the text, which is parsed as any edit.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..errors import CharliError, CharliErrors
+from ..kernel.kernel import Kernel, loads
+from ..kernel.realisation import POP, PRIMITIVE, PUSH
+from ..render.base import CAMERAS_AND_LIGHTS, LINES, SURFACES
+from ..scene import description as D
+from .mirror import Mirror
+from .protocol import Offsets, Packet, diagnostic
+
+DRAWN = SURFACES | LINES | CAMERAS_AND_LIGHTS
+# the literal a drag may write: a number, negative ones possibly in parentheses
+LITERAL = re.compile(r"\(?-?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?\)?")
+NUMBER = re.compile(r"-?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?")
+_CALLS = (D.Instance, D.PrimitiveItem, D.TransformItem, D.AttributeItem)
+
+
+@dataclass(frozen=True, slots=True)
+class Drag:
+    """A number being dragged: the span it stands at, and how a new value reaches the kernel —
+    an argument of an item (`item`, `index`, `modifier`) whose text is `prefix` + number +
+    `suffix`, or (item None) the whole text with the number replaced."""
+
+    start: int
+    end: int
+    item: Any = None
+    index: int = 0
+    modifier: int | None = None
+    prefix: str = ""
+    suffix: str = ""
+    valuator: Any = None
+
+
+class SceneView:
+    """The scene one client sees: a kernel for the last text that parsed, and what was sent of it."""
+
+    def __init__(self, path: str) -> None:
+        self.path = path
+        self.kernel: Kernel | None = None
+        self.text: str | None = None          # the text the kernel was made from
+        self.offsets = Offsets("")
+        self.frame = 0
+        self.mirror = Mirror()
+        self.drawn = None                     # the realisation the mirror holds (cast for drawing)
+        self.drag: Drag | None = None
+        self.preview: Kernel | None = None    # a kernel parsed with a dragged number replaced
+
+    # ---------------------------------------------------------------- text
+    def load(self, text: str) -> list[dict]:
+        """Parse and realise `text` at the current frame; the diagnostics (none when it worked)."""
+        offsets = Offsets(text)
+        try:
+            kernel = loads(text, self.path)
+            kernel.goto_frame(self.frame)
+            kernel.realisation_for(DRAWN)
+        except CharliErrors as errs:
+            return [diagnostic(e, offsets, len(text)) for e in errs.errors]
+        except CharliError as err:
+            return [diagnostic(err, offsets, len(text))]
+        self.kernel, self.text, self.offsets = kernel, text, offsets
+        self.drag = self.preview = None
+        return []
+
+    @property
+    def loaded(self) -> bool:
+        return self.kernel is not None
+
+    # ---------------------------------------------------------------- frames
+    def sync(self) -> Packet:
+        """The packet that brings the client to the kernel's current realisation."""
+        k = self.preview or self.kernel
+        self.drawn = k.realisation_for(DRAWN)
+        return self.mirror.sync(k, self.drawn, k.frame, k.time)
+
+    def goto(self, frame: int) -> tuple[Packet | None, list[dict]]:
+        """Realise another frame: the packet, or None and the diagnostics of an evaluation error."""
+        k = self.preview or self.kernel
+        try:
+            k.goto_frame(frame)
+        except CharliError as err:
+            self.mirror.distrust()
+            return None, [diagnostic(err, self.offsets, len(self.text or ""))]
+        self.frame = k.frame
+        return self.sync(), []
+
+    def frames(self) -> dict:
+        """The animation's frames (0 to its last cue) and the frame rate."""
+        from ..render.loop import animation_frames
+
+        r = animation_frames(self.kernel)
+        return {"first": r.start, "last": r.stop - 1, "fps": self.kernel.fps}
+
+    # ---------------------------------------------------------------- drags
+    def start_drag(self, start: int, end: int) -> Drag:
+        """Find what a number at [start, end) (code points of `self.text`) is an argument of."""
+        text = self.text or ""
+        if not (0 <= start < end <= len(text)) or not NUMBER.fullmatch(text[start:end]):
+            raise CharliError("only a number can be dragged")
+        found = _argument_at(self.kernel.description, start, end)
+        if found is None:
+            return Drag(start, end)
+        item, index, modifier, arg = found
+        prefix, suffix = text[arg.start:start], text[end:arg.end]
+        valuator = None
+        plain = prefix == "" and suffix == "" and isinstance(arg, D.Number)
+        if plain and hasattr(self.kernel, "valuator"):
+            valuator = self.kernel.valuator(item, index, modifier)
+        return Drag(start, end, item, index, modifier, prefix, suffix, valuator)
+
+    def drag_to(self, start: int, end: int, value: float, literal: str) -> tuple[Packet | None, list[dict]]:
+        """Give the dragged number a new value (`literal` is how the editor will write it)."""
+        if not (math.isfinite(value) and LITERAL.fullmatch(literal)):
+            raise CharliError(f"{literal!r} is not a number to write")
+        if self.drag is None or (self.drag.start, self.drag.end) != (start, end):
+            self.release()
+            self.drag = self.start_drag(start, end)
+        d = self.drag
+        try:
+            if d.valuator is not None:
+                d.valuator.value = float(value)
+            elif d.item is not None:
+                self.kernel.set_argument(d.item, d.index, d.prefix + literal + d.suffix, d.modifier)
+            else:
+                text = self.text[:start] + literal + self.text[end:]
+                preview = loads(text, self.path)
+                self.preview = preview
+            return self.goto(self.frame)
+        except CharliError as err:
+            return None, [diagnostic(err, self.offsets, len(self.text or ""))]
+
+    def release(self) -> None:
+        """End a drag: the valuator writes its value into the description (the editor then writes it
+        into the text, which is parsed again)."""
+        d, self.drag = self.drag, None
+        if d is not None and d.valuator is not None:
+            d.valuator.release()
+        if self.preview is not None:
+            self.preview = None
+            self.mirror.distrust()
+
+    # ---------------------------------------------------------------- picking and highlighting
+    def pick(self, origin, direction) -> dict | None:
+        """The statement that made the nearest instance on a ray: its span and instance path."""
+        hits = self.kernel.pick(tuple(map(float, origin)), tuple(map(float, direction)))
+        for hit in hits:
+            item = getattr(hit, "item", None)
+            if item is None or getattr(item, "start", -1) < 0:
+                continue
+            return {"from": self.offsets.to_utf16(item.start), "to": self.offsets.to_utf16(item.end),
+                    "path": getattr(hit, "path", ""), "instances": self.instances_of(item.start, item.end)}
+        return None
+
+    def instances_of(self, start: int, end: int) -> list[int]:
+        """The ids of the instances made by the innermost statement (or definition) around a span."""
+        if self.kernel is None or self.drawn is None:
+            return []
+        target = _innermost(self.kernel.description, start, end)
+        if target is None:
+            return []
+        if isinstance(target, D.Node):
+            made = lambda item: getattr(item, "model", None) is target  # noqa: E731
+        else:
+            made = lambda item: item is target  # noqa: E731
+        hits, inside, stack, p = [], 0, [], 0
+        for r in self.drawn.records:
+            k = r.kind
+            if k is PUSH:
+                m = r.item is not None and made(r.item)
+                stack.append(m)
+                inside += m
+            elif k is POP:
+                inside -= stack.pop()
+            elif k is PRIMITIVE:
+                if inside or made(r.item):
+                    hits.append(p)
+                p += 1
+        return self.mirror.instances_of(hits)
+
+    # ---------------------------------------------------------------- outline and framing
+    def outline(self) -> list[dict]:
+        """The definitions, nested: name, parameters and the span of the `def` line."""
+        def entry(node: D.Node) -> dict:
+            return {"name": node.name, "params": [p.name for p in node.params],
+                    "from": self.offsets.to_utf16(max(node.start, 0)), "to": self.offsets.to_utf16(max(node.end, 0)),
+                    "children": [entry(d) for d in node.definitions]}
+
+        return [entry(d) for d in self.kernel.description.root.definitions]
+
+    def framing(self, aspect: float) -> dict:
+        """The default camera (charli.render.camera.frame) for a picture of this aspect: eye,
+        target, up and field of view."""
+        from ..render.camera import frame
+        from ..render.scene import GeometryCache, layout, world_points
+
+        r = (self.preview or self.kernel).realisation_for(DRAWN)
+        aspect = aspect if math.isfinite(aspect) and 0.05 < aspect < 20 else 16 / 9
+        lay = layout(r.prims, r.attributes(), GeometryCache())
+        pts = world_points(lay.batches, r.world)
+        cam = frame(pts, aspect)
+        eye = cam.eye
+        forward = -cam.matrix[:3, 2]
+        centre = (pts.min(axis=0) + pts.max(axis=0)) / 2 if len(pts) else np.zeros(3)
+        target = eye + forward * max(float(np.dot(centre - eye, forward)), 1e-3)
+        return {"eye": eye.tolist(), "target": target.tolist(), "up": cam.matrix[:3, 1].tolist(), "fov": cam.fov}
+
+
+# -------------------------------------------------------------------- finding things by position
+def _extent(node: D.Node) -> tuple[int, int]:
+    """The span of a definition from `def` to its last statement or nested definition."""
+    end = node.end
+    for item in node.items:
+        end = max(end, item.end)
+    for d in node.definitions:
+        end = max(end, _extent(d)[1])
+    return node.start, end
+
+
+def _innermost(description: D.Description, start: int, end: int):
+    """The innermost item around [start, end), else the innermost definition (None for the script)."""
+    best_node = None
+    node = description.root
+    while True:
+        for d in node.definitions:
+            a, b = _extent(d)
+            if a <= start and end <= b + 1:
+                best_node = node = d
+                break
+        else:
+            break
+    item = _item_in(node.items, start, end)
+    return item if item is not None else best_node
+
+
+def _item_in(items, start: int, end: int):
+    for it in items:
+        if it.start <= start and end <= it.end + 1 and it.start >= 0:
+            t = type(it)
+            if t is D.If:
+                inner = _item_in(it.then, start, end) or (_item_in(it.orelse, start, end) if it.orelse else None)
+                return inner or it
+            if t is D.For:
+                return _item_in(it.body, start, end) or it
+            return it
+    return None
+
+
+def _argument_at(description: D.Description, start: int, end: int):
+    """(item, argument index, modifier index or None, the argument) of the call argument that holds
+    [start, end), or None when no call's argument does."""
+    def search(items):
+        for it in items:
+            if not (it.start <= start and end <= it.end):
+                continue
+            t = type(it)
+            if t is D.If:
+                return search(it.then) or (search(it.orelse) if it.orelse else None)
+            if t is D.For:
+                return search(it.body)
+            if isinstance(it, _CALLS):
+                for i, arg in enumerate(it.args or ()):
+                    if 0 <= arg.start <= start and end <= arg.end:
+                        return it, i, None, arg
+                for m, mod in enumerate(getattr(it, "modifiers", ())):
+                    for i, arg in enumerate(mod.args or ()):
+                        if 0 <= arg.start <= start and end <= arg.end:
+                            return it, i, m, arg
+            return None
+        return None
+
+    for node in description.nodes():
+        found = search(node.items)
+        if found is not None:
+            return found
+    return None
+
+
+def script_name(path: str) -> str:
+    return os.path.basename(path)

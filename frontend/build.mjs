@@ -1,0 +1,19 @@
+// Build the studio's page into charli/studio/static/: app.js (one bundle, no eval), app.css, index.html.
+import { build } from "esbuild";
+import { copyFileSync, mkdirSync } from "node:fs";
+
+const out = new URL("../charli/studio/static/", import.meta.url).pathname;
+mkdirSync(out, { recursive: true });
+await build({
+  entryPoints: ["src/main.js"],
+  bundle: true,
+  minify: process.env.DEBUG ? false : true,
+  format: "iife",
+  target: ["es2020"],
+  legalComments: "eof",
+  outfile: out + "app.js",
+  logLevel: "info",
+});
+copyFileSync("style.css", out + "app.css");
+copyFileSync("index.html", out + "index.html");
+copyFileSync("favicon.svg", out + "favicon.svg");
