@@ -11,8 +11,9 @@ loopback port too:
 
 - it listens on 127.0.0.1 unless a host is given; then every request and the
   WebSocket need the token printed at start (in the URL, then a cookie);
-- on loopback the Host header must name this server (no DNS rebinding), and
-  the WebSocket's Origin must be this server's (no cross-site WebSocket);
+- without a token the Host header must name this server (no DNS rebinding),
+  and the WebSocket's Origin must always be this server's (no cross-site
+  WebSocket);
 - only the files in the package's `static/` folder are served, by exact
   name (no paths, so no traversal);
 - only the script (and with `--allow-dir` the scripts beside it) is read or
@@ -32,7 +33,6 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import hmac
-import ipaddress
 import os
 import secrets
 import socket
@@ -78,15 +78,6 @@ SECURITY_HEADERS = [
     (b"cross-origin-resource-policy", b"same-origin"),
     (b"cache-control", b"no-store"),
 ]
-
-
-def is_loopback(host: str) -> bool:
-    if host == "localhost":
-        return True
-    try:
-        return ipaddress.ip_address(host.strip("[]")).is_loopback
-    except ValueError:
-        return False
 
 
 @dataclass
@@ -309,8 +300,8 @@ def serve(path: str, host: str | None = None, port: int = 0, allow_dir: bool = F
 
     session = Session(path, allow_dir=allow_dir)
     listen = host or "127.0.0.1"
-    # a token unless the server is reachable from this machine alone
-    token = None if host is None or is_loopback(listen) else secrets.token_urlsafe(24)
+    # a host given (even a loopback one: the user chose where it listens) needs the token
+    token = None if host is None else secrets.token_urlsafe(24)
     sock = bind(listen, port)
     port = sock.getsockname()[1]
     hosts = loopback_hosts(listen, port) if token is None else None

@@ -21,7 +21,7 @@ export function formatNumber(value, decimals) {
 
 export class Editor {
   // handlers: onEdit(changesJSON, newLength, baseVersion), onSelection(from, to), onNumber(number | null),
-  // onAltDrag(number, phase, value), onSave()
+  // onAltDrag(number, phase, value)
   constructor(parent, handlers) {
     this.handlers = handlers;
     this.version = 0;
@@ -34,8 +34,7 @@ export class Editor {
           lineNumbers(), highlightActiveLineGutter(), highlightActiveLine(), history(), drawSelection(),
           indentOnInput(), bracketMatching(), indentUnit.of("    "), lintGutter(),
           this.language.of(charliLanguage()), charliHighlighting,
-          keymap.of([{ key: "Mod-s", preventDefault: true, run: () => { handlers.onSave(); return true; } },
-            indentWithTab, ...defaultKeymap, ...historyKeymap]),
+          keymap.of([indentWithTab, ...defaultKeymap, ...historyKeymap]),   // Ctrl-S: main.js, for the whole page
           EditorView.cspNonce.of(document.querySelector('meta[name="style-nonce"]')?.content || ""),
           EditorView.updateListener.of((u) => this.updated(u)),
           EditorView.domEventHandlers({ mousedown: (ev, view) => this.altDrag(ev, view) }),

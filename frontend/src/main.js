@@ -35,7 +35,6 @@ const editor = new Editor($("editor"), {
   },
   onNumber(number) { slider.attach(number); },
   onAltDrag(number, phase, dx) { slider.dragBy(number, phase, dx); },
-  onSave: save,
 });
 
 const viewport = new Viewport($("viewport"), {
@@ -179,6 +178,9 @@ $("frame-all").addEventListener("click", () => {
   channel.send({ type: "framing", aspect: viewport.aspect });
 });
 $("files").addEventListener("change", (ev) => channel.send({ type: "open", name: ev.target.value }));
+window.addEventListener("keydown", (ev) => {
+  if ((ev.ctrlKey || ev.metaKey) && ev.key === "s") { ev.preventDefault(); save(); }
+});
 window.addEventListener("beforeunload", (ev) => { if (state.dirty) { ev.preventDefault(); ev.returnValue = ""; } });
 
 window.charliStudio = { editor, viewport, timeline, channel, slider, state };

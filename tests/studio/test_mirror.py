@@ -1,0 +1,172 @@
+"""The viewport's feed: after every packet the client holds exactly the realisation, and what travels
+follows what changed (a geometry once, a moved instance as its matrix)."""
+
+import os
+import sys
+
+import pytest
+
+from charli.studio.view import SceneView
+
+from client_model import Client, expected_picture
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+# scenes whose animation adds and removes instances, changes geometry, looks and cameras
+SCENES = {
+    "growing if and for": """
+def row
+    for i = 1 to {1 at 0 sec linear 5 at 1 sec}
+        cube(0.5) translatex(i);
+    end;
+    if (time > 0.5)
+        sphere(0.3) colour(0, 0, 1) translatey(2);
+    end;
+end;
+row;
+cube(1) colour({0 at 0 sec linear 1 at 1 sec}, 0.5, 0.5) translatez(-3);
+""",
+    "changing geometry and looks": """
+sphere({0.5 at 0 sec linear 1.5 at 1 sec}) translatex(2);
+cube(1) wireframe({0 at 0 sec step 1 at 0.5 sec}) rotatey({0 at 0 sec linear 90 at 1 sec});
+line(<0, 0, 0>, <1, {0 at 0 sec linear 2 at 1 sec}, 0>);
+camera(40) translatez({8 at 0 sec linear 4 at 1 sec});
+""",
+    "blended blobs": """
+blob(<{-1 at 0 sec linear 0 at 1 sec}, 0, 0>, 1, 1);
+blob(<1, 0, 0>, 1, 1);
+cube(0.2) translatey(2);
+""",
+}
+
+
+def play(view: SceneView, client: Client, frames) -> None:
+    for f in frames:
+        packet, diags = view.goto(f)
+        assert not diags
+        client.apply(packet.encode())
+        assert client.picture() == expected_picture(view.drawn), f"frame {f}"
+
+
+@pytest.mark.parametrize("name", sorted(SCENES))
+def test_client_holds_the_realisation_at_every_frame(name, tmp_path):
+    view = SceneView(str(tmp_path / "s.charli"))
+    assert view.load(SCENES[name]) == []
+    client = Client()
+    header = client.apply(view.sync().encode())
+    assert header["type"] == "scene"
+    assert client.picture() == expected_picture(view.drawn)
+    play(view, client, [1, 5, 12, 13, 24, 30, 3, 0, 18])   # forwards, backwards, past the end
+
+
+def test_a_reparsed_script_sends_only_what_differs(tmp_path):
+    view = SceneView(str(tmp_path / "s.charli"))
+    text = SCENES["growing if and for"]
+    view.load(text)
+    client = Client()
+    client.apply(view.sync().encode())
+    play(view, client, [6])
+    # an edit that moves one object: a new kernel, compared by value
+    assert view.load(text.replace("translatez(-3)", "translatez(-4)")) == []
+    data = view.sync().encode()
+    header = client.apply(data)
+    assert (header["moved"], header["added"], header["removed"], header["geometries"]) == (1, 0, 0, [])
+    assert client.picture() == expected_picture(view.drawn)
+    # an edit that adds a statement: one instance added, the cube geometry not sent again
+    assert view.load(text + "cube(1) translatey(-2);\n") == []
+    header = client.apply(view.sync().encode())
+    assert header["added"] == 1 and header["geometries"] == []
+    assert client.picture() == expected_picture(view.drawn)
+    play(view, client, [20, 2])
+
+
+def test_geometries_no_instance_uses_are_dropped(tmp_path):
+    view = SceneView(str(tmp_path / "s.charli"))
+    view.load("sphere({0.5 at 0 sec linear 1.5 at 1 sec});\n")
+    client = Client()
+    client.apply(view.sync().encode())
+    for f in range(1, 8):
+        packet, _ = view.goto(f)
+        header = client.apply(packet.encode())
+        assert len(header["geometries"]) == 1 and len(header["drop"]) == 1
+    assert len(client.geometries) == 1 and len(view.mirror.geometries.encoded) == 1
+
+
+def test_a_dragged_number_updates_through_the_kernel(tmp_path):
+    view = SceneView(str(tmp_path / "s.charli"))
+    text = "def thing\n    cube(1) translatex(0.5);\nend;\nthing;\nthing translatey(2);\n"
+    view.load(text)
+    client = Client()
+    client.apply(view.sync().encode())
+    start = text.index("0.5")
+    for value in (0.75, 1.0, 3.25):
+        packet, diags = view.drag_to(start, start + 3, value, str(value))
+        assert not diags
+        header = client.apply(packet.encode())
+        assert header["moved"] == 2 and header["added"] == 0   # both instances of the definition
+        assert client.picture() == expected_picture(view.drawn)
+    view.release()
+    # a number the editing API cannot reach (a var's initial value) is dragged through the text
+    text = "var d = 1;\ncube(1) translatex(d);\n"
+    view.load(text)
+    client.apply(view.sync().encode())
+    packet, diags = view.drag_to(8, 9, 2.5, "2.5")
+    client.apply(packet.encode())
+    assert client.picture() == expected_picture(view.drawn)
+    assert view.drawn.world[0][0, 3] == 2.5
+
+
+def test_dragging_refuses_what_is_not_a_number(tmp_path):
+    from charli.errors import CharliError
+
+    view = SceneView(str(tmp_path / "s.charli"))
+    view.load("cube(1);\n")
+    with pytest.raises(CharliError):
+        view.drag_to(0, 4, 1.0, "1")          # `cube`
+    with pytest.raises(CharliError):
+        view.drag_to(5, 6, 1.0, "1); x(")     # not a literal
+
+
+def test_payload_per_changed_instance(tmp_path):
+    """W2-like: a grid of cubes of which a few turn; each frame's packet is small per moved cube."""
+    sys.path.insert(0, os.path.join(ROOT, "bench"))
+    try:
+        from update import grid_script
+    finally:
+        sys.path.pop(0)
+    view = SceneView(str(tmp_path / "w2.charli"))
+    assert view.load(grid_script(animated_every=25, n=30)) == []   # 900 cubes, 36 turning
+    client = Client()
+    client.apply(view.sync().encode())
+    for f in range(1, 11):
+        packet, _ = view.goto(f)
+        data = packet.encode()
+        header = client.apply(data)
+        assert header["moved"] == 36 and header["added"] == header["removed"] == 0
+        assert len(data) / header["moved"] <= 2048
+        assert len(data) < 36 * 100   # 68 bytes per moved cube and a small header
+    assert client.picture() == expected_picture(view.drawn)
+
+
+def test_cursor_highlights_the_instances_a_statement_makes(tmp_path):
+    text = ("def arm\n    cube(1) scale(0.3, 1, 0.3);\n    sphere(0.2) translatey(1);\nend;\n"
+            "arm translatex(-1);\narm translatex(1);\ncone(0.5, 1) translatey(-2);\n")
+    view = SceneView(str(tmp_path / "s.charli"))
+    view.load(text)
+    view.sync()
+    at = lambda s: text.index(s) + 1  # noqa: E731
+    assert len(view.instances_of(at("cube"), at("cube"))) == 2            # the cube in both arms
+    assert len(view.instances_of(at("arm translatex(1)"), at("arm translatex(1)"))) == 2   # one arm
+    assert len(view.instances_of(at("cone"), at("cone"))) == 1
+    assert len(view.instances_of(1, 1)) == 4                                # on `def arm`: all arms
+    assert view.instances_of(len(text), len(text)) == []
+
+
+def test_outline_lists_the_definitions(tmp_path):
+    text = "def a\n    def b(x) cube(x); end;\n    b(1);\nend;\ndef c cube(1); end;\na;\nc;\n"
+    view = SceneView(str(tmp_path / "s.charli"))
+    view.load(text)
+    outline = view.outline()
+    assert [e["name"] for e in outline] == ["a", "c"]
+    assert outline[0]["children"][0]["name"] == "b" and outline[0]["children"][0]["params"] == ["x"]
+    assert text[outline[1]["from"]:outline[1]["to"]].startswith("def c")
