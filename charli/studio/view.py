@@ -118,20 +118,22 @@ class SceneView:
 
     # ---------------------------------------------------------------- drags
     def start_drag(self, start: int, end: int) -> Drag:
-        """Find what a number at [start, end) (code points of `self.text`) is an argument of."""
+        """Find what a number at [start, end) (code points of `self.text`) is: a number the editing API
+        binds to a valuator (an argument, a part of a point or a cue's value in one, a variable's
+        initial value, a limit), else the argument holding it, else nothing (dragged through the text)."""
         text = self.text or ""
         if not (0 <= start < end <= len(text)) or not NUMBER.fullmatch(text[start:end]):
             raise CharliError("only a number can be dragged")
-        found = _argument_at(self.kernel.description, start, end)
-        if found is None:
-            return Drag(start, end)
-        item, index, modifier, arg = found
-        prefix, suffix = text[arg.start:start], text[end:arg.end]
-        valuator = None
-        plain = prefix == "" and suffix == "" and isinstance(arg, D.Number)
-        if plain and hasattr(self.kernel, "valuator"):
-            valuator = self.kernel.valuator(item, index, modifier)
-        return Drag(start, end, item, index, modifier, prefix, suffix, valuator)
+        k = self.kernel
+        for target, index, modifier, expr in _numbers_in(k.description, start, end):
+            found = _number_path(expr, start, end)
+            if found is not None and hasattr(k, "valuator"):
+                part, cue = found
+                valuator = k.valuator(target, index, modifier, part=part, cue=cue)
+                return Drag(start, end, target, index, modifier, valuator=valuator)
+            if index is not None:      # an argument with the number inside an expression
+                return Drag(start, end, target, index, modifier, text[expr.start:start], text[end:expr.end])
+        return Drag(start, end)
 
     def drag_to(self, start: int, end: int, value: float, literal: str) -> tuple[Packet | None, list[dict]]:
         """Give the dragged number a new value (`literal` is how the editor will write it)."""
@@ -270,34 +272,67 @@ def _item_in(items, start: int, end: int):
     return None
 
 
-def _argument_at(description: D.Description, start: int, end: int):
-    """(item, argument index, modifier index or None, the argument) of the call argument that holds
-    [start, end), or None when no call's argument does."""
+def _numbers_in(description: D.Description, start: int, end: int):
+    """(target, argument index or None, modifier index or None, expression) of the expressions around
+    [start, end): call arguments (of the item or its modifiers), variables' initial values, limits."""
     def search(items):
         for it in items:
             if not (it.start <= start and end <= it.end):
                 continue
             t = type(it)
             if t is D.If:
-                return search(it.then) or (search(it.orelse) if it.orelse else None)
-            if t is D.For:
-                return search(it.body)
-            if isinstance(it, _CALLS):
+                yield from search(it.then)
+                yield from search(it.orelse or ())
+            elif t is D.For:
+                yield from search(it.body)
+            elif isinstance(it, _CALLS):
                 for i, arg in enumerate(it.args or ()):
-                    if 0 <= arg.start <= start and end <= arg.end:
-                        return it, i, None, arg
+                    if _spans(arg, start, end):
+                        yield it, i, None, arg
                 for m, mod in enumerate(getattr(it, "modifiers", ())):
                     for i, arg in enumerate(mod.args or ()):
-                        if 0 <= arg.start <= start and end <= arg.end:
-                            return it, i, m, arg
-            return None
-        return None
+                        if _spans(arg, start, end):
+                            yield it, i, m, arg
 
     for node in description.nodes():
-        found = search(node.items)
-        if found is not None:
-            return found
-    return None
+        for v in node.variables:
+            if v.init is not None and _spans(v.init, start, end):
+                yield v, None, None, v.init
+        if node.limit is not None and _spans(node.limit, start, end):
+            yield node, None, None, node.limit
+        yield from search(node.items)
+
+
+def _spans(expr, start: int, end: int) -> bool:
+    return 0 <= getattr(expr, "start", -1) <= start and end <= getattr(expr, "end", -1)
+
+
+def _number_path(expr, start: int, end: int):
+    """(part, cue) addressing the number at exactly [start, end) inside an expression (a number, a
+    point's part, an interpolation's cue value, nested), or None when it is inside something else."""
+    from ..motion.track import InterpolatorTrack
+
+    part = cue = None
+    e = expr
+    while True:
+        if type(e) is D.Number:
+            return (part, cue) if (e.start, e.end) == (start, end) else None
+        if type(e) is D.Point and part is None:
+            for k, p in enumerate((e.x, e.y, e.z)):
+                if _spans(p, start, end):
+                    part, e = k, p
+                    break
+            else:
+                return None
+        elif type(e) is InterpolatorTrack and cue is None:
+            for k, c in enumerate(e.cues):
+                if _spans(c.value, start, end):
+                    cue, e = k, c.value
+                    break
+            else:
+                return None
+        else:
+            return None
 
 
 def script_name(path: str) -> str:

@@ -9,7 +9,7 @@ import * as THREE from "three";
 import { OrbitControls } from "three/addons/controls/OrbitControls.js";
 
 export const BACKGROUND = 0xf2f4f7;
-const HIGHLIGHT = [1.0, 0.5, 0.05];
+const HIGHLIGHT = [1.0, 0.62, 0.1];
 const FILL = 0, WIRE = 1, LINE = 2;
 // the gl renderer's default rig (charli/render/lights.py), in camera coordinates; three's Lambert
 // divides by pi, so intensities are scaled by it
@@ -189,8 +189,13 @@ export class Viewport {
     }
     this.scene.add(new THREE.AmbientLight(0xffffff, AMBIENT * Math.PI));
     this.controls = new OrbitControls(this.camera, this.renderer.domElement);
-    this.controls.addEventListener("change", () => this.requestRender());
-    this.controls.addEventListener("start", () => { this.useSceneCamera = false; this.onCameraMode?.(false); });
+    // the user moving the camera leaves the scene's camera (a click alone does not)
+    this.controls.addEventListener("start", () => { this.orbiting = true; });
+    this.controls.addEventListener("end", () => { this.orbiting = false; });
+    this.controls.addEventListener("change", () => {
+      if (this.orbiting && this.useSceneCamera) { this.useSceneCamera = false; this.onCameraMode?.(false); }
+      this.requestRender();
+    });
     this.shapes = new Map();       // geometry id -> Shape
     this.instances = new Map();    // instance id -> {gid, look, batch}
     this.batches = new Map();      // key -> Batch
@@ -283,7 +288,7 @@ export class Viewport {
 
   colourOf(id, look) {
     if (!this.highlighted.has(id)) return [look[0], look[1], look[2]];
-    return [0.3 * look[0] + 0.7 * HIGHLIGHT[0], 0.3 * look[1] + 0.7 * HIGHLIGHT[1], 0.3 * look[2] + 0.7 * HIGHLIGHT[2]];
+    return [0.2 * look[0] + 0.8 * HIGHLIGHT[0], 0.2 * look[1] + 0.8 * HIGHLIGHT[1], 0.2 * look[2] + 0.8 * HIGHLIGHT[2]];
   }
 
   addInstance(id, gid, look, matrix) {
@@ -379,6 +384,13 @@ export class Viewport {
     this.raycaster.setFromCamera(new THREE.Vector2(u * 2 - 1, 1 - v * 2), this.camera);
     const { origin, direction } = this.raycaster.ray;
     return { origin: [origin.x, origin.y, origin.z], direction: [direction.x, direction.y, direction.z] };
+  }
+
+  // where a world point is seen, in CSS pixels from the canvas's top left (for tests and the bench)
+  toPixel([x, y, z]) {
+    const p = new THREE.Vector3(x, y, z).project(this.camera);
+    const r = this.renderer.domElement.getBoundingClientRect();
+    return { x: (p.x + 1) / 2 * r.width, y: (1 - p.y) / 2 * r.height, inFront: p.z < 1 };
   }
 
   // ---------------------------------------------------------------- drawing

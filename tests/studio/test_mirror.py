@@ -106,14 +106,33 @@ def test_a_dragged_number_updates_through_the_kernel(tmp_path):
         assert header["moved"] == 2 and header["added"] == 0   # both instances of the definition
         assert client.picture() == expected_picture(view.drawn)
     view.release()
-    # a number the editing API cannot reach (a var's initial value) is dragged through the text
-    text = "var d = 1;\ncube(1) translatex(d);\n"
+    # a variable's initial value and a cue's value: valuators too
+    text = "var d = 1;\ncube(1) translatex(d) rotatey({0 at 0 sec linear 90 at 1 sec});\n"
     view.load(text)
     client.apply(view.sync().encode())
     packet, diags = view.drag_to(8, 9, 2.5, "2.5")
+    assert view.drag.valuator is not None
+    client.apply(packet.encode())
+    assert client.picture() == expected_picture(view.drawn) and view.drawn.world[0][0, 3] == 2.5
+    view.release()
+    at = text.index("90")
+    view.goto(24)
+    packet, diags = view.drag_to(at, at + 2, 180, "180")
+    assert view.drag.valuator is not None
     client.apply(packet.encode())
     assert client.picture() == expected_picture(view.drawn)
-    assert view.drawn.world[0][0, 3] == 2.5
+    assert abs(view.drawn.world[0][0, 0] + 1) < 1e-9          # turned by 180 degrees at the last cue
+    view.release()
+    # a number no valuator reaches (a `for` bound) is dragged by parsing the text with it replaced
+    text = "for i = 1 to 3\n    cube(0.5) translatex(i);\nend;\n"
+    view.load(text)
+    client.apply(view.sync().encode())
+    at = text.index("3")
+    packet, diags = view.drag_to(at, at + 1, 5, "5")
+    assert view.drag.valuator is None and view.drag.item is None
+    header = client.apply(packet.encode())
+    assert header["added"] == 2 and client.picture() == expected_picture(view.drawn)
+    view.release()
 
 
 def test_dragging_refuses_what_is_not_a_number(tmp_path):
