@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from ..render.scene import DEFAULT_SURFACE
+from ..render.scene import DEFAULT_SURFACE, GeometryInfo
 from .protocol import Packet
 
 LINE_INK = (0.08, 0.08, 0.08)
@@ -59,10 +59,12 @@ class EncodedGeometry:
     client) with each polygon's corner count, or no counts when every face is a triangle; line
     primitives as uint32 segment pairs."""
 
-    __slots__ = ("role", "vertices", "index", "sizes", "digest")
+    __slots__ = ("role", "vertices", "index", "sizes", "digest", "orientation")
 
     def __init__(self, geometry, role: str) -> None:
         self.role = role
+        # +1: closed and every face turns outwards (only front faces need drawing), -1 inwards, 0 neither
+        self.orientation = GeometryInfo(geometry).orientation if role == "surface" else 0
         self.vertices = np.ascontiguousarray(geometry.vertices, dtype=np.float32).reshape(-1)
         if role == "line":
             segs = [(a, b) for chain in geometry.lines for a, b in zip(chain, chain[1:])]
@@ -323,7 +325,8 @@ class _Delta:
         header.update(geometries=[{"id": g, "role": geometries.encoded[g].role,
                                    "vertices": int(geometries.encoded[g].vertices.size),
                                    "index": int(geometries.encoded[g].index.size),
-                                   "sizes": int(geometries.encoded[g].sizes.size)} for g in fresh],
+                                   "sizes": int(geometries.encoded[g].sizes.size),
+                                   "orientation": geometries.encoded[g].orientation} for g in fresh],
                       drop=gone, added=len(self.added), removed=len(self.removed), moved=len(self.moved),
                       looks=len(self.looks), reshaped=len(self.reshaped))
         p = Packet(header)

@@ -65,7 +65,7 @@ export class Editor {
       this.version += 1;
       this.handlers.onEdit(u.changes.toJSON(), u.state.doc.length, base);
     }
-    if (u.selectionSet || u.docChanged) {
+    if ((u.selectionSet || u.docChanged) && !remoteChange) {   // the user's cursor, not a reload's
       const sel = u.state.selection.main;
       this.handlers.onSelection(sel.from, sel.to);
       this.handlers.onNumber(this.dragging ? this.dragging.number : this.numberAround(sel.from, sel.to));

@@ -1,171 +1,20 @@
 // The 3D viewport: three.js, fed by the server's scene packets (charli/studio/mirror.py).
 //
-// Every instance of one geometry drawn the same way is one batch: an InstancedMesh for filled surfaces
-// (Lambert shading, flat normals, the default light rig of the gl renderer), an instanced line set for
-// wireframes and line primitives. A packet adds and removes instances, writes the matrices and colours
-// of those that changed into the batches' instance buffers, and the picture is drawn again — the work
-// per frame follows what changed, not the size of the scene.
+// Instances are drawn in batches (batches.js), Lambert-shaded with flat normals under the default light
+// rig of the gl renderer, in two layers (layers.js): what stands still, drawn once, and what moves. A
+// packet adds and removes instances and rewrites the matrices and colours of those that changed, and the
+// picture is drawn again: the work per frame follows what changed, not the size of the scene.
 import * as THREE from "three";
 import { OrbitControls } from "three/addons/controls/OrbitControls.js";
+import { FILL, LINE, Shape, WIRE, determinant, makeBatch } from "./batches.js";
+import { Layers } from "./layers.js";
 
 export const BACKGROUND = 0xf2f4f7;
 const HIGHLIGHT = [1.0, 0.62, 0.1];
-const FILL = 0, WIRE = 1, LINE = 2;
 // the gl renderer's default rig (charli/render/lights.py), in camera coordinates; three's Lambert
 // divides by pi, so intensities are scaled by it
 const KEY_FROM = [-0.5, 0.6, 0.6], FILL_FROM = [0.9, 0.0, 0.45];
 const KEY = 0.8, FILL_LIGHT = 0.25, AMBIENT = 0.2;
-
-const LINE_VERTEX = `
-attribute vec4 im0; attribute vec4 im1; attribute vec4 im2; attribute vec4 im3; attribute vec3 icolour;
-varying vec3 vColour;
-void main() {
-  vColour = icolour;
-  gl_Position = projectionMatrix * viewMatrix * (mat4(im0, im1, im2, im3) * vec4(position, 1.0));
-}`;
-const LINE_FRAGMENT = `
-uniform float opacity;
-varying vec3 vColour;
-void main() { gl_FragColor = vec4(vColour, opacity); }`;
-
-// ------------------------------------------------------------------ geometry
-function surfaceGeometry(vertices, index, sizes) {
-  const g = new THREE.BufferGeometry();
-  g.setAttribute("position", new THREE.BufferAttribute(vertices, 3));
-  let tris = index;
-  if (sizes.length) {   // polygons: fans of triangles
-    let n = 0;
-    for (const s of sizes) n += Math.max(0, s - 2) * 3;
-    tris = new Uint32Array(n);
-    let at = 0, c = 0;
-    for (const s of sizes) {
-      for (let k = 1; k + 1 < s; k++) { tris[at++] = index[c]; tris[at++] = index[c + k]; tris[at++] = index[c + k + 1]; }
-      c += s;
-    }
-  }
-  g.setIndex(new THREE.BufferAttribute(tris, 1));
-  return g;
-}
-
-function polygonEdges(index, sizes) {
-  // every polygon edge once (quads keep their outline, without diagonals)
-  const seen = new Set(), out = [];
-  const add = (a, b) => {
-    const key = a < b ? a * 4294967296 + b : b * 4294967296 + a;
-    if (!seen.has(key)) { seen.add(key); out.push(a, b); }
-  };
-  if (sizes.length) {
-    let c = 0;
-    for (const s of sizes) { for (let k = 0; k < s; k++) add(index[c + k], index[c + (k + 1) % s]); c += s; }
-  } else {
-    for (let c = 0; c < index.length; c += 3) { add(index[c], index[c + 1]); add(index[c + 1], index[c + 2]); add(index[c + 2], index[c]); }
-  }
-  return new Uint32Array(out);
-}
-
-class Shape {
-  constructor(role, vertices, index, sizes) {
-    this.role = role;
-    this.vertices = vertices.slice();
-    this.index = index.slice();
-    this.sizes = sizes.slice();
-    this._surface = null;
-    this._lines = null;
-  }
-  get surface() { return this._surface || (this._surface = surfaceGeometry(this.vertices, this.index, this.sizes)); }
-  get lines() {   // line primitives: their segments; surfaces: their polygon edges
-    if (!this._lines) {
-      const g = new THREE.BufferGeometry();
-      g.setAttribute("position", new THREE.BufferAttribute(this.vertices, 3));
-      g.setIndex(new THREE.BufferAttribute(this.role === "line" ? this.index : polygonEdges(this.index, this.sizes), 1));
-      this._lines = g;
-    }
-    return this._lines;
-  }
-  dispose() { this._surface?.dispose(); this._lines?.dispose(); }
-}
-
-// ------------------------------------------------------------------ batches
-class Batch {
-  // instances of one shape drawn one way: slots 0..count-1 in the instance buffers
-  constructor(scene, shape, kind, opacity) {
-    this.scene = scene; this.shape = shape; this.kind = kind; this.opacity = opacity;
-    this.ids = []; this.slot = new Map(); this.capacity = 0; this.object = null;
-    this.grow(16);
-  }
-  grow(capacity) {
-    const old = this.object, oldM = this.matrices, oldC = this.colours;
-    const transparent = this.opacity < 1;
-    if (this.kind === FILL) {
-      const material = old ? old.material : new THREE.MeshLambertMaterial({ color: 0xffffff, flatShading: true,
-        side: THREE.DoubleSide, transparent, opacity: this.opacity, depthWrite: !transparent });
-      const mesh = new THREE.InstancedMesh(this.shape.surface, material, capacity);
-      mesh.instanceMatrix.setUsage(THREE.DynamicDrawUsage);
-      mesh.instanceColor = new THREE.InstancedBufferAttribute(new Float32Array(capacity * 3), 3);
-      mesh.instanceColor.setUsage(THREE.DynamicDrawUsage);
-      this.matrices = mesh.instanceMatrix.array; this.colours = mesh.instanceColor.array;
-      this.matrixAttr = mesh.instanceMatrix; this.colourAttr = mesh.instanceColor;
-      this.object = mesh;
-    } else {
-      const base = this.shape.lines;
-      const g = new THREE.InstancedBufferGeometry();
-      g.setAttribute("position", base.getAttribute("position"));
-      g.setIndex(base.getIndex());
-      const mbuf = new THREE.InstancedInterleavedBuffer(new Float32Array(capacity * 16), 16, 1);
-      mbuf.setUsage(THREE.DynamicDrawUsage);
-      for (let k = 0; k < 4; k++) g.setAttribute(`im${k}`, new THREE.InterleavedBufferAttribute(mbuf, 4, 4 * k));
-      const cattr = new THREE.InstancedBufferAttribute(new Float32Array(capacity * 3), 3);
-      cattr.setUsage(THREE.DynamicDrawUsage);
-      g.setAttribute("icolour", cattr);
-      const material = old ? old.material : new THREE.ShaderMaterial({ vertexShader: LINE_VERTEX, fragmentShader: LINE_FRAGMENT,
-        uniforms: { opacity: { value: this.opacity } }, transparent, depthWrite: !transparent });
-      const lines = new THREE.LineSegments(g, material);
-      this.matrices = mbuf.array; this.colours = cattr.array;
-      this.matrixAttr = mbuf; this.colourAttr = cattr;
-      this.object = lines;
-    }
-    this.object.frustumCulled = false;
-    if (old) {
-      this.matrices.set(oldM.subarray(0, this.ids.length * 16));
-      this.colours.set(oldC.subarray(0, this.ids.length * 3));
-      this.scene.remove(old);
-      if (this.kind !== FILL) old.geometry.dispose(); else old.dispose();
-    }
-    this.capacity = capacity;
-    this.scene.add(this.object);
-    this.setCount();
-  }
-  setCount() {
-    if (this.kind === FILL) this.object.count = this.ids.length; else this.object.geometry.instanceCount = this.ids.length;
-    this.matrixAttr.needsUpdate = true; this.colourAttr.needsUpdate = true;
-  }
-  add(id, matrix, colour) {
-    if (this.ids.length === this.capacity) this.grow(this.capacity * 2);
-    const s = this.ids.length;
-    this.ids.push(id); this.slot.set(id, s);
-    this.matrices.set(matrix, s * 16); this.colours.set(colour, s * 3);
-    this.setCount();
-  }
-  remove(id) {
-    const s = this.slot.get(id), last = this.ids.length - 1;
-    if (s !== last) {
-      const moved = this.ids[last];
-      this.ids[s] = moved; this.slot.set(moved, s);
-      this.matrices.copyWithin(s * 16, last * 16, last * 16 + 16);
-      this.colours.copyWithin(s * 3, last * 3, last * 3 + 3);
-    }
-    this.ids.pop(); this.slot.delete(id);
-    this.setCount();
-  }
-  setMatrix(id, m) { this.matrices.set(m, this.slot.get(id) * 16); this.matrixAttr.needsUpdate = true; }
-  setColour(id, c) { this.colours.set(c, this.slot.get(id) * 3); this.colourAttr.needsUpdate = true; }
-  get empty() { return this.ids.length === 0; }
-  dispose() {
-    this.scene.remove(this.object);
-    if (this.kind === FILL) { this.object.material.dispose(); this.object.dispose(); }
-    else { this.object.material.dispose(); this.object.geometry.dispose(); }
-  }
-}
 
 // ------------------------------------------------------------------ the viewport
 export class Viewport {
@@ -176,18 +25,18 @@ export class Viewport {
     this.renderer.outputColorSpace = THREE.LinearSRGBColorSpace;
     this.renderer.setPixelRatio(Math.min(window.devicePixelRatio || 1, 2));
     container.appendChild(this.renderer.domElement);
-    this.scene = new THREE.Scene();
-    this.scene.background = new THREE.Color(BACKGROUND);
+    this.layers = new Layers(this.renderer, BACKGROUND);
     this.camera = new THREE.PerspectiveCamera(45, 1, 0.01, 1000);
     this.camera.position.set(4, 3, 6);
-    this.scene.add(this.camera);
-    for (const [from, intensity] of [[KEY_FROM, KEY], [FILL_FROM, FILL_LIGHT]]) {
-      const light = new THREE.DirectionalLight(0xffffff, intensity * Math.PI);
-      light.position.set(...from);
-      this.camera.add(light);
-      this.camera.add(light.target);   // at the camera: the light shines from `from` towards it
+    this.lights = [];   // per layer: lights that follow the camera (placed in render)
+    for (const scene of [this.layers.still, this.layers.moving]) {
+      for (const [from, intensity] of [[KEY_FROM, KEY], [FILL_FROM, FILL_LIGHT]]) {
+        const light = new THREE.DirectionalLight(0xffffff, intensity * Math.PI);
+        scene.add(light, light.target);
+        this.lights.push([light, new THREE.Vector3(...from)]);
+      }
+      scene.add(new THREE.AmbientLight(0xffffff, AMBIENT * Math.PI));
     }
-    this.scene.add(new THREE.AmbientLight(0xffffff, AMBIENT * Math.PI));
     this.controls = new OrbitControls(this.camera, this.renderer.domElement);
     // the user moving the camera leaves the scene's camera (a click alone does not)
     this.controls.addEventListener("start", () => { this.orbiting = true; });
@@ -197,14 +46,14 @@ export class Viewport {
       this.requestRender();
     });
     this.shapes = new Map();       // geometry id -> Shape
-    this.instances = new Map();    // instance id -> {gid, look, batch}
+    this.instances = new Map();    // instance id -> {gid, look, batch, moving}
     this.batches = new Map();      // key -> Batch
     this.highlighted = new Set();
     this.sceneCamera = null;
     this.useSceneCamera = true;
     this.onPick = onPick;
     this.frame = 0;
-    this.stats = { packets: 0, bytes: 0, renders: 0, frameRenders: 0, lastBytes: 0, renderTimes: [] };
+    this.stats = { packets: 0, bytes: 0, renders: 0, frameRenders: 0, lastBytes: 0, renderTimes: [], log: [] };
     this.pendingRender = false;
     this.newFrame = false;
     this.raycaster = new THREE.Raycaster();
@@ -234,7 +83,7 @@ export class Viewport {
     for (const g of header.geometries) {
       this.shapes.get(g.id)?.dispose();
       this.shapes.set(g.id, new Shape(g.role, S["geometry.vertices"].subarray(v, v + g.vertices),
-        S["geometry.index"].subarray(x, x + g.index), S["geometry.sizes"].subarray(z, z + g.sizes)));
+        S["geometry.index"].subarray(x, x + g.index), S["geometry.sizes"].subarray(z, z + g.sizes), g.orientation));
       v += g.vertices; x += g.index; z += g.sizes;
     }
     // 2. instances removed, 3. added
@@ -248,9 +97,9 @@ export class Viewport {
       const ids = S["reshaped.id"], gids = S["reshaped.geometry"];
       for (let k = 0; k < ids.length; k++) {
         const inst = this.instances.get(ids[k]);
-        const m = inst.batch.matrices.slice(inst.batch.slot.get(ids[k]) * 16, inst.batch.slot.get(ids[k]) * 16 + 16);
+        const m = inst.batch.matrixOf(ids[k]);
         this.removeInstance(ids[k]);
-        this.addInstance(ids[k], gids[k], inst.look, m);
+        this.addInstance(ids[k], gids[k], inst.look, m, inst.moving);
       }
     }
     if (header.looks) {
@@ -258,10 +107,10 @@ export class Viewport {
       for (let k = 0; k < ids.length; k++) {
         const inst = this.instances.get(ids[k]);
         const look = looks.slice(k * 5, k * 5 + 5);
-        if (this.batchKey(inst.gid, look) !== inst.batch.key) {
-          const m = inst.batch.matrices.slice(inst.batch.slot.get(ids[k]) * 16, inst.batch.slot.get(ids[k]) * 16 + 16);
+        const m = inst.batch.matrixOf(ids[k]);
+        if (this.batchKey(inst.gid, look, m, true) !== inst.batch.key) {
           this.removeInstance(ids[k]);
-          this.addInstance(ids[k], inst.gid, look, m);
+          this.addInstance(ids[k], inst.gid, look, m, true);
         } else {
           inst.look = look;
           inst.batch.setColour(ids[k], this.colourOf(ids[k], look));
@@ -270,20 +119,33 @@ export class Viewport {
     }
     if (header.moved) {
       const ids = S["moved.id"], ms = S["moved.matrix"];
-      for (let k = 0; k < ids.length; k++) this.instances.get(ids[k]).batch.setMatrix(ids[k], ms.subarray(k * 16, k * 16 + 16));
+      for (let k = 0; k < ids.length; k++) {
+        const inst = this.instances.get(ids[k]), m = ms.subarray(k * 16, k * 16 + 16);
+        if (this.batchKey(inst.gid, inst.look, m, true) === inst.batch.key) inst.batch.setMatrix(ids[k], m);
+        else { this.removeInstance(ids[k]); this.addInstance(ids[k], inst.gid, inst.look, m, true); }   // starts moving, or now mirrored
+      }
     }
     // 7. geometries no instance uses any more
     for (const gid of header.drop) { this.shapes.get(gid)?.dispose(); this.shapes.delete(gid); }
     if ("camera" in header) { this.sceneCamera = header.camera; if (this.useSceneCamera) this.applySceneCamera(); }
     this.frame = header.frame;
     this.stats.packets += 1; this.stats.bytes += bytes; this.stats.lastBytes = bytes;
+    const log = this.stats.log;   // what the last packets carried (for the bench)
+    log.push({ frame: header.frame, bytes, added: header.added, removed: header.removed, moved: header.moved,
+      looks: header.looks, reshaped: header.reshaped, geometries: header.geometries.length, at: performance.now() });
+    if (log.length > 2000) log.splice(0, 1000);
     this.newFrame = true;
     this.requestRender();
   }
 
-  batchKey(gid, look) {
+  // the batch an instance belongs to: its geometry, how it is drawn, its opacity, and the side of the
+  // faces that show (a closed surface's outside; its inside when the instance's matrix mirrors it)
+  // (and the layer: moving, or still; transparent instances are drawn last, so always with the moving)
+  batchKey(gid, look, matrix, moving) {
     const kind = look[4], op = Math.round(look[3] * 64) / 64;
-    return `${gid}:${kind}:${op}`;
+    const orientation = kind === FILL ? this.shapes.get(gid).orientation : 0;
+    const side = orientation === 0 ? THREE.DoubleSide : orientation * determinant(matrix) > 0 ? THREE.FrontSide : THREE.BackSide;
+    return `${gid}:${kind}:${op}:${side}:${moving || op < 1 ? 1 : 0}`;
   }
 
   colourOf(id, look) {
@@ -291,24 +153,29 @@ export class Viewport {
     return [0.2 * look[0] + 0.8 * HIGHLIGHT[0], 0.2 * look[1] + 0.8 * HIGHLIGHT[1], 0.2 * look[2] + 0.8 * HIGHLIGHT[2]];
   }
 
-  addInstance(id, gid, look, matrix) {
+  addInstance(id, gid, look, matrix, moving = false) {
     look = Float32Array.from(look);
-    const key = this.batchKey(gid, look);
+    const key = this.batchKey(gid, look, matrix, moving);
+    const parts = key.split(":");
+    const layer = parts[4] === "1";
     let batch = this.batches.get(key);
     if (!batch) {
       const kind = look[4] === LINE ? LINE : look[4] === WIRE ? WIRE : FILL;
-      batch = new Batch(this.scene, this.shapes.get(gid), kind, Math.round(look[3] * 64) / 64);
+      batch = makeBatch(this.layers.scene(layer), this.shapes.get(gid), kind, Math.round(look[3] * 64) / 64, Number(parts[3]));
       batch.key = key;
+      batch.moving = layer;
       this.batches.set(key, batch);
     }
     batch.add(id, matrix, this.colourOf(id, look));
-    this.instances.set(id, { gid, look, batch });
+    if (!layer) this.layers.stillDirty = true;
+    this.instances.set(id, { gid, look, batch, moving: layer });
   }
 
   removeInstance(id) {
     const inst = this.instances.get(id);
     if (!inst) return;
     inst.batch.remove(id);
+    if (!inst.batch.moving) this.layers.stillDirty = true;
     if (inst.batch.empty) { inst.batch.dispose(); this.batches.delete(inst.batch.key); }
     this.instances.delete(id);
   }
@@ -330,7 +197,9 @@ export class Viewport {
 
   recolour(id) {
     const inst = this.instances.get(id);
-    if (inst) inst.batch.setColour(id, this.colourOf(id, inst.look));
+    if (!inst) return;
+    inst.batch.setColour(id, this.colourOf(id, inst.look));
+    if (!inst.batch.moving) this.layers.stillDirty = true;
   }
 
   // ---------------------------------------------------------------- camera
@@ -404,7 +273,14 @@ export class Viewport {
     const d = Math.max(this.camera.position.distanceTo(this.controls.target), 1e-4);
     this.camera.near = d / 1000; this.camera.far = d * 1000;
     this.camera.updateProjectionMatrix();
-    this.renderer.render(this.scene, this.camera);
+    for (const b of this.batches.values()) b.flush();
+    this.camera.updateMatrixWorld();
+    for (const [light, from] of this.lights) {   // the rig turns with the camera
+      light.position.copy(from).applyMatrix4(this.camera.matrixWorld);
+      light.target.position.copy(this.camera.position);
+      light.updateMatrixWorld(); light.target.updateMatrixWorld();
+    }
+    this.layers.render(this.camera);
     this.stats.renders += 1;
     if (this.newFrame) {
       this.newFrame = false;

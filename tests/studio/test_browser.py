@@ -207,3 +207,31 @@ def test_save_writes_the_file_and_keeps_the_previous_version(studio):
     # a change from outside while the editor is clean: the page reloads it
     studio.path.write_text(SCRIPT.replace("0.7", "0.9"))
     studio.wait("() => window.charliStudio.editor.text.includes('sphere(0.9)')", timeout=20000)
+
+
+def test_what_moves_is_hidden_behind_what_stands_still(browser, tmp_path):
+    """The still layer is drawn once with its depth; a moving cube behind it stays hidden, one beside it shows."""
+    path = tmp_path / "behind.charli"
+    path.write_text("camera(40) translatez(10);\ncube(2) colour(0.2, 0.8, 0.2);\n"
+                    "cube(1) colour(1, 0, 0) translatez({-3 at 0 sec linear -2.5 at 1 sec});\n"
+                    "cube(0.5) colour(0, 0, 1) translatex({2 at 0 sec linear 2.5 at 1 sec});\n")
+    s = Studio(browser, path)
+    try:
+        for frame in (12, 20):
+            drawn = s.drawn_frames()
+            s.page.fill("#frame", str(frame))
+            s.page.press("#frame", "Enter")
+            s.wait(f"() => window.charliStudio.viewport.stats.frameRenders > {drawn} && "
+                   f"window.charliStudio.viewport.frame === {frame}")
+        assert s.js("() => window.charliStudio.viewport.layers.moving.children.some(o => o.isMesh)")
+        img = s.picture()
+        x, y = s.pixel_of((0, 0, 1))
+        r, g, b = img.getpixel((int(x), int(y)))
+        assert g > r + 60 and g > b + 60          # the green cube in front, not the red one behind it
+        x, y = s.pixel_of((20 / 24 * 0.5 + 2, 0, 0))
+        r, g, b = img.getpixel((int(x), int(y)))
+        assert b > r + 60 and b > g + 60          # the blue cube where it moved to
+    finally:
+        problems = s.problems
+        s.close()
+    assert not problems, problems
