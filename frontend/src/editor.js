@@ -112,7 +112,7 @@ export class Editor {
       }
       const literal = state.doc.sliceString(a, b);
       const decimals = (m[1].split(".")[1] || "").length;
-      return { from: a, to: b, text: literal, value: Number(literal), decimals, ...this.context(a, b) };
+      return { from: a, to: b, text: literal, value: Number(literal), decimals, line: line.number, ...this.context(a, b) };
     }
     return null;
   }

@@ -112,7 +112,8 @@ const handlers = {
     showOutline($("outline-list"), msg.outline, (from, to) => { editor.select(from, to); editor.view.focus(); });
     timeline.setRange(msg.frames);
     setDirty(msg.dirty);
-    status("ok");
+    const el = $("status");
+    if (el.dataset.kind === "error" || el.textContent === "connected") status("ok");   // keep other news
   },
   diagnostics(msg) {
     dragAnswered();

@@ -26,7 +26,7 @@ export class NumberSlider {
     this.el.range.min = String(v - reach); this.el.range.max = String(v + reach); this.el.range.step = String(step);
     this.el.range.value = String(v);
     this.el.value.textContent = number.text;
-    this.el.label.textContent = `number at ${number.from}`;
+    this.el.label.textContent = `line ${number.line}: ${number.text}`;
   }
 
   literal(v) {
