@@ -7,13 +7,12 @@ the instances a statement makes, the outline of the definitions.
 The text is the truth: every edit of the editor's text is parsed again, and
 when it parses the description (a new kernel) replaces the old one at the
 same frame; when it does not, the diagnostics go back and the last good scene
-stays. A drag of a number is fast: the number's argument is found once (the
-innermost call whose argument holds it) and each new value is set on that
-argument through the kernel's editing API, so the incremental update redoes
-only what depends on it. A number the editing API cannot reach (a `var`
-initialiser, a `limit`, a cast's operation) is dragged by parsing the text
-with the number replaced. Releasing ends the drag; the editor then writes
-the number into the text, which is parsed as any edit.
+stays. A drag of a number is fast: the number is bound to a valuator of the
+kernel (thesis §3.4.2), whose values the incremental update follows, redoing
+only what depends on it. A number no valuator reaches (a `for`'s bound) is
+dragged by parsing the text with the number replaced. Releasing writes the
+valuator's value into the description; the editor then writes the number
+into the text, which is parsed as any edit.
 """
 
 from __future__ import annotations
@@ -38,22 +37,15 @@ DRAWN = SURFACES | LINES | CAMERAS_AND_LIGHTS
 # the literal a drag may write: a number, negative ones possibly in parentheses
 LITERAL = re.compile(r"\(?-?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?\)?")
 NUMBER = re.compile(r"-?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?")
-_CALLS = (D.Instance, D.PrimitiveItem, D.TransformItem, D.AttributeItem)
 
 
 @dataclass(frozen=True, slots=True)
 class Drag:
-    """A number being dragged: the span it stands at, and how a new value reaches the kernel —
-    an argument of an item (`item`, `index`, `modifier`) whose text is `prefix` + number +
-    `suffix`, or (item None) the whole text with the number replaced."""
+    """A number being dragged: the span it stands at, and the kernel's valuator bound to it (None when
+    no valuator reaches it, a `for`'s bound: then the text is parsed with the number replaced)."""
 
     start: int
     end: int
-    item: Any = None
-    index: int = 0
-    modifier: int | None = None
-    prefix: str = ""
-    suffix: str = ""
     valuator: Any = None
 
 
@@ -118,21 +110,16 @@ class SceneView:
 
     # ---------------------------------------------------------------- drags
     def start_drag(self, start: int, end: int) -> Drag:
-        """Find what a number at [start, end) (code points of `self.text`) is: a number the editing API
-        binds to a valuator (an argument, a part of a point or a cue's value in one, a variable's
-        initial value, a limit), else the argument holding it, else nothing (dragged through the text)."""
+        """Bind the number at [start, end) (code points of `self.text`) to a valuator of the kernel:
+        the editing API addresses every number of the description (`k.numbers()`) but a `for`'s
+        bounds, which are dragged through the text instead."""
         text = self.text or ""
         if not (0 <= start < end <= len(text)) or not NUMBER.fullmatch(text[start:end]):
             raise CharliError("only a number can be dragged")
         k = self.kernel
-        for target, index, modifier, expr in _numbers_in(k.description, start, end):
-            found = _number_path(expr, start, end)
-            if found is not None and hasattr(k, "valuator"):
-                part, cue = found
-                valuator = k.valuator(target, index, modifier, part=part, cue=cue)
-                return Drag(start, end, target, index, modifier, valuator=valuator)
-            if index is not None:      # an argument with the number inside an expression
-                return Drag(start, end, target, index, modifier, text[expr.start:start], text[end:expr.end])
+        for place in k.numbers():
+            if (place.start, place.end) == (start, end):
+                return Drag(start, end, k.valuator(**place.address))
         return Drag(start, end)
 
     def drag_to(self, start: int, end: int, value: float, literal: str) -> tuple[Packet | None, list[dict]]:
@@ -142,16 +129,11 @@ class SceneView:
         if self.drag is None or (self.drag.start, self.drag.end) != (start, end):
             self.release()
             self.drag = self.start_drag(start, end)
-        d = self.drag
         try:
-            if d.valuator is not None:
-                d.valuator.value = float(value)
-            elif d.item is not None:
-                self.kernel.set_argument(d.item, d.index, d.prefix + literal + d.suffix, d.modifier)
+            if self.drag.valuator is not None:
+                self.drag.valuator.value = float(value)
             else:
-                text = self.text[:start] + literal + self.text[end:]
-                preview = loads(text, self.path)
-                self.preview = preview
+                self.preview = loads(self.text[:start] + literal + self.text[end:], self.path)
             return self.goto(self.frame)
         except CharliError as err:
             return None, [diagnostic(err, self.offsets, len(self.text or ""))]
@@ -270,69 +252,6 @@ def _item_in(items, start: int, end: int):
                 return _item_in(it.body, start, end) or it
             return it
     return None
-
-
-def _numbers_in(description: D.Description, start: int, end: int):
-    """(target, argument index or None, modifier index or None, expression) of the expressions around
-    [start, end): call arguments (of the item or its modifiers), variables' initial values, limits."""
-    def search(items):
-        for it in items:
-            if not (it.start <= start and end <= it.end):
-                continue
-            t = type(it)
-            if t is D.If:
-                yield from search(it.then)
-                yield from search(it.orelse or ())
-            elif t is D.For:
-                yield from search(it.body)
-            elif isinstance(it, _CALLS):
-                for i, arg in enumerate(it.args or ()):
-                    if _spans(arg, start, end):
-                        yield it, i, None, arg
-                for m, mod in enumerate(getattr(it, "modifiers", ())):
-                    for i, arg in enumerate(mod.args or ()):
-                        if _spans(arg, start, end):
-                            yield it, i, m, arg
-
-    for node in description.nodes():
-        for v in node.variables:
-            if v.init is not None and _spans(v.init, start, end):
-                yield v, None, None, v.init
-        if node.limit is not None and _spans(node.limit, start, end):
-            yield node, None, None, node.limit
-        yield from search(node.items)
-
-
-def _spans(expr, start: int, end: int) -> bool:
-    return 0 <= getattr(expr, "start", -1) <= start and end <= getattr(expr, "end", -1)
-
-
-def _number_path(expr, start: int, end: int):
-    """(part, cue) addressing the number at exactly [start, end) inside an expression (a number, a
-    point's part, an interpolation's cue value, nested), or None when it is inside something else."""
-    from ..motion.track import InterpolatorTrack
-
-    part = cue = None
-    e = expr
-    while True:
-        if type(e) is D.Number:
-            return (part, cue) if (e.start, e.end) == (start, end) else None
-        if type(e) is D.Point and part is None:
-            for k, p in enumerate((e.x, e.y, e.z)):
-                if _spans(p, start, end):
-                    part, e = k, p
-                    break
-            else:
-                return None
-        elif type(e) is InterpolatorTrack and cue is None:
-            for k, c in enumerate(e.cues):
-                if _spans(c.value, start, end):
-                    cue, e = k, c.value
-                    break
-            else:
-                return None
-        else:
-            return None
 
 
 def script_name(path: str) -> str:

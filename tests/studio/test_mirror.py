@@ -123,13 +123,23 @@ def test_a_dragged_number_updates_through_the_kernel(tmp_path):
     assert client.picture() == expected_picture(view.drawn)
     assert abs(view.drawn.world[0][0, 0] + 1) < 1e-9          # turned by 180 degrees at the last cue
     view.release()
+    # a number inside an expression
+    text = "cube(1) translatex(0.5 * 2);\n"
+    view.load(text)
+    client.apply(view.sync().encode())
+    at = text.index("2)")
+    packet, diags = view.drag_to(at, at + 1, 6, "6")
+    assert view.drag.valuator is not None
+    client.apply(packet.encode())
+    assert client.picture() == expected_picture(view.drawn) and view.drawn.world[0][0, 3] == 3.0
+    view.release()
     # a number no valuator reaches (a `for` bound) is dragged by parsing the text with it replaced
     text = "for i = 1 to 3\n    cube(0.5) translatex(i);\nend;\n"
     view.load(text)
     client.apply(view.sync().encode())
     at = text.index("3")
     packet, diags = view.drag_to(at, at + 1, 5, "5")
-    assert view.drag.valuator is None and view.drag.item is None
+    assert view.drag.valuator is None
     header = client.apply(packet.encode())
     assert header["added"] == 2 and client.picture() == expected_picture(view.drawn)
     view.release()
