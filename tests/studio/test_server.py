@@ -348,3 +348,12 @@ def test_the_watcher_follows_the_file(script):
         script.write_text("// from outside\nsphere(0.5);\n")
         msg = json.loads(ws.receive_text())
         assert msg["type"] == "reload" and msg["text"] == "// from outside\nsphere(0.5);\n"
+
+
+def test_the_built_page_is_in_step_with_its_sources():
+    """charli/studio/static is built from frontend/ (make studio-assets); the copied files must match."""
+    front = os.path.join(ROOT, "frontend")
+    for built, source in (("index.html", "index.html"), ("app.css", "style.css"), ("favicon.svg", "favicon.svg")):
+        with open(os.path.join(STATIC, built), "rb") as a, open(os.path.join(front, source), "rb") as b:
+            assert a.read() == b.read(), f"{built} differs from frontend/{source}: run make studio-assets"
+    assert os.path.getsize(os.path.join(STATIC, "app.js")) > 100_000
