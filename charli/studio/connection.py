@@ -5,9 +5,10 @@ rest of the studio (another page's edit, a change on disk). Out: JSON answers
 and binary scene packets, all sent by this connection's own task, in order.
 
 Messages that arrive while the worker thread computes are handled together:
-a run of edits is applied in order and parsed once, and of a run of frame
-requests, drags or cursor moves only the last is done (the earlier ones are
-already out of date).
+a run of edits is applied in order and parsed once, and of a run of drags or
+cursor moves only the last is done (the earlier ones are already out of
+date). Every frame asked for is answered: the page keeps count of the frames
+in flight (its timeline plays ahead of what it draws).
 """
 
 from __future__ import annotations
@@ -22,7 +23,8 @@ from .protocol import ProtocolError, apply_changes, encode_json, parse_client, u
 from .view import SceneView
 
 log = logging.getLogger("charli.studio")
-LATEST_ONLY = {"frame", "drag", "cursor", "framing"}
+# of these only the last of a run is answered (a frame is always answered: the page counts its replies)
+LATEST_ONLY = {"drag", "cursor", "framing"}
 EDITS = {"edit", "text"}
 
 
