@@ -235,3 +235,27 @@ def test_what_moves_is_hidden_behind_what_stands_still(browser, tmp_path):
         problems = s.problems
         s.close()
     assert not problems, problems
+
+
+def test_play_and_pause(browser, tmp_path):
+    path = tmp_path / "spin.charli"
+    path.write_text("cube(1) rotatey({0 at 0 sec linear 360 at 2 sec});\ncube(0.5) translatex(2);\n")
+    s = Studio(browser, path)
+    try:
+        assert s.page.text_content("#frames").startswith("0–48")
+        s.page.check("#every-frame")
+        s.page.click("#play")
+        s.wait("() => window.charliStudio.timeline.frame >= 30", timeout=20000)   # each frame in turn
+        s.page.click("#play")
+        s.page.uncheck("#every-frame")
+        s.page.click("#play")                                                      # real time, looping
+        s.wait("() => window.charliStudio.timeline.frame < 30", timeout=20000)
+        s.page.click("#play")                                                      # pause
+        s.wait("() => window.charliStudio.timeline.inFlight === 0")                 # every request answered
+        stopped = s.js("() => window.charliStudio.timeline.frame")
+        s.page.wait_for_timeout(400)
+        assert s.js("() => window.charliStudio.timeline.frame") == stopped
+    finally:
+        problems = s.problems
+        s.close()
+    assert not problems, problems
