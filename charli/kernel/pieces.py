@@ -23,6 +23,9 @@ from .codegen import ModelRef
 from .realisation import ATTRIBUTE, POP, PRIMITIVE, PUSH, TRANSFORM, Record
 
 RECORD_CACHE_LIMIT = 256
+# products of a statement's transforms, kept so that an unchanged chain is the same matrix object
+# (how an instance's entry sees that it did not move); few are needed, and a scene has many
+CHAIN_CACHE_LIMIT = 8
 GEOMETRY, PLACEMENT, LOOK = "geometry", "transform", "attributes"
 IDENTITY = np.eye(4)
 IDENTITY.setflags(write=False)
@@ -59,7 +62,7 @@ class RecordMaker:
     """Builds the record of one type at one place, cached (in the traversal) by evaluated parameters."""
 
     __slots__ = ("kind", "type", "name", "item", "fn", "const", "defaults", "span", "source", "settings",
-                 "index", "volatile")
+                 "index", "volatile", "numbers")
 
     def __init__(self, kind, stype, name, item, fn, defaults, span, source, settings, index: int) -> None:
         self.kind = kind
@@ -74,6 +77,8 @@ class RecordMaker:
         self.settings = settings
         self.index = index        # of this maker's record caches in the traversal
         self.volatile = bool(getattr(stype, "volatile", False))
+        # every parameter a plain number (rotatey, translate, colour): checked by a fast path
+        self.numbers = all(p.kind == "number" and not p.choices for p in stype.params)
 
     def record(self, F, T) -> Record:
         params = self.const
@@ -86,7 +91,9 @@ class RecordMaker:
         params = self.fn(F, T)
         if self.defaults:
             params = params + self.defaults
-        cache = T.record_caches[self.index]
+        cache = T.record_caches.get(self.index)
+        if cache is None:  # (made when first needed: most makers of a large scene are constant)
+            cache = T.record_caches[self.index] = {}
         rec = cache.get(params)
         if rec is None or self.volatile:
             rec = self.build(params, T)
@@ -99,11 +106,18 @@ class RecordMaker:
         """Check the evaluated parameters against the signature and make the record.
 
         -0.0 becomes 0.0: the two compare equal, so they share a cache entry,
-        and a record must not depend on which of them came first.
+        and a record must not depend on which of them came first. Parameters
+        without a -0.0 are kept as they are (one tuple, not a copy).
         """
-        if 0.0 in params or any(type(v) is tuple and 0.0 in v for v in params):  # (-0.0 == 0.0)
+        if (0.0 in params or any(type(v) is tuple and 0.0 in v for v in params)) and _negative_zero(params):
             params = tuple(v + 0.0 if type(v) is float else tuple(x + 0.0 for x in v) if type(v) is tuple
                            else v for v in params)
+        if self.numbers:  # the loop below, for a signature of plain numbers
+            for v in params:
+                if type(v) is not float or v - v != 0.0:  # (not a number, or inf or nan)
+                    break
+            else:
+                return self.made(params, T)
         sig = self.type.params
         last = len(sig) - 1
         for i, v in enumerate(params):
@@ -127,6 +141,9 @@ class RecordMaker:
             if p.choices and v not in p.choices:
                 raise CharliEvaluationError(f"argument {i + 1} of `{self.name}` must be one of "
                                             + ", ".join(repr(c) for c in p.choices), self.source, *self.span)
+        return self.made(params, T)
+
+    def made(self, params: tuple, T) -> Record:
         if T is not None:
             T.stats["records_rebuilt"] += 1
         try:
@@ -135,6 +152,20 @@ class RecordMaker:
             if err.source is None:
                 raise err.located(self.source, *self.span) from None
             raise
+
+
+def _negative_zero(params: tuple) -> bool:
+    """Whether a -0.0 is among evaluated parameters (numbers, or the parts of points)."""
+    for v in params:
+        t = type(v)
+        if t is float:
+            if v == 0.0 and math.copysign(1.0, v) < 0.0:
+                return True
+        elif t is tuple:
+            for x in v:
+                if type(x) is float and x == 0.0 and math.copysign(1.0, x) < 0.0:
+                    return True
+    return False
 
 
 def make_record(kind: str, stype, name: str, params: tuple, item, settings) -> Record:
@@ -147,16 +178,24 @@ def make_record(kind: str, stype, name: str, params: tuple, item, settings) -> R
 
 
 class Modified:
-    """The transforms and attributes written after a statement, evaluated together."""
+    """The transforms and attributes written after a statement, evaluated together.
 
-    __slots__ = ("transforms", "attributes", "constant", "index", "count")
+    `varying` lists the makers a patch re-evaluates, with their offsets among
+    the records (transforms first, in emission order, then attributes): the
+    others are constant, and their records already stand in the realisation.
+    """
+
+    __slots__ = ("transforms", "attributes", "constant", "index", "count", "ntr", "varying")
 
     def __init__(self, transforms: list[RecordMaker], attributes: list[RecordMaker], index: int) -> None:
         self.transforms = transforms[::-1]   # emitted outermost first (DESIGN.md §2)
         self.attributes = attributes
         self.count = len(transforms) + len(attributes)
+        self.ntr = len(transforms)
         self.index = index                   # of this statement's caches in the traversal
         self.constant = all(m.const is not None and not m.volatile for m in (*transforms, *attributes))
+        self.varying = tuple((off, m) for off, m in enumerate((*self.transforms, *attributes))
+                             if m.const is None or m.volatile)
 
     def evaluate(self, F, T) -> tuple[list, object]:
         """(records of the modifiers in emission order, the product of their matrices or None)."""
@@ -168,13 +207,15 @@ class Modified:
             return done
         trs = [m.record(F, T) for m in self.transforms]
         recs = trs + [m.record(F, T) for m in self.attributes] if self.attributes else trs
-        cache = T.chain_caches[self.index]
+        cache = T.chain_caches.get(self.index)
+        if cache is None:
+            cache = T.chain_caches[self.index] = {}
         key = tuple(map(id, trs))
         hit = cache.get(key)
         if hit is not None and hit[0] == trs:
             return recs, hit[1]
         m = chain(trs)
-        if len(cache) >= RECORD_CACHE_LIMIT:
+        if len(cache) >= CHAIN_CACHE_LIMIT:
             cache.clear()
         cache[key] = (trs, m)
         return recs, m
@@ -256,42 +297,40 @@ class PrimPiece(Piece):
         emit_made(self, T, F, b, made)
 
     def patch(self, T, e, F, R, P, W, rbase, pbase, M, dirty) -> bool:
+        """Re-evaluate the varying records in place; a changed transform queues the primitive's
+        world matrix, computed with the others' after the patch (`Traversal.place_moved`)."""
         if self.cast is not None:
             return False  # a cast can change how many primitives it makes: rebuild
-        rec = self.maker.record(F, T)
         pos = rbase + e.rec_off
         p = pbase + e.prim_off
-        aspects = None
+        look = False
         mods = self.mods
         if mods is not None:
-            recs, m = mods.evaluate(F, T)
-            for i, r in enumerate(recs, pos + 1):
-                if R[i] is not r:
-                    R[i] = r
-                    if r.kind is ATTRIBUTE:  # (a changed transform shows in the world matrix, below)
-                        aspects = aspects or set()
-                        aspects.add(LOOK)
-            pos += 1 + len(recs)
-            T.stats["records_evaluated"] += len(recs) + 3
-            if m is not e.chain:
-                e.chain = m
-                world = then(then(M, e.ctm), m)
-                world = IDENTITY if world is None else world
-                # (a singular matrix before it may hide the change; tolist compares -0.0 equal to 0.0,
-                # like array_equal, at a third of its cost on a 4x4)
-                if W[p].tolist() != world.tolist():
-                    W[p] = world
-                    aspects = aspects or set()
-                    aspects.add(PLACEMENT)
-        else:
+            base = pos + 1
+            ntr = mods.ntr
+            moved = False
+            for off, maker in mods.varying:
+                r = maker.record(F, T)
+                if R[base + off] is not r:
+                    R[base + off] = r
+                    if off < ntr:  # (a changed transform shows in the world matrix)
+                        moved = True
+                    else:
+                        look = True
+            T.stats["records_evaluated"] += len(mods.varying)
+            if moved:
+                T.moved.append((p, then(M, e.ctm), R[base:base + ntr]))
+            pos = base + mods.count
+        maker = self.maker
+        if maker.const is None or maker.volatile:
+            rec = maker.record(F, T)
             T.stats["records_evaluated"] += 1
-        if R[pos] is not rec:
-            R[pos] = rec
-            P[p] = rec
-            aspects = aspects or set()
-            aspects.add(GEOMETRY)
-        if aspects:
-            dirty.setdefault(p, set()).update(aspects)
+            if R[pos] is not rec:
+                R[pos] = rec
+                P[p] = rec
+                dirty.setdefault(p, set()).add(GEOMETRY)
+        if look:
+            dirty.setdefault(p, set()).add(LOOK)
         return True
 
 

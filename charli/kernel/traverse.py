@@ -26,14 +26,39 @@ call stack, so `max_depth` is a budget and never a RecursionError.
 
 from __future__ import annotations
 
+import gc
+from contextlib import contextmanager
+
 import numpy as np
 
 from ..errors import CharliBudgetError, CharliError
-from .pieces import IDENTITY, budget_error
+from .batch import Batch, make_plan
+from .pieces import IDENTITY, PLACEMENT, budget_error
 from .realisation import Record
 
 _NO_REL = np.zeros((0, 4, 4))
 _NO_REL.setflags(write=False)
+
+
+@contextmanager
+def paused_collector():
+    """Pause Python's cyclic garbage collector for a traversal, and restore it after.
+
+    A traversal of a million records allocates millions of small objects
+    (records, parameter tuples, lists) and makes no reference cycles; each
+    time the allocations pass the collector's threshold it scans every live
+    object, the scene description and the caches included, which doubled the
+    cost of a full traversal of a 700 x 700 field. Reference counting frees
+    everything as usual meanwhile.
+    """
+    if not gc.isenabled():
+        yield
+        return
+    gc.disable()
+    try:
+        yield
+    finally:
+        gc.enable()
 
 
 class Fragment:
@@ -69,11 +94,21 @@ class Entry:
         e.chain, e.child, e.child_key = self.chain, self.child, self.child_key
         return e
 
-    def child_live(self) -> list["Entry"]:
+    def child_live(self) -> "Live":
         """The live copy of the child's entries (patching changes the copy, never the cached child)."""
         if self.live is None:
-            self.live = [e.copy() for e in self.child.entries]
+            self.live = Live(e.copy() for e in self.child.entries)
         return self.live
+
+
+class Live(list):
+    """The live entries of one body, with the plan a patch follows (`charli.kernel.batch`)."""
+
+    __slots__ = ("plan",)
+
+    def __init__(self, entries=()) -> None:
+        super().__init__(entries)
+        self.plan = None
 
 
 class Builder:
@@ -160,9 +195,9 @@ class Traversal:
         self.counters: list[int] = [0] * len(program.cnodes)
         self.cache: dict = {}       # fragments used since the last rebuild
         self.previous: dict = {}    # fragments of the rebuild before: reused, or dropped after this one
-        self.record_caches = [{} for _ in range(program.makers)]
+        self.record_caches: dict[int, dict] = {}  # maker index -> records by parameters (varying makers)
         self.const_records: list = [None] * program.makers
-        self.chain_caches = [{} for _ in range(program.modifieds)]
+        self.chain_caches: dict[int, dict] = {}   # modifier list index -> products by records
         self.const_mods: list = [None] * program.modifieds
         self.cast_caches = [{} for _ in range(program.casts)]
         self.stats: dict[str, int] = {}
@@ -175,6 +210,7 @@ class Traversal:
         self.kept = 0                         # records held by `cache`
         self.largest = 0                      # records of the largest fragment made
         self.frames_held = 0                  # records held by `frames`
+        self.moved: list = []                 # primitives a patch moved: (index, prefix, transforms)
 
     # -------------------------------------------------------------------- caches
     def invalidate(self, nodes: set[int]) -> None:
@@ -194,9 +230,7 @@ class Traversal:
         self.frames_held = 0
         self.kept = sum(len(f.records) for f in self.cache.values())
         program = self.program
-        self.record_caches += [{} for _ in range(program.makers - len(self.record_caches))]
         self.const_records += [None] * (program.makers - len(self.const_records))
-        self.chain_caches += [{} for _ in range(program.modifieds - len(self.chain_caches))]
         self.const_mods += [None] * (program.modifieds - len(self.const_mods))
         self.cast_caches += [{} for _ in range(program.casts - len(self.cast_caches))]
         self.live = None  # the shape may have changed: the next update rebuilds
@@ -260,12 +294,18 @@ class Traversal:
     def run(self, time: float, frame: float):
         """Bring the realisation to an instant: patch it in place if possible, else rebuild it.
 
-        Returns (records, prims, world, patched).
+        Returns (records, prims, world, patched). The cyclic garbage collector is paused meanwhile
+        (`paused_collector`).
         """
+        with paused_collector():
+            return self._run(time, frame)
+
+    def _run(self, time: float, frame: float):
         self.time = time
         self.frame = frame
         self.stats = {"records_evaluated": 0, "records_rebuilt": 0, "subtrees_skipped": 0,
-                      "instances": 0, "casts_performed": 0, "patched": 0}
+                      "instances": 0, "casts_performed": 0, "patched": 0,
+                      "statements_batched": 0}
         counters = self.counters
         try:
             for cn in self.program.cnodes:
@@ -274,8 +314,10 @@ class Traversal:
                 records, prims, world = self.arrays
                 dirty: dict = {}
                 self.stats["subtrees_skipped"] += self.live_passed
+                self.moved = []
                 ok = self.patch_body(self.live, self.root_activation(), records, prims, world, 0, 0, None, dirty)
                 if ok:
+                    self.place_moved(world, dirty)
                     self.dirty = dirty
                     self.stats["patched"] = 1
                     if len(self.cache) > 4 * self.cache_floor:
@@ -293,7 +335,7 @@ class Traversal:
         self.rotate()
         world = np.array(frag.rel)  # owned and writable: patches write into it
         self.arrays = (frag.records, frag.prims, world)
-        self.live = [e.copy() for e in frag.entries]
+        self.live = Live(e.copy() for e in frag.entries)
         self.live_passed = frag.passed
         self.live_counters = list(counters)
         self.dirty = None
@@ -314,12 +356,48 @@ class Traversal:
             F[slot] = fn(F, self)
         return F
 
-    def patch_body(self, entries: list[Entry], F, R, P, W, rbase: int, pbase: int, M, dirty: dict) -> bool:
-        """Re-evaluate a body's entries in place; False when the body has to be rebuilt."""
-        for e in entries:
-            if not e.piece.patch(self, e, F, R, P, W, rbase, pbase, M, dirty):
+    def patch_body(self, entries: "Live", F, R, P, W, rbase: int, pbase: int, M, dirty: dict) -> bool:
+        """Re-evaluate a body's entries in place, following its plan (the animated primitive
+        statements in batches); False when the body has to be rebuilt."""
+        plan = entries.plan
+        if plan is None or not plan.fits(entries, M):
+            plan = entries.plan = make_plan(entries, R, rbase, M)
+        for step in plan.steps:
+            if type(step) is Batch:
+                step.patch(self, F, R, W, rbase, pbase, dirty)
+                self.stats["statements_batched"] += step.size
+            elif not step.piece.patch(self, step, F, R, P, W, rbase, pbase, M, dirty):
                 return False
         return True
+
+    def place_moved(self, W: np.ndarray, dirty: dict) -> None:
+        """The world matrices of the primitives a patch moved, in a few batched products.
+
+        Each queued primitive is (index, prefix, transform records in emission
+        order): its world matrix is prefix·t1·t2·…, as a fresh traversal
+        composes it. Only rows that differ are written and reported.
+        """
+        moved, self.moved = self.moved, []
+        if not moved:
+            return
+        groups: dict = {}
+        for q in moved:
+            groups.setdefault((len(q[2]), q[1] is None), []).append(q)
+        for (n, bare), group in groups.items():
+            rows = np.array([q[2][0].matrix for q in group])
+            for j in range(1, n):
+                rows = np.matmul(rows, np.array([q[2][j].matrix for q in group]))
+            if not bare:
+                rows = np.matmul(np.array([q[1] for q in group]), rows)
+            at = np.fromiter([q[0] for q in group], dtype=np.intp, count=len(group))
+            changed = (W[at] != rows).any(axis=(1, 2))
+            if changed.all():
+                W[at] = rows
+            else:
+                at, rows = at[changed], rows[changed]
+                W[at] = rows
+            for i in at.tolist():
+                dirty.setdefault(i, set()).add(PLACEMENT)
 
     def drive(self, gen) -> Fragment:
         """Run body generators on an explicit stack; each yield asks for a model instance's body."""
