@@ -62,7 +62,7 @@ class RecordMaker:
     """Builds the record of one type at one place, cached (in the traversal) by evaluated parameters."""
 
     __slots__ = ("kind", "type", "name", "item", "fn", "const", "defaults", "span", "source", "settings",
-                 "index", "volatile", "numbers")
+                 "index", "volatile", "numbers", "checked")
 
     def __init__(self, kind, stype, name, item, fn, defaults, span, source, settings, index: int) -> None:
         self.kind = kind
@@ -79,6 +79,7 @@ class RecordMaker:
         self.volatile = bool(getattr(stype, "volatile", False))
         # every parameter a plain number (rotatey, translate, colour): checked by a fast path
         self.numbers = all(p.kind == "number" and not p.choices for p in stype.params)
+        self.checked = None       # the constant parameters once checked (and -0.0 normalised)
 
     def record(self, F, T) -> Record:
         params = self.const
@@ -86,7 +87,12 @@ class RecordMaker:
             # constant parameters: the record is built by the first traversal that needs it
             rec = T.const_records[self.index]
             if rec is None or self.volatile:
-                rec = T.const_records[self.index] = self.build(params, T)
+                if params is self.checked:  # checked by an earlier traversal: only the record is made
+                    rec = self.made(params, T)
+                else:
+                    rec = self.build(params, T)
+                    self.const = self.checked = rec.params
+                T.const_records[self.index] = rec
             return rec
         params = self.fn(F, T)
         if self.defaults:
@@ -188,8 +194,8 @@ class Modified:
     __slots__ = ("transforms", "attributes", "constant", "index", "count", "ntr", "varying")
 
     def __init__(self, transforms: list[RecordMaker], attributes: list[RecordMaker], index: int) -> None:
-        self.transforms = transforms[::-1]   # emitted outermost first (DESIGN.md §2)
-        self.attributes = attributes
+        self.transforms = tuple(transforms[::-1])   # emitted outermost first (DESIGN.md §2)
+        self.attributes = tuple(attributes)
         self.count = len(transforms) + len(attributes)
         self.ntr = len(transforms)
         self.index = index                   # of this statement's caches in the traversal
@@ -202,9 +208,10 @@ class Modified:
         if self.constant:
             done = T.const_mods[self.index]
             if done is None:
+                # the records, then their product: one tuple a statement (a field has half a million)
                 trs = [m.record(F, T) for m in self.transforms]
-                done = T.const_mods[self.index] = (trs + [m.record(F, T) for m in self.attributes], chain(trs))
-            return done
+                done = T.const_mods[self.index] = (*trs, *[m.record(F, T) for m in self.attributes], chain(trs))
+            return done[:-1], done[-1]
         trs = [m.record(F, T) for m in self.transforms]
         recs = trs + [m.record(F, T) for m in self.attributes] if self.attributes else trs
         cache = T.chain_caches.get(self.index)

@@ -27,6 +27,7 @@ from ..lang.writer import fmt_number
 
 PUSH, POP, TRANSFORM, ATTRIBUTE, PRIMITIVE = "push", "pop", "transform", "attribute", "primitive"
 _EMPTY_ATTRS: MappingProxyType = MappingProxyType({})
+_KINDS = {k: k for k in (PUSH, POP, TRANSFORM, ATTRIBUTE, PRIMITIVE)}
 
 
 class Record:
@@ -37,24 +38,70 @@ class Record:
     tuples, strings); item: the description item it came from. Transforms have
     `matrix` (4x4), attributes `key` and `value`, primitives `geometry` (with
     `.vertices` and `.faces`) and a `role` ("surface", "line", "camera", "light").
+
+    A scene holds millions of records, so a record keeps one slot for what
+    its kind carries (`data`: the matrix, the (key, value) pair or the
+    geometry) and reads its role from its type; a push or a pop (two a
+    statement) keeps only its kind and item.
     """
 
-    __slots__ = ("kind", "name", "params", "item", "matrix", "geometry", "role", "key", "value", "type", "group")
+    __slots__ = ("kind", "item")
+    name = ""
+    params: tuple = ()
+    type = None
+    data = None
+    group = 1  # on the first of several primitives made by one cast: how many (its last is i+group-1)
+
+    def __new__(cls, kind: str | None = None, name: str = "", params: tuple = (), item: Any = None, **data):
+        if cls is Record and (kind not in _MARKS or name or params or any(v is not None for v in data.values())):
+            cls = _Record
+        return object.__new__(cls)
 
     def __init__(self, kind: str, name: str = "", params: tuple = (), item: Any = None, *,
                  matrix: np.ndarray | None = None, geometry: Any = None, role: str | None = None,
                  key: str | None = None, value: Any = None, type: Any = None) -> None:
-        self.kind = kind
+        self.kind = kind = _KINDS.get(kind, kind)  # (the properties below compare kinds by identity)
+        self.item = item
+        if self.__class__ is Record:
+            return  # a push or a pop
         self.name = name
         self.params = params
-        self.item = item
-        self.matrix = matrix
-        self.geometry = geometry
-        self.role = role
-        self.key = key
-        self.value = value
         self.type = type
-        self.group = 1  # on the first of several primitives made by one cast: how many (its last is i+group-1)
+        if kind is TRANSFORM:
+            self.data = matrix
+        elif kind is ATTRIBUTE:
+            self.data = (key, value)
+        else:
+            self.data = geometry
+            if role is not None and role != getattr(type, "role", None):
+                raise ValueError(f"a {name} record's role is its type's ({getattr(type, 'role', None)!r}), "
+                                 f"not {role!r}")
+        self.group = 1
+
+    @property
+    def matrix(self) -> np.ndarray | None:
+        """The 4x4 matrix of a transform record (None for other kinds)."""
+        return self.data if self.kind is TRANSFORM else None
+
+    @property
+    def geometry(self) -> Any:
+        """The built geometry of a primitive record (None for other kinds, cameras and lights)."""
+        return self.data if self.kind is PRIMITIVE else None
+
+    @property
+    def role(self) -> str | None:
+        """"surface", "line", "camera" or "light" for a primitive record (its type's), else None."""
+        return getattr(self.type, "role", None) if self.kind is PRIMITIVE else None
+
+    @property
+    def key(self) -> str | None:
+        """The attribute an attribute record sets ("colour"), else None."""
+        return self.data[0] if self.kind is ATTRIBUTE else None
+
+    @property
+    def value(self) -> Any:
+        """The value an attribute record sets, else None."""
+        return self.data[1] if self.kind is ATTRIBUTE else None
 
     @property
     def vertices(self) -> np.ndarray:
@@ -80,6 +127,15 @@ class Record:
 
     def __repr__(self) -> str:
         return f"<{self.kind} {self.text()}>"
+
+
+class _Record(Record):
+    """A record with a name, parameters, a type and what its kind carries (all but push and pop)."""
+
+    __slots__ = ("name", "params", "type", "data", "group")
+
+
+_MARKS = (PUSH, POP)
 
 
 def format_value(v: Any) -> str:
