@@ -26,7 +26,7 @@ from __future__ import annotations
 import numpy as np
 
 from .pieces import PLACEMENT, PrimPiece, then
-from .realisation import TRANSFORM, Record
+from .realisation import TRANSFORM, made_record
 
 # a batch keeps the records of at most this many parameter values (as a maker does), and at
 # most this many records in all: a batch of 5,000 statements keeps a dozen frames' worth
@@ -111,7 +111,7 @@ class Batch:
             first = s.first.build(params, T)
             params, m, stype, name = first.params, first.matrix, s.type, s.name
             recs = [first]
-            recs += [Record(TRANSFORM, name, params, item, matrix=m, type=stype) for item in s.items[1:]]
+            recs += [made_record(TRANSFORM, name, params, item, stype, m) for item in s.items[1:]]
             T.stats["records_rebuilt"] += len(recs) - 1
             records.append(recs)
             matrices.append(m)

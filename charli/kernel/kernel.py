@@ -170,7 +170,7 @@ class Kernel(EditingMixin):
             if self._motion is not None and self._channel_key[0] == "capture":
                 self._traversal.remember(self._channel_key, self._time, records, prims, world)
         if patched:
-            self._realisation = Realisation(records, prims, world, dirty=self._traversal.dirty)
+            self._realisation = Realisation(records, prims, world, previous=previous, dirty=self._traversal.dirty)
         else:
             if previous is not None and replay is None:
                 # a rebuild may reuse arrays the previous one reads: keep what a diff against it needs

@@ -20,7 +20,7 @@ import numpy as np
 
 from ..errors import CharliBudgetError, CharliError, CharliEvaluationError
 from .codegen import ModelRef
-from .realisation import ATTRIBUTE, POP, PRIMITIVE, PUSH, TRANSFORM, Record
+from .realisation import ATTRIBUTE, POP, PRIMITIVE, PUSH, TRANSFORM, Record, made_record
 
 RECORD_CACHE_LIMIT = 256
 # products of a statement's transforms, kept so that an unchanged chain is the same matrix object
@@ -150,14 +150,22 @@ class RecordMaker:
         return self.made(params, T)
 
     def made(self, params: tuple, T) -> Record:
+        """The record for checked parameters (its matrix, attribute value or geometry built or shared)."""
         if T is not None:
             T.stats["records_rebuilt"] += 1
+        kind, stype = self.kind, self.type
         try:
-            return make_record(self.kind, self.type, self.name, params, self.item, self.settings)
+            if kind is TRANSFORM:
+                data = self.settings.matrix(stype, params)
+            elif kind is ATTRIBUTE:
+                data = (stype.key, stype.value(params))
+            else:
+                data = self.settings.geometry(stype, params)
         except CharliError as err:
             if err.source is None:
                 raise err.located(self.source, *self.span) from None
             raise
+        return made_record(kind, self.name, params, self.item, stype, data)
 
 
 def _negative_zero(params: tuple) -> bool:
@@ -176,11 +184,10 @@ def _negative_zero(params: tuple) -> bool:
 
 def make_record(kind: str, stype, name: str, params: tuple, item, settings) -> Record:
     if kind is TRANSFORM:
-        return Record(TRANSFORM, name, params, item, matrix=settings.matrix(stype, params), type=stype)
+        return made_record(TRANSFORM, name, params, item, stype, settings.matrix(stype, params))
     if kind is ATTRIBUTE:
-        return Record(ATTRIBUTE, name, params, item, key=stype.key, value=stype.value(params), type=stype)
-    return Record(PRIMITIVE, name, params, item, geometry=settings.geometry(stype, params),
-                  role=stype.role, type=stype)
+        return made_record(ATTRIBUTE, name, params, item, stype, (stype.key, stype.value(params)))
+    return made_record(PRIMITIVE, name, params, item, stype, settings.geometry(stype, params))
 
 
 class Modified:

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from difflib import SequenceMatcher
+from operator import attrgetter
 from types import MappingProxyType
 from typing import Any, Iterator, Mapping
 
@@ -28,6 +29,7 @@ from ..lang.writer import fmt_number
 PUSH, POP, TRANSFORM, ATTRIBUTE, PRIMITIVE = "push", "pop", "transform", "attribute", "primitive"
 _EMPTY_ATTRS: MappingProxyType = MappingProxyType({})
 _KINDS = {k: k for k in (PUSH, POP, TRANSFORM, ATTRIBUTE, PRIMITIVE)}
+_kind, _type = attrgetter("kind"), attrgetter("type")
 
 
 class Record:
@@ -53,7 +55,8 @@ class Record:
     group = 1  # on the first of several primitives made by one cast: how many (its last is i+group-1)
 
     def __new__(cls, kind: str | None = None, name: str = "", params: tuple = (), item: Any = None, **data):
-        if cls is Record and (kind not in _MARKS or name or params or any(v is not None for v in data.values())):
+        if cls is Record and kind is not None and (kind not in _MARKS or name or params
+                                                   or any(v is not None for v in data.values())):
             cls = _Record
         return object.__new__(cls)
 
@@ -77,6 +80,13 @@ class Record:
                 raise ValueError(f"a {name} record's role is its type's ({getattr(type, 'role', None)!r}), "
                                  f"not {role!r}")
         self.group = 1
+
+    def __setstate__(self, state) -> None:
+        """Unpickled: the slots, with the kind as the module's own string (kinds compare by identity)."""
+        slots = state[1] if isinstance(state, tuple) else state
+        for name, v in (slots or {}).items():
+            object.__setattr__(self, name, v)
+        self.kind = _KINDS.get(self.kind, self.kind)
 
     @property
     def matrix(self) -> np.ndarray | None:
@@ -136,6 +146,16 @@ class _Record(Record):
 
 
 _MARKS = (PUSH, POP)
+_new = object.__new__
+
+
+def made_record(kind: str, name: str, params: tuple, item: Any, stype: Any, data: Any) -> Record:
+    """A transform, attribute or primitive record from what its kind carries (`data`: the matrix,
+    the (key, value) pair, the geometry), without the constructor's dispatch: the kernel makes
+    millions."""
+    r = _new(_Record)
+    r.kind, r.name, r.params, r.item, r.type, r.data, r.group = kind, name, params, item, stype, data, 1
+    return r
 
 
 def format_value(v: Any) -> str:
@@ -236,6 +256,13 @@ class Realisation:
     world array are patched), so a `Realisation` describes the kernel's current
     instant; copy what you need to keep. `changes` tells what the last update
     changed.
+
+    What is read off the records is computed on first use and, after an
+    in-place update, carried over from the previous realisation when the
+    change report says it cannot have changed: the attributes of every
+    primitive when no primitive's shape or look changed, which primitives
+    are cameras and lights when no shape changed. A scene without attribute
+    records has empty attributes everywhere, found without walking them.
     """
 
     def __init__(self, records: list[Record], prims: list[Record], world: np.ndarray,
@@ -244,13 +271,31 @@ class Realisation:
         self.prims = prims          # every primitive record, in order
         self.world = world          # (len(prims), 4, 4): the world matrix of each
         self._attrs: list | None = None
+        self._roles: dict | None = None
         self._cameras: list | None = None
         self._lights: list | None = None
-        self._previous = previous
         self._changes: Changes | None = None
         self.update: int | None = None  # the kernel's count of updates when this one was made
         if dirty is not None:
             self._changes = Changes(False, {i: frozenset(a) for i, a in dirty.items()})
+            if previous is not None and previous.records is records and previous.prims is prims:
+                self._carry(previous, dirty)
+            previous = None  # (a patch's changes are known: no diff against it)
+        self._previous = previous
+
+    def _carry(self, previous: "Realisation", dirty: dict) -> None:
+        """Take over from the realisation this one patched what the patch did not change."""
+        shape = look = False
+        for aspects in dirty.values():
+            if "geometry" in aspects:
+                shape = True
+                break
+            if "attributes" in aspects:
+                look = True
+        if not shape:
+            self._roles = previous._roles
+            if not look:
+                self._attrs = previous._attrs
 
     def known_changes(self) -> Changes | None:
         """`changes` when they are known without computing a diff (an in-place update), else None."""
@@ -276,6 +321,9 @@ class Realisation:
     def attributes(self) -> list:
         """The attributes in force at each primitive (read-only mappings), in order."""
         if self._attrs is None:
+            if ATTRIBUTE not in map(_kind, self.records):  # (a scan in C: no record sets one)
+                self._attrs = [_EMPTY_ATTRS] * len(self.prims)
+                return self._attrs
             out = []
             attrs: Any = _EMPTY_ATTRS
             stack = []
@@ -300,9 +348,25 @@ class Realisation:
             if r.role in roles:
                 yield r, world[i], attrs[i]
 
+    def roles(self) -> dict[str, list[int]]:
+        """The indices (in `prims`) of the cameras and of the lights: {"camera": [...], "light": [...]}."""
+        if self._roles is None:
+            found: dict[str, list[int]] = {"camera": [], "light": []}
+            types = set(map(_type, self.prims))
+            if any(getattr(t, "role", None) in found for t in types):
+                for i, r in enumerate(self.prims):
+                    role = r.role
+                    if role in found:
+                        found[role].append(i)
+            self._roles = found
+        return self._roles
+
     def _placed(self, role: str) -> list[Placed]:
+        at = self.roles()[role]
+        if not at:
+            return []
         attrs = self.attributes()
-        return [Placed(r, self.world[i], attrs[i]) for i, r in enumerate(self.prims) if r.role == role]
+        return [Placed(self.prims[i], self.world[i], attrs[i]) for i in at]
 
     @property
     def cameras(self) -> list[Placed]:

@@ -115,6 +115,7 @@ def frame(points, aspect: float, fov: float = DEFAULT_FOV) -> Camera:
         up = np.array([0.0, 1.0, 0.0])
     basis = look_at(centre + direction, centre, up)
     right, true_up, back = basis[:3, 0], basis[:3, 1], basis[:3, 2]
+    pts = pts[_extreme_points(pts, right, true_up, back)]
     ty = math.tan(math.radians(fov) / 2.0)
     tx = ty * aspect
 
@@ -133,6 +134,29 @@ def frame(points, aspect: float, fov: float = DEFAULT_FOV) -> Camera:
         target = target + (right * du + true_up * dv) * distance
     distance, _, _ = fit(target)
     return Camera(look_at(target + direction * distance, target, up), fov)
+
+
+def _extreme_points(pts: np.ndarray, right, up, back) -> np.ndarray:
+    """Indices of the points that can decide `frame`'s fit: the vertices of the convex hulls of the
+    points' (right, back) and (up, back) coordinates.
+
+    The fit takes the maximum and minimum of linear and linear-fractional
+    functions of those pairs, which are reached at hull vertices, and moving
+    the target only translates the pairs; a million instances' corners come
+    down to a few dozen points.
+    """
+    if len(pts) <= 64:
+        return np.arange(len(pts))
+    from scipy.spatial import ConvexHull, QhullError
+
+    p = pts @ np.stack([right, up, back], axis=1)
+    keep = []
+    for plane in (p[:, [0, 2]], p[:, [1, 2]]):
+        try:
+            keep.append(ConvexHull(plane).vertices)
+        except (QhullError, ValueError):  # all on one line (or one point): its ends
+            keep.append(np.concatenate([plane.argmin(axis=0), plane.argmax(axis=0)]))
+    return np.unique(np.concatenate(keep))
 
 
 class View:

@@ -55,7 +55,7 @@ from ..errors import CharliError
 from .base import CAMERAS_AND_LIGHTS, DEFAULT_BACKGROUND, DEFAULT_SIZE, LINES, SURFACES, Renderer
 from .camera import Camera, view_for
 from .lights import scene_lights
-from .scene import FILL, WIRE, GeometryCache, contrast, handedness, layout, touch
+from .scene import FILL, WIRE, GeometryCache, contrast, handedness, layout, rows, touch
 
 MAX_LIGHTS = 16
 SPECULAR = 0.5            # the strength of a white highlight
@@ -434,21 +434,19 @@ class GLRenderer(Renderer):
         for b in order:
             idx = b.indices
             k = len(idx)
-            if k > 1:
+            m = rows(world, idx)   # (a view, when the batch is one run of the primitives)
+            if k > 1 and (b.transparent or b.kind == FILL):
                 # opaque surfaces near to far, so that hidden fragments fail the depth test before
                 # they are shaded; transparent ones far to near, so that they blend in order
-                d = view.depth(world[idx, :3, 3])
-                if b.transparent:
-                    idx = idx[np.argsort(-d, kind="stable")]
-                elif b.kind == FILL:
-                    idx = idx[np.argsort(d, kind="stable")]
-            m = world[idx]
+                d = view.depth(m[:, :3, 3])
+                by = np.argsort(-d if b.transparent else d, kind="stable")
+                idx, m = idx[by], m[by]
             cull = b.info.orientation * handedness(m) if b.kind == FILL else 0
             block = data[first:first + k]
-            block[:, :16] = m.transpose(0, 2, 1).reshape(k, 16)
+            block[:, :16].reshape(k, 4, 4)[...] = m.transpose(0, 2, 1)  # (column-major, cast in one pass)
             block[:, 16:20] = lay.colours[idx]
             block[:, 20] = lay.shininess[idx]
-            per_pixel = b.kind == FILL and bool((lay.shininess[idx] >= 0.0).any())
+            per_pixel = b.kind == FILL and bool((block[:, 20] >= 0.0).any())
             draws.append((b, first, k, cull, per_pixel))
             first += k
         dropped = self._cache.prune()   # geometries the last two frames did not use

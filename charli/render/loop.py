@@ -154,6 +154,9 @@ def hold_camera(kernel, frames: range, size: tuple[int, int]) -> Camera | None:
         r = kernel.goto_frame(f)
         if r.cameras:
             return None
+        known = r.known_changes()
+        if points and known is not None and known.empty:
+            continue  # patched in place and nothing changed: the same boxes as the sample before
         points.append(world_points(layout(r.prims, r.attributes(), cache).batches, r.world))
     pts = np.concatenate(points)
     if not len(pts):

@@ -16,6 +16,7 @@ that the id stays valid. `prune()` forgets what the last frames did not use.
 
 from __future__ import annotations
 
+from operator import attrgetter
 from typing import NamedTuple
 
 import numpy as np
@@ -169,53 +170,81 @@ class Layout(NamedTuple):
 
 def layout(prims, attrs, cache: GeometryCache, surface_default=DEFAULT_SURFACE,
            line_default=(0.08, 0.08, 0.08)) -> Layout:
-    """Group the drawable primitives into batches and gather their colours and shininess."""
+    """Group the drawable primitives into batches and gather their colours and shininess.
+
+    A million primitives share a handful of (geometry, attributes, type)
+    combinations, mostly in long runs: the runs are found with arrays of the
+    objects' ids, each distinct combination's look is worked out once, and
+    the batches and per-primitive looks are gathered from those.
+    """
     n = len(prims)
     colours = np.zeros((n, 4), dtype=np.float32)
     shine = np.full(n, -1.0, dtype=np.float32)
-    looks: dict[int, tuple] = {}
-    groups: dict[tuple, list[int]] = {}
+    if not n:
+        return Layout([], colours, shine)
+    geoms = list(map(_data, prims))
+    types = list(map(_type, prims))
+    ids = np.empty((3, n), dtype=np.int64)  # (ids are addresses: they fit in int64 on every platform)
+    ids[0] = np.fromiter(map(id, geoms), dtype=np.int64, count=n)
+    ids[1] = np.fromiter(map(id, attrs), dtype=np.int64, count=n)
+    ids[2] = np.fromiter(map(id, types), dtype=np.int64, count=n)
+    starts = np.flatnonzero(np.concatenate([[True], (ids[:, 1:] != ids[:, :-1]).any(axis=0)]))
+    ends = np.append(starts[1:], n)
+    sd, ld = tuple(surface_default), tuple(line_default)
+    combos: dict[tuple, int] = {}          # (geometry id, attributes id, type id) -> combination
+    looks: list[tuple] = []                # combination -> (batch key or None, colour, shininess)
+    run_combo = np.empty(len(starts), dtype=np.intp)
     infos: dict[int, GeometryInfo] = {}
-    sd = (*surface_default, 1.0)
-    ld = (*line_default, 1.0)
-    for i in range(n):
-        rec = prims[i]
-        role = rec.role
-        if role != "surface" and role != "line":
-            continue
-        geometry = rec.geometry
-        if geometry is None:
-            continue
-        a = attrs[i]
-        look = looks.get(id(a))
-        if look is None:
-            c = a.get("colour")
-            op = float(a.get("opacity", 1.0))
-            op = 0.0 if op < 0.0 else 1.0 if op > 1.0 else op
-            s = a.get("shininess")
-            look = looks[id(a)] = (
-                (*c, op) if c is not None else None, op,
-                -1.0 if s is None else max(0.0, float(s)), bool(a.get("wireframe", False)), a)
-        col, op, s, wire, _ = look
-        if role == "line":
-            kind = LINE
-            colours[i] = col if col is not None else (*ld[:3], op)
-        else:
-            kind = WIRE if wire else FILL
-            colours[i] = col if col is not None else ((*sd[:3], op) if kind == FILL else (*ld[:3], op))
-        shine[i] = s
-        gid = id(geometry)
-        if gid not in infos:
-            infos[gid] = cache.info(geometry)
-        key = (gid, kind, op < 1.0)
-        g = groups.get(key)
-        if g is None:
-            groups[key] = [i]
-        else:
-            g.append(i)
-    batches = [Batch(infos[gid], kind, transparent, np.asarray(idx, dtype=np.int64))
-               for (gid, kind, transparent), idx in groups.items()]
+    for r, i in enumerate(starts.tolist()):
+        key = (int(ids[0, i]), int(ids[1, i]), int(ids[2, i]))
+        c = combos.get(key)
+        if c is None:
+            c = combos[key] = len(looks)
+            looks.append(_look(prims[i], geoms[i], attrs[i], sd, ld, cache, infos))
+        run_combo[r] = c
+    combo = np.repeat(run_combo, ends - starts)          # each primitive's combination
+    colours[:] = np.array([lk[1] for lk in looks], dtype=np.float32)[combo]
+    shine[:] = np.array([lk[2] for lk in looks], dtype=np.float32)[combo]
+    # batches: combinations drawn alike (same geometry, kind, transparency), in order of first use
+    batch_of: dict[tuple, int] = {}
+    combo_batch = np.full(len(looks), -1, dtype=np.intp)
+    for c, lk in enumerate(looks):
+        if lk[0] is not None:
+            combo_batch[c] = batch_of.setdefault(lk[0], len(batch_of))
+    per_prim = combo_batch[combo]
+    drawn = np.flatnonzero(per_prim >= 0)
+    order = drawn[np.argsort(per_prim[drawn], kind="stable")]
+    counts = np.bincount(per_prim[drawn], minlength=len(batch_of))
+    pieces = np.split(order, np.cumsum(counts)[:-1]) if len(batch_of) else []
+    first = [int(p[0]) for p in pieces]
+    batches = [Batch(infos[gid], kind, transparent, pieces[b].astype(np.int64, copy=False))
+               for (gid, kind, transparent), b in sorted(batch_of.items(), key=lambda kv: first[kv[1]])]
     return Layout(batches, colours, shine)
+
+
+_data, _type = attrgetter("data"), attrgetter("type")
+
+
+def _look(rec, geometry, a, sd, ld, cache: GeometryCache, infos: dict) -> tuple:
+    """(batch key or None when not drawn, colour (r, g, b, opacity), shininess) of one combination."""
+    role = rec.role
+    if (role != "surface" and role != "line") or geometry is None:
+        return None, (0.0, 0.0, 0.0, 0.0), -1.0
+    c = a.get("colour")
+    op = float(a.get("opacity", 1.0))
+    op = 0.0 if op < 0.0 else 1.0 if op > 1.0 else op
+    s = a.get("shininess")
+    s = -1.0 if s is None else max(0.0, float(s))
+    if role == "line":
+        kind = LINE
+        colour = (*c, op) if c is not None else (*ld[:3], op)
+    else:
+        kind = WIRE if a.get("wireframe", False) else FILL
+        colour = (*c, op) if c is not None else ((*sd[:3], op) if kind == FILL else (*ld[:3], op))
+    gid = id(geometry)
+    if gid not in infos:
+        infos[gid] = cache.info(geometry)
+    return (gid, kind, op < 1.0), colour, s
 
 
 def touch(batches, cache: GeometryCache) -> None:
@@ -224,13 +253,22 @@ def touch(batches, cache: GeometryCache) -> None:
         b.info.used = cache.frame
 
 
+def rows(world: np.ndarray, indices: np.ndarray) -> np.ndarray:
+    """world[indices], as a view when the indices are one increasing run (a field's cubes, all the
+    lines of an H: no copy of a million matrices)."""
+    k = len(indices)
+    if k and int(indices[-1]) - int(indices[0]) == k - 1 and (k < 3 or bool((np.diff(indices) == 1).all())):
+        return world[int(indices[0]):int(indices[0]) + k]
+    return world[indices]
+
+
 def world_points(batches, world: np.ndarray) -> np.ndarray:
     """(M, 3): the corners of every instance's transformed local box (for framing a camera)."""
     parts = []
     for b in batches:
         if not len(b.indices):
             continue
-        m = world[b.indices]                          # (K, 4, 4)
+        m = rows(world, b.indices)                    # (K, 4, 4)
         parts.append(np.einsum("kij,cj->kci", m[:, :3, :], b.info.corners()).reshape(-1, 3))
     if not parts:
         return np.zeros((0, 3))
@@ -267,7 +305,7 @@ def spheres(batches, world: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     for b in batches:
         if not len(b.indices):
             continue
-        m = world[b.indices]
+        m = rows(world, b.indices)
         reach = float(np.linalg.norm(np.maximum(np.abs(b.info.lo), np.abs(b.info.hi))))
         cs.append(m[:, :3, 3])
         rs.append(reach * np.sqrt((m[:, :3, :3] ** 2).sum(axis=(1, 2))))
