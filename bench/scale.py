@@ -1,10 +1,10 @@
 """Charli at a million records (issue 9, point 5): load, realise, update and render on this machine.
 
-Scenes:
-  H19       the H fractal with limit 19: 524,287 lines, 3,145,719 records (static)
-  F700      a 700 x 700 field of cubes in one definition, every hundredth turning with
+Scenes (--scenes):
+  H         H19: the H fractal with limit 19: 524,287 lines, 3,145,719 records (static)
+  field     F700: a 700 x 700 field of cubes in one definition, every hundredth turning with
             rotatey({0 at 0 sec linear 360 at 100/24 sec}) — the W2 field of
-            bench/update.py at 700 x 700: 490,000 cubes (4,900 turning, 1%), 1,969,802 records
+            bench/update.py at 700 x 700: 490,000 cubes (4,900 turning, 1%), 1,964,902 records
 
 Each scene runs in a fresh process (one at a time, so that one scene's memory
 does not count for the next) and prints:
@@ -31,7 +31,7 @@ As bench/update.py does, each process moves what exists after the first
 realisation out of the garbage collector's sight (`gc.freeze()`) before it
 times updates; traversals pause the collector themselves.
 
-    python bench/scale.py [--scenes H19,F700] [--runs 3] [--frames 48] [--render-frames 5]
+    python bench/scale.py [--scenes H,field] [--runs 3] [--frames 48] [--render-frames 5]
                           [--side 700] [--limit 19] [--out out/scale] [--no-render] [--no-tracemalloc]
 
 The tree the script sits in is the one measured (its folder's parent comes
@@ -72,12 +72,12 @@ def h_script(limit: int) -> str:
 
 def scene_text(name: str, args) -> tuple[str, str]:
     """(script, description) of a scene."""
-    if name == "H19":
-        return h_script(args.limit), f"H fractal, limit {args.limit}"
-    if name == "F700":
+    if name == "H":
+        return h_script(args.limit), f"H{args.limit}: the H fractal, limit {args.limit}"
+    if name == "field":
         n = args.side
-        return grid_script(100, n), f"{n} x {n} cubes, 1% turning"
-    raise SystemExit(f"unknown scene {name!r} (H19, F700)")
+        return grid_script(100, n), f"F{n}: {n} x {n} cubes, 1% turning"
+    raise SystemExit(f"unknown scene {name!r} (H, field)")
 
 
 def rss() -> int:
@@ -118,9 +118,9 @@ def child_scene(name: str, args) -> dict:
     t = time.perf_counter()
     k = charli.loads(text, f"{name}.charli")
     out["load"] = time.perf_counter() - t
-    t = time.perf_counter()
+    t, c = time.perf_counter(), time.process_time()
     r = k.goto_frame(0)
-    out["first"] = time.perf_counter() - t
+    out["first"], out["first_cpu"] = time.perf_counter() - t, time.process_time() - c
     t = time.perf_counter()
     r.attributes()
     out["attributes"] = time.perf_counter() - t
@@ -129,29 +129,32 @@ def child_scene(name: str, args) -> dict:
     out["rss_first"] = rss() - rss0
     gc.freeze()
     updates, rebuilt, batched, patched = [], [], [], 0
+    cpu = []
     for f in range(1, args.frames + 1):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         k.goto_frame(f)
         updates.append(time.perf_counter() - t)
+        cpu.append(time.process_time() - c)
         rebuilt.append(k.stats["records_rebuilt"])
         batched.append(k.stats.get("statements_batched", 0))
         patched += k.stats["patched"]
-    out.update(updates=updates, rebuilt=rebuilt, batched=batched, patched=patched)
+    out.update(updates=updates, updates_cpu=cpu, rebuilt=rebuilt, batched=batched, patched=patched)
     gc.unfreeze()
     gc.collect()
     out["rss_updated"] = rss() - rss0
     # full traversals with empty caches over the compiled program (after the memory is read:
     # what they free is not all given back to the system)
     program, settings = k._program, k.settings
-    fulls = []
+    fulls, fulls_cpu = [], []
     for _ in range(args.runs):
         fresh = Traversal(program, settings)
         gc.collect()
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         fresh.run(0.0, 0.0)
         fulls.append(time.perf_counter() - t)
+        fulls_cpu.append(time.process_time() - c)
         del fresh
-    out["full"] = fulls
+    out["full"], out["full_cpu"] = fulls, fulls_cpu
     if args.render:
         out.update(child_render(name, k, args))
         out["rss_rendered"] = rss() - rss0
@@ -220,11 +223,13 @@ def report(name: str, what: str, got: dict, mem: dict | None) -> None:
     rec, prims = got["records"], got["prims"]
     full = statistics.median(got["full"])
     rate = rec / full
-    print(f"{name}: {what} — {rec:,} records, {prims:,} primitives")
-    print(f"  load (parse, resolve, compile) {got['load']:6.2f} s; first realisation {got['first']:.2f} s; "
-          f"attributes of every primitive {got['attributes'] * 1e3:.0f} ms")
-    print(f"  full traversal, median of {len(got['full'])}: {full:.2f} s -> {rate:,.0f} records/s "
-          f"({verdict(rate >= GOAL_RATE)} >= {GOAL_RATE:,})")
+    print(f"{what} — {rec:,} records, {prims:,} primitives")
+    print(f"  load (parse, resolve, compile) {got['load']:6.2f} s; attributes of every primitive "
+          f"{got['attributes'] * 1e3:.0f} ms")
+    print(f"  full traversal, median of {len(got['full'])} with empty caches: {full:.2f} s -> {rate:,.0f} records/s "
+          f"({verdict(rate >= GOAL_RATE)} >= {GOAL_RATE:,}; CPU {statistics.median(got['full_cpu']):.2f} s); "
+          f"the kernel's first realisation (which also checks the constant parameters once) "
+          f"{got['first']:.2f} s -> {rec / got['first']:,.0f} records/s (CPU {got['first_cpu']:.2f} s)")
     per = got["rss_first"] / rec
     print(f"  memory, RSS growth: {got['rss_first'] / 1e6:,.0f} MB after the first realisation = {per:.0f} B/record "
           f"({got['rss_first'] / prims:.0f} B/primitive; {verdict(per <= GOAL_BYTES)} <= {GOAL_BYTES}); "
@@ -235,8 +240,9 @@ def report(name: str, what: str, got: dict, mem: dict | None) -> None:
               f"B/record after the first realisation, {mem['traced'] / rec:.0f} after the updates")
     up = got["updates"]
     med = statistics.median(up)
-    goal = f" ({verdict(med <= GOAL_UPDATE)} <= {GOAL_UPDATE * 1e3:.0f} ms)" if name == "F700" else ""
-    print(f"  update, median of {len(up)} frames: {med * 1e3:.2f} ms{goal} (max {max(up) * 1e3:.1f}); "
+    goal = f" ({verdict(med <= GOAL_UPDATE)} <= {GOAL_UPDATE * 1e3:.0f} ms)" if name == "field" else ""
+    print(f"  update, median of {len(up)} frames: {med * 1e3:.2f} ms{goal} (max {max(up) * 1e3:.1f}, "
+          f"CPU median {statistics.median(got['updates_cpu']) * 1e3:.2f} ms); "
           f"{got['patched']} of {len(up)} patched in place; per frame {statistics.median(got['rebuilt']):,.0f} "
           f"records rebuilt, {statistics.median(got['batched']):,.0f} statements patched in batches")
     if "render_first" in got:
@@ -252,7 +258,7 @@ def report(name: str, what: str, got: dict, mem: dict | None) -> None:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--scenes", default="H19,F700")
+    ap.add_argument("--scenes", default="H,field")
     ap.add_argument("--runs", type=int, default=3, help="full traversals timed (median)")
     ap.add_argument("--frames", type=int, default=48, help="update frames timed (median)")
     ap.add_argument("--render-frames", type=int, default=5)
