@@ -20,7 +20,7 @@ import numpy as np
 
 from ..errors import CharliBudgetError, CharliError, CharliEvaluationError
 from .codegen import ModelRef
-from .realisation import ATTRIBUTE, POP, PRIMITIVE, PUSH, TRANSFORM, Record, made_record
+from .realisation import ATTRIBUTE, POP, PRIMITIVE, PUSH, TRANSFORM, Record, made_record, mark
 
 RECORD_CACHE_LIMIT = 256
 # products of a statement's transforms, kept so that an unchanged chain is the same matrix object
@@ -78,7 +78,7 @@ class RecordMaker:
         self.index = index        # of this maker's record caches in the traversal
         self.volatile = bool(getattr(stype, "volatile", False))
         # every parameter a plain number (rotatey, translate, colour): checked by a fast path
-        self.numbers = all(p.kind == "number" and not p.choices for p in stype.params)
+        self.numbers = settings.plain_numbers(stype)
         self.checked = None       # the constant parameters once checked (and -0.0 normalised)
 
     def record(self, F, T) -> Record:
@@ -206,9 +206,9 @@ class Modified:
         self.count = len(transforms) + len(attributes)
         self.ntr = len(transforms)
         self.index = index                   # of this statement's caches in the traversal
-        self.constant = all(m.const is not None and not m.volatile for m in (*transforms, *attributes))
         self.varying = tuple((off, m) for off, m in enumerate((*self.transforms, *attributes))
                              if m.const is None or m.volatile)
+        self.constant = not self.varying
 
     def evaluate(self, F, T) -> tuple[list, object]:
         """(records of the modifiers in emission order, the product of their matrices or None)."""
@@ -279,8 +279,8 @@ class PrimPiece(Piece):
     def __init__(self, maker: RecordMaker, mods: Modified | None, item, cast: CastStage | None = None) -> None:
         self.maker = maker
         self.mods = mods
-        self.push = Record(PUSH, item=item)
-        self.pop = Record(POP, item=item)
+        self.push = mark(PUSH, item)
+        self.pop = mark(POP, item)
         self.entry = False
         self.cast = cast
 
@@ -514,8 +514,8 @@ class InstancePiece(Piece):
         self.const_args = const_args
         self.mods = mods
         self.static_up = static_up
-        self.push = Record(PUSH, item=item)
-        self.pop = Record(POP, item=item)
+        self.push = mark(PUSH, item)
+        self.pop = mark(POP, item)
         self.item = item
         self.span = (item.start, item.end)
         self.source = source

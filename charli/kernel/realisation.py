@@ -149,6 +149,13 @@ _MARKS = (PUSH, POP)
 _new = object.__new__
 
 
+def mark(kind: str, item: Any) -> Record:
+    """A push or pop record (what `Record(PUSH, item=item)` makes, without its dispatch)."""
+    r = _new(Record)
+    r.kind, r.item = _KINDS[kind], item
+    return r
+
+
 def made_record(kind: str, name: str, params: tuple, item: Any, stype: Any, data: Any) -> Record:
     """A transform, attribute or primitive record from what its kind carries (`data`: the matrix,
     the (key, value) pair, the geometry), without the constructor's dispatch: the kernel makes

@@ -27,6 +27,15 @@ class Settings:
         self.build = BuildSettings(resolution=int(resolution), base_dir=str(base_dir))
         self._geometry: dict = {}
         self._matrices: dict = {}
+        self._numbers: dict = {}
+
+    def plain_numbers(self, stype) -> bool:
+        """Whether every parameter of a type is a plain number (no points, strings or choices), once a type."""
+        hit = self._numbers.get(stype.name)
+        if hit is None or hit[0] is not stype:
+            hit = self._numbers[stype.name] = (stype, all(p.kind == "number" and not p.choices
+                                                          for p in stype.params))
+        return hit[1]
 
     def matrix(self, stype, params: tuple):
         """A transform type's (read-only) matrix for evaluated parameters, shared while cached:

@@ -136,6 +136,26 @@ def frame(points, aspect: float, fov: float = DEFAULT_FOV) -> Camera:
     return Camera(look_at(target + direction * distance, target, up), fov)
 
 
+def hull_points(pts: np.ndarray) -> np.ndarray:
+    """Indices of the vertices of the points' convex hull: `frame` of them is `frame` of all the points
+    (it reads their box and extremes, all reached at hull vertices). Points in a plane (the H
+    fractal) are reduced in that plane; in other degenerate cases every point is kept."""
+    if len(pts) <= 64:
+        return np.arange(len(pts))
+    from scipy.spatial import ConvexHull, QhullError
+
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    axes = np.flatnonzero(hi > lo)         # a coordinate the same for every point says nothing
+    try:
+        if len(axes) >= 2:
+            return ConvexHull(pts[:, axes]).vertices
+    except (QhullError, ValueError):
+        pass
+    if len(axes) <= 1:                     # on an axis-aligned line, or one point: its ends
+        return np.unique(np.concatenate([pts.argmin(axis=0), pts.argmax(axis=0)]))
+    return np.arange(len(pts))
+
+
 def _extreme_points(pts: np.ndarray, right, up, back) -> np.ndarray:
     """Indices of the points that can decide `frame`'s fit: the vertices of the convex hulls of the
     points' (right, back) and (up, back) coordinates.

@@ -31,7 +31,7 @@ import numpy as np
 
 from ..errors import CharliError
 from .base import DEFAULT_BACKGROUND, Renderer, renderer_for
-from .camera import Camera, frame as frame_camera
+from .camera import Camera, frame as frame_camera, hull_points
 from .video import output_kind, sink_for
 
 HOLD_SAMPLES = 3
@@ -157,7 +157,8 @@ def hold_camera(kernel, frames: range, size: tuple[int, int]) -> Camera | None:
         known = r.known_changes()
         if points and known is not None and known.empty:
             continue  # patched in place and nothing changed: the same boxes as the sample before
-        points.append(world_points(layout(r.prims, r.attributes(), cache).batches, r.world))
+        pts = world_points(layout(r.prims, r.attributes(), cache).batches, r.world)
+        points.append(pts[hull_points(pts)])  # (what decides the framing: a few points of millions)
     pts = np.concatenate(points)
     if not len(pts):
         return None

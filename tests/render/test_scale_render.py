@@ -142,6 +142,10 @@ def test_holding_the_camera_of_a_still_scene_reads_its_boxes_once(monkeypatch):
     calls.clear()
     loop.hold_camera(charli.loads(moving), range(0, 49), (320, 240))
     assert len(calls) == 3
-    r = charli.loads(text).goto_frame(0)
-    boxes = original(layout(r.prims, r.attributes(), GeometryCache()).batches, r.world)
-    assert np.array_equal(held.matrix, frame(boxes, 320 / 240).matrix)
+    for script in (text, "def H\n    line(<-0.5, 0, 0>, <0.5, 0, 0>);\n    H scalexyz(0.7) rotatey(90) "
+                         "translatex(-0.5);\n    H scalexyz(0.7) rotatey(-90) translatex(0.5);\n    limit 7;\nend;\nH;\n"):
+        r = charli.loads(script).goto_frame(0)
+        boxes = original(layout(r.prims, r.attributes(), GeometryCache()).batches, r.world)
+        held = loop.hold_camera(charli.loads(script), range(0, 49), (320, 240))
+        assert np.array_equal(held.matrix, frame(boxes, 320 / 240).matrix)  # from the hull's vertices
+        assert len(camera_module.hull_points(boxes)) < len(boxes) / 10
