@@ -22,6 +22,7 @@ from ..scene.description import Description
 from .control import MotionControl
 from .editing import EditingMixin
 from .program import Program
+from .collector import paused_collector
 from .realisation import Realisation
 from .registry import Registry
 from .settings import Settings
@@ -264,10 +265,11 @@ class Kernel(EditingMixin):
 def loads(source: str, filename: str = "<string>", *, registry: Registry | None = None, **options) -> Kernel:
     """A kernel for Charli source text; `options` are the kernel settings (fps, max_records, ...)."""
     registry = registry if registry is not None else Registry.default()
-    description = read_description(source, filename, registry)
-    options.setdefault("base_dir", os.path.dirname(os.path.abspath(filename)) if filename != "<string>" else ".")
-    k = Kernel(description, registry, **options)
-    k.compile()
+    with paused_collector():  # (millions of objects for a large script: see charli.kernel.collector)
+        description = read_description(source, filename, registry)
+        options.setdefault("base_dir", os.path.dirname(os.path.abspath(filename)) if filename != "<string>" else ".")
+        k = Kernel(description, registry, **options)
+        k.compile()
     return k
 
 

@@ -24,6 +24,7 @@ from typing import Any, Iterator, Mapping
 import numpy as np
 
 from ..lang.lexer import quote
+from .collector import paused_collector
 from ..lang.writer import fmt_number
 
 PUSH, POP, TRANSFORM, ATTRIBUTE, PRIMITIVE = "push", "pop", "transform", "attribute", "primitive"
@@ -256,6 +257,37 @@ def diff(old: "Realisation | None", new: "Realisation") -> Changes:
     return Changes(True, dirtied, tuple(added), tuple(removed))
 
 
+def _attributes(records: list) -> list:
+    """The attributes in force at each primitive record: a walk keeping a stack across push and pop.
+
+    The same attribute set on the same attributes gives the same mapping (a field of cubes in
+    seven colours holds seven mappings, not one a cube).
+    """
+    out = []
+    attrs: Any = _EMPTY_ATTRS
+    stack = []
+    made: dict = {}
+    for r in records:
+        k = r.kind
+        if k is PRIMITIVE:
+            out.append(attrs)
+        elif k is PUSH:
+            stack.append(attrs)
+        elif k is POP:
+            attrs = stack.pop()
+        elif k is ATTRIBUTE:
+            key, value = r.data
+            try:
+                hit = made.get((id(attrs), key, value))
+            except TypeError:  # an unhashable value: not shared
+                attrs = MappingProxyType({**attrs, key: value})
+                continue
+            if hit is None or hit[0] is not attrs:
+                hit = made[(id(attrs), key, value)] = (attrs, MappingProxyType({**attrs, key: value}))
+            attrs = hit[1]
+    return out
+
+
 class Realisation:
     """The flat realisation of one instant; iterate it for the records in order.
 
@@ -330,21 +362,9 @@ class Realisation:
         if self._attrs is None:
             if ATTRIBUTE not in map(_kind, self.records):  # (a scan in C: no record sets one)
                 self._attrs = [_EMPTY_ATTRS] * len(self.prims)
-                return self._attrs
-            out = []
-            attrs: Any = _EMPTY_ATTRS
-            stack = []
-            for r in self.records:
-                k = r.kind
-                if k is PRIMITIVE:
-                    out.append(attrs)
-                elif k is PUSH:
-                    stack.append(attrs)
-                elif k is POP:
-                    attrs = stack.pop()
-                elif k is ATTRIBUTE:
-                    attrs = MappingProxyType({**attrs, r.key: r.value})
-            self._attrs = out
+            else:
+                with paused_collector():
+                    self._attrs = _attributes(self.records)
         return self._attrs
 
     def primitives(self, roles=("surface", "line")) -> Iterator[tuple[Record, np.ndarray, Any]]:

@@ -26,39 +26,16 @@ call stack, so `max_depth` is a budget and never a RecursionError.
 
 from __future__ import annotations
 
-import gc
-from contextlib import contextmanager
-
 import numpy as np
 
 from ..errors import CharliBudgetError, CharliError
 from .batch import Batch, make_plan
+from .collector import paused_collector
 from .pieces import IDENTITY, PLACEMENT, budget_error
 from .realisation import Record
 
 _NO_REL = np.zeros((0, 4, 4))
 _NO_REL.setflags(write=False)
-
-
-@contextmanager
-def paused_collector():
-    """Pause Python's cyclic garbage collector for a traversal, and restore it after.
-
-    A traversal of a million records allocates millions of small objects
-    (records, parameter tuples, lists) and makes no reference cycles; each
-    time the allocations pass the collector's threshold it scans every live
-    object, the scene description and the caches included, which doubled the
-    cost of a full traversal of a 700 x 700 field. Reference counting frees
-    everything as usual meanwhile.
-    """
-    if not gc.isenabled():
-        yield
-        return
-    gc.disable()
-    try:
-        yield
-    finally:
-        gc.enable()
 
 
 class Fragment:

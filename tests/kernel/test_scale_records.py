@@ -109,3 +109,19 @@ def test_the_collector_is_paused_during_a_traversal_and_restored_after():
     with pytest.raises(charli.CharliError):
         charli.loads("cube(1) translatex(1 / (time - time));\n").goto_frame(0)
     assert gc.isenabled()                           # restored after an error too
+
+
+def test_the_same_attribute_on_the_same_attributes_is_one_mapping():
+    cubes = "\n".join(f"    cube(1) colour({i % 7 / 7}, 0.5, 0.5) translate({i}, 0, 0);" for i in range(700))
+    r = charli.loads(f"def f\n{cubes}\nend;\nopacity(0.5);\nf;\n").goto_frame(0)
+    attrs = r.attributes()
+    assert len({id(a) for a in attrs}) == 7        # seven colours over one opacity: seven mappings
+    assert [dict(a) for a in attrs] == walked_attributes(r)
+
+
+def test_loading_pauses_the_collector_and_restores_it():
+    seen = []
+    registry = charli.Registry.default()
+    registry.register(Builtin("probe", lambda x: seen.append(gc.isenabled()) or x, 1, 1))
+    charli.loads("cube(probe(2));\n", registry=registry)   # a constant argument: evaluated at load
+    assert seen == [False] and gc.isenabled()
