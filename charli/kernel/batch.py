@@ -10,10 +10,14 @@ gives one value (primitive statements assign no variable, and a stretch of
 them holds nothing else), so the statements of a batch all get the same
 evaluated parameters. A batch evaluates its expressions once, makes the
 records of every statement in it at once (cached by the parameters, like a
-maker's records), and computes their world matrices in one batched product
-prefix·C0·V1·C1·…, where the Cj are the products of each statement's constant
-transforms, made when the plan is, and the Vj the matrices of the varying
-ones, shared by the whole batch. Errors come from the batch's first
+maker's records), and computes their world matrices in a few batched products
+prefix·(((C·V1)·t)·V2…), where C is the product of each statement's constant
+transforms before the first varying one, made when the plan is, the Vj the
+matrices of the varying ones, shared by the whole batch, the t the constant
+transforms after, and the prefix the body's placement and the statement's
+current matrix — multiplied in the order a statement patched by itself
+multiplies them (`Traversal.place_moved`), so both give the same matrices to
+the bit; the statements of a batch have the same number of transforms. Errors come from the batch's first
 statement, which is the first statement a fresh traversal would fail at.
 
 Why it is needed: entry by entry, each animated cube of a 490,000-cube field
@@ -53,12 +57,14 @@ class Slot:
 class Batch:
     """Primitive statements of one body whose varying transforms are made by the same expressions."""
 
-    __slots__ = ("slots", "prims", "consts", "size", "cache", "current", "limit")
+    __slots__ = ("slots", "prims", "head", "steps", "prefix", "size", "cache", "current", "limit")
 
-    def __init__(self, slots: list[Slot], prims: list[int], consts: list) -> None:
+    def __init__(self, slots: list[Slot], prims: list[int], head, steps: list, prefix) -> None:
         self.slots = slots
         self.prims = np.asarray(prims, dtype=np.intp)  # each statement's primitive, in the body's prims
-        self.consts = consts      # C0 .. Cn: (k, 4, 4) products of constant transforms, or None (identity)
+        self.head = head          # (k, 4, 4): the constant transforms before the first varying one, or None
+        self.steps = steps        # after it, in order: a slot's index (varying) or a (k, 4, 4) constant
+        self.prefix = prefix      # (k, 4, 4): placement·current matrix of each statement, or None
         self.size = len(prims)
         self.cache: dict = {}     # parameters -> (records by slot, varying matrices)
         self.current = None       # what stands in the realisation now
@@ -91,11 +97,12 @@ class Batch:
         for s, recs in zip(self.slots, records):
             for i, rec in zip(s.positions, recs):
                 R[rbase + i] = rec
-        rows = self.consts[0]
-        for m, c in zip(matrices, self.consts[1:]):
-            rows = np.matmul(rows, m)
-            if c is not None:
-                rows = np.matmul(rows, c)
+        rows = self.head
+        for step in self.steps:
+            m = matrices[step] if type(step) is int else step
+            rows = np.matmul(rows, m) if rows is not None else np.broadcast_to(m, (self.size, 4, 4))
+        if self.prefix is not None:
+            rows = np.matmul(self.prefix, rows)
         at = self.prims + pbase if pbase else self.prims
         changed = (W[at] != rows).any(axis=(1, 2))
         if not changed.all():
@@ -152,7 +159,7 @@ def batchable(e) -> tuple | None:
         if off >= mods.ntr or m.volatile or m.fn is None:
             return None  # a varying attribute: its look changes, which a batch does not report
         key.append((off, m.fn, m.type, m.defaults))
-    return tuple(key)
+    return tuple(key), mods.ntr
 
 
 def make_plan(entries: list, R: list, rbase: int, prefix) -> Plan:
@@ -185,28 +192,33 @@ def make_plan(entries: list, R: list, rbase: int, prefix) -> Plan:
 def _batch(members: list, R: list, rbase: int, prefix) -> Batch:
     mods0 = members[0].piece.mods
     slots = [Slot(off, m) for off, m in mods0.varying]
-    offsets = [off for off, _ in mods0.varying]
-    # C0: prefix·(constant transforms before the first varying one); Cj: those after the j-th
-    segments: list[list] = [[] for _ in range(len(offsets) + 1)]
-    prims = []
+    slot_at = {off: j for j, (off, _) in enumerate(mods0.varying)}
+    first, ntr = mods0.varying[0][0], mods0.ntr
+    heads, consts = [], {j: [] for j in range(first + 1, ntr) if j not in slot_at}
+    prims, prefixes = [], []
     for e in members:
         mods = e.piece.mods
         base = e.rec_off + 1
         for s, (off, m) in zip(slots, mods.varying):
             s.items.append(m.item)
             s.positions.append(base + off)
-        bounds = [0, *offsets, mods.ntr]
-        for j in range(len(offsets) + 1):
-            lo = bounds[j] + (1 if j else 0)
-            c = then(prefix, e.ctm) if j == 0 else None
-            for r in R[rbase + base + lo:rbase + base + bounds[j + 1]]:
-                c = then(c, r.matrix)
-            segments[j].append(c)
+        trs = R[rbase + base:rbase + base + ntr]
+        c = None
+        for r in trs[:first]:  # (left to right, as `chain` multiplies them)
+            c = then(c, r.matrix)
+        heads.append(c)
+        for j, stack in consts.items():
+            stack.append(trs[j].matrix)
         prims.append(e.prim_off)
-    consts = [None if all(c is None for c in seg) else
-              np.array([_IDENTITY if c is None else c for c in seg]) for seg in segments]
-    if consts[0] is None:
-        consts[0] = np.broadcast_to(_IDENTITY, (len(members), 4, 4))
-    batch = Batch(slots, prims, consts)
+        prefixes.append(then(prefix, e.ctm))
+    steps = [slot_at[j] if j in slot_at else np.array(consts[j]) for j in range(first, ntr)]
+    batch = Batch(slots, prims, _stack(heads), steps, _stack(prefixes))
     batch.seed(R, rbase)
     return batch
+
+
+def _stack(matrices: list):
+    """(k, 4, 4) of the matrices (None for the identity), or None when all are the identity."""
+    if all(m is None for m in matrices):
+        return None
+    return np.array([_IDENTITY if m is None else m for m in matrices])

@@ -20,7 +20,7 @@ import numpy as np
 
 from ..errors import CharliBudgetError, CharliError, CharliEvaluationError
 from .codegen import ModelRef
-from .realisation import ATTRIBUTE, POP, PRIMITIVE, PUSH, TRANSFORM, Record, made_record, mark
+from .realisation import ATTRIBUTE, POP, PRIMITIVE, PUSH, TRANSFORM, Record, made_record, mark, transform_matrix
 
 RECORD_CACHE_LIMIT = 256
 # products of a statement's transforms, kept so that an unchanged chain is the same matrix object
@@ -88,10 +88,12 @@ class RecordMaker:
             rec = T.const_records[self.index]
             if rec is None or self.volatile:
                 if params is self.checked:  # checked by an earlier traversal: only the record is made
-                    rec = self.made(params, T)
+                    rec = self.made(params, T, lazy=True)
                 else:
-                    rec = self.build(params, T)
+                    rec = self.build(params, T)  # (its matrix computed once: a bad one fails here, placed)
                     self.const = self.checked = rec.params
+                    if self.kind is TRANSFORM:
+                        rec.data = None          # computed when needed (`Record.matrix`)
                 T.const_records[self.index] = rec
             return rec
         params = self.fn(F, T)
@@ -149,14 +151,15 @@ class RecordMaker:
                                             + ", ".join(repr(c) for c in p.choices), self.source, *self.span)
         return self.made(params, T)
 
-    def made(self, params: tuple, T) -> Record:
-        """The record for checked parameters (its matrix, attribute value or geometry built or shared)."""
+    def made(self, params: tuple, T, lazy: bool = False) -> Record:
+        """The record for checked parameters (its matrix, attribute value or geometry built or shared;
+        `lazy`: a transform's matrix left to be computed when needed)."""
         if T is not None:
             T.stats["records_rebuilt"] += 1
         kind, stype = self.kind, self.type
         try:
             if kind is TRANSFORM:
-                data = self.settings.matrix(stype, params)
+                data = None if lazy else self.settings.matrix(stype, params)
             elif kind is ATTRIBUTE:
                 data = (stype.key, stype.value(params))
             else:
@@ -198,7 +201,7 @@ class Modified:
     others are constant, and their records already stand in the realisation.
     """
 
-    __slots__ = ("transforms", "attributes", "constant", "index", "count", "ntr", "varying")
+    __slots__ = ("transforms", "attributes", "constant", "index", "count", "ntr", "varying", "keep")
 
     def __init__(self, transforms: list[RecordMaker], attributes: list[RecordMaker], index: int) -> None:
         self.transforms = tuple(transforms[::-1])   # emitted outermost first (DESIGN.md §2)
@@ -209,6 +212,10 @@ class Modified:
         self.varying = tuple((off, m) for off, m in enumerate((*self.transforms, *attributes))
                              if m.const is None or m.volatile)
         self.constant = not self.varying
+        # whether the product of a single constant transform is kept (the same matrix object each
+        # time: how an instance sees that it did not move); a primitive statement needs no such
+        # identity, and a field's cubes would each keep a matrix
+        self.keep = True
 
     def evaluate(self, F, T) -> tuple[list, object]:
         """(records of the modifiers in emission order, the product of their matrices or None)."""
@@ -217,8 +224,14 @@ class Modified:
             if done is None:
                 # the records, then their product: one tuple a statement (a field has half a million)
                 trs = [m.record(F, T) for m in self.transforms]
-                done = T.const_mods[self.index] = (*trs, *[m.record(F, T) for m in self.attributes], chain(trs))
-            return done[:-1], done[-1]
+                m = chain(trs)
+                done = T.const_mods[self.index] = (*trs, *[m.record(F, T) for m in self.attributes],
+                                                   m if self.keep or self.ntr != 1 else None)
+                return done[:-1], m
+            m = done[-1]
+            if m is None and self.ntr:
+                m = transform_matrix(done[0])
+            return done[:-1], m
         trs = [m.record(F, T) for m in self.transforms]
         recs = trs + [m.record(F, T) for m in self.attributes] if self.attributes else trs
         cache = T.chain_caches.get(self.index)
@@ -239,7 +252,7 @@ def chain(trs: list[Record]):
     """The product of transform matrices in emission order (None when there are none)."""
     m = None
     for r in trs:
-        m = r.matrix if m is None else m @ r.matrix
+        m = transform_matrix(r) if m is None else m @ transform_matrix(r)
     if m is not None and m.flags.writeable:
         m.setflags(write=False)
     return m
@@ -279,6 +292,8 @@ class PrimPiece(Piece):
     def __init__(self, maker: RecordMaker, mods: Modified | None, item, cast: CastStage | None = None) -> None:
         self.maker = maker
         self.mods = mods
+        if mods is not None:
+            mods.keep = False  # (a primitive statement is patched by its records, not by its matrix)
         self.push = mark(PUSH, item)
         self.pop = mark(POP, item)
         self.entry = False

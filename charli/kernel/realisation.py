@@ -91,8 +91,18 @@ class Record:
 
     @property
     def matrix(self) -> np.ndarray | None:
-        """The 4x4 matrix of a transform record (None for other kinds)."""
-        return self.data if self.kind is TRANSFORM else None
+        """The 4x4 matrix of a transform record (None for other kinds); read-only.
+
+        A constant statement's transform records are made without their
+        matrix (a field of half a million cubes would hold half a million):
+        it is computed, and kept, when first asked for.
+        """
+        if self.kind is not TRANSFORM:
+            return None
+        m = self.data
+        if m is None and self.type is not None:
+            m = self.data = transform_matrix(self)
+        return m
 
     @property
     def geometry(self) -> Any:
@@ -148,6 +158,16 @@ class _Record(Record):
 
 _MARKS = (PUSH, POP)
 _new = object.__new__
+
+
+def transform_matrix(r: Record) -> np.ndarray:
+    """A transform record's matrix, read-only: the one it holds, else computed from its parameters
+    (without keeping it: the kernel reads the matrices of constant statements once a traversal)."""
+    m = r.data
+    if m is None:
+        m = r.type.matrix(r.params)
+        m.setflags(write=False)
+    return m
 
 
 def mark(kind: str, item: Any) -> Record:

@@ -160,3 +160,30 @@ def test_statements_turned_by_different_expressions_are_not_batched_together():
     k = same_as_fresh("def f\n" + "\n".join(lines) + "\nend;\nf;\n", [0, 5])
     assert k.stats["statements_batched"] == 6          # two batches of three
     assert k.stats["records_rebuilt"] == 6
+
+
+def test_a_batch_gives_the_world_matrices_of_its_statements_patched_one_by_one_to_the_bit(monkeypatch):
+    from charli.kernel import batch
+
+    body = []
+    for i in range(6):
+        body.append(f"    cube(1) scale(1, {i + 1}, 1) rotatey(time * 37) translate({i}, 0.1, 0) "
+                    f"rotatex(time * 11) translatez(-1.3) rotatez(7);")
+        if i == 2:
+            body.append("    rotatez(30);")
+    text = "def f\n" + "\n".join(body) + "\nend;\nf rotatex(20) translatey(3);\nf scalexyz(0.3);\n"
+    frames = [0, 1, 7, 3]
+
+    def worlds():
+        k = charli.loads(text)
+        out = []
+        for f in frames:
+            k.goto_frame(f)
+            out.append((k.stats["statements_batched"], k.realisation.world.tobytes()))
+        return out
+
+    batched = worlds()
+    monkeypatch.setattr(batch, "batchable", lambda e: None)
+    alone = worlds()
+    assert [n for n, _ in batched][1:] == [12, 12, 12] and [n for n, _ in alone] == [0] * 4
+    assert [w for _, w in batched] == [w for _, w in alone]
