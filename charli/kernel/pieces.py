@@ -224,14 +224,14 @@ class Modified:
             if done is None:
                 # the records, then their product: one tuple a statement (a field has half a million)
                 trs = [m.record(F, T) for m in self.transforms]
-                m = chain(trs)
+                product = chain(trs)
                 done = T.const_mods[self.index] = (*trs, *[m.record(F, T) for m in self.attributes],
-                                                   m if self.keep or self.ntr != 1 else None)
-                return done[:-1], m
-            m = done[-1]
-            if m is None and self.ntr:
-                m = transform_matrix(done[0])
-            return done[:-1], m
+                                                   product if self.keep or self.ntr != 1 else None)
+                return done[:-1], product
+            product = done[-1]
+            if product is None and self.ntr:  # one transform, not kept: its matrix again
+                product = transform_matrix(done[0])
+            return done[:-1], product
         trs = [m.record(F, T) for m in self.transforms]
         recs = trs + [m.record(F, T) for m in self.attributes] if self.attributes else trs
         cache = T.chain_caches.get(self.index)

@@ -19,6 +19,10 @@ Two ways to update:
   offsets). This is the thesis's lazy traversal; it also yields an exact
   change report. Anything a patch cannot express (a record count that changes,
   a bare transform that moves the rest of its body) falls back to a rebuild.
+  A body's animated primitive statements turned by the same compiled
+  expression are patched together (`charli.kernel.batch`), and the world
+  matrices of those patched one by one are computed together after the patch
+  (`place_moved`): a million-record field updates in milliseconds.
 
 Nesting is driven by an explicit stack of generators, never by the Python
 call stack, so `max_depth` is a budget and never a RecursionError.
