@@ -90,10 +90,8 @@ class RecordMaker:
                 if params is self.checked:  # checked by an earlier traversal: only the record is made
                     rec = self.made(params, T, lazy=True)
                 else:
-                    rec = self.build(params, T)  # (its matrix computed once: a bad one fails here, placed)
+                    rec = self.build(params, T)  # (a transform's matrix computed: a bad one fails here)
                     self.const = self.checked = rec.params
-                    if self.kind is TRANSFORM:
-                        rec.data = None          # computed when needed (`Record.matrix`)
                 T.const_records[self.index] = rec
             return rec
         params = self.fn(F, T)
@@ -225,6 +223,8 @@ class Modified:
                 # the records, then their product: one tuple a statement (a field has half a million)
                 trs = [m.record(F, T) for m in self.transforms]
                 product = chain(trs)
+                for r in trs:
+                    r.data = None  # the records' matrices: computed again if asked for (`Record.matrix`)
                 done = T.const_mods[self.index] = (*trs, *[m.record(F, T) for m in self.attributes],
                                                    product if self.keep or self.ntr != 1 else None)
                 return done[:-1], product
