@@ -241,7 +241,8 @@ def report(name: str, what: str, got: dict, mem: dict | None) -> None:
     up = got["updates"]
     med = statistics.median(up)
     goal = f" ({verdict(med <= GOAL_UPDATE)} <= {GOAL_UPDATE * 1e3:.0f} ms)" if name == "field" else ""
-    print(f"  update, median of {len(up)} frames: {med * 1e3:.2f} ms{goal} (max {max(up) * 1e3:.1f}, "
+    print(f"  update, median of {len(up)} frames: {med * 1e3:.2f} ms{goal} (the first, which plans the patch, "
+          f"{up[0] * 1e3:.1f} ms; max of the others {max(up[1:] or up) * 1e3:.1f} ms; "
           f"CPU median {statistics.median(got['updates_cpu']) * 1e3:.2f} ms); "
           f"{got['patched']} of {len(up)} patched in place; per frame {statistics.median(got['rebuilt']):,.0f} "
           f"records rebuilt, {statistics.median(got['batched']):,.0f} statements patched in batches")
