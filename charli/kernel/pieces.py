@@ -90,7 +90,7 @@ class RecordMaker:
                 if params is self.checked:  # checked by an earlier traversal: only the record is made
                     rec = self.made(params, T, lazy=True)
                 else:
-                    rec = self.build(params, T)  # (a transform's matrix computed: a bad one fails here)
+                    rec = self.build(params, T, False)  # (a transform's matrix computed: a bad one fails here)
                     self.const = self.checked = rec.params
                 T.const_records[self.index] = rec
             return rec
@@ -108,7 +108,7 @@ class RecordMaker:
             cache[params] = rec
         return rec
 
-    def build(self, params: tuple, T) -> Record:
+    def build(self, params: tuple, T, share: bool = True) -> Record:
         """Check the evaluated parameters against the signature and make the record.
 
         -0.0 becomes 0.0: the two compare equal, so they share a cache entry,
@@ -123,7 +123,7 @@ class RecordMaker:
                 if type(v) is not float or v - v != 0.0:  # (not a number, or inf or nan)
                     break
             else:
-                return self.made(params, T)
+                return self.made(params, T, share=share)
         sig = self.type.params
         last = len(sig) - 1
         for i, v in enumerate(params):
@@ -147,17 +147,25 @@ class RecordMaker:
             if p.choices and v not in p.choices:
                 raise CharliEvaluationError(f"argument {i + 1} of `{self.name}` must be one of "
                                             + ", ".join(repr(c) for c in p.choices), self.source, *self.span)
-        return self.made(params, T)
+        return self.made(params, T, share=share)
 
-    def made(self, params: tuple, T, lazy: bool = False) -> Record:
+    def made(self, params: tuple, T, lazy: bool = False, share: bool = True) -> Record:
         """The record for checked parameters (its matrix, attribute value or geometry built or shared;
-        `lazy`: a transform's matrix left to be computed when needed)."""
+        `lazy`: a transform's matrix left to be computed when needed; `share`: a transform's matrix
+        shared with other statements through the settings, else its own — a constant statement's,
+        which its record drops once its product is made)."""
         if T is not None:
             T.stats["records_rebuilt"] += 1
         kind, stype = self.kind, self.type
         try:
             if kind is TRANSFORM:
-                data = None if lazy else self.settings.matrix(stype, params)
+                if lazy:
+                    data = None
+                elif share:
+                    data = self.settings.matrix(stype, params)
+                else:
+                    data = stype.matrix(params)
+                    data.setflags(write=False)
             elif kind is ATTRIBUTE:
                 data = (stype.key, stype.value(params))
             else:
