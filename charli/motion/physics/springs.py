@@ -73,6 +73,17 @@ class SpringParameters:
         put(self, "gravity", vector(_OWNER, "gravity", self.gravity))
         put(self, "direction", vector(_OWNER, "direction", self.direction, nonzero=True))
         put(self, "anchor", vector(_OWNER, "anchor", self.anchor))
+        omega2 = 4.0 * (self.stiffness + self.bending) / self.mass
+        gamma = 4.0 * self.damping * (2.0 if self.bending > 0 else 1.0) / self.mass + self.drag
+        bound = 4.0 / (math.hypot(gamma, 2.0 * math.sqrt(omega2)) + gamma) if math.isfinite(omega2 + gamma) else 0.0
+        if not bound >= MIN_STABLE_DT:
+            raise fail(_OWNER, f"stiffness, bending, damping and drag this large for a mass of {self.mass:g} "
+                               f"need steps shorter than {MIN_STABLE_DT:g} s to stay stable: make them smaller "
+                               "or the masses heavier")
+
+
+MIN_STABLE_DT = 1e-9
+"""The shortest stability bound accepted: a chain stiffer than this would need a billion steps a second."""
 
 
 @dataclass(slots=True)

@@ -176,3 +176,14 @@ def test_a_snapshot_replays_exactly():
     assert chain.energy() == SpringChain(chain.params).energy()
     with pytest.raises(CharliEvaluationError, match="shape"):
         SpringChain(SpringParameters(count=3)).set_state(snapshot)
+
+
+def test_a_chain_too_stiff_to_step_is_refused_when_made():
+    # found by the junk-parameter property test: the stability bound underflowed to a zero step
+    import pytest
+
+    from charli.errors import CharliError
+    from charli.motion.physics.springs import SpringParameters
+
+    with pytest.raises(CharliError, match="need steps shorter than"):
+        SpringParameters(stiffness=8.98846567431158e+305)
