@@ -20,6 +20,8 @@ variables are edited by `charli.scene.declare`.
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
+
 import dataclasses
 from dataclasses import dataclass
 from typing import Any
@@ -40,7 +42,7 @@ _PARTS = {"x": 0, "y": 1, "z": 2, 0: 0, 1: 1, 2: 2}
 
 
 @dataclass(frozen=True, slots=True, kw_only=True, eq=False)
-class Change:
+class Change(ABC):
     """One reversible change: `apply()` makes it, `revert()` takes it back.
 
     node: the definition whose body or declarations it changes; items: the
@@ -50,11 +52,13 @@ class Change:
     node: D.Node
     items: tuple = ()
 
+    @abstractmethod
     def apply(self) -> None:
-        raise NotImplementedError
+        """Make the change."""
 
+    @abstractmethod
     def revert(self) -> None:
-        raise NotImplementedError
+        """Take the change back."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True, eq=False)
