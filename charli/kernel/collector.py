@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import gc
 from contextlib import contextmanager
+from functools import lru_cache
 
 
 @contextmanager
@@ -26,3 +27,34 @@ def paused_collector():
         yield
     finally:
         gc.enable()
+
+
+def give_back() -> bool:
+    """Return the C heap's free pages to the system (glibc's `malloc_trim`); False where there is none.
+
+    After a large build (a renderer's first frame of a million instances: its gathered arrays,
+    Mesa's shader compiler) glibc keeps the freed memory in its heap, counted in the process's
+    resident memory, until something else reuses it. Trimming costs a walk of the heap, a few
+    milliseconds, so it is done after such builds only, not every frame.
+    """
+    trim = _malloc_trim()
+    if trim is None:
+        return False
+    trim(0)
+    return True
+
+
+@lru_cache(maxsize=1)
+def _malloc_trim():
+    try:
+        import ctypes
+        import ctypes.util
+
+        name = ctypes.util.find_library("c")
+        libc = ctypes.CDLL(name) if name else None
+        trim = getattr(libc, "malloc_trim", None)
+    except (OSError, AttributeError):
+        return None
+    if trim is not None:
+        trim.argtypes, trim.restype = [ctypes.c_size_t], ctypes.c_int
+    return trim

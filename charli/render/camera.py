@@ -229,35 +229,35 @@ class View:
         return np.stack([(x + 1.0) * 0.5 * self.width, (1.0 - y) * 0.5 * self.height], axis=1)
 
 
-def depth_range(view_eye, forward, centres: np.ndarray, radii: np.ndarray) -> tuple[float, float]:
-    """(near, far) clip distances around bounding spheres, keeping 1:10,000 precision at worst."""
-    if not len(centres):
+def depth_range(extent: tuple[float, float] | None) -> tuple[float, float]:
+    """(near, far) clip distances around the (nearest, farthest) distances bounding spheres reach
+    (`scene.depth_extent`), keeping 1:10,000 precision at worst."""
+    if extent is None:
         return 0.1, 100.0
-    d = (centres - view_eye) @ forward
-    far = float((d + radii).max())
+    far = extent[1]
     if not math.isfinite(far) or far <= 0.0:
         return 0.1, 100.0
     far *= 1.01
-    near = float((d - radii).min()) * 0.99
+    near = extent[0] * 0.99
     near = max(near, far * 1e-4)
     if near >= far:
         near = far * 0.5
     return near, far
 
 
-def view_for(realisation, size, batches, fallback: Camera | None = None) -> View:
+def view_for(realisation, size, batches, fallback: Camera | None = None, *, chunk: int = 1 << 15) -> View:
     """The view of a realisation: its first camera, else `fallback`, else the default framing.
 
     batches: the realisation's drawable batches (`charli.render.scene.layout`),
-    which give the default camera's box and the depth range.
+    which give the default camera's box and the depth range (worked out `chunk` instances at a
+    time).
     """
-    from .scene import spheres, world_points
+    from .scene import depth_extent, world_points
 
     world = realisation.world
     camera = Camera.of(realisation) or fallback
     if camera is None:
         camera = frame(world_points(batches, world), size[0] / size[1])
     probe = View(camera, size)
-    centres, radii = spheres(batches, world)
-    near, far = depth_range(probe.eye, probe.forward, centres, radii)
+    near, far = depth_range(depth_extent(batches, world, probe.eye, probe.forward, chunk))
     return View(camera, size, near, far)

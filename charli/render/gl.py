@@ -52,6 +52,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..errors import CharliError
+from ..kernel.collector import give_back
 from .base import CAMERAS_AND_LIGHTS, DEFAULT_BACKGROUND, DEFAULT_SIZE, LINES, SURFACES, Renderer
 from .camera import Camera, view_for
 from .lights import scene_lights
@@ -60,7 +61,8 @@ from .scene import FILL, WIRE, GeometryCache, contrast, handedness, layout, rows
 MAX_LIGHTS = 16
 SPECULAR = 0.5            # the strength of a white highlight
 SLOTS = 2                 # frames in flight
-FLOATS = 24               # per instance: 16 model matrix, 4 colour, 1 shininess, 3 padding
+FLOATS = 21               # per instance: 16 model matrix, 4 colour, 1 shininess (84 bytes)
+CHUNK = 1 << 15           # instances gathered at a time: a frame's temporary arrays stay a few MB
 DEBIAN_PACKAGES = "libegl1 libegl-mesa0 libgl1 libgl1-mesa-dri"
 
 _LIGHTS = """
@@ -421,7 +423,7 @@ class GLRenderer(Renderer):
         self.check_types(realisation)
         lay, changed = self._layout_for(realisation)
         world = realisation.world
-        view = view_for(realisation, self.size, lay.batches, self.camera)
+        view = view_for(realisation, self.size, lay.batches, self.camera, chunk=CHUNK)
         batches = lay.batches
         total = sum(len(b.indices) for b in batches)
         if changed or len(self._data) < total:
@@ -434,18 +436,30 @@ class GLRenderer(Renderer):
         for b in order:
             idx = b.indices
             k = len(idx)
-            m = rows(world, idx)   # (a view, when the batch is one run of the primitives)
             if k > 1 and (b.transparent or b.kind == FILL):
                 # opaque surfaces near to far, so that hidden fragments fail the depth test before
                 # they are shaded; transparent ones far to near, so that they blend in order
-                d = view.depth(m[:, :3, 3])
-                by = np.argsort(-d if b.transparent else d, kind="stable")
-                idx, m = idx[by], m[by]
-            cull = b.info.orientation * handedness(m) if b.kind == FILL else 0
+                d = np.empty(k)
+                for s in range(0, k, CHUNK):
+                    d[s:s + CHUNK] = view.depth(world[idx[s:s + CHUNK], :3, 3])
+                if b.transparent:
+                    np.negative(d, out=d)
+                idx = idx[np.argsort(d, kind="stable")]
+                del d
             block = data[first:first + k]
-            block[:, :16].reshape(k, 4, 4)[...] = m.transpose(0, 2, 1)  # (column-major, cast in one pass)
-            block[:, 16:20] = lay.colours[idx]
-            block[:, 20] = lay.shininess[idx]
+            # gathered a chunk at a time: a million instances' float64 matrices would be a
+            # temporary of 128 MB, a chunk's is 4 MB
+            sides = set()
+            for s in range(0, k, CHUNK):
+                part = idx[s:s + CHUNK]
+                m = rows(world, part)   # (a view, when the chunk is one run of the primitives)
+                if b.kind == FILL:
+                    sides.add(handedness(m))
+                out = block[s:s + len(part)]
+                out[:, :16].reshape(len(part), 4, 4)[...] = m.transpose(0, 2, 1)  # (column-major, cast in one pass)
+                out[:, 16:20] = lay.colours[part]
+                out[:, 20] = lay.shininess[part]
+            cull = b.info.orientation * (sides.pop() if len(sides) == 1 else 0) if b.kind == FILL else 0
             per_pixel = b.kind == FILL and bool((block[:, 20] >= 0.0).any())
             draws.append((b, first, k, cull, per_pixel))
             first += k
@@ -472,6 +486,8 @@ class GLRenderer(Renderer):
         if job.total:
             self._instances[slot].write(memoryview(self._data[:job.total]).cast("B"))
         self._draw(slot, job.view, job.lights, job.draws)
+        if job.changed:
+            give_back()   # what laying out and first drawing a new set of batches freed (see give_back)
         self._in_flight.append(slot)
         self._slot = (slot + 1) % SLOTS
         self.stats = {"instances": job.total, "draw_calls": len(job.draws), "geometries": len(self._gpu),

@@ -16,6 +16,7 @@ that the id stays valid. `prune()` forgets what the last frames did not use.
 
 from __future__ import annotations
 
+import math
 from operator import attrgetter
 from typing import NamedTuple
 
@@ -297,18 +298,25 @@ def handedness(m: np.ndarray) -> int:
     return 0
 
 
-def spheres(batches, world: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Bounding spheres of every instance, cheaply (for depth ranges): centres (K, 3) at each
-    instance's origin, radii (K,) reaching its local box's farthest corner however it is stretched
-    (the Frobenius norm bounds the largest stretch)."""
-    cs, rs = [], []
+def depth_extent(batches, world: np.ndarray, eye, forward, chunk: int = 1 << 15) -> tuple[float, float] | None:
+    """(nearest, farthest) distance along `forward` from `eye` that any instance's bounding sphere
+    reaches, or None when there is no instance. A sphere, cheaply: centred at the instance's
+    origin, reaching its local box's farthest corner however it is stretched (the Frobenius norm
+    bounds the largest stretch). Worked out a chunk of instances at a time: a million instances'
+    3x3 blocks squared would be a temporary of 72 MB."""
+    eye, forward = np.asarray(eye, dtype=np.float64), np.asarray(forward, dtype=np.float64)
+    lo, hi, seen = math.inf, -math.inf, False
     for b in batches:
-        if not len(b.indices):
+        k = len(b.indices)
+        if not k:
             continue
-        m = rows(world, b.indices)
         reach = float(np.linalg.norm(np.maximum(np.abs(b.info.lo), np.abs(b.info.hi))))
-        cs.append(m[:, :3, 3])
-        rs.append(reach * np.sqrt((m[:, :3, :3] ** 2).sum(axis=(1, 2))))
-    if not cs:
-        return np.zeros((0, 3)), np.zeros(0)
-    return np.concatenate(cs), np.concatenate(rs)
+        for s in range(0, k, chunk):
+            m = rows(world, b.indices[s:s + chunk])
+            d = (m[:, :3, 3] - eye) @ forward
+            r = reach * np.sqrt((m[:, :3, :3] ** 2).sum(axis=(1, 2)))
+            near, far = float((d - r).min()), float((d + r).max())
+            if math.isnan(near) or math.isnan(far):
+                return math.nan, math.nan
+            lo, hi, seen = min(lo, near), max(hi, far), True
+    return (lo, hi) if seen else None

@@ -245,3 +245,34 @@ def test_frames_laid_out_from_the_change_report_match_a_fresh_renderer(gl):
     for f, picture in zip((0, 6, 12, 18), warm):
         fresh = gl(size=(160, 96), samples=0)
         assert np.array_equal(picture, fresh.render(charli.loads(text).goto_frame(f)))
+
+
+def test_a_frame_gathered_in_small_chunks_is_the_picture_gathered_in_one(gl, monkeypatch):
+    # the instance data, the depth order and the depth range are worked out a chunk of instances
+    # at a time (charli.render.gl.CHUNK); chunks of 3 over 40 instances, some mirrored (so that
+    # culling must be off for the batch) and some transparent (sorted far to near), draw the
+    # same pixels as one chunk
+    import charli.render.gl as glmod
+
+    lines = []
+    for i in range(40):
+        mirror = " scale(-1, 1, 1)" if i == 17 else ""
+        look = " opacity(0.5)" if i % 4 == 0 else ""
+        lines.append(f"    cube(0.6){mirror} rotatey({i * 9}) translate({i % 8 - 3.5}, {i // 8 - 2}, {-(i % 5)})"
+                     f" colour({i / 40}, 0.5, {1 - i / 40}){look};")
+    text = "def field\n" + "\n".join(lines) + "\nend;\ncamera(50) lookat(<2, 3, 9>, <0, 0, -2>);\nfield;\n"
+    def frame():
+        r = gl(size=(160, 96))
+        job = r.prepare(charli.loads(text).goto_frame(0))
+        data = r._data[:job.total].copy()
+        r.submit(job)
+        return r.fetch(), data, [(b.transparent, first, k, cull, pp) for b, first, k, cull, pp in job.draws], job.view
+
+    whole, data, draws, view = frame()
+    monkeypatch.setattr(glmod, "CHUNK", 3)
+    chunked, data3, draws3, view3 = frame()
+    assert ink(whole).mean() > 0.05
+    assert draws == draws3 and draws[0][3] == 0      # the mirrored cube turns culling off
+    assert (view.near, view.far) == (view3.near, view3.far)
+    assert np.array_equal(data, data3)
+    assert np.array_equal(whole, chunked)
