@@ -55,6 +55,27 @@ def on_farm(path: str, out: str, frames: range, size, workers: int):
     return time.perf_counter() - t, result
 
 
+def core_per_worker(path: str, out: str, frames: range, size, workers: int) -> float:
+    """Seconds of a farm whose every worker has one core of its own: Mesa's rasteriser on one
+    thread (LP_NUM_THREADS=1) and the worker process pinned to a core (the client is not pinned).
+    The cluster is started before the clock starts: this measures how the farm's work scales with
+    workers that each have one core, as on a cluster of single-core workers."""
+    from distributed import Client, LocalCluster
+
+    from charli.render.farm import local_cluster_options
+
+    options = local_cluster_options(workers)
+    options["env"] = {"LP_NUM_THREADS": "1"}
+    with LocalCluster(**options) as cluster, Client(cluster) as client:
+        cores = sorted(os.sched_getaffinity(0))
+        for i, address in enumerate(sorted(client.scheduler_info()["workers"])):
+            client.run(os.sched_setaffinity, 0, {cores[i % len(cores)]}, workers=[address])
+        t = time.perf_counter()
+        farm(charli.load(path), out, scheduler=cluster.scheduler_address, frames=frames, size=size,
+             source=farm_source(path))
+        return time.perf_counter() - t
+
+
 def assembly(path: str, folder: str, size, n: int = 24) -> tuple[float, float, int, float, int]:
     """The client's serial work per frame (reading a raw frame, encoding it) and a raw frame's bytes;
     what a PNG frame costs a worker instead (encoding it) and its bytes."""
@@ -143,6 +164,15 @@ def main() -> None:
               f"and first frame {statistics.median(r.first_frame for r in cold) - steady:.2f} s over a frame), "
               f"a later chunk {warm_over * 1e3:.0f} ms more; cluster start {startup:.2f} s; "
               f"tail after the last chunk {statistics.median(res.tail for res in results):.2f} s")
+
+        singles, doubles = [], []
+        for _ in range(args.repeat):
+            singles.append(core_per_worker(path, os.path.join(d, "c1.mp4"), frames, size, 1))
+            doubles.append(core_per_worker(path, os.path.join(d, "c2.mp4"), frames, size, args.workers))
+        c1, c2 = statistics.median(singles), statistics.median(doubles)
+        print(f"a core per worker (Mesa on one thread, each worker pinned to a core; cluster started "
+              f"beforehand): 1 worker {c1:.2f} s, {args.workers} workers {c2:.2f} s: the farm scales "
+              f"{c1 / c2:.2f}x with {args.workers} single-core workers")
 
         read, encode, nbytes, png, png_size = assembly(path, d, size)
         print(f"assembly on the client, serial: read a raw frame {read * 1e3:.1f} ms + encode it "

@@ -589,7 +589,7 @@ class InstancePiece(Piece):
         out += recs
         if self.cast is not None:
             place = then(b.ctm, m)
-            made = self.cast.run(T, F, cast_pieces(frag), frag)
+            made = self.cast.run(T, F, lambda: cast_pieces(frag), frag)  # (grouped only when new)
             for r in made:
                 b.prim(r, place)
             T.stats["records_evaluated"] += len(made)
@@ -774,12 +774,17 @@ class CastStage:
             self.chains[source_type] = found
         return found
 
-    def run(self, T, F, pieces: dict, key) -> list[Record]:
-        """The records of the cast result; `key` is the input object (a record or a fragment)."""
+    def run(self, T, F, pieces, key) -> list[Record]:
+        """The records of the cast result; `key` is the input object (a record or a fragment).
+
+        pieces: the input's primitives by type, {type name: [(geometry, matrix or None)]}, or a
+        function that groups them, called only when the input is new to this cast (a frame in
+        which nothing feeding the cast changed does not walk its input's primitives).
+        """
         caches = T.cast_caches[self.index]
         converted = _recall(caches, ("in", id(key)))
         if converted is None or converted[0] is not key:
-            geometries = self.convert(pieces, T)
+            geometries = self.convert(pieces() if callable(pieces) else pieces, T)
             converted = (key, geometries)
             _remember(caches, ("in", id(key)), converted)
         geometries = converted[1]

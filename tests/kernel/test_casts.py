@@ -166,3 +166,21 @@ def test_the_log_of_operations_appends_to_the_cast_and_to_the_script():
     assert k.to_script() == "sphere(1) cast to mesh select(<0, 1, 0>) range(0.5) pull(1);\n"
     with pytest.raises(CharliError):
         k.append_operation(item, "translatex(1)")
+
+
+def test_a_frame_in_which_nothing_feeding_a_cast_changed_does_not_walk_its_input(monkeypatch):
+    # a cast model's primitives are grouped by type only when its realisation is new to the cast:
+    # the frame that finds the same realisation again reuses the cast without reading them
+    import charli.kernel.pieces as pieces
+
+    grouped = []
+    real = pieces.cast_pieces
+    monkeypatch.setattr(pieces, "cast_pieces", lambda frag: grouped.append(frag) or real(frag))
+    k = charli.loads("def two\n  cube(1);\n  cube(1) translatex({ 0 at 0 sec linear 2 at 1 sec });\nend;\n"
+                     "two cast to mesh;\n")
+    k.goto_frame(0)
+    assert len(grouped) == 1
+    k.goto_frame(0)
+    assert len(grouped) == 1 and k.stats["casts_performed"] == 0
+    k.goto_frame(12)
+    assert len(grouped) == 2 and k.stats["casts_performed"] == 1
