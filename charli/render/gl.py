@@ -36,10 +36,11 @@ second program computes it per pixel. Mesa's llvmpipe runs fragment shaders
 per sample under multisampling, so this keeps 4x MSAA affordable.
 
 Pipelining: `render()` is `prepare()` (everything on the CPU, reading the
-realisation), `submit()` (upload, draw, flush: Mesa's threads draw while the
-caller goes on) and `fetch()` (resolve and read the oldest frame in flight).
-With two of everything a frame draws into, the render loop keeps two frames
-in flight: frame n is drawn while frame n+1 is updated, prepared and set up.
+realisation), `submit()` (upload, draw, resolve the samples, flush: Mesa's
+threads draw while the caller goes on) and `fetch()` (read the oldest frame in
+flight). With two instance buffers and two pictures (the frames share one
+multisampled target), the render loop keeps two frames in flight: frame n is
+drawn while frame n+1 is updated, prepared and set up.
 
 When no OpenGL context can be made, the error names the Debian packages
 that provide EGL and Mesa's software rasteriser.
@@ -303,17 +304,20 @@ class GLRenderer(Renderer):
                           for i in (0, 1)]
         self._flat = ctx.program(vertex_shader=_LINE_VERTEX, fragment_shader=_LINE_FRAGMENT)
         w, h = self.size
-        # two of everything a frame draws into, so that one frame can be drawn by Mesa's threads
-        # while the next is prepared and set up: framebuffers and instance buffers, by slot
+        # two of everything a frame is read from, so that one frame can be drawn by Mesa's threads
+        # while the next is prepared and set up: pictures and instance buffers, by slot. Under
+        # multisampling the frames share one multisampled target (4 samples of colour and depth:
+        # 29 MB at 720p), each resolved into its slot's picture as soon as it is drawn; Mesa
+        # rasterises the frames in the order they were submitted, so the next frame's drawing into
+        # the shared target follows the resolve of the last
         if self.samples:
-            self._targets = [ctx.framebuffer([ctx.renderbuffer((w, h), 4, samples=self.samples)],
-                                             ctx.depth_renderbuffer((w, h), samples=self.samples))
-                             for _ in range(SLOTS)]
-            self._out = ctx.framebuffer([ctx.renderbuffer((w, h), 4)])
+            self._msaa = ctx.framebuffer([ctx.renderbuffer((w, h), 4, samples=self.samples)],
+                                         ctx.depth_renderbuffer((w, h), samples=self.samples))
+            self._targets = [ctx.framebuffer([ctx.renderbuffer((w, h), 4)]) for _ in range(SLOTS)]
         else:
+            self._msaa = None
             self._targets = [ctx.framebuffer([ctx.renderbuffer((w, h), 4)], ctx.depth_renderbuffer((w, h)))
                              for _ in range(SLOTS)]
-            self._out = None
         self._cache = GeometryCache()
         self._flush = _gl_flush()
         self._gpu: dict[int, _GPUGeometry] = {}
@@ -498,15 +502,11 @@ class GLRenderer(Renderer):
         if not self._in_flight:
             raise CharliError("no frame submitted to fetch")
         slot = self._in_flight.pop(0)
-        fbo = self._targets[slot]
-        if self._out is not None:
-            self.ctx.copy_framebuffer(self._out, fbo)   # resolve the samples
-            fbo = self._out
-        return self._read(fbo)
+        return self._read(self._targets[slot])
 
     def _draw(self, slot, view, lights, draws) -> None:
         mgl, ctx = self._mgl, self.ctx
-        fbo = self._targets[slot]
+        fbo = self._msaa if self._msaa is not None else self._targets[slot]
         fbo.use()
         ctx.viewport = (0, 0, *self.size)
         ctx.clear(*self.background, 1.0, depth=1.0)
@@ -550,6 +550,8 @@ class GLRenderer(Renderer):
         fbo.depth_mask = True
         ctx.disable(mgl.CULL_FACE | mgl.BLEND)
         ctx.front_face = "ccw"
+        if self._msaa is not None:
+            ctx.copy_framebuffer(self._targets[slot], self._msaa)   # resolve the samples
         if self._flush is not None:
             self._flush()   # Mesa's threads start drawing now, while the caller goes on
 
