@@ -112,9 +112,11 @@ class Program:
         self.ec = ExprCompiler(a, Runtime(self.source), registry, settings.fps, self.node_index)
         self.runs = 0
         self.run_info: dict[int, tuple[int, tuple]] = {}  # run ident -> (node index, reach)
-        self.piece_of: dict = {}   # id(item) -> (item, piece): reused for untouched items after an edit
-        self.node_of: dict = {}
-        self.reusable: dict = {}
+        # node -> (items, pieces): what was compiled in the node's body (nested bodies included), in
+        # step; an edit reuses the pieces of the untouched items (two lists, not a dict entry an item:
+        # a field has half a million)
+        self.compiled: dict = {}
+        self.reusable: dict = {}   # id(item) -> piece, while recompiling
         self.makers = 0       # record makers, each with a record cache in the traversal
         self.casts = 0        # cast stages, each with a cache of conversions in the traversal
         self.modifieds = 0    # modifier lists, each with a chain cache in the traversal
@@ -157,9 +159,11 @@ class Program:
         self.ec.analysis = new
         # an edited node keeps the compiled pieces of its untouched items (and so their records);
         # a node whose analysed facts changed is compiled afresh
-        self.reusable = {key: piece for key, (item, piece) in self.piece_of.items()
-                         if key not in edited_items and self.node_of[key] in edited
-                         and not self.facts_changed(self.node_of[key], old, new)}
+        self.reusable = {id(item): piece for node in edited if not self.facts_changed(node, old, new)
+                         for item, piece in zip(*self.compiled.get(node, ((), ())))
+                         if id(item) not in edited_items}
+        for node in changed:
+            self.compiled.pop(node, None)
         for node in changed:
             cn = self.by_node[node]
             cn.__init__(new.facts[node], self.source)
@@ -219,14 +223,18 @@ class Program:
                 out.append(self.make_run([it for it, _ in group], pieces, node))
             group.clear()
 
+        compiled = self.compiled.get(node)
+        if compiled is None:
+            compiled = self.compiled[node] = ([], [])
+        items_done, pieces_done = compiled
         for item in items:
             if type(item) is D.Prototype:
                 continue  # a stand-in: drawn instead of the model only when prototypes are on
             piece = self.reusable.get(id(item))
             if piece is None:
                 piece = self.compile_item(item, node)
-            self.piece_of[id(item)] = (item, piece)  # keyed by identity (items compare by value)
-            self.node_of[id(item)] = node
+            items_done.append(item)
+            pieces_done.append(piece)
             varying = self.analysis.item_varying(item, node)
             pure = self.is_pure(item)
             if not varying and pure:
