@@ -61,10 +61,10 @@ def _what(v) -> str:
 class RecordMaker:
     """Builds the record of one type at one place, cached (in the traversal) by evaluated parameters."""
 
-    __slots__ = ("kind", "type", "name", "item", "fn", "const", "defaults", "span", "source", "settings",
+    __slots__ = ("kind", "type", "name", "item", "fn", "const", "defaults", "at", "source", "settings",
                  "index", "volatile", "numbers", "checked")
 
-    def __init__(self, kind, stype, name, item, fn, defaults, span, source, settings, index: int) -> None:
+    def __init__(self, kind, stype, name, item, fn, defaults, at, source, settings, index: int) -> None:
         self.kind = kind
         self.type = stype
         self.name = name
@@ -72,7 +72,7 @@ class RecordMaker:
         self.fn = fn              # f(F, T) -> args tuple (None when constant)
         self.const = None         # the parameters, evaluated at load, when they are constant
         self.defaults = defaults  # tuple appended to the given arguments
-        self.span = span
+        self.at = at              # what the record is made for (the item or modifier): its span
         self.source = source
         self.settings = settings
         self.index = index        # of this maker's record caches in the traversal
@@ -80,6 +80,12 @@ class RecordMaker:
         # every parameter a plain number (rotatey, translate, colour): checked by a fast path
         self.numbers = settings.plain_numbers(stype)
         self.checked = None       # the constant parameters once checked (and -0.0 normalised)
+
+    @property
+    def span(self) -> tuple[int, int]:
+        """Where the record's statement or modifier is written (read from it when an error needs it:
+        a tuple a maker would weigh on a field of half a million statements)."""
+        return self.at.start, self.at.end
 
     def record(self, F, T) -> Record:
         params = self.const

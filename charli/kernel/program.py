@@ -420,12 +420,11 @@ class Program:
         defaults = ()
         if not (params and params[-1].variadic):
             defaults = tuple(p.default for p in params[len(args):] if p.default is not REQUIRED)
-        span = (at.start, at.end)
         values = literal_values(args)
         if values is None and all(self.ec.is_constant(x) for x in args):
             values = self.constant(self.ec.function(args, node), at)
         fn = self.ec.function(args, node) if values is None else None
-        maker = RecordMaker(kind, stype, name, item, fn, defaults, span, self.source, self.settings, self.makers)
+        maker = RecordMaker(kind, stype, name, item, fn, defaults, at, self.source, self.settings, self.makers)
         self.makers += 1
         if values is not None:
             maker.const = values + defaults

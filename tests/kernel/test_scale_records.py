@@ -125,3 +125,19 @@ def test_loading_pauses_the_collector_and_restores_it():
     registry.register(Builtin("probe", lambda x: seen.append(gc.isenabled()) or x, 1, 1))
     charli.loads("cube(probe(2));\n", registry=registry)   # a constant argument: evaluated at load
     assert seen == [False] and gc.isenabled()
+
+
+@pytest.mark.parametrize("text, at", [
+    ("var p = <1, 2, 3>;\ncube(1) translatex(p) rotatey(p);", (2, 23, 33)),   # a modifier's
+    ("cube(1)  rotate(45, <0, 0, 0>);", (1, 10, 31)),                         # a constant one's
+    ("var p = <1, 2, 3>;\ncube(p) translatex(1);", (2, 1, 22)),                # the statement's
+])
+def test_a_record_makers_errors_point_at_what_it_makes_the_record_for(text, at):
+    # (a maker reads its span from its statement or modifier: it keeps no span of its own)
+    with pytest.raises(charli.CharliError) as info:
+        charli.loads(text).goto_frame(0)
+    assert (info.value.line, info.value.column, info.value.end_column) == at
+    k = charli.loads("cube(1) translatex(2);")
+    k.compile()
+    maker = k._program.root.pieces[0].maker
+    assert maker.span == (maker.item.start, maker.item.end) == (0, 21)
