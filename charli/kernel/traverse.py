@@ -96,7 +96,7 @@ class Builder:
     """Collects one fragment: records, primitives and their relative world matrices."""
 
     __slots__ = ("records", "prims", "parts", "singles", "ctm", "limit", "source", "entries", "chain",
-                 "child", "child_key", "passed")
+                 "child", "child_key", "passed", "placed")
 
     def __init__(self, limit: int, source, entries: list | None = None) -> None:
         self.records: list = []
@@ -109,6 +109,7 @@ class Builder:
         self.entries = entries      # recording the entries of a body, or None
         self.chain = self.child = self.child_key = None  # what the last piece made (for its entry)
         self.passed = 0
+        self.placed: list = []      # (part index, fragment) of the fragments placed as they are
 
     def prim(self, rec: Record, m) -> None:
         self.records.append(rec)
@@ -124,7 +125,11 @@ class Builder:
             if self.singles:
                 self.parts.append(np.array(self.singles))
                 self.singles = []
-            self.parts.append(frag.rel if m is None else np.matmul(m, frag.rel))
+            if m is None:
+                self.placed.append((len(self.parts), frag))
+                self.parts.append(frag.rel)
+            else:
+                self.parts.append(np.matmul(m, frag.rel))
 
     def finish(self) -> Fragment:
         parts = self.parts
@@ -136,6 +141,12 @@ class Builder:
             rel = parts[0]
         else:
             rel = np.concatenate(parts)
+            if self.placed:
+                # the fragments placed as they are read their matrices from this one's from now on
+                # (the same rows; every fragment's `rel` is only read): one copy of them, not two
+                offsets = np.cumsum([0] + [len(p) for p in parts])
+                for i, frag in self.placed:
+                    frag.rel = rel[offsets[i]:offsets[i + 1]]
         return Fragment(self.records, self.prims, rel, self.ctm, self.entries, self.passed)
 
 

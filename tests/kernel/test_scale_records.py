@@ -141,3 +141,20 @@ def test_a_record_makers_errors_point_at_what_it_makes_the_record_for(text, at):
     k.compile()
     maker = k._program.root.pieces[0].maker
     assert maker.span == (maker.item.start, maker.item.end) == (0, 21)
+
+
+def test_fragments_placed_as_they_are_share_the_matrices_of_the_body_that_holds_them():
+    cubes = "\n".join(f"    cube(1){' rotatey(time * 90)' if i % 10 == 0 else ''} translate({i}, 0, 0);"
+                      for i in range(100))
+    k = charli.loads(f"def f\n{cubes}\nend;\nf;\n")
+    r = k.goto_frame(0)
+    T = k._traversal
+    frags = [f for table in (T.cache, T.previous) for f in table.values() if len(f.prims)]
+    assert sum(key[0] == "run" for table in (T.cache, T.previous) for key in table) == 10  # of nine cubes
+    owners = {id(f.rel if f.rel.base is None else f.rel.base): f.rel if f.rel.base is None else f.rel.base
+              for f in frags}
+    assert sum(a.nbytes for a in owners.values()) == 100 * 16 * 8   # one copy of the field's matrices
+    assert not np.shares_memory(r.world, next(iter(owners.values())))  # the live one apart
+    fresh = Traversal(k._program, k.settings)
+    k.goto_frame(5)
+    assert np.array_equal(fresh.run(5 / 24, 5.0)[2], k.realisation.world)
