@@ -2,9 +2,13 @@
 
 One compiled regular expression reads a token together with the white space
 before it, so the scanning loop runs once per token and never per blank.
-Tokens are kept in three parallel lists (kind, text, start offset) rather than
-as objects: the parser indexes them, and building a million token objects
-would cost more than the scanning itself (see bench/parse.py).
+Tokens are kept in three parallel sequences (kind, text, start offset) rather
+than as objects: the parser indexes them, and building a million token objects
+would cost more than the scanning itself (see bench/parse.py). The offsets are
+an array of machine ints, not int objects: a million ints living as long as
+the parse, freed together after it, would leave the memory they took strewn
+with the parse's survivors, held by the process yet too fragmented to give
+back.
 
 A token's kind is its own text for keywords and punctuation (`def`, `(`,
 `<=`), else one of NAME, NUMBER, STRING; the list ends with an EOF token.
@@ -13,6 +17,7 @@ A token's kind is its own text for keywords and punctuation (`def`, `(`,
 from __future__ import annotations
 
 import re
+from array import array
 from dataclasses import dataclass
 
 from ..errors import CharliSyntaxError, Source
@@ -57,7 +62,7 @@ class Tokens:
     source: Source
     kinds: list[str]
     texts: list[str]
-    starts: list[int]
+    starts: array
     comments: list[Comment]
 
 
@@ -106,7 +111,9 @@ def tokenize(source: Source, errors: list | None = None) -> Tokens:
     kinds.append(EOF)
     texts.append("")
     starts.append(len(text))
-    return Tokens(source, kinds, texts, starts, comments)
+    # the offsets as machine ints (the parser makes an int object only for an offset it reads), and
+    # their objects freed before the parse begins
+    return Tokens(source, kinds, texts, array("q", starts), comments)
 
 
 def unquote(token: str) -> str:
