@@ -69,6 +69,8 @@ class Parser:
         self.i = 0
         self.depth = 0
         self.errors = errors
+        self.values: dict[str, float] = {}     # number text -> its value: one float a distinct number
+        self.negated: dict[float, float] = {}  # value -> its negation, likewise
 
     # -------------------------------------------------------------------- helpers
     def end_of(self, i: int) -> int:
@@ -395,10 +397,23 @@ class Parser:
     def number(self, i: int) -> S.Number:
         text = self.texts[i]
         start = self.starts[i]
-        value = float(text)
-        if value == _INF:
-            self.error(f"the number {text} is too large", i)
+        value = self.values.get(text)
+        if value is None:
+            value = float(text)
+            if value == _INF:
+                self.error(f"the number {text} is too large", i)
+            else:
+                self.values[text] = value
         return S.Number(value, start, start + len(text))
+
+    def negate(self, value: float) -> float:
+        """-value, one float for each distinct value negated (zero keeps its own: -0.0 is not 0.0)."""
+        if value == 0.0 or value != value:
+            return -value
+        neg = self.negated.get(value)
+        if neg is None:
+            neg = self.negated[value] = -value
+        return neg
 
     def expr(self, min_prec: int = 1) -> S.Expr:
         kinds = self.kinds
@@ -427,7 +442,7 @@ class Parser:
             operand = self.unary()
             self.depth -= 1
             if k == "-" and type(operand) is S.Number:
-                return S.Number(-operand.value, start, operand.end)
+                return S.Number(self.negate(operand.value), start, operand.end)
             return S.Unary(k, operand, start, operand.end)
         base = self.primary()
         if self.kinds[self.i] == "^":
