@@ -30,11 +30,32 @@ class Expr:
         return f"<{type(self).__name__} {write_expr(self)}>"
 
 
-@dataclass(slots=True, repr=False)
 class Number(Expr):
-    value: float
-    start: int = field(default=-1, compare=False)
-    end: int = field(default=-1, compare=False)
+    """A number, the commonest node (a 700 x 700 field holds two million): its span is kept as the
+    start and the length of its text, a small int shared by every node of that length, so the end
+    costs no int object of its own. Otherwise as the dataclasses here: equal by value, not hashable."""
+
+    __slots__ = ("value", "start", "_length")
+    __match_args__ = ("value",)
+    __hash__ = None
+
+    def __init__(self, value: float, start: int = -1, end: int = -1) -> None:
+        self.value = value
+        self.start = start
+        self._length = end - start
+
+    @property
+    def end(self) -> int:
+        return self.start + self._length
+
+    @end.setter
+    def end(self, end: int) -> None:
+        self._length = end - self.start
+
+    def __eq__(self, other: object):
+        if other.__class__ is self.__class__:
+            return self.value == other.value
+        return NotImplemented
 
 
 @dataclass(slots=True, repr=False)
