@@ -315,9 +315,20 @@ class Resolver:
 
     # -------------------------------------------------------------------- arguments
     def args(self, args: list[S.Expr] | None, scope: Scope) -> list[S.Expr] | None:
+        """The resolved arguments: the syntax tree's own list when each resolves to itself (numbers,
+        strings, points of them), as the nodes are shared; else a new list."""
         if args is None:
             return None
-        return [self.expr(a, scope) for a in args]
+        expr = self.expr
+        out = None
+        for i, a in enumerate(args):
+            r = expr(a, scope)
+            if out is not None:
+                out.append(r)
+            elif r is not a:
+                out = args[:i]
+                out.append(r)
+        return args if out is None else out
 
     def check_args(self, stype, name: str, args: list[S.Expr] | None, start: int, end: int) -> None:
         params = stype.params

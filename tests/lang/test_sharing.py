@@ -71,3 +71,17 @@ def test_a_too_large_number_is_reported_each_time():
     with pytest.raises(charli.CharliErrors) as info:
         read_description("cube(1e999);\ncube(1e999);\n")
     assert [e.line for e in info.value.errors] == [1, 2]
+
+
+def test_arguments_that_resolve_to_themselves_keep_the_trees_list_and_others_make_their_own():
+    from charli.lang.parser import parse
+    from charli.lang.resolve import resolve
+
+    source = Source.of("var x = 1;\ncube(0.5) translate(1, 2, 3);\ncube(x) translate(x, 2, 3);\n")
+    tree = parse(source)
+    d = resolve(tree, source, charli.Registry.default(), [])
+    (literal, named), (s1, s2) = d.root.items, tree.body.stmts
+    assert literal.args is s1.head.args and literal.modifiers[0].args is s1.modifiers[0].args
+    assert named.args is not s2.head.args and type(s2.head.args[0]) is S.Name   # the tree left as it was
+    assert [type(a).__name__ for a in named.modifiers[0].args] == ["VarRef", "Number", "Number"]
+    assert named.modifiers[0].args[1] is s2.modifiers[0].args[1]
