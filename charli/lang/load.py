@@ -21,7 +21,7 @@ def read_description(text: str, filename: str = "<string>", registry=None) -> De
     source = Source.of(text, filename)
     errors: list[CharliError] = []
     tree = parse(source, errors)
-    description = resolve(tree, source, registry, errors)
+    description = resolve(tree, source, registry, errors, consume=True)
     if errors:
         raise errors[0] if len(errors) == 1 else CharliErrors(errors)
     return description

@@ -105,10 +105,11 @@ def _count(n: int) -> str:
 class Resolver:
     """One resolution of one syntax tree; use `resolve()`."""
 
-    def __init__(self, source: Source, registry, errors: list[CharliError]) -> None:
+    def __init__(self, source: Source, registry, errors: list[CharliError], consume: bool = False) -> None:
         self.source = source
         self.registry = registry
         self.errors = errors
+        self.consume = consume
         self.model_uses: list[tuple[D.Instance | D.ModelValue, D.Node]] = []
 
     def error(self, cls, message: str, start: int, end: int, hint: str | None = None) -> None:
@@ -168,7 +169,10 @@ class Resolver:
 
     def stmts(self, stmts: list[S.Stmt], scope: Scope, top: bool = False) -> list[D.Item]:
         items = []
-        for st in stmts:
+        consume = self.consume
+        for i, st in enumerate(stmts):
+            if consume:  # (the statement's own nodes freed as the next is resolved: see `resolve`)
+                stmts[i] = None
             item = self.stmt(st, scope)
             if item is not None:
                 items.append(item)
@@ -664,6 +668,13 @@ def resolve_expression(text: str, node: D.Node, registry, loop_vars=(), filename
                             resolve_it)
 
 
-def resolve(tree: S.Script, source: Source, registry, errors: list[CharliError]) -> D.Description:
-    """Resolve a syntax tree into a scene description; errors are appended to `errors`."""
-    return Resolver(source, registry, errors).resolve(tree)
+def resolve(tree: S.Script, source: Source, registry, errors: list[CharliError],
+            consume: bool = False) -> D.Description:
+    """Resolve a syntax tree into a scene description; errors are appended to `errors`.
+
+    `consume`: the tree is the caller's to drop, and each statement is taken out of it as it is
+    resolved, so that the nodes the description does not share are freed one statement at a time
+    and their memory serves the next (freed together at the end, a million of them would leave it
+    strewn with the description's nodes, held by the process yet too fragmented to give back).
+    """
+    return Resolver(source, registry, errors, consume).resolve(tree)

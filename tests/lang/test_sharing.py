@@ -85,3 +85,17 @@ def test_arguments_that_resolve_to_themselves_keep_the_trees_list_and_others_mak
     assert named.args is not s2.head.args and type(s2.head.args[0]) is S.Name   # the tree left as it was
     assert [type(a).__name__ for a in named.modifiers[0].args] == ["VarRef", "Number", "Number"]
     assert named.modifiers[0].args[1] is s2.modifiers[0].args[1]
+
+
+def test_resolving_may_consume_the_tree_one_statement_at_a_time():
+    from charli.lang.parser import parse
+    from charli.lang.resolve import resolve
+
+    text = "def f\n    cube(1);\n    if (1) sphere(1); end;\nend;\nf translatex(2);\n"
+    kept, consumed = parse(Source.of(text)), parse(Source.of(text))
+    registry = charli.Registry.default()
+    a = resolve(kept, Source.of(text), registry, [])
+    b = resolve(consumed, Source.of(text), registry, [], consume=True)
+    assert a == b == read_description(text)
+    assert all(st is not None for st in kept.body.stmts + kept.body.defs[0].body.stmts)
+    assert consumed.body.stmts == [None] and consumed.body.defs[0].body.stmts == [None, None]
