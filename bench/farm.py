@@ -11,6 +11,10 @@ rendered, the video written; the farm's time includes starting its LocalCluster)
 - from the farm's chunk reports: the per-chunk overhead of a worker's first chunk (loading and
   compiling the script, the first traversal, the renderer and its GL context, the first frame's
   uploads) and of its later chunks, and the steady per-frame cost on a worker;
+- the farm with a core per worker: 1 worker against N, each worker's rasteriser on one thread
+  (LP_NUM_THREADS=1) and its process pinned to a core, the cluster started before the clock:
+  how the farm scales with workers that have a core each (docs/farm.md says why one process
+  against N workers on this 2-core machine cannot show it);
 - the client's serial assembly per frame (reading a raw frame, encoding it into H.264), the bytes
   a frame puts on the shared folder, and the start of the cluster;
 - the scaling model of docs/farm.md evaluated with those figures for 1 to 100 workers.
@@ -67,9 +71,10 @@ def core_per_worker(path: str, out: str, frames: range, size, workers: int) -> f
     options = local_cluster_options(workers)
     options["env"] = {"LP_NUM_THREADS": "1"}
     with LocalCluster(**options) as cluster, Client(cluster) as client:
-        cores = sorted(os.sched_getaffinity(0))
-        for i, address in enumerate(sorted(client.scheduler_info()["workers"])):
-            client.run(os.sched_setaffinity, 0, {cores[i % len(cores)]}, workers=[address])
+        if hasattr(os, "sched_setaffinity"):  # (Linux; elsewhere the workers are not pinned)
+            cores = sorted(os.sched_getaffinity(0))
+            for i, address in enumerate(sorted(client.scheduler_info()["workers"])):
+                client.run(os.sched_setaffinity, 0, {cores[i % len(cores)]}, workers=[address])
         t = time.perf_counter()
         farm(charli.load(path), out, scheduler=cluster.scheduler_address, frames=frames, size=size,
              source=farm_source(path))
