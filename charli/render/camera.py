@@ -245,19 +245,19 @@ def depth_range(extent: tuple[float, float] | None) -> tuple[float, float]:
     return near, far
 
 
-def view_for(realisation, size, batches, fallback: Camera | None = None, *, chunk: int = 1 << 15) -> View:
+def view_for(realisation, size, batches, fallback: Camera | None = None, *, chunk: int | None = None) -> View:
     """The view of a realisation: its first camera, else `fallback`, else the default framing.
 
     batches: the realisation's drawable batches (`charli.render.scene.layout`),
     which give the default camera's box and the depth range (worked out `chunk` instances at a
-    time).
+    time, `scene.CHUNK` by default).
     """
-    from .scene import depth_extent, world_points
+    from .scene import CHUNK, depth_extent, world_points
 
     world = realisation.world
     camera = Camera.of(realisation) or fallback
     if camera is None:
         camera = frame(world_points(batches, world), size[0] / size[1])
     probe = View(camera, size)
-    near, far = depth_range(depth_extent(batches, world, probe.eye, probe.forward, chunk))
+    near, far = depth_range(depth_extent(batches, world, probe, chunk or CHUNK))
     return View(camera, size, near, far)

@@ -57,13 +57,12 @@ from ..kernel.collector import give_back
 from .base import CAMERAS_AND_LIGHTS, DEFAULT_BACKGROUND, DEFAULT_SIZE, LINES, SURFACES, Renderer
 from .camera import Camera, view_for
 from .lights import scene_lights
-from .scene import FILL, WIRE, GeometryCache, contrast, handedness, layout, rows, touch
+from .scene import CHUNK, FILL, WIRE, GeometryCache, contrast, handedness, layout, rows, touch
 
 MAX_LIGHTS = 16
 SPECULAR = 0.5            # the strength of a white highlight
 SLOTS = 2                 # frames in flight
 FLOATS = 21               # per instance: 16 model matrix, 4 colour, 1 shininess (84 bytes)
-CHUNK = 1 << 15           # instances gathered at a time: a frame's temporary arrays stay a few MB
 DEBIAN_PACKAGES = "libegl1 libegl-mesa0 libgl1 libgl1-mesa-dri"
 
 _LIGHTS = """

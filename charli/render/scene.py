@@ -23,6 +23,7 @@ from typing import NamedTuple
 import numpy as np
 
 FILL, WIRE, LINE = "fill", "wire", "line"
+CHUNK = 1 << 15   # instances worked on at a time in a frame's per-instance arrays: temporaries of a few MB
 
 DEFAULT_SURFACE = (0.8, 0.8, 0.8)
 
@@ -298,13 +299,12 @@ def handedness(m: np.ndarray) -> int:
     return 0
 
 
-def depth_extent(batches, world: np.ndarray, eye, forward, chunk: int = 1 << 15) -> tuple[float, float] | None:
-    """(nearest, farthest) distance along `forward` from `eye` that any instance's bounding sphere
+def depth_extent(batches, world: np.ndarray, view, chunk: int = CHUNK) -> tuple[float, float] | None:
+    """(nearest, farthest) depth before `view` (`View.depth`) that any instance's bounding sphere
     reaches, or None when there is no instance. A sphere, cheaply: centred at the instance's
     origin, reaching its local box's farthest corner however it is stretched (the Frobenius norm
     bounds the largest stretch). Worked out a chunk of instances at a time: a million instances'
     3x3 blocks squared would be a temporary of 72 MB."""
-    eye, forward = np.asarray(eye, dtype=np.float64), np.asarray(forward, dtype=np.float64)
     lo, hi, seen = math.inf, -math.inf, False
     for b in batches:
         k = len(b.indices)
@@ -313,7 +313,7 @@ def depth_extent(batches, world: np.ndarray, eye, forward, chunk: int = 1 << 15)
         reach = float(np.linalg.norm(np.maximum(np.abs(b.info.lo), np.abs(b.info.hi))))
         for s in range(0, k, chunk):
             m = rows(world, b.indices[s:s + chunk])
-            d = (m[:, :3, 3] - eye) @ forward
+            d = view.depth(m[:, :3, 3])
             r = reach * np.sqrt((m[:, :3, :3] ** 2).sum(axis=(1, 2)))
             near, far = float((d - r).min()), float((d + r).max())
             if math.isnan(near) or math.isnan(far):
