@@ -1,4 +1,7 @@
-"""Pausing Python's cyclic garbage collector while the kernel makes millions of objects.
+"""Python's and the C heap's memory managers around the kernel's large builds.
+
+`paused_collector`: the cyclic garbage collector paused while the kernel makes millions of
+objects. `give_back`: the C heap's free pages returned to the system after a large build.
 
 Loading a script, traversing it and reading its attributes each allocate
 millions of small objects (tokens, syntax and description nodes, compiled

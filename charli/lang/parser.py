@@ -408,7 +408,7 @@ class Parser:
 
     def negate(self, value: float) -> float:
         """-value, one float for each distinct value negated (zero keeps its own: -0.0 is not 0.0)."""
-        if value == 0.0 or value != value:
+        if value == 0.0:   # (0.0 and -0.0 are one key)
             return -value
         neg = self.negated.get(value)
         if neg is None:
