@@ -229,6 +229,37 @@ def studio(file: str, port: int, host: str | None, allow_dir: bool) -> None:
         pass
 
 
+@main.command()
+@click.argument("name", nargs=-1)
+def doc(name: tuple[str, ...]) -> None:
+    """The language reference: every name a script can use, or the entry of NAME (`charli doc cube`,
+    `charli doc cube to mesh`)."""
+    from rich.console import Console
+
+    from .reference import entries, lookup
+    from .reference.terminal import entry, listing
+
+    try:
+        found = entries()
+    except CharliError as err:  # a plug-in that fails to load
+        _report(err)
+        sys.exit(1)
+    console = Console()
+    if not name:
+        console.print(listing(found))
+        return
+    wanted = " ".join(name)
+    hits = lookup(found, wanted)
+    if not hits:
+        from .errors import did_you_mean
+
+        hint = did_you_mean(wanted, [e.name for e in found])
+        click.echo(f"no entry `{wanted}` in the language reference" + (f" ({hint})" if hint else ""), err=True)
+        sys.exit(1)
+    for e in hits:
+        console.print(entry(e))
+
+
 from .export.cli import export_command  # noqa: E402
 
 main.add_command(export_command)

@@ -31,7 +31,9 @@ class Builtin:
     """A function callable in expressions: `name(args)` evaluates `fn(*args)`.
 
     `fn` takes and returns floats; it raises `CharliEvaluationError` (without a
-    position: the kernel adds it) for arguments outside its domain.
+    position: the kernel adds it) for arguments outside its domain. `doc`
+    (whose first line is `name(args): what it gives`), `example` (a script)
+    and `thesis` (a section) make its entry in the language reference.
     """
 
     name: str
@@ -40,6 +42,8 @@ class Builtin:
     max_args: int
     doc: str = ""
     lazy: bool = False  # evaluates only the arguments it needs: fn gets the first value, then thunks
+    example: str = ""
+    thesis: str = ""
 
 
 @dataclass(frozen=True, slots=True)
@@ -49,7 +53,9 @@ class Conversion:
     `follow`, when given, is the same conversion working following change:
     `follow(pieces, settings, state) -> (result, state)`, where `state` is
     what it returned the last time the same cast ran (None the first time);
-    it must return what `convert(pieces, settings)` would.
+    it must return what `convert(pieces, settings)` would. `doc` (else the
+    docstring of `convert`), `example` and `thesis` make its entry in the
+    language reference.
     """
 
     source: str
@@ -57,6 +63,9 @@ class Conversion:
     convert: Callable[..., Any]
     cost: float = 1.0
     follow: Callable[..., Any] | None = None
+    doc: str = ""
+    example: str = ""
+    thesis: str = ""
 
 
 class Registry:

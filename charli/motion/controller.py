@@ -59,11 +59,17 @@ class ControlContext(Protocol):
 
 
 class Controller(ABC):
-    """Base of high-level motion controllers; subclass, set the class attributes, register the class."""
+    """Base of high-level motion controllers; subclass, set the class attributes, register the class.
+
+    The docstring, `thesis` and `example` make its entry in the language
+    reference (as for `charli.types.base.SceneType`).
+    """
 
     category: ClassVar[str] = "controller"
     name: ClassVar[str]
     params: ClassVar[tuple[Param, ...]] = ()
+    thesis: ClassVar[str] = ""
+    example: ClassVar[str] = ""
     channels: ClassVar[dict[str, bool]] = {}   # channel name -> indexed (one value per item)
     item_noun: ClassVar[str] = "item"           # what an index counts, for messages
 

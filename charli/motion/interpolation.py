@@ -35,12 +35,16 @@ class Interpolation(ABC):
 
     `segment` gets every cue (cubic functions look at the neighbours) and the
     index i of the segment's first cue, with times[i] < t < times[i+1]; `args`
-    are this function's evaluated arguments with defaults filled in.
+    are this function's evaluated arguments with defaults filled in. The
+    docstring, `thesis` and `example` make its entry in the language reference
+    (as for `charli.types.base.SceneType`).
     """
 
     category: ClassVar[str] = "interpolation"
     name: ClassVar[str] = ""
     params: ClassVar[tuple[Param, ...]] = ()
+    thesis: ClassVar[str] = ""
+    example: ClassVar[str] = ""
 
     @abstractmethod
     def segment(self, times: Sequence[float], values: Sequence[float], i: int, t: float,
@@ -122,6 +126,8 @@ class Linear(Interpolation):
     """linear: constant speed from one cue's value to the next."""
 
     name = "linear"
+    thesis = "§4.2"
+    example = "cube(1) translatex({ 0 at 0 sec linear 4 at 2 sec });"
 
     def segment(self, times, values, i, t, args):
         return _blend(times, values, i, _u(times, i, t))
@@ -131,6 +137,8 @@ class Step(Interpolation):
     """step: hold the previous cue's value, then jump to the next cue's value at its time."""
 
     name = "step"
+    thesis = "§4.2"
+    example = "cube(1) translatey({ 0 at 0 sec step 1 at 1 sec step 2 at 2 sec });"
 
     def segment(self, times, values, i, t, args):
         return values[i]
@@ -144,6 +152,8 @@ class Ease(Interpolation):
     """
 
     name = "ease"
+    thesis = "§4.2"
+    example = "cube(1) rotatey({ 0 at 0 sec ease 90 at 2 sec });"
 
     def segment(self, times, values, i, t, args):
         u = _u(times, i, t)
@@ -159,6 +169,8 @@ class EaseIn(Interpolation):
     """
 
     name = "easein"
+    thesis = "§4.2"
+    example = "sphere(0.5) translatey({ 3 at 0 sec easein 0 at 1 sec });"
 
     def segment(self, times, values, i, t, args):
         u = _u(times, i, t)
@@ -172,6 +184,8 @@ class EaseOut(Interpolation):
     """
 
     name = "easeout"
+    thesis = "§4.2"
+    example = "sphere(0.5) translatey({ 0 at 0 sec easeout 3 at 1 sec });"
 
     def segment(self, times, values, i, t, args):
         u = _u(times, i, t)
@@ -225,6 +239,8 @@ class TCB(Interpolation):
     """
 
     name = "tcb"
+    thesis = "§4.2"
+    example = "cube(1) translatex({ 0 at 0 sec tcb(0.5, 0, 0) 2 at 1 sec tcb(0.5, 0, 0) 1 at 2 sec });"
     params = (Param("tension", default=0.0, low=-1.0, high=1.0),
               Param("continuity", default=0.0, low=-1.0, high=1.0),
               Param("bias", default=0.0, low=-1.0, high=1.0))
@@ -244,6 +260,8 @@ class Spline(Interpolation):
     """
 
     name = "spline"
+    thesis = "§4.2"
+    example = "cube(1) translatex({ 0 at 0 sec spline 2 at 1 sec spline 1 at 2 sec spline 3 at frame 72 });"
 
     def segment(self, times, values, i, t, args):
         return _tcb(times, values, i, t, 0.0, 0.0, 0.0)
@@ -294,6 +312,8 @@ class Bezier(Interpolation):
     """
 
     name = "bezier"
+    thesis = "§4.2"
+    example = "cube(1) translatex({ 0 at 0 sec bezier(0.42, 0, 0.58, 1) 4 at 2 sec });"
     params = (Param("x1", default=0.25, low=0.0, high=1.0), Param("y1", default=0.1),
               Param("x2", default=0.25, low=0.0, high=1.0), Param("y2", default=1.0))
 
@@ -318,7 +338,9 @@ class Noise(Interpolation):
     """
 
     name = "noise"
-    params = (Param("amplitude"), Param("hz", default=1.0, low=0.0), Param("seed", default=0.0))
+    thesis = "§4.2"
+    example = "cube(1) translatey({ 0 at 0 sec noise(0.2, 4) 0 at 3 sec });"
+    params = (Param("amplitude", unit="value units"), Param("hz", default=1.0, low=0.0, unit="per second"), Param("seed", default=0.0))
 
     def segment(self, times, values, i, t, args):
         amplitude, hz, seed = args

@@ -26,6 +26,11 @@ class Colour(Attribute):
     """
 
     name = "colour"
+    thesis = "§3.3"
+    example = """\
+colour(0.2, 0.5, 0.5);
+cube(1);
+"""
     aliases = ("color",)
     key = "colour"
     params = (Param("r", low=0.0, high=1.0), Param("g", low=0.0, high=1.0),
@@ -47,8 +52,9 @@ class HSV(Attribute):
     """
 
     name = "hsv"
+    example = "sphere(1) hsv({ 0 at 0 sec linear 360 at 6 sec }, 0.8, 0.9);"
     key = "colour"
-    params = (Param("h", low=0.0, high=360.0), Param("s", low=0.0, high=1.0),
+    params = (Param("h", low=0.0, high=360.0, unit="degrees"), Param("s", low=0.0, high=1.0),
               Param("v", low=0.0, high=1.0))
 
     def value(self, args: tuple) -> tuple[float, float, float]:
@@ -64,6 +70,11 @@ class Opacity(Attribute):
     """
 
     name = "opacity"
+    thesis = "§1.2.1"
+    example = """\
+sphere(1) opacity(0.4);
+cube(0.5);
+"""
     key = "opacity"
     params = (Param("a", low=0.0, high=1.0),)
 
@@ -79,8 +90,10 @@ class Shininess(Attribute):
     """
 
     name = "shininess"
+    thesis = "§1.2.1"
+    example = "sphere(1) shininess(90);"
     key = "shininess"
-    params = (Param("s", low=0.0, high=128.0),)
+    params = (Param("s", low=0.0, high=128.0, unit="exponent"),)
 
     def value(self, args: tuple) -> float:
         return float(args[0])
@@ -95,8 +108,10 @@ class Texture(Attribute):
     """
 
     name = "texture"
+    thesis = "§3.4.1"
+    example = 'cube(1) texture("marble.png", 2);'
     key = "texture"
-    params = (Param("name", "string"), Param("scale", default=1.0, low=0.0))
+    params = (Param("name", "string"), Param("scale", default=1.0, low=0.0, unit="scene units"))
 
     def value(self, args: tuple) -> tuple[str, float]:
         name, scale = args
@@ -111,6 +126,7 @@ class Wireframe(Attribute):
     """
 
     name = "wireframe"
+    example = "sphere(1) wireframe;"
     key = "wireframe"
     params = (Param("on", default=1.0, low=0.0, high=1.0),)
 

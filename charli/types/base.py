@@ -30,7 +30,8 @@ class Param:
 
     `variadic` marks the last parameter of a signature that takes any number of
     arguments from `minimum` on (the points of a `polygon`). `choices` lists the
-    strings a "string" parameter accepts.
+    strings a "string" parameter accepts. `unit` names what a number measures
+    ("degrees", "scene units", "seconds"...), for the language reference.
     """
 
     name: str
@@ -41,6 +42,7 @@ class Param:
     variadic: bool = False
     minimum: int = 0
     choices: tuple[str, ...] | None = None
+    unit: str = ""
 
     @property
     def required(self) -> bool:
@@ -112,12 +114,20 @@ class Geometry:
 
 
 class SceneType(ABC):
-    """What every registered type has: a name, aliases, a signature and a category."""
+    """What every registered type has: a name, aliases, a signature and a category.
+
+    The language reference (`charli doc`) is made from these: the docstring's
+    first line is the one-sentence summary and the rest its description;
+    `thesis` names the thesis section the type comes from ("§3.3"), and
+    `example` is a short script using it, run by the tests.
+    """
 
     category: ClassVar[str] = ""
     name: ClassVar[str] = ""
     aliases: ClassVar[tuple[str, ...]] = ()
     params: ClassVar[tuple[Param, ...]] = ()
+    thesis: ClassVar[str] = ""
+    example: ClassVar[str] = ""
 
     @classmethod
     def doc(cls) -> str:

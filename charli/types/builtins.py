@@ -295,23 +295,36 @@ def choose(i: float, values) -> float:
     return values[int(i) - 1]
 
 
-def _entry(name: str, fn, min_args: int, max_args: int | None = None, lazy: bool = False) -> Builtin:
+def _entry(name: str, fn, min_args: int, max_args: int | None = None, lazy: bool = False,
+           example: str = "") -> Builtin:
     return Builtin(name, fn, min_args, min_args if max_args is None else max_args,
-                   (fn.__doc__ or "").strip(), lazy)
+                   (fn.__doc__ or "").strip(), lazy, example)
 
 
 MAX_ARGS = 255
 """The most arguments `min` and `max` accept."""
 
 SHIPPED: tuple[Builtin, ...] = (
-    _entry("sin", sin, 1), _entry("cos", cos, 1), _entry("tan", tan, 1),
-    _entry("asin", asin, 1), _entry("acos", acos, 1), _entry("atan", atan, 1),
-    _entry("atan2", atan2, 2),
-    _entry("sqrt", sqrt, 1), _entry("abs", _abs, 1), _entry("floor", floor, 1),
-    _entry("ceil", ceil, 1), _entry("round", _round, 1),
-    _entry("min", _min, 2, MAX_ARGS), _entry("max", _max, 2, MAX_ARGS),
-    _entry("clamp", clamp, 3), _entry("mix", mix, 3),
-    _entry("pow", _pow, 2), _entry("exp", exp, 1), _entry("log", log, 1, 2),
-    _entry("random", random, 1), _entry("noise", noise, 1),
-    _entry("choose", choose, 2, 1 << 20, lazy=True),
+    _entry("sin", sin, 1, example="for i = 1 to 12 cube(0.2) translate(i / 4, sin(i * 30), 0); end;"),
+    _entry("cos", cos, 1, example="for i = 1 to 12 sphere(0.1) translate(cos(i * 30), sin(i * 30), 0); end;"),
+    _entry("tan", tan, 1, example="line(<0, 0, 0>, <1, tan(30), 0>);"),
+    _entry("asin", asin, 1, example="cube(1) rotatez(asin(0.5));"),
+    _entry("acos", acos, 1, example="cube(1) rotatez(acos(0.5));"),
+    _entry("atan", atan, 1, example="cube(1) rotatez(atan(1));"),
+    _entry("atan2", atan2, 2, example="cube(1) scale(2, 0.1, 0.1) rotatez(atan2(3, 4));"),
+    _entry("sqrt", sqrt, 1, example="cube(sqrt(2));"),
+    _entry("abs", _abs, 1, example="for i = -3 to 3 cube(0.4) translate(i, abs(i), 0); end;"),
+    _entry("floor", floor, 1, example="cube(1) translatey(floor(time * 2) / 2);"),
+    _entry("ceil", ceil, 1, example="cube(1) translatey(ceil(time * 2) / 2);"),
+    _entry("round", _round, 1, example="cube(1) translatex(round(2.6));"),
+    _entry("min", _min, 2, MAX_ARGS, example="cube(1) translatey(min(time, 1, 2));"),
+    _entry("max", _max, 2, MAX_ARGS, example="cube(1) translatey(max(0, sin(time * 180)));"),
+    _entry("clamp", clamp, 3, example="cube(1) translatex(clamp(time * 2, 0, 3));"),
+    _entry("mix", mix, 3, example="sphere(1) colour(mix(1, 0, 0.25), 0.2, mix(0, 1, 0.25));"),
+    _entry("pow", _pow, 2, example="for i = 1 to 5 cube(pow(0.7, i)) translatex(i); end;"),
+    _entry("exp", exp, 1, example="cube(1) translatey(exp(-time));"),
+    _entry("log", log, 1, 2, example="for i = 1 to 8 cube(0.3) translate(i, log(i), 0); end;"),
+    _entry("random", random, 1, example="for i = 1 to 20 sphere(0.1) translate(random(i) * 4, random(i + 100) * 4, 0); end;"),
+    _entry("noise", noise, 1, example="cube(1) translatey(noise(time * 3) * 0.5);"),
+    _entry("choose", choose, 2, 1 << 20, lazy=True, example="for i = 1 to 3 cube(choose(i, 0.5, 1, 1.5)) translatex(i * 2); end;"),
 )

@@ -176,12 +176,21 @@ def follow_blobs_to_mesh(pieces: Pieces, settings, state: BlobSurfaces | None) -
 SURFACE_TYPES = ("polygon", "cube", "sphere", "cylinder", "cone", "torus", "grid", "morph", "lathe")
 """The surface primitive types that `surfaces_to_mesh` casts to a mesh."""
 
+# examples for the language reference where one cannot be made from the source's signature alone
+_EXAMPLES = {
+    "morph": "def a cube(1); end;\ndef b sphere(0.7); end;\nmorph(a, b, 0.5) cast to mesh subdivide(1);",
+    "lathe": "def profile polyline(<0, 0, 0>, <0.5, 0.3, 0>, <0.3, 1, 0>, <0, 1, 0>); end;\n"
+             "lathe(profile, 16) cast to mesh smooth(2);",
+}
+CASTING = "§3.3"  # the thesis's section on casting (its "Casting" part), for the language reference
+
 SHIPPED_CONVERSIONS: list[Conversion] = [
-    *(Conversion(t, "mesh", surfaces_to_mesh, 1.0) for t in SURFACE_TYPES),
-    Conversion("mesh", "polygon", mesh_to_polygon, 1.0),
-    Conversion("line", "mesh", lines_to_mesh, 1.0),
-    Conversion("polyline", "mesh", lines_to_mesh, 1.0),
-    Conversion("blob", "mesh", blobs_to_mesh, 1.0, follow=follow_blobs_to_mesh),
+    *(Conversion(t, "mesh", surfaces_to_mesh, 1.0, thesis=CASTING, example=_EXAMPLES.get(t, ""))
+      for t in SURFACE_TYPES),
+    Conversion("mesh", "polygon", mesh_to_polygon, 1.0, thesis=CASTING),
+    Conversion("line", "mesh", lines_to_mesh, 1.0, thesis=CASTING),
+    Conversion("polyline", "mesh", lines_to_mesh, 1.0, thesis=CASTING),
+    Conversion("blob", "mesh", blobs_to_mesh, 1.0, follow=follow_blobs_to_mesh, thesis=CASTING),
 ]
 """The conversions Charli ships, for `Registry.register` (see the module docstring)."""
 

@@ -544,6 +544,12 @@ class Morph(_Consumer):
     """
 
     name = "morph"
+    thesis = "§2.1.2"
+    example = """\
+def a cube(1); end;
+def b sphere(0.7); end;
+morph(a, b, { 0 at 0 sec ease 1 at 2 sec });
+"""
     params = (Param("a", "model"), Param("b", "model"), Param("t", default=0.5, low=0.0, high=1.0))
 
     def build_from(self, models: list, args: tuple, settings) -> Geometry:
@@ -571,8 +577,12 @@ class Lathe(_Consumer):
     """
 
     name = "lathe"
+    example = """\
+def profile polyline(<0, 0, 0>, <0.5, 0.3, 0>, <0.3, 1, 0>, <0, 1, 0>); end;
+lathe(profile, 32);
+"""
     params = (Param("profile", "model"), Param("segments", default=float(DEFAULT_SEGMENTS), low=3.0,
-                                               high=float(MAX_SEGMENTS)))
+                                               high=float(MAX_SEGMENTS), unit="steps"))
 
     def build_from(self, models: list, args: tuple, settings) -> Geometry:
         """models: [profile], a Geometry or a list of Geometry or (Geometry, matrix) pieces

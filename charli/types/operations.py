@@ -380,7 +380,9 @@ class Select(Operation):
     """
 
     name = "select"
-    params = (Param("point", "point"),)
+    thesis = "§3.3"
+    example = "grid(20, 20, 1) cast to mesh select(<2, 0, 3>) range(4) pull(2);"
+    params = (Param("point", "point", unit="scene units"),)
 
     def apply(self, state: MeshState, args: tuple) -> None:
         p = np.asarray(args[0], dtype=np.float64)
@@ -401,7 +403,9 @@ class Range(Operation):
     """
 
     name = "range"
-    params = (Param("r", low=0.0),)
+    thesis = "§3.3"
+    example = "grid(20, 20, 1) cast to mesh select(<0, 0, 0>) range(6) pull(2);"
+    params = (Param("r", low=0.0, unit="scene units"),)
 
     def apply(self, state: MeshState, args: tuple) -> None:
         r = _finite(args[0], "range")
@@ -422,6 +426,8 @@ class Decay(Operation):
     """
 
     name = "decay"
+    thesis = "§3.3"
+    example = 'grid(20, 20, 1) cast to mesh select(<0, 0, 0>) range(5) decay("linear") pull(2);'
     params = (Param("falloff", kind="string", choices=DECAYS),)
 
     def apply(self, state: MeshState, args: tuple) -> None:
@@ -443,7 +449,9 @@ class Pull(Operation):
     """
 
     name = "pull"
-    params = (Param("d"),)
+    thesis = "§3.3"
+    example = "grid(20, 20, 1) cast to mesh select(<0, 0, 0>) range(5) pull({ 0 at 0 sec ease 3 at 2 sec });"
+    params = (Param("d", unit="scene units"),)
 
     def apply(self, state: MeshState, args: tuple) -> None:
         d = _finite(args[0], "pull's distance")
@@ -472,7 +480,9 @@ class Extrude(Operation):
     """
 
     name = "extrude"
-    params = (Param("face", low=1.0), Param("distance"))
+    thesis = "§3.3"
+    example = "cube(1) cast to mesh extrude(4, 2);"
+    params = (Param("face", low=1.0, unit="face number"), Param("distance", unit="scene units"))
 
     def apply(self, state: MeshState, args: tuple) -> None:
         face = _finite(args[0], "extrude's face number")
@@ -499,7 +509,8 @@ class Subdivide(Operation):
     """
 
     name = "subdivide"
-    params = (Param("n", default=1.0, low=0.0, high=float(MAX_SUBDIVIDE_ROUNDS)),)
+    example = "cube(1) cast to mesh subdivide(2);"
+    params = (Param("n", default=1.0, low=0.0, high=float(MAX_SUBDIVIDE_ROUNDS), unit="rounds"),)
 
     def apply(self, state: MeshState, args: tuple) -> None:
         rounds = _rounds(args[0], "subdivide", MAX_SUBDIVIDE_ROUNDS)
@@ -526,7 +537,8 @@ class Smooth(Operation):
     """
 
     name = "smooth"
-    params = (Param("n", default=1.0, low=0.0, high=float(MAX_SMOOTH_ROUNDS)),)
+    example = 'grid(20, 20, 1) cast to mesh select(<0, 0, 0>) range(4) decay("constant") pull(2) smooth(3);'
+    params = (Param("n", default=1.0, low=0.0, high=float(MAX_SMOOTH_ROUNDS), unit="rounds"),)
 
     def apply(self, state: MeshState, args: tuple) -> None:
         rounds = _rounds(args[0], "smooth", MAX_SMOOTH_ROUNDS)
@@ -542,7 +554,8 @@ class Twist(Operation):
     """
 
     name = "twist"
-    params = (Param("deg_per_unit"),)
+    example = "cube(1) scale(0.5, 3, 0.5) cast to mesh subdivide(2) twist(30);"
+    params = (Param("deg_per_unit", unit="degrees per scene unit"),)
 
     def apply(self, state: MeshState, args: tuple) -> None:
         rate = _finite(args[0], "twist's degrees per unit")

@@ -77,8 +77,10 @@ class Line(Primitive):
     """
 
     name = "line"
+    thesis = "§3.3"
+    example = "line(<0, 0, 0>, <1, 2, 0>);"
     role = "line"
-    params = (Param("a", "point"), Param("b", "point"))
+    params = (Param("a", "point", unit="scene units"), Param("b", "point", unit="scene units"))
 
     def build(self, args: tuple, settings: BuildSettings) -> Geometry:
         return _geometry(np.array(args, dtype=np.float64), lines=((0, 1),))
@@ -92,8 +94,9 @@ class Polyline(Primitive):
     """
 
     name = "polyline"
+    example = "polyline(<0, 0, 0>, <1, 1, 0>, <2, 0, 0>, <3, 1, 0>);"
     role = "line"
-    params = (Param("points", "point", variadic=True, minimum=2),)
+    params = (Param("points", "point", variadic=True, minimum=2, unit="scene units"),)
 
     def build(self, args: tuple, settings: BuildSettings) -> Geometry:
         return _geometry(np.array(args, dtype=np.float64), lines=(tuple(range(len(args))),))
@@ -110,7 +113,9 @@ class Polygon(Primitive):
     """
 
     name = "polygon"
-    params = (Param("points", "point", variadic=True, minimum=3),)
+    thesis = "§3.3"
+    example = "polygon(<0, 0, 0>, <1, 0, 0>, <0.5, 0.66, 0.66>) scale(0.4, 2, 1);"
+    params = (Param("points", "point", variadic=True, minimum=3, unit="scene units"),)
 
     def build(self, args: tuple, settings: BuildSettings) -> Geometry:
         return _geometry(np.array(args, dtype=np.float64), faces=(tuple(range(len(args))),))
@@ -124,7 +129,9 @@ class Cube(Primitive):
     """
 
     name = "cube"
-    params = (Param("size", default=1.0, low=0.0),)
+    thesis = "§3.3"
+    example = "cube(1) scale(0.3, 1, 0.3) translatey(-0.5);"
+    params = (Param("size", default=1.0, low=0.0, unit="scene units"),)
 
     # corner i has x, y, z = bits 0, 1, 2 of i (0 is −, 1 is +)
     _CORNERS = ((np.arange(8)[:, None] >> np.arange(3)) & 1) * 2.0 - 1.0
@@ -147,7 +154,8 @@ class Sphere(Primitive):
     """
 
     name = "sphere"
-    params = (Param("r", default=1.0, low=0.0),)
+    example = "sphere(0.5) translatey(0.5);"
+    params = (Param("r", default=1.0, low=0.0, unit="scene units"),)
 
     def build(self, args: tuple, settings: BuildSettings) -> Geometry:
         r = args[0]
@@ -181,7 +189,8 @@ class Cylinder(Primitive):
     """
 
     name = "cylinder"
-    params = (Param("r", default=1.0, low=0.0), Param("h", default=1.0, low=0.0))
+    example = "cylinder(0.25, 2) translatey(1);"
+    params = (Param("r", default=1.0, low=0.0, unit="scene units"), Param("h", default=1.0, low=0.0, unit="scene units"))
 
     def build(self, args: tuple, settings: BuildSettings) -> Geometry:
         r, h = args
@@ -207,7 +216,8 @@ class Cone(Primitive):
     """
 
     name = "cone"
-    params = (Param("r", default=1.0, low=0.0), Param("h", default=1.0, low=0.0))
+    example = "cone(0.5, 1) colour(0.9, 0.5, 0.1);"
+    params = (Param("r", default=1.0, low=0.0, unit="scene units"), Param("h", default=1.0, low=0.0, unit="scene units"))
 
     def build(self, args: tuple, settings: BuildSettings) -> Geometry:
         r, h = args
@@ -230,7 +240,8 @@ class Torus(Primitive):
     """
 
     name = "torus"
-    params = (Param("R", default=1.0, low=0.0), Param("r", default=0.25, low=0.0))
+    example = "torus(1, 0.2) rotatex(90);"
+    params = (Param("R", default=1.0, low=0.0, unit="scene units"), Param("r", default=0.25, low=0.0, unit="scene units"))
 
     def build(self, args: tuple, settings: BuildSettings) -> Geometry:
         big, small = args
@@ -261,8 +272,10 @@ class Grid(Primitive):
     """
 
     name = "grid"
-    params = (Param("nx", default=10.0, low=1.0), Param("nz", default=10.0, low=1.0),
-              Param("size", default=1.0, low=0.0))
+    thesis = "§3.3"
+    example = "grid(20, 20, 0.5) cast to mesh select(<0, 0, 0>) range(3) pull(1);"
+    params = (Param("nx", default=10.0, low=1.0, unit="cells"), Param("nz", default=10.0, low=1.0, unit="cells"),
+              Param("size", default=1.0, low=0.0, unit="scene units"))
 
     def build(self, args: tuple, settings: BuildSettings) -> Geometry:
         nx, nz = _count(args[0], "grid's nx"), _count(args[1], "grid's nz")
@@ -290,6 +303,8 @@ class Mesh(Primitive):
     """
 
     name = "mesh"
+    thesis = "§3.3"
+    example = 'mesh("tetrahedron.obj") scalexyz(2);'
     params = (Param("file", "string"),)
 
     def build(self, args: tuple, settings: BuildSettings) -> Geometry:
@@ -346,8 +361,13 @@ class Camera(Primitive):
     """
 
     name = "camera"
+    thesis = "§3.4.3"
+    example = """\
+camera(40) lookat(<0, 2, 8>, <0, 0, 0>);
+cube(1);
+"""
     role = "camera"
-    params = (Param("fov", default=45.0, low=0.0, high=180.0),)
+    params = (Param("fov", default=45.0, low=0.0, high=180.0, unit="degrees"),)
 
     def build(self, args: tuple, settings: BuildSettings) -> None:
         return None
@@ -361,6 +381,11 @@ class PointLight(Primitive):
     """
 
     name = "pointlight"
+    thesis = "§3.4.3"
+    example = """\
+pointlight(1.5) translate(2, 4, 3);
+sphere(1);
+"""
     role = "light"
     params = (Param("intensity", default=1.0, low=0.0),)
 
@@ -377,6 +402,11 @@ class DirLight(Primitive):
     """
 
     name = "dirlight"
+    thesis = "§3.4.3"
+    example = """\
+dirlight(0.8) lookat(<1, 3, 2>, <0, 0, 0>);
+cube(1);
+"""
     role = "light"
     params = (Param("intensity", default=1.0, low=0.0),)
 
@@ -392,6 +422,11 @@ class Ambient(Primitive):
     """
 
     name = "ambient"
+    thesis = "§3.4.3"
+    example = """\
+ambient(0.3);
+cube(1);
+"""
     role = "light"
     params = (Param("intensity", default=0.2, low=0.0),)
 

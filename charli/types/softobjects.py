@@ -677,9 +677,17 @@ class Blob(Primitive):
     """
 
     name = "blob"
+    thesis = "§2.4.2"
+    example = """\
+def pair
+    blob(<0, 0, 0>, 1, 1);
+    blob(<1.2, 0, 0>, 1, 1);
+end;
+pair cast to mesh;
+"""
     role = "surface"
     volatile = False
-    params = (Param("c", "point", default=(0.0, 0.0, 0.0)), Param("radius", default=1.0, low=0.0),
+    params = (Param("c", "point", default=(0.0, 0.0, 0.0), unit="scene units"), Param("radius", default=1.0, low=0.0, unit="scene units"),
               Param("strength", default=1.0))
 
     def build(self, args: tuple, settings: BuildSettings) -> BlobGeometry:

@@ -68,7 +68,9 @@ class Translate(Transform):
     """
 
     name = "translate"
-    params = (Param("x"), Param("y"), Param("z"))
+    thesis = "§3.3"
+    example = "cube(1) translate(-0.65, 2, 0);"
+    params = (Param("x", unit="scene units"), Param("y", unit="scene units"), Param("z", unit="scene units"))
 
     def matrix(self, args: tuple) -> np.ndarray:
         x, y, z = args
@@ -86,7 +88,9 @@ class TranslateX(Transform):
     """
 
     name = "translatex"
-    params = (Param("d"),)
+    thesis = "§3.3"
+    example = "cube(1) translatex(1);"
+    params = (Param("d", unit="scene units"),)
 
     def matrix(self, args: tuple) -> np.ndarray:
         m = _IDENTITY.copy()
@@ -101,7 +105,9 @@ class TranslateY(Transform):
     """
 
     name = "translatey"
-    params = (Param("d"),)
+    thesis = "§3.3"
+    example = "cube(1) translatey(-0.5);"
+    params = (Param("d", unit="scene units"),)
 
     def matrix(self, args: tuple) -> np.ndarray:
         m = _IDENTITY.copy()
@@ -116,7 +122,9 @@ class TranslateZ(Transform):
     """
 
     name = "translatez"
-    params = (Param("d"),)
+    thesis = "§3.3"
+    example = "cube(1) translatez(2);"
+    params = (Param("d", unit="scene units"),)
 
     def matrix(self, args: tuple) -> np.ndarray:
         m = _IDENTITY.copy()
@@ -132,7 +140,12 @@ class RotateX(Transform):
     """
 
     name = "rotatex"
-    params = (Param("deg"),)
+    thesis = "§3.3"
+    example = """\
+rotatex(45);
+cube(1);
+"""
+    params = (Param("deg", unit="degrees"),)
 
     def matrix(self, args: tuple) -> np.ndarray:
         c, s = cos_sin(args[0])
@@ -152,7 +165,9 @@ class RotateY(Transform):
     """
 
     name = "rotatey"
-    params = (Param("deg"),)
+    thesis = "§3.3"
+    example = "cube(1) rotatey({ 0 at 0 sec linear 360 at 4 sec });"
+    params = (Param("deg", unit="degrees"),)
 
     def matrix(self, args: tuple) -> np.ndarray:
         c, s = cos_sin(args[0])
@@ -172,7 +187,9 @@ class RotateZ(Transform):
     """
 
     name = "rotatez"
-    params = (Param("deg"),)
+    thesis = "§3.3"
+    example = "cube(1) scale(0.5, 2, 0.5) rotatez(30);"
+    params = (Param("deg", unit="degrees"),)
 
     def matrix(self, args: tuple) -> np.ndarray:
         c, s = cos_sin(args[0])
@@ -194,7 +211,8 @@ class Rotate(Transform):
     """
 
     name = "rotate"
-    params = (Param("deg"), Param("axis", "point"))
+    example = "cube(1) rotate(45, <1, 1, 0>);"
+    params = (Param("deg", unit="degrees"), Param("axis", "point"))
 
     def matrix(self, args: tuple) -> np.ndarray:
         deg, (x, y, z) = args
@@ -219,7 +237,9 @@ class Scale(Transform):
     """
 
     name = "scale"
-    params = (Param("x"), Param("y"), Param("z"))
+    thesis = "§3.3"
+    example = "cube(1) scale(1, 2, 0.5);"
+    params = (Param("x", unit="factor"), Param("y", unit="factor"), Param("z", unit="factor"))
 
     def matrix(self, args: tuple) -> np.ndarray:
         x, y, z = args
@@ -237,7 +257,9 @@ class ScaleXYZ(Transform):
     """
 
     name = "scalexyz"
-    params = (Param("s"),)
+    thesis = "§3.3"
+    example = "sphere(1) scalexyz(0.7);"
+    params = (Param("s", unit="factor"),)
 
     def matrix(self, args: tuple) -> np.ndarray:
         s = args[0]
@@ -261,7 +283,11 @@ class LookAt(Transform):
     """
 
     name = "lookat"
-    params = (Param("eye", "point"), Param("target", "point"))
+    example = """\
+camera(45) lookat(<3, 3, 6>, <0, 0, 0>);
+cube(1);
+"""
+    params = (Param("eye", "point", unit="scene units"), Param("target", "point", unit="scene units"))
 
     def matrix(self, args: tuple) -> np.ndarray:
         (ex, ey, ez), (tx, ty, tz) = args

@@ -41,12 +41,29 @@ SWITCH_PRIORITY = -10
 
 
 class Attachment(Controller):
-    """attachment(parent, at, parent2, at2=-1, parent3="", at3=-1, parent4=""): change parent at times."""
+    """Attachment switching: an object that changes parent at given times, without a jump (Ostby).
+
+    attachment(parent, at, parent2, at2, parent3, at3, parent4): the instance
+    path of the first parent, the time of the switch to the second, and so
+    on for up to three switches. Channels: the holder frame's translation
+    `x, y, z` and rotation as an angle in degrees about the axis `ax, ay, az`
+    (for `rotate(angle, <axis>) translate(x, y, z)`), and `holder`, the
+    number (from 1) of the parent holding it.
+    """
 
     name = "attachment"
-    params = (Param("parent", "string"), Param("at"), Param("parent2", "string"),
-              Param("at2", default=_NEVER), Param("parent3", "string", ""),
-              Param("at3", default=_NEVER), Param("parent4", "string", ""))
+    thesis = "§2.1.1"
+    example = """\
+control carry = attachment("table", 1, "hand");
+def table cube(1) scale(2, 0.1, 1); end;
+def hand sphere(0.1); end;
+table translatex({ 0 at 0 sec linear 1 at 2 sec });
+hand translate(-1, { 1 at 0 sec ease 2 at 2 sec }, 0);
+cube(0.2) rotate(carry.angle, <carry.ax, carry.ay, carry.az>) translate(carry.x, carry.y + 0.15, carry.z);
+"""
+    params = (Param("parent", "string"), Param("at", unit="seconds"), Param("parent2", "string"),
+              Param("at2", default=_NEVER, unit="seconds"), Param("parent3", "string", ""),
+              Param("at3", default=_NEVER, unit="seconds"), Param("parent4", "string", ""))
     channels = {"x": False, "y": False, "z": False, "angle": False, "ax": False, "ay": False, "az": False,
                 "holder": False}
 

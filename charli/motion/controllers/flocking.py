@@ -23,13 +23,31 @@ from ..physics.flocking import Flock, FlockParameters
 
 
 class Flocking(Controller):
-    """flock(goal, count, radius, separation, alignment, cohesion, max_speed, goal_weight, spread, seed, substeps)."""
+    """Boids: a flock that keeps apart, aligns and holds together around a leader (Reynolds 1987).
+
+    flock(goal, count, radius, separation, alignment, cohesion, max_speed,
+    goal_weight, spread, seed, substeps): the leader's instance path ("" for
+    none); the number of boids; how far a boid sees; the weights of the three
+    rules; the top speed; the pull of the leader; the radius of the ball the
+    flock starts in; the random seed; integration steps a frame. Channels,
+    one per boid from 1: `x, y, z`, and the heading as `yaw` and `pitch`
+    (degrees; `rotatez(pitch) rotatey(yaw)` turns a model that looks down +X).
+    """
 
     name = "flock"
-    params = (Param("goal", "string", ""), Param("count", default=40), Param("radius", default=2.0),
+    thesis = "§2.1.2"
+    example = """\
+control birds = flock("leader", 10);
+def leader sphere(0.01); end;
+leader translate({ -3 at 0 sec ease 3 at 4 sec }, 2, 0);
+for i = 1 to 10
+    cone(0.05, 0.2) rotatez(birds.pitch[i] - 90) rotatey(birds.yaw[i]) translate(birds.x[i], birds.y[i], birds.z[i]);
+end;
+"""
+    params = (Param("goal", "string", ""), Param("count", default=40), Param("radius", default=2.0, unit="scene units"),
               Param("separation", default=1.5), Param("alignment", default=1.0), Param("cohesion", default=1.0),
-              Param("max_speed", default=2.5), Param("goal_weight", default=1.0), Param("spread", default=2.0),
-              Param("seed", default=1), Param("substeps", default=2))
+              Param("max_speed", default=2.5, unit="scene units per second"), Param("goal_weight", default=1.0), Param("spread", default=2.0, unit="scene units"),
+              Param("seed", default=1), Param("substeps", default=2, unit="per frame"))
     channels = {"x": True, "y": True, "z": True, "yaw": True, "pitch": True}
     item_noun = "boid"
 

@@ -23,11 +23,30 @@ from ..physics.ik import IKChain, IKParameters
 
 
 class Reach(Controller):
-    """reach(base, target, minimum, maximum, length...): joint angles that put the chain's end on the target."""
+    """Inverse kinematics: a planar arm whose hand reaches for an animated target.
+
+    reach(base, target, minimum, maximum, lengths...): the instance path of
+    the arm's root frame, that of the target, the joint limits in degrees
+    (every joint but the first) and the segments' lengths, one per joint.
+    Every joint turns about the root's Z axis, each angle relative to its
+    parent. Channels: `angle`, one per joint from 1, in degrees; `error`, how
+    far the hand is from the target.
+    """
 
     name = "reach"
-    params = (Param("base", "string"), Param("target", "string"), Param("minimum"), Param("maximum"),
-              Param("lengths", variadic=True, minimum=1))
+    thesis = "§2.1.2"
+    example = """\
+control arm = reach("shoulder", "ball", -5, 160, 1, 0.8);
+def shoulder
+    cube(1) scale(1, 0.1, 0.1) translatex(0.5) rotatez(arm.angle[1]);
+    cube(1) scale(0.8, 0.1, 0.1) translatex(0.4) rotatez(arm.angle[2]) translatex(1) rotatez(arm.angle[1]);
+end;
+def ball sphere(0.1); end;
+shoulder;
+ball translate({ 1.5 at 0 sec linear -1 at 2 sec }, 0.8, 0);
+"""
+    params = (Param("base", "string"), Param("target", "string"), Param("minimum", unit="degrees"), Param("maximum", unit="degrees"),
+              Param("lengths", variadic=True, minimum=1, unit="scene units"))
     channels = {"angle": True, "error": False}
     item_noun = "joint"
 

@@ -27,13 +27,33 @@ from ..physics.particles import ParticleParameters, ParticleSystem
 
 
 class Particles(Controller):
-    """particles(emitter, capacity, rate, lifetime, speed, cone, spread, gravity, ground, substeps, seed)."""
+    """Sparks: a particle system fed from an emitter instance (Reeves 1983).
+
+    particles(emitter, capacity, rate, lifetime, speed, cone, spread, gravity,
+    ground, substeps, seed): the emitter's instance path ("" for the origin);
+    the pool's size; particles born a second; their mean lifetime and speed;
+    the half-angle of the cone they leave in; the spread of the stochastic
+    attributes (mean ± spread·mean); gravity; the height of the floor they
+    bounce on; integration steps a frame; the random seed. Every slot is an
+    item from 1; a dead one has `alive` 0. Sparks cool from yellow to red
+    (`r, g, b`) and fade (`opacity`) as they age.
+    """
 
     name = "particles"
+    thesis = "§3.4.2"
+    example = """\
+control sparks = particles("", 50, 40, 1, 3, 20);
+cone(0.1, 0.2);
+for i = 1 to 50
+    if sparks.alive[i]
+        sphere(0.03) translate(sparks.x[i], sparks.y[i], sparks.z[i]) colour(sparks.r[i], sparks.g[i], sparks.b[i]);
+    end;
+end;
+"""
     params = (Param("emitter", "string", ""), Param("capacity", default=200, low=1),
-              Param("rate", default=100, low=0), Param("lifetime", default=1.0), Param("speed", default=3.0),
-              Param("cone", default=25.0), Param("spread", default=0.3), Param("gravity", default=9.81),
-              Param("ground", default=0.0), Param("substeps", default=2, low=1), Param("seed", default=1))
+              Param("rate", default=100, low=0, unit="per second"), Param("lifetime", default=1.0, unit="seconds"), Param("speed", default=3.0, unit="scene units per second"),
+              Param("cone", default=25.0, unit="degrees"), Param("spread", default=0.3), Param("gravity", default=9.81, unit="scene units per second²"),
+              Param("ground", default=0.0, unit="scene units"), Param("substeps", default=2, low=1, unit="per frame"), Param("seed", default=1))
     channels = {ch: True for ch in ("x", "y", "z", "alive", "age", "size", "opacity", "r", "g", "b")}
     item_noun = "particle"
 

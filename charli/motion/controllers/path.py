@@ -28,11 +28,25 @@ STEPS_PER_FRAME = 4
 
 
 class PathFollower(Controller):
-    """path(speed, closed, point...): follow a spline through the points at a speed."""
+    """An object following a 3D spline at a speed, turned along the curve.
+
+    path(speed, closed, points...): the speed in units of arc length a second
+    (animatable), 1 to close the curve (0 leaves it open, and the follower
+    stops at its end), and the control points of a centripetal Catmull–Rom
+    spline. Channels: the position `x, y, z`; the turn as Euler angles `rx,
+    ry, rz` in degrees, for `rotatex rotatey rotatez` in that order; and
+    `distance`, the arc length travelled.
+    """
 
     name = "path"
-    params = (Param("speed", default=1.0), Param("closed", default=0.0),
-              Param("points", "point", variadic=True, minimum=2))
+    thesis = "§2.1.2"
+    example = """\
+control glider = path(2, 1, <-2, 1, 0>, <0, 2, -2>, <2, 1, 0>, <0, 0.5, 2>);
+cone(0.1, 0.4) rotatez(-90) rotatex(glider.rx) rotatey(glider.ry) rotatez(glider.rz)
+    translate(glider.x, glider.y, glider.z);
+"""
+    params = (Param("speed", default=1.0, unit="scene units per second"), Param("closed", default=0.0),
+              Param("points", "point", variadic=True, minimum=2, unit="scene units"))
     channels = {"x": False, "y": False, "z": False, "rx": False, "ry": False, "rz": False, "distance": False}
 
     def __init__(self, declared: str) -> None:

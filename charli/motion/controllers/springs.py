@@ -24,12 +24,28 @@ from ..physics.springs import SpringChain, SpringParameters
 
 
 class Springs(Controller):
-    """springs(anchor, count, length, mass, stiffness, bending, damping, drag, gravity, direction)."""
+    """A whip: a mass–spring chain held by an animated instance (thesis §3.4.2).
+
+    springs(anchor, count, length, mass, stiffness, bending, damping, drag,
+    gravity, direction): the instance path the first mass is pinned to; the
+    number of masses; the chain's rest length; each mass; the stretching and
+    bending stiffness; damping and air drag; gravity; the direction the chain
+    is laid out in at the start. Channels: `x, y, z` of each mass from 1 (the
+    anchored one), and `energy`, the chain's total energy.
+    """
 
     name = "springs"
-    params = (Param("anchor", "string"), Param("count", default=16), Param("length", default=2.0),
-              Param("mass", default=0.02), Param("stiffness", default=400.0), Param("bending", default=2.0),
-              Param("damping", default=0.02), Param("drag", default=0.3), Param("gravity", default=9.81),
+    thesis = "§3.4.2"
+    example = """\
+control whip = springs("hand", 8, 2);
+def hand sphere(0.1); end;
+def lash(i) line(<whip.x[i], whip.y[i], whip.z[i]>, <whip.x[i + 1], whip.y[i + 1], whip.z[i + 1]>); end;
+hand translate({ -1 at 0 sec ease 1 at 1 sec }, 2, 0);
+for i = 1 to 7 lash(i); end;
+"""
+    params = (Param("anchor", "string"), Param("count", default=16), Param("length", default=2.0, unit="scene units"),
+              Param("mass", default=0.02, unit="kg"), Param("stiffness", default=400.0), Param("bending", default=2.0),
+              Param("damping", default=0.02), Param("drag", default=0.3), Param("gravity", default=9.81, unit="scene units per second²"),
               Param("direction", "point", (1.0, 0.0, 0.0)))
     channels = {"x": True, "y": True, "z": True, "energy": False}
     item_noun = "mass"
