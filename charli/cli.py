@@ -260,6 +260,18 @@ def doc(name: tuple[str, ...]) -> None:
         console.print(entry(e))
 
 
+@main.command()
+def lsp() -> None:
+    """The language server: speaks the Language Server Protocol over standard input and output (for
+    editors; needs the lsp extra, `pip install charli[lsp]`)."""
+    try:
+        from .lsp.server import main as serve
+    except ImportError as exc:
+        click.echo(f"charli lsp needs pygls and lsprotocol: pip install 'charli[lsp]' ({exc})", err=True)
+        sys.exit(1)
+    serve()
+
+
 from .export.cli import export_command  # noqa: E402
 
 main.add_command(export_command)
