@@ -4,8 +4,9 @@
 import { StreamLanguage, HighlightStyle, syntaxHighlighting } from "@codemirror/language";
 import { tags as t } from "@lezer/highlight";
 
-const KEYWORDS = new Set(["def", "end", "var", "limit", "if", "else", "for", "to", "cast", "prototype",
-  "at", "sec", "frame", "time", "eq", "neq", "leq", "geq"]);
+import keywordList from "./keywords.json";  // generated from the lexer's KEYWORDS (charli.reference.grammar)
+
+const KEYWORDS = new Set(keywordList.keywords);
 const NUMBER = /^(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?/;
 
 // names: {primitives, transforms, attributes, operations, functions}, each a list of strings
