@@ -257,6 +257,13 @@ class Kernel(EditingMixin):
         return self._motion
 
     # -------------------------------------------------------------------- script
+    def render(self, output, **options):
+        """Render frames into a file (`charli.render.render`: a video, a GIF, PNG frames or one
+        picture); the result shows the picture or video inline in a notebook."""
+        from ..render import render  # the renderers sit above the kernel: imported when asked for
+
+        return render(self, output, **options)
+
     def to_script(self) -> str:
         """The scene description written as canonical Charli source."""
         return write(self.description)

@@ -179,6 +179,24 @@ class RenderResult:
     def fps(self) -> float:
         return self.frames / self.seconds if self.seconds > 0 else float("inf")
 
+    def _repr_html_(self) -> str | None:
+        """In a notebook: the video or picture written, embedded (files of a pattern are not)."""
+        import base64
+        import html
+
+        kinds = {".mp4": ("video", "video/mp4"), ".webm": ("video", "video/webm"), ".gif": ("img", "image/gif"),
+                 ".png": ("img", "image/png"), ".svg": ("img", "image/svg+xml")}
+        kind = kinds.get(os.path.splitext(self.output)[1].lower())
+        if kind is None or "%" in self.output or not os.path.isfile(self.output):
+            return None
+        with open(self.output, "rb") as f:
+            data = base64.b64encode(f.read()).decode("ascii")
+        src = f"data:{kind[1]};base64,{data}"
+        title = html.escape(f"{self.output}: {self.frames} frames")
+        if kind[0] == "video":
+            return f'<video src="{src}" controls loop autoplay muted playsinline title="{title}"></video>'
+        return f'<img src="{src}" alt="{title}">'
+
 
 def _progress(enabled: bool | None, total: int, label: str):
     """A Rich progress bar on standard error (when enabled, or by default when it is a terminal)."""
