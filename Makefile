@@ -3,7 +3,7 @@ PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: demo test clean studio-assets docs
+.PHONY: demo test clean studio-assets notebook-assets docs
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -34,3 +34,7 @@ clean:
 # the studio's page (charli/studio/static/, committed): bundled from npm packages (three, CodeMirror)
 studio-assets:
 	cd frontend && npm ci && npm run build
+
+# the Jupyter widget's front end (charli/notebook/static/, committed): the studio's viewport and timeline
+notebook-assets:
+	cd frontend && npm ci && node build-notebook.mjs
