@@ -6,6 +6,9 @@ cd "$(dirname "$0")"
 ROOT=$(cd ../.. && pwd)
 PY=${PYTHON:-$ROOT/.venv/bin/python}
 (cd "$ROOT" && "$PY" -m charli.reference.grammar --check)
-npm ci --no-audit --no-fund
+# the packages of the lock file (npm ci), unless they are already installed from this very lock file
+if [ ! -f node_modules/.package-lock.json ] || [ package-lock.json -nt node_modules/.package-lock.json ]; then
+    npm ci --no-audit --no-fund
+fi
 npx vsce package --allow-missing-repository --skip-license -o charli.vsix
 echo "wrote editors/vscode/charli.vsix"

@@ -115,4 +115,4 @@ def test_the_tour_notebook_executes_and_makes_its_widgets(tour):
     assert viewers[again]["updates"] == 1 and viewers[again]["error"] == ""
     video = nb.cells[-1].outputs[0]["data"]["text/html"]
     assert video.startswith('<video src="data:video/mp4;base64,')
-    assert (tour / "tree.mp4").stat().st_size > 1000
+    assert (tour / "h.mp4").stat().st_size > 1000
