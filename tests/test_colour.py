@@ -27,7 +27,8 @@ def test_arrays_keep_their_shape_and_tuples_become_floats():
     assert rgb[0] == 1.0 and rgb[2] == 0.0
 
 
-@given(st.floats(-4, 4, allow_nan=False))
+# subnormals excluded: 5e-324 / 12.92 underflows to 0, whose sign is no fault of the curves
+@given(st.floats(-4, 4, allow_nan=False, allow_subnormal=False))
 def test_the_two_curves_are_inverse_and_keep_the_sign(x):
     assert abs(linear_to_srgb(srgb_to_linear(x)) - x) <= 1e-12 * max(1.0, abs(x))
     assert np.sign(srgb_to_linear(x)) == np.sign(x)

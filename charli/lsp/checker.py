@@ -83,7 +83,7 @@ def _cuts(tree: S.Script, tokens) -> tuple[int, list[int]] | None:
     return first, cuts
 
 
-_DECLARING = frozenset(("def", "var", "control"))
+_DECLARING = frozenset(("def", "var", "control", "include"))  # (`include` places declarations too)
 
 
 class IncrementalChecker:
