@@ -61,10 +61,8 @@ class CharliMagics:
 
 def register(ip) -> None:
     """Teach an IPython shell to display kernels as viewers and to run `%%charli` cells."""
-    from ..kernel.kernel import Kernel
-
     formatter = ip.display_formatter.mimebundle_formatter
-    formatter.for_type(Kernel, _bundle)
+    formatter.for_type_by_name("charli.kernel.kernel", "Kernel", _bundle)  # (imports nothing now)
     magics = CharliMagics(ip)
     ip.register_magic_function(magics.charli, magic_kind="cell", magic_name="charli")
     ip.user_ns.setdefault("_charli_magics", magics)
