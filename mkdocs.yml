@@ -7,6 +7,7 @@ site_dir: site
 strict: true
 exclude_docs: |
   *.py
+  __pycache__/
 theme:
   name: material
   features:
