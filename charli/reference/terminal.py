@@ -10,6 +10,7 @@ from rich.table import Table
 from rich.text import Text
 
 from .entries import CATEGORIES, PLURAL, Entry
+from .markdown import prose
 
 
 def listing(all_entries: list[Entry]) -> Group:
@@ -40,7 +41,7 @@ def entry(e: Entry) -> Panel:
             t.add_row(f"{p.name}..." if p.variadic else p.name, p.kind, p.default, p.unit, p.range)
         parts += [Text(""), t]
     if e.description:
-        parts += [Text(""), Markdown(e.description)]
+        parts += [Text(""), Markdown(prose(e.description))]   # `<c>` is text, not an HTML tag
     facts = list(e.notes)
     if e.aliases:
         facts.append("Also written " + ", ".join(e.aliases) + ".")

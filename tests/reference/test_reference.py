@@ -76,6 +76,7 @@ def test_charli_doc_lists_and_prints_entries():
     one = runner.invoke(main, ["doc", "blob"])
     assert one.exit_code == 0 and "blob(c=<0, 0, 0>, radius=1, strength=1)" in one.output
     assert "Wyvill" in one.output and "Example" in one.output
+    assert "blob(<c>, radius, strength):" in one.output   # angle brackets are text, not markup
     cast = runner.invoke(main, ["doc", "grid", "to", "mesh"])
     assert cast.exit_code == 0 and "grid cast to mesh" in cast.output
     bad = runner.invoke(main, ["doc", "cubee"])
