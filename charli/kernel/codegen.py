@@ -20,6 +20,7 @@ from typing import Any, Callable
 from ..errors import CharliEvaluationError, Source
 from ..lang.syntax import Binary, Number, Point, Pseudo, String, Unary
 from ..motion.interpolation import check_times, interpolate
+from ..motion.table import CueTable
 from ..motion.track import ControllerTrack, InterpolatorTrack, Track
 from ..motion.track import ValuatorTrack
 from ..scene import description as D
@@ -221,11 +222,12 @@ class ExprCompiler:
         self.rt = runtime
         self.fps = fps
         self.node_index = node_index
-        self.ns: dict[str, Any] = {"_rt": runtime, "_ModelRef": ModelRef, "_trk": runtime.track,
-                                   "_interp": interpolate}
+        self.ns: dict[str, Any] = {"_rt": runtime, "_ModelRef": ModelRef, "_trk": runtime.track}
         self.counter = 0
         self.names: dict = {}
         self.functions: dict[str, Callable] = {}
+        self.tracks: dict[int, tuple] = {}  # id(track) -> (track, its CueTable or None)
+        self.tables: dict[tuple, CueTable] = {}  # (times, values, functions) -> their table
 
     def const(self, value: Any) -> str:
         """A name for a constant in the generated code; equal constants share one name."""
@@ -256,6 +258,10 @@ class ExprCompiler:
         return self.compiled(f"lambda F, C: {body}")
 
     def scalar(self, e, node: D.Node) -> Callable:
+        if type(e) is InterpolatorTrack:  # a constant track needs no code of its own
+            table = self.cue_table(e, node)
+            if type(table) is CueTable:
+                return table.thunk
         return self.compiled(f"lambda F, C: {self.src(e, node)[0]}")
 
     @staticmethod
@@ -372,6 +378,11 @@ class ExprCompiler:
         return f"_ModelRef({self.node_index[target]}, {static}, {args})"
 
     def track(self, e: InterpolatorTrack, node: D.Node) -> tuple[str, str | None]:
+        table = self.cue_table(e, node)
+        if table is not None:
+            if type(table) is CueTable:
+                return f"{self.const(table.at)}(C.time)", "number"
+            return "(" + ", ".join(f"{self.const(c.at)}(C.time)" for c in table) + ")", "point"
         fps = self.fps
         times = []
         for c in e.cues:
@@ -383,35 +394,100 @@ class ExprCompiler:
             s, k = self.src(c.value, node)
             values.append(s)
             kinds.add(k)
-        fns = []
-        for f in e.fns:
-            args = "(" + "".join(self.src(a, node)[0] + ", " for a in f.args) + ")"
-            complete = self.const(f.function.complete)
-            fns.append(f"({self.const(f.function)}, {complete}({args}))")
         tuple_src = lambda xs: "(" + "".join(x + ", " for x in xs) + ")"  # noqa: E731
-        t_src, v_src, f_src = tuple_src(times), tuple_src(values), tuple_src(fns)
+        t_src, v_src = tuple_src(times), tuple_src(values)
         kind = kinds.pop() if len(kinds) == 1 else None
-        if all(self.is_constant(c.time) for c in e.cues) and all(
-                self.is_constant(a) for f in e.fns for a in f.args):
-            # cue times and functions fixed at load: evaluate and check them once
-            const_times = self.evaluate_constant(t_src, e)
-            try:
-                check_times(const_times)
-            except CharliEvaluationError as err:
-                raise err.located(self.rt.source, e.start, e.end) from None
-            t_src = self.const(const_times)
-            f_src = self.const(self.evaluate_constant(f_src, e))
-            if all(self.is_constant(c.value) for c in e.cues) and kind in ("number", "point"):
-                values_now = self.evaluate_constant(v_src, e)
-                if kind == "number":
-                    return f"_interp({t_src}, {self.const(values_now)}, {f_src}, C.time, False)", kind
-                comps = [self.const(tuple(v[k] for v in values_now)) for k in range(3)]
-                return ("(" + ", ".join(f"_interp({t_src}, {c}, {f_src}, C.time, False)" for c in comps)
-                        + ")"), kind
+        if self.constant_timing(e):
+            # cue times and functions fixed at load: evaluated and checked once
+            t_src = self.const(self.cue_times(e))
+            f_src = self.const(self.cue_functions(e))
+        else:
+            fns = []
+            for f in e.fns:
+                args = "(" + "".join(self.src(a, node)[0] + ", " for a in f.args) + ")"
+                fns.append(f"({self.const(f.function)}, {self.const(f.function.complete)}({args}))")
+            f_src = tuple_src(fns)
         return f"_trk({t_src}, {v_src}, {f_src}, C.time, {e.start}, {e.end})", kind
 
-    def evaluate_constant(self, src: str, e):
+    # ------------------------------------------------------------------ constant tracks
+    def constant_timing(self, e: InterpolatorTrack) -> bool:
+        """Whether a track's cue times and function arguments are all constants."""
+        is_constant = self.is_constant
+        return all(type(c.time) is Number or is_constant(c.time) for c in e.cues) and all(
+            is_constant(a) for f in e.fns for a in f.args)
+
+    def cue_table(self, e: InterpolatorTrack, node: D.Node):
+        """The `CueTable` of a track whose cues are all constants (a tuple of three for a track of
+        points), cached on the track; None for a track with anything varying in it."""
+        cached = self.tracks.get(id(e))
+        if cached is not None and cached[0] is e:
+            return cached[1]
+        table = None
+        if self.constant_timing(e) and all(type(c.value) is Number or self.is_constant(c.value)
+                                           for c in e.cues):
+            times, fns = self.cue_times(e), self.cue_functions(e)
+            values = [c.value.value if type(c.value) is Number else self.constant_value(c.value, e)
+                      for c in e.cues]
+            kinds = {type(v) for v in values}
+            if kinds == {float}:
+                table = self.shared_table(times, tuple(values), fns)
+            elif kinds == {tuple}:
+                table = tuple(self.shared_table(times, tuple(v[k] for v in values), fns) for k in range(3))
+        self.tracks[id(e)] = (e, table)
+        return table
+
+    def shared_table(self, times: tuple, values: tuple, fns: tuple) -> CueTable:
+        """One table for equal cues: tracks written alike compile to one function (and are patched
+        as one batch, `charli.kernel.batch`)."""
+        key = (times, values, fns)
+        table = self.tables.get(key)
+        if table is None:
+            table = self.tables[key] = CueTable(times, values, fns)
+        return table
+
+    def constant_value(self, x, e):
+        """The value of a constant expression (errors placed at the track when it has none)."""
         try:
-            return eval(f"lambda F, C: {src}", self.ns)(None, None)  # noqa: S307
+            return self.scalar(x, None)(None, None)
         except CharliEvaluationError as err:
             raise err if err.source is not None else err.located(self.rt.source, e.start, e.end) from None
+
+    def cue_times(self, e: InterpolatorTrack) -> tuple:
+        """The cue times of a track with constant timing, in seconds, checked never to decrease."""
+        fps = self.fps
+        times = []
+        for c in e.cues:
+            x = c.time
+            t = float(x.value) if type(x) is Number else self.constant_value(x, e)
+            if c.unit == "frame":
+                if type(t) is not float:
+                    t = self.rt.arith("/", t, fps, e.start, e.end)
+                else:
+                    t = t / fps
+            times.append(t)
+        try:
+            for t in times:
+                if type(t) is not float:
+                    raise CharliEvaluationError(f"a cue's time must be a number, got {_kind_name(t)}")
+            check_times(times)
+        except CharliEvaluationError as err:
+            raise err.located(self.rt.source, e.start, e.end) from None
+        return tuple(times)
+
+    def cue_functions(self, e: InterpolatorTrack) -> tuple:
+        """(function, completed arguments) of each segment of a track with constant arguments."""
+        done: dict = {}
+        out = []
+        for f in e.fns:
+            key = (id(f.function), len(f.args))
+            pair = done.get(key) if not f.args else None
+            if pair is None:
+                args = tuple(self.constant_value(a, e) for a in f.args)
+                try:
+                    pair = (f.function, f.function.complete(args))
+                except CharliEvaluationError as err:
+                    raise err.located(self.rt.source, e.start, e.end) from None
+                if not f.args:
+                    done[key] = pair
+            out.append(pair)
+        return tuple(out)
