@@ -1,14 +1,19 @@
 """Lexer: Charli source text in, a token list and a comment list out.
 
-One compiled regular expression reads a token together with the white space
-before it, so the scanning loop runs once per token and never per blank.
-Tokens are kept in three parallel sequences (kind, text, start offset) rather
-than as objects: the parser indexes them, and building a million token objects
-would cost more than the scanning itself (see bench/parse.py). The offsets are
-an array of machine ints, not int objects: a million ints living as long as
-the parse, freed together after it, would leave the memory they took strewn
-with the parse's survivors, held by the process yet too fragmented to give
-back.
+One compiled regular expression finds every token with the white space
+before it (`re.findall`, in C); stripping that white space gives the token,
+the running sum of the lengths gives where each token ends and so where it
+starts (numpy, in C), and a token's kind is read from its text by one
+dictionary look-up. Only comments,
+strings and bad characters, found by their first character, take a second,
+Python-level pass. Scanning token by token with match objects was measured at
+half this speed; tokens are kept in three parallel sequences
+(kind, text, start offset) rather than as objects, since the parser indexes
+them and a million token objects would cost more than the scanning itself.
+The offsets are an array of machine ints, not int objects: a million ints
+living as long as the parse, freed together after it, would leave the memory
+they took strewn with the parse's survivors, held by the process yet too
+fragmented to give back.
 
 A token's kind is its own text for keywords and punctuation (`def`, `(`,
 `<=`), else one of NAME, NUMBER, STRING; the list ends with an EOF token.
@@ -19,6 +24,9 @@ from __future__ import annotations
 import re
 from array import array
 from dataclasses import dataclass
+from itertools import compress
+
+import numpy as np
 
 from ..errors import CharliSyntaxError, Source
 
@@ -28,22 +36,35 @@ KEYWORDS = frozenset(
 
 NAME, NUMBER, STRING, EOF = "NAME", "NUMBER", "STRING", "EOF"
 
+# a token with the white space before it; the alternatives in order of preference (possessive
+# quantifiers: nothing a token matched is given back)
 _TOKEN = re.compile(
-    r"""[ \t\r\n\f]*(?:
-      (?P<NUMBER>(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?)
-    | (?P<NAME>[A-Za-z_][A-Za-z0-9_]*)
-    | (?P<COMMENT>//[^\n]*|/\*(?:[^*]|\*(?!/))*\*/)
-    | (?P<UNCLOSED>/\*)
-    | (?P<OP><=|>=|==|!=|[-+*/%^(){}<>,;=!&|.\[\]])
-    | (?P<STRING>"(?:[^"\\\n]|\\.)*")
-    | (?P<END>\Z)
-    | (?P<BAD>"[^\n]*|.)
+    r"""[ \t\r\n\f]*+(?:
+      [A-Za-z_][A-Za-z0-9_]*+
+    | (?:[0-9]++(?:\.[0-9]*+)?+|\.[0-9]++)(?:[eE][+-]?+[0-9]++)?+
+    | [(),;{}]
+    | //[^\n]*+|/\*(?:[^*]|\*(?!/))*+\*/
+    | /\*
+    | <=|>=|==|!=|[-+*/%^<>=!&|.\[\]]
+    | "(?:[^"\\\n]|\\.)*+"
+    | "[^\n]*+|[^ \t\r\n\f]
     )""",
     re.VERBOSE | re.DOTALL,
 )
+_WHITE = " \t\r\n\f"
+_STRING = re.compile(r'"(?:[^"\\\n]|\\.)*"', re.DOTALL)
 
 # `<=`, `>=`, `==` and `!=` are accepted as spellings of `leq`, `geq`, `eq` and `neq`.
 _OP_ALIAS = {"<=": "leq", ">=": "geq", "==": "eq", "!=": "neq"}
+_OTHER = "OTHER"  # a comment, a string, or a bad character: told apart in a second pass
+_KIND = {k: k for k in KEYWORDS}
+_KIND.update({op: op for op in "- + * / % ^ ( ) { } < > , ; = ! & | . [ ]".split()})
+_KIND.update(_OP_ALIAS)
+_KIND["/*"] = _OTHER
+# the kind of any other token, by its first character
+_FIRST = dict.fromkeys("0123456789.", NUMBER)
+_FIRST.update(dict.fromkeys("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ_", NAME))
+_FEW = 64  # up to this many tokens are taken out one by one; more, by rebuilding the lists
 
 
 @dataclass(frozen=True, slots=True)
@@ -69,51 +90,75 @@ class Tokens:
 def tokenize(source: Source, errors: list | None = None) -> Tokens:
     """Scan `source`; bad characters are reported into `errors` (or raised) and skipped."""
     text = source.text
-    kinds: list[str] = []
-    texts: list[str] = []
-    starts: list[int] = []
+    matches = _TOKEN.findall(text)  # each token with the white space before it
+    texts = list(map(str.lstrip, matches))  # (a token that is not stripped is the same object)
+    if "" in texts:  # a bad character that str.lstrip takes for white space (\v, \x1c, ...)
+        texts = [m.lstrip(_WHITE) for m in matches]
+    ends = np.cumsum(np.fromiter(map(len, matches), np.int64, len(matches)))
+    del matches
+    starts = array("q")
+    starts.frombytes((ends - np.fromiter(map(len, texts), np.int64, len(texts))).tobytes())
+    del ends
+    kind, first = _KIND.get, _FIRST.get
+    kinds = [kind(t) or first(t[0], _OTHER) for t in texts]
     comments: list[Comment] = []
-    add_kind, add_text, add_start = kinds.append, texts.append, starts.append
-    keywords = KEYWORDS
-    names: dict[str, str] = {}  # one string object per distinct name, shared by the whole tree
-    for m in _TOKEN.finditer(text):
-        group = m.lastgroup
-        value = m.group(group)
-        start = m.start(group)
-        if group == "NAME":
-            value = names.setdefault(value, value)
-            add_kind(value if value in keywords else NAME)
-        elif group == "NUMBER" or group == "STRING":
-            add_kind(group)
-        elif group == "OP":
-            add_kind(_OP_ALIAS.get(value, value))
-        elif group == "COMMENT":
-            comments.append(Comment(value, start, m.end(group)))
-            continue
-        elif group == "END":
-            break
-        else:  # BAD or UNCLOSED
-            if group == "UNCLOSED":
-                err = CharliSyntaxError("unterminated comment: `/*` has no closing `*/`", source, start, start + 2)
-            elif value[0] == '"':
-                err = CharliSyntaxError("unterminated string: a string must end with `\"` on its line",
-                                        source, start, start + 1)
-            else:
-                err = CharliSyntaxError(f"unexpected character {value!r}", source, start, start + 1)
-            if errors is None:
-                raise err
-            errors.append(err)
-            if group == "UNCLOSED":  # the rest of the file would be the comment
-                break
-            continue
-        add_text(value)
-        add_start(start)
+    others = []
+    find = kinds.index
+    try:
+        i = find(_OTHER)
+        while True:
+            others.append(i)
+            i = find(_OTHER, i + 1)
+    except ValueError:
+        pass
+    if others:
+        drop = _other(source, others, kinds, texts, starts, comments, errors)
+        if len(drop) <= _FEW:
+            for i in reversed(drop):
+                del kinds[i], texts[i], starts[i]
+        elif drop:
+            keep = np.ones(len(kinds), dtype=bool)
+            keep[drop] = False
+            kinds, texts = list(compress(kinds, keep.tolist())), list(compress(texts, keep.tolist()))
+            kept = np.frombuffer(starts, dtype=np.int64)[keep]
+            starts = array("q")
+            starts.frombytes(kept.tobytes())
     kinds.append(EOF)
     texts.append("")
     starts.append(len(text))
-    # the offsets as machine ints (the parser makes an int object only for an offset it reads), and
-    # their objects freed before the parse begins
-    return Tokens(source, kinds, texts, array("q", starts), comments)
+    return Tokens(source, kinds, texts, starts, comments)
+
+
+def _other(source: Source, others: list[int], kinds: list, texts: list, starts: array, comments: list,
+           errors) -> list[int]:
+    """Comments set aside, strings told from unterminated ones, bad characters reported: the indices of
+    the tokens the parser does not see."""
+    drop = []
+    for i in others:
+        t = texts[i]
+        start = starts[i]
+        c = t[0]
+        if c == '"' and _STRING.fullmatch(t):
+            kinds[i] = STRING
+            continue
+        drop.append(i)
+        if c == "/" and t != "/*":
+            comments.append(Comment(t, start, start + len(t)))
+            continue
+        if c == "/":
+            err = CharliSyntaxError("unterminated comment: `/*` has no closing `*/`", source, start, start + 2)
+        elif c == '"':
+            err = CharliSyntaxError("unterminated string: a string must end with `\"` on its line",
+                                    source, start, start + 1)
+        else:
+            err = CharliSyntaxError(f"unexpected character {t!r}", source, start, start + 1)
+        if errors is None:
+            raise err
+        errors.append(err)
+        if t == "/*":  # the rest of the file would be the comment
+            drop.extend(range(i + 1, len(kinds)))
+            break
+    return drop
 
 
 def unquote(token: str) -> str:

@@ -42,6 +42,7 @@ _BINARY_PREC = {
 _POINT_PREC = 5  # the parts of a point are additive expressions
 _EXPR_START = frozenset({NUMBER, NAME, STRING, "(", "-", "!", "<", "{", "time", "frame", "limit"})
 _OPERATORS = frozenset(_BINARY_PREC) | {"^"}
+_ARG_END = frozenset({",", ")"})
 
 _DESCRIBE = {NAME: "a name", NUMBER: "a number", STRING: "a string", EOF: "the end of the file"}
 
@@ -71,6 +72,7 @@ class Parser:
         self.errors = errors
         self.values: dict[str, float] = {}     # number text -> its value: one float a distinct number
         self.negated: dict[float, float] = {}  # value -> its negation, likewise
+        self.names: dict[str, str] = {}        # one string object a distinct name, for the whole tree
 
     # -------------------------------------------------------------------- helpers
     def end_of(self, i: int) -> int:
@@ -99,8 +101,10 @@ class Parser:
 
     def leading(self, pos: int) -> list[str]:
         """The comments before offset `pos` not yet attached to anything."""
-        out = []
         comments, ci = self.comments, self.ci
+        if ci >= len(comments) or comments[ci].start >= pos:
+            return []
+        out = []
         while ci < len(comments) and comments[ci].start < pos:
             out.append(comments[ci].text)
             ci += 1
@@ -295,8 +299,17 @@ class Parser:
 
     # -------------------------------------------------------------------- statements
     def statement_semi(self) -> S.Stmt:
-        start_i = self.i
-        leading = self.leading(self.starts[start_i])
+        i = self.i
+        if self.ci >= len(self.comments):  # no comment left to attach (most statements of a big script)
+            if self.kinds[i] == NAME and self.kinds[i + 1] != "=":
+                stmt = self.call_stmt()
+            else:
+                stmt = self.statement()
+            if self.kinds[self.i] != ";":
+                self.expect(";", "`;` after the statement")
+            self.i += 1
+            return stmt
+        leading = self.leading(self.starts[i])
         stmt = self.statement()
         stmt.comments.leading = leading
         semi = self.expect(";", "`;` after the statement")
@@ -349,11 +362,18 @@ class Parser:
         raise self.error(f"expected a statement, found {describe(k, self.texts[self.i])}")
 
     def call(self) -> S.Call:
-        i = self.expect(NAME, "a name")
-        args = None
-        if self.kinds[self.i] == "(":
-            args = self.args()
-        return S.Call(self.texts[i], args, self.starts[i], self.end_of(self.i - 1))
+        i = self.i
+        if self.kinds[i] != NAME:
+            self.expect(NAME, "a name")
+        self.i = i + 1
+        text = self.texts[i]
+        name = self.names.setdefault(text, text)
+        start = self.starts[i]
+        if self.kinds[i + 1] != "(":
+            return S.Call(name, None, start, start + len(text))
+        args = self.args()
+        j = self.i - 1
+        return S.Call(name, args, start, self.starts[j] + len(self.texts[j]))
 
     def call_stmt(self) -> S.CallStmt:
         start = self.starts[self.i]
@@ -382,15 +402,34 @@ class Parser:
         return S.CastSpec(self.texts[target], modifiers, nxt, start, self.end_of(self.i - 1))
 
     def args(self) -> list[S.Expr]:
-        self.i += 1  # (
+        kinds = self.kinds
+        i = self.i + 1  # (
         out: list[S.Expr] = []
-        if self.kinds[self.i] != ")":
+        if kinds[i] != ")":
+            ends = _ARG_END
             while True:
-                out.append(self.expr())
-                if self.kinds[self.i] != ",":
+                k = kinds[i]
+                if k == NUMBER and kinds[i + 1] in ends:  # a number, the commonest argument
+                    out.append(self.number(i))
+                    i += 1
+                elif k == "-" and kinds[i + 1] == NUMBER and kinds[i + 2] in ends:  # a negative one
+                    n = self.number(i + 1)
+                    n.value = self.negate(n.value)
+                    n.start = self.starts[i]
+                    n.end = self.starts[i + 1] + len(self.texts[i + 1])
+                    out.append(n)
+                    i += 2
+                else:
+                    self.i = i
+                    out.append(self.expr())
+                    i = self.i
+                if kinds[i] != ",":
                     break
-                self.i += 1
-        self.expect(")", "`)` or `,` in the argument list")
+                i += 1
+        self.i = i
+        if kinds[i] != ")":
+            self.expect(")", "`)` or `,` in the argument list")
+        self.i = i + 1
         return out
 
     # -------------------------------------------------------------------- expressions
@@ -545,7 +584,12 @@ class Parser:
     def fn_spec(self) -> S.FnSpec:
         i = self.i
         self.i += 1
+        text = self.texts[i]
+        name = self.names.setdefault(text, text)
         args: list[S.Expr] = []
+        if self.kinds[self.i] != "(":
+            start = self.starts[i]
+            return S.FnSpec(name, args, start, start + len(text))
         if self.kinds[self.i] == "(":
             save = self.i
             saved_errors = len(self.errors)
@@ -558,26 +602,44 @@ class Parser:
                 del self.errors[saved_errors:]
                 self.i = save
                 args = []
-        return S.FnSpec(self.texts[i], args, self.starts[i], self.end_of(self.i - 1))
+        return S.FnSpec(name, args, self.starts[i], self.end_of(self.i - 1))
 
     def cue(self) -> S.Cue:
         kinds = self.kinds
         i = self.i
-        if kinds[i] == NUMBER and kinds[i + 1] == "at":  # fast path
+        if kinds[i] == NUMBER and kinds[i + 1] == "at":  # fast paths: a number, as baked cues are
             value: S.Expr = self.number(i)
-            self.i = i + 2
+            i += 2
+        elif kinds[i] == "-" and kinds[i + 1] == NUMBER and kinds[i + 2] == "at":
+            value = self.number(i + 1)
+            value.value = self.negate(value.value)
+            value.start = self.starts[i]
+            value.end = self.starts[i + 1] + len(self.texts[i + 1])
+            i += 3
         else:
             value = self.expr()
             self.expect("at", "`at` and a time after the cue's value")
-        if kinds[self.i] == "frame" and kinds[self.i + 1] in _EXPR_START:
-            self.i += 1
-            time = self.expr()
+            i = self.i
+        k = kinds[i]
+        if k == "frame" and kinds[i + 1] in _EXPR_START:
+            if kinds[i + 1] == NUMBER and kinds[i + 2] not in _OPERATORS:
+                time = self.number(i + 1)
+                self.i = i + 2
+            else:
+                self.i = i + 1
+                time = self.expr()
             unit = "frame"
         else:
-            time = self.expr()
-            self.expect("sec", "`sec` after the cue's time (or write `at frame N`)")
+            if k == NUMBER and kinds[i + 1] == "sec":
+                time = self.number(i)
+                self.i = i + 2
+            else:
+                self.i = i
+                time = self.expr()
+                self.expect("sec", "`sec` after the cue's time (or write `at frame N`)")
             unit = "sec"
-        return S.Cue(value, time, unit, value.start, self.end_of(self.i - 1))
+        j = self.i - 1
+        return S.Cue(value, time, unit, value.start, self.starts[j] + len(self.texts[j]))
 
 
 def parse(source: Source, errors: list | None = None) -> S.Script:

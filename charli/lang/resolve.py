@@ -78,6 +78,11 @@ def kind_of(expr: S.Expr) -> str | None:
             return None
         return "number"
     if t is InterpolatorTrack:
+        for c in expr.cues:
+            if type(c.value) is not S.Number:
+                break
+        else:
+            return "number"
         kinds = {kind_of(c.value) for c in expr.cues}
         return kinds.pop() if len(kinds) == 1 else None
     return None
@@ -111,6 +116,8 @@ class Resolver:
         self.errors = errors
         self.consume = consume
         self.model_uses: list[tuple[D.Instance | D.ModelValue, D.Node]] = []
+        self.signatures: dict = {}  # type -> (fewest, most, whether any number fits every parameter)
+        self.plain_fns: dict[str, InterpFn] = {}  # interpolation functions used without arguments
 
     def error(self, cls, message: str, start: int, end: int, hint: str | None = None) -> None:
         self.errors.append(cls(message, self.source, start, end, hint=hint))
@@ -336,8 +343,18 @@ class Resolver:
 
     def check_args(self, stype, name: str, args: list[S.Expr] | None, start: int, end: int) -> None:
         params = stype.params
-        lo, hi = arity(params)
+        sig = self.signatures.get(stype)
+        if sig is None:
+            lo, hi = arity(params)
+            sig = self.signatures[stype] = (lo, hi, all(p.kind == "number" and not p.choices for p in params))
+        lo, hi, numbers = sig
         n = len(args) if args else 0
+        if numbers and lo <= n and (hi is None or n <= hi):  # (numbers, the commonest arguments, fit)
+            for arg in args or ():
+                if type(arg) is not S.Number:
+                    break
+            else:
+                return
         if n < lo or (hi is not None and n > hi):
             want = (f"{lo}" if lo == hi else f"{lo} to {hi}" if hi is not None else f"at least {lo}")
             self.error(CharliArityError, f"`{name}` takes {want} argument{'s' if want != '1' else ''} "
@@ -462,14 +479,25 @@ class Resolver:
         return e
 
     def interp(self, e: S.Interp, scope: Scope) -> InterpolatorTrack:
-        cues = []
-        for c in e.cues:
+        cues = e.cues
+        Number = S.Number
+        for k, c in enumerate(cues):
+            if type(c.value) is Number and type(c.time) is Number:  # (baked cues: nothing to resolve)
+                continue
             value = self.expr(c.value, scope)
             time = self.expr(c.time, scope)
-            cues.append(c if value is c.value and time is c.time else
-                        S.Cue(value, time, c.unit, c.start, c.end))
+            if value is not c.value or time is not c.time:
+                if cues is e.cues:
+                    cues = list(cues)
+                cues[k] = S.Cue(value, time, c.unit, c.start, c.end)
         fns = []
+        plain = self.plain_fns
         for f in e.fns:
+            if not f.args:  # one InterpFn for every use of a function without arguments
+                shared = plain.get(f.name)
+                if shared is not None:
+                    fns.append(shared)
+                    continue
             fn = self.registry.interpolations.get(f.name)
             args = tuple(self.expr(a, scope) for a in f.args)
             if fn is None:
@@ -478,7 +506,10 @@ class Resolver:
                            or "the shipped ones are " + ", ".join(sorted(self.registry.interpolations)))
             else:
                 self.check_args(fn, f.name, args, f.start, f.end)
-            fns.append(InterpFn(f.name, fn, args, f.start, f.end))
+            made = InterpFn(f.name, fn, args, f.start, f.end)
+            if not f.args and fn is not None:
+                plain[f.name] = made
+            fns.append(made)
         return InterpolatorTrack(cues, fns, e.start, e.end)
 
     def control(self, c: S.ControlDecl, scope: Scope) -> D.Control | None:
