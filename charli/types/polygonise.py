@@ -53,6 +53,8 @@ one blob of the 20 (7 % of them) takes 1 to 2 ms, merging included.
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from .base import Geometry
@@ -177,12 +179,25 @@ def _table() -> tuple[np.ndarray, np.ndarray]:
     return _read_only(table), _read_only(counts)
 
 
-CASES, COUNTS = _table()
-"""CASES (256, T, 3): the triangles of each case (bit c set: corner c inside) as cube edges, −1 padded;
-COUNTS (256,): how many. Case 0 and 255 have none; no case has more than T."""
+@lru_cache(maxsize=1)
+def _tables() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(CASES, COUNTS, all cases' triangles in a row, where each case's begin), made when first needed:
+    a load that marches nothing does not pay for the table."""
+    cases, counts = _table()
+    flat = _read_only(cases[np.arange(cases.shape[1])[None, :] < counts[:, None]])
+    return cases, counts, flat, _read_only(np.cumsum(counts) - counts)
 
-_FLAT = _read_only(CASES[np.arange(CASES.shape[1])[None, :] < COUNTS[:, None]])  # all cases' triangles
-_START = _read_only(np.cumsum(COUNTS) - COUNTS)                                  # where each case's begin
+
+def __getattr__(name: str):
+    """CASES (256, T, 3): the triangles of each case (bit c set: corner c inside) as cube edges, −1 padded;
+    COUNTS (256,): how many. Case 0 and 255 have none; no case has more than T."""
+    if name == "CASES":
+        return _tables()[0]
+    if name == "COUNTS":
+        return _tables()[1]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 _BASE = _read_only(CORNERS[EDGES[:, 0]])                                         # each edge's lower corner
 
 
@@ -222,9 +237,10 @@ def march(values: np.ndarray, level, lo, cell: float) -> Marched:
     code = code[:-1] | (code[1:] << np.uint8(1))
     active = np.flatnonzero((code.reshape(-1) - np.uint8(1)) < np.uint8(254))  # not all out, not all in
     case = code.reshape(-1)[active]
-    counts = COUNTS[case]
+    _, case_counts, flat, case_start = _tables()
+    counts = case_counts[case]
     first = np.cumsum(counts) - counts  # where each cube's triangles start among the M
-    rows = _FLAT[np.repeat(_START[case] - first, counts) + np.arange(int(counts.sum()))]  # (M, 3) cube edges
+    rows = flat[np.repeat(case_start[case] - first, counts) + np.arange(int(counts.sum()))]  # (M, 3) cube edges
     ci, rest = np.divmod(active, (ny - 1) * (nz - 1))
     cj, ck = np.divmod(rest, nz - 1)
     cubes = np.repeat(np.stack([ci, cj, ck], axis=1), counts, axis=0)

@@ -29,7 +29,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from ...errors import CharliEvaluationError
 from ...types.base import Param
@@ -113,6 +112,8 @@ cube(0.2) rotate(carry.angle, <carry.ax, carry.ay, carry.az>) translate(carry.x,
         self.matrix = self.holder_frame()
 
     def values(self):
+        from scipy.spatial.transform import Rotation  # (deferred: loading a script needs no scipy)
+
         m = self.matrix
         rotvec = Rotation.from_matrix(m[:3, :3]).as_rotvec()
         angle = float(np.linalg.norm(rotvec))

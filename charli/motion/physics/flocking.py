@@ -38,7 +38,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.spatial import cKDTree
 
 from ._common import check_state, choice, copy_state, fail, integer, real, time_step, vector
 
@@ -204,6 +203,8 @@ class Flock:
 
     def _tree_sums(self):
         """The same sums from the pairs a KD-tree finds within the radius."""
+        from scipy.spatial import cKDTree  # (deferred: loading a script needs no scipy)
+
         p, x, v = self.params, self._s.position, self._s.velocity
         n = len(x)
         pairs = cKDTree(x).query_pairs(p.radius, output_type="ndarray")

@@ -41,7 +41,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.spatial.transform import Rotation
 
 from ._common import check_state, choice, copy_state, fail, integer, points, real, time_step, vector
 
@@ -252,6 +251,8 @@ class SplinePath:
 
     def euler(self, s: ArrayLike) -> np.ndarray:
         """(3,) or (N, 3) degrees (a, b, c) with frame = Rz(c) · Ry(b) · Rx(a); unwrapped along an array."""
+        from scipy.spatial.transform import Rotation  # (deferred: loading a script needs no scipy)
+
         s, scalar = self._normalise(s)
         angles = Rotation.from_matrix(self._frame(s)).as_euler("xyz", degrees=True)   # extrinsic x, y, z
         return angles[0] if scalar else np.unwrap(angles, period=360.0, axis=0)
