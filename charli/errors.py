@@ -41,6 +41,12 @@ class Source:
             i = find("\n", i + 1)
         return cls(text, filename, starts)
 
+    def move_to(self, text: str, line_starts: array) -> None:
+        """Become the source of an edited text (`Kernel.update_source`), in place: what was compiled
+        from the old text reports its errors against the new one, at spans the edit moved."""
+        object.__setattr__(self, "text", text)
+        object.__setattr__(self, "line_starts", line_starts)
+
     def position(self, offset: int) -> tuple[int, int]:
         """1-based (line, column) of a character offset."""
         offset = max(0, min(offset, len(self.text)))

@@ -214,6 +214,20 @@ _INLINE_ARITH = {"+", "-", "*"}
 _COMPARE = {"<": "<", ">": ">", "leq": "<=", "geq": ">="}
 
 
+def holds_spans(e) -> bool:
+    """Whether the compiled code of an expression holds source offsets of its own (to place its errors):
+    a plain value's holds none, nor does a constant track's (a cue table, checked at load), so moving
+    their spans in the text (`Kernel.update_source`) needs no recompiling."""
+    from ..lang.resolve import is_literal
+
+    if is_literal(e):
+        return False
+    if type(e) is InterpolatorTrack:
+        return not (all(is_literal(c.value) and is_literal(c.time) for c in e.cues)
+                    and all(is_literal(a) for f in e.fns for a in f.args))
+    return True
+
+
 class ExprCompiler:
     """Compiles the expressions of one description; shares one namespace of constants and helpers."""
 

@@ -43,6 +43,7 @@ from ..motion.track import ValuatorTrack
 from ..scene import description as D
 from ..scene import declare, edit
 from .picking import Pick, Picker, made_by
+from .textedit import SourceUpdate, unsynced, update_source
 
 
 @dataclass(slots=True)
@@ -146,11 +147,13 @@ class EditingMixin:
         return st
 
     def _mark(self, changes) -> None:
-        """Note what changed, so the next update recompiles those nodes and items alone."""
+        """Note what changed, so the next update recompiles those nodes and items alone (and the next
+        text given to `update_source` reads them again)."""
         for c in changes:
             self._edited.add(c.node)
             self._edited_items.update(map(id, c.items))
         self._editing().edits += 1
+        self.__dict__["_unsynced"] = unsynced(changes, self.__dict__.get("_unsynced", []))
 
     def _commit(self, label: str, changes: list) -> None:
         edit.apply_changes(changes)
@@ -272,6 +275,39 @@ class EditingMixin:
     def remove_variable(self, variable: D.Variable) -> None:
         """Take out a variable that nothing reads or assigns."""
         self._planned("remove variable", declare.plan_remove_variable, variable)
+
+    # -------------------------------------------------------------------- the script as text
+    def update_source(self, text: str) -> SourceUpdate:
+        """Make the scene the script `text`: the text is compared with the one the description was read
+        from, and only the statements around what changed are parsed, resolved and (at the next update)
+        compiled again; what that cannot cover is read whole (`charli.kernel.textedit`).
+
+        Afterwards the kernel equals `charli.loads(text)` (its description, the spans of its numbers and
+        statements, its realisations); bad text raises the `CharliErrors` loading raises and changes
+        nothing. Valuators in use are released first; undo and redo are cleared (a text edit is undone
+        in the text). Returns what was parsed again."""
+        st = self._editing()
+        if st.group is not None:
+            raise CharliError("a new text for the script cannot be part of a group of edits")
+        return update_source(self, text)
+
+    def _replace_description(self, description, program) -> None:
+        """Take a new description (a text read whole) and its compiled program; every cache is dropped."""
+        self.description = description
+        self._invalidate()
+        self._edited.clear()
+        self._edited_items.clear()
+        self._recompile(program)
+
+    def _forget_history(self) -> None:
+        st = self._editing()
+        st.undo.clear()
+        st.redo.clear()
+
+    def _restart_controllers(self) -> None:
+        """Forget the controllers' captures: they run again from frame 0, as after a fresh load."""
+        self._motion = None
+        self._valuator_moved()  # (the frames kept for replay were realised from the old captures)
 
     # -------------------------------------------------------------------- grouping, undo, redo
     @contextmanager
@@ -504,4 +540,4 @@ class EditingMixin:
         return table
 
 
-__all__ = ["EditingMixin", "Valuator", "Command", "Pick"]
+__all__ = ["EditingMixin", "Valuator", "Command", "Pick", "SourceUpdate"]

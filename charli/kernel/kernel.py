@@ -26,6 +26,7 @@ from .collector import paused_collector
 from .realisation import Realisation
 from .registry import Registry
 from .settings import Settings
+from .textedit import UNPLACED
 from .traverse import Traversal
 
 
@@ -133,20 +134,10 @@ class Kernel(EditingMixin):
                                                 source.filename if source is not None else "<string>",
                                                 self.registry)
             self._invalidate()
+            self.__dict__["_unsynced"] = UNPLACED  # (the description is the canonical text's now)
         if self._motion is not None and self._edited:
             self._motion.edited(self._edited)
-        if self._program is not None and self._edited:
-            affected = self._program.recompile(self._edited, self._edited_items)
-            if affected is None:
-                self._invalidate()
-            else:
-                self._traversal.invalidate(affected)
-        self._edited.clear()
-        self._edited_items.clear()
-        if self._program is None:
-            self._program = Program(self.description, self.registry, self.settings)
-            self._traversal = Traversal(self._program, self.settings)
-            self._registry_version = self.registry.version
+        self._recompile()
         wakes = 0
         if self.description.root.controls:
             if self._motion is None:
@@ -202,8 +193,21 @@ class Kernel(EditingMixin):
 
     def compile(self) -> None:
         """Compile now (loading does it lazily): load-time errors of evaluation surface here."""
+        self._recompile()
+
+    def _recompile(self, program: Program | None = None) -> None:
+        """Compile what the edits since the last update changed (everything, when nothing is compiled;
+        `program` when one was compiled for the description already)."""
+        if self._program is not None and self._edited:
+            affected = self._program.recompile(self._edited, self._edited_items)
+            if affected is None:
+                self._invalidate()
+            else:
+                self._traversal.invalidate(affected)
+        self._edited.clear()
+        self._edited_items.clear()
         if self._program is None:
-            self._program = Program(self.description, self.registry, self.settings)
+            self._program = program or Program(self.description, self.registry, self.settings)
             self._traversal = Traversal(self._program, self.settings)
             self._registry_version = self.registry.version
 

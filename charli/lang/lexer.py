@@ -87,14 +87,16 @@ class Tokens:
     comments: list[Comment]
 
 
-def tokenize(source: Source, errors: list | None = None) -> Tokens:
-    """Scan `source`; bad characters are reported into `errors` (or raised) and skipped."""
+def tokenize(source: Source, errors: list | None = None, start: int = 0, end: int | None = None) -> Tokens:
+    """Scan `source` (or its text from `start` to `end`, offsets counted in the whole text); bad
+    characters are reported into `errors` (or raised) and skipped."""
     text = source.text
-    matches = _TOKEN.findall(text)  # each token with the white space before it
+    end = len(text) if end is None else end
+    matches = _TOKEN.findall(text, start, end)  # each token with the white space before it
     texts = list(map(str.lstrip, matches))  # (a token that is not stripped is the same object)
     if "" in texts:  # a bad character that str.lstrip takes for white space (\v, \x1c, ...)
         texts = [m.lstrip(_WHITE) for m in matches]
-    ends = np.cumsum(np.fromiter(map(len, matches), np.int64, len(matches)))
+    ends = np.cumsum(np.fromiter(map(len, matches), np.int64, len(matches))) + start
     del matches
     starts = array("q")
     starts.frombytes((ends - np.fromiter(map(len, texts), np.int64, len(texts))).tobytes())
@@ -125,7 +127,7 @@ def tokenize(source: Source, errors: list | None = None) -> Tokens:
             starts.frombytes(kept.tobytes())
     kinds.append(EOF)
     texts.append("")
-    starts.append(len(text))
+    starts.append(end)
     return Tokens(source, kinds, texts, starts, comments)
 
 

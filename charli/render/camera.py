@@ -136,11 +136,15 @@ def frame(points, aspect: float, fov: float = DEFAULT_FOV) -> Camera:
     return Camera(look_at(target + direction * distance, target, up), fov)
 
 
+# below this many points the fit reads them all: numpy does it sooner than scipy (Qhull) is imported
+HULL_FROM = 1_000_000
+
+
 def hull_points(pts: np.ndarray) -> np.ndarray:
     """Indices of the vertices of the points' convex hull: `frame` of them is `frame` of all the points
     (it reads their box and extremes, all reached at hull vertices). Points in a plane (the H
     fractal) are reduced in that plane; in other degenerate cases every point is kept."""
-    if len(pts) <= 64:
+    if len(pts) <= HULL_FROM:
         return np.arange(len(pts))
     from scipy.spatial import ConvexHull, QhullError
 
@@ -165,7 +169,7 @@ def _extreme_points(pts: np.ndarray, right, up, back) -> np.ndarray:
     the target only translates the pairs; a million instances' corners come
     down to a few dozen points.
     """
-    if len(pts) <= 64:
+    if len(pts) <= HULL_FROM:
         return np.arange(len(pts))
     from scipy.spatial import ConvexHull, QhullError
 

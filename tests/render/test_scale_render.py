@@ -111,6 +111,7 @@ def test_a_patched_realisation_keeps_the_attributes_it_cannot_have_changed():
 
 @pytest.mark.parametrize("kind", ["box", "flat", "line", "few"])
 def test_the_default_camera_fitted_on_extreme_points_is_the_one_fitted_on_all(kind, monkeypatch):
+    monkeypatch.setattr(camera_module, "HULL_FROM", 64)  # (the hull of these few points, as of millions)
     rng = np.random.default_rng(7)
     pts = {"box": rng.random((20_000, 3)) * [40, 3, 20],
            "flat": np.c_[rng.random((5000, 1)) * 9, np.zeros((5000, 1)), rng.random((5000, 1)) * 4],
@@ -121,7 +122,8 @@ def test_the_default_camera_fitted_on_extreme_points_is_the_one_fitted_on_all(ki
     assert np.array_equal(reduced, frame(pts, 16 / 9).matrix)
 
 
-def test_a_field_of_boxes_is_fitted_on_a_few_dozen_points():
+def test_a_field_of_boxes_is_fitted_on_a_few_dozen_points(monkeypatch):
+    monkeypatch.setattr(camera_module, "HULL_FROM", 64)
     g = np.stack(np.meshgrid(np.arange(100.0), [0.0, 0.8], np.arange(100.0)), -1).reshape(-1, 3)
     pts = np.concatenate([g, g + [0.8, 0, 0], g + [0, 0, 0.8], g + [0.8, 0, 0.8]])
     cam = frame(pts, 16 / 9)
@@ -131,6 +133,8 @@ def test_a_field_of_boxes_is_fitted_on_a_few_dozen_points():
 
 def test_holding_the_camera_of_a_still_scene_reads_its_boxes_once(monkeypatch):
     from charli.render import loop
+
+    monkeypatch.setattr(camera_module, "HULL_FROM", 64)
 
     text = "def f\n" + "\n".join(f"    cube(1) translate({i}, 0, {i % 7});" for i in range(40)) + "\nend;\nf;\n"
     calls = []
@@ -149,3 +153,10 @@ def test_holding_the_camera_of_a_still_scene_reads_its_boxes_once(monkeypatch):
         held = loop.hold_camera(charli.loads(script), range(0, 49), (320, 240))
         assert np.array_equal(held.matrix, frame(boxes, 320 / 240).matrix)  # from the hull's vertices
         assert len(camera_module.hull_points(boxes)) < len(boxes) / 10
+
+
+def test_below_a_million_points_the_default_camera_reads_them_all():
+    """(the hull's vertices are found with scipy, whose import costs more than fitting such a scene)"""
+    pts = np.random.default_rng(3).random((5000, 3))
+    assert len(camera_module.hull_points(pts)) == len(pts)
+    assert len(camera_module._extreme_points(pts, *frame(pts, 1.0).basis())) == len(pts)

@@ -1,0 +1,254 @@
+"""Edits as text (`Kernel.update_source`): a kernel and the new text of its script in; the kernel's
+description made that text's, by re-reading only the statements that changed.
+
+The new text is compared with the text the description was read from
+(`charli.lang.reparse`): the run of statements around the change is parsed
+and resolved again, in the scope of its body, and put in place of the old
+run, as one edit of that body; the spans after it move by the change in
+length, and the description's `Source` moves on to the new text in place, so
+that what stays compiled reports its errors in the new text. The next update
+then recompiles the new statements alone (`Program.recompile`), with the
+statements after the change whose compiled code holds their spans (those with
+expressions to evaluate; plain numbers hold none).
+
+Whatever the run cannot cover — declarations, a definition's end, a text with
+errors, edits made through the API since the text was last given that the
+text cannot place — is read whole, as a fresh load reads it (`read_description`),
+which also raises exactly the errors loading raises. Either way a refused text
+changes nothing, and the kernel then equals `charli.loads(text)`.
+
+The API's edits and undo are edits of the description: after one, the text is
+no longer what the description says, and the statements it touched are read
+again from the next text given here (the studio writes a released valuator's
+number into its text, which comes back here). A text edit is undone in the
+text: `update_source` clears the kernel's undo and redo.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..errors import CharliError, Source
+from ..lang import reparse
+from ..lang.load import read_description
+from ..lang.resolve import Resolver, scope_for
+from ..scene import description as D
+from ..scene import edit
+from .codegen import holds_spans
+from .collector import paused_collector
+
+UNPLACED = "unplaced"
+"""The marker of edits since the last text that the text cannot place (a statement or a declaration
+the API inserted): the next text is read whole."""
+
+
+@dataclass(frozen=True, slots=True)
+class SourceUpdate:
+    """What `update_source` did: `statements` parsed again (all of them when `whole`)."""
+
+    whole: bool
+    statements: int
+
+
+def unsynced(changes, spans):
+    """`spans` (the old spans of what the API's edits touched since the last text) with `changes`
+    added; UNPLACED when one of them has no place in the text."""
+    if spans is UNPLACED:
+        return spans
+    for c in changes:
+        items = c.items
+        if not items or any(it.start < 0 for it in items):
+            return UNPLACED
+        spans.append((min(it.start for it in items), max(it.end for it in items)))
+    return spans
+
+
+def update_source(kernel, text: str) -> SourceUpdate:
+    if not isinstance(text, str):
+        raise CharliError(f"a script's text is a string, not {type(text).__name__}")
+    kernel._release_valuators()
+    description = kernel.description
+    source = description.source
+    spans = list(kernel.__dict__.get("_unsynced", []))
+    if source is None or kernel.__dict__.get("_unsynced") is UNPLACED:
+        return _whole(kernel, text)
+    old = source.text
+    region = reparse.changed(old, text)
+    if region is None:
+        if not spans:
+            return SourceUpdate(False, 0)
+        region = reparse.Region(spans[0][0], spans[0][0], spans[0][0])
+    splice = reparse.plan(description, old, text, region, spans)
+    if splice is None:
+        return _whole(kernel, text)
+    node = splice.node
+    moved = Source(text, source.filename, reparse.moved_source(source, text, region))
+    items = _resolved(kernel, splice, moved)
+    if items is None:
+        return _whole(kernel, text)
+    old_items = node.items[splice.first:splice.last]
+    stale = _spans_compiled_after(description, splice.boundary)
+    # everything is checked: make the edit
+    reparse.shift(description, splice.boundary, region.delta)
+    changes = [edit.Delete(node=node, items=(it,), container=node.items, index=splice.first, element=it)
+               for it in old_items]
+    changes += [edit.Insert(node=node, items=(it,), container=node.items, index=splice.first + k, element=it)
+                for k, it in enumerate(items)]
+    if splice.end_comments is not None:
+        changes.append(edit.SetField(node=node, obj=node, attr="end_comments", old=node.end_comments,
+                                     new=list(splice.end_comments)))
+    edit.apply_changes(changes)
+    old_lines = source.line_starts
+    source.move_to(text, moved.line_starts)
+    kernel._mark(changes)
+    for owner, item in stale:
+        kernel._edited.add(owner)
+        if item is not None:
+            kernel._edited_items.add(id(item))
+    try:  # compiled now, as loading compiles: an error of evaluation at load is raised here too
+        kernel._recompile()
+    except CharliError:
+        # put everything back (the spans first, while the new statements stand where they moved to),
+        # then let a whole reading of the text raise what loading raises
+        reparse.shift(description, splice.boundary + region.delta, -region.delta)
+        for c in reversed(changes):
+            c.revert()
+        source.move_to(old, old_lines)
+        kernel._invalidate()
+        kernel._edited.clear()
+        kernel._edited_items.clear()
+        kernel.__dict__["_unsynced"] = spans
+        return _whole(kernel, text)
+    _text_given(kernel)
+    return SourceUpdate(False, len(items))
+
+
+def _read(kernel, text: str):
+    """The description and compiled program of the whole text, as loading makes them (its errors raised)."""
+    from .program import Program
+
+    source = kernel.description.source
+    filename = source.filename if source is not None else "<string>"
+    with paused_collector():  # (as `charli.loads`: see charli.kernel.collector)
+        description = read_description(text, filename, kernel.registry)
+        return description, Program(description, kernel.registry, kernel.settings)
+
+
+def _whole(kernel, text: str) -> SourceUpdate:
+    """Read the whole text, as loading does (its errors raised, and nothing changed)."""
+    description, program = _read(kernel, text)
+    kernel._replace_description(description, program)
+    _text_given(kernel)
+    return SourceUpdate(True, sum(1 for _ in _all_items(description)))
+
+
+def _text_given(kernel) -> None:
+    """The description says what the text says: no undo across it, no capture made before it."""
+    kernel.__dict__["_unsynced"] = []
+    kernel._forget_history()
+    if kernel.description.root.controls:
+        kernel._restart_controllers()
+
+
+def _resolved(kernel, splice: reparse.Splice, source: Source):
+    """The new statements resolved in their body's scope, or None when a fresh load must judge them
+    (a name error, a prototype, a parameter that would be instanced as a model or stop being one)."""
+    node = splice.node
+    old_items = node.items[splice.first:splice.last]
+    if any(type(it) is D.Prototype for it in old_items):
+        return None
+    params = [p for n in _chain(node) for p in n.params]
+    before = [p.as_model for p in params]
+    errors: list = []
+    r = Resolver(source, kernel.registry, errors)
+    items = r.stmts(splice.stmts, scope_for(node))
+    r.check_model_arguments()
+    after = [p.as_model for p in params]
+    if errors or after != before or any(type(it) is D.Prototype for it in items) \
+            or any(p.as_model and _instances(old_items, p) and not _used_elsewhere(node, old_items, p)
+                   for p in params):
+        for p, was in zip(params, before):
+            p.as_model = was
+        return None
+    return items
+
+
+def _chain(node: D.Node):
+    while node is not None:
+        yield node
+        node = node.parent
+
+
+def _instances(items, param) -> bool:
+    """Whether any of `items` (nested bodies included) instances the parameter as a model."""
+    return any(type(it) is D.Instance and it.model is param for it in _walk(items))
+
+
+def _used_elsewhere(node: D.Node, old_items, param) -> bool:
+    """Whether the parameter is instanced outside `old_items` where it is visible."""
+    gone = {id(it) for it in _walk(old_items)}
+    owner = param.node
+    for n in owner.walk():
+        for it in _walk(n.items):
+            if id(it) not in gone and type(it) is D.Instance and it.model is param:
+                return True
+    return False
+
+
+def _walk(items):
+    stack = list(items)
+    while stack:
+        it = stack.pop()
+        yield it
+        t = type(it)
+        if t is D.If:
+            stack += it.then
+            stack += it.orelse or ()
+        elif t is D.For:
+            stack += it.body
+        elif t is D.Prototype:
+            stack.append(it.item)
+
+
+def _all_items(description: D.Description):
+    for n in description.nodes():
+        yield from _walk(n.items)
+
+
+def _spans_compiled_after(description: D.Description, boundary: int) -> list:
+    """(node, item) for each item at or after `boundary` whose compiled form holds its spans (code
+    for its expressions, a cast's stage, an `if`'s or `for`'s piece), and (node, None) for each node
+    whose limit or variables after it are compiled with theirs: recompiled after the spans move."""
+    out = []
+    for n in description.nodes():
+        if (n.limit is not None and n.limit.start >= boundary) or any(
+                v.start >= boundary and v.init is not None and holds_spans(v.init) for v in n.variables):
+            out.append((n, None))
+        items = n.items
+        k = len(items)
+        while k > 0 and items[k - 1].start >= boundary:
+            k -= 1
+        for it in items[k:]:
+            if not _span_free(it):
+                out.append((n, it))
+    return out
+
+
+def _span_free(item) -> bool:
+    """A statement of plain values and constant tracks, without a cast: its compiled form reads its
+    spans from it when it needs them (a constant track is a cue table, which has none), so moving
+    them needs no recompiling."""
+    t = type(item)
+    if t is D.PrimitiveItem:
+        if item.cast is not None or any(m.category == "operation" for m in item.modifiers):
+            return False
+    elif t is not D.TransformItem and t is not D.AttributeItem:
+        return False
+    for a in item.args or ():
+        if holds_spans(a):
+            return False
+    for m in getattr(item, "modifiers", ()):
+        for a in m.args or ():
+            if holds_spans(a):
+                return False
+    return True

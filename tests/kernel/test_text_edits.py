@@ -1,0 +1,207 @@
+"""Property: after `update_source(text)` a kernel equals `charli.loads(text)`.
+
+For random scripts (tests/strategies.py) and random edits of their text — a
+number changed, a statement inserted or deleted, a character typed or
+removed anywhere, several edits in a row — the edited kernel and a fresh one
+have the same description, the same spans (every statement, modifier and
+expression node), the same numbers, the same script written back and the
+same realisations; a text that does not load raises the very errors loading
+raises, and leaves the kernel as it was.
+"""
+
+from __future__ import annotations
+
+import re
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import charli
+from charli.errors import CharliError
+from charli.lang import syntax as S
+from charli.motion.track import InterpFn
+from charli.scene import description as D
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+from strategies import scripts  # noqa: E402
+
+NUMBER = re.compile(r"(?<![\w.])\d+(\.\d+)?")
+FRAMES = (0, 7, 30)
+_LINKS = {"node", "parent", "binding", "type", "function", "builtin", "model", "target", "control", "kind",
+          "var"}
+
+
+def spans(x, out=None) -> list:
+    """(kind, start, end) of every statement, modifier, declaration and expression node, in order."""
+    out = [] if out is None else out
+    if isinstance(x, (list, tuple)):
+        for y in x:
+            spans(y, out)
+        return out
+    if type(x) is InterpFn:  # (its span is its first use's: not a position of the description)
+        spans(x.args, out)
+        return out
+    cls = type(x)
+    if cls.__module__ not in (S.__name__, D.__name__, "charli.motion.track"):
+        return out
+    if hasattr(x, "start"):
+        out.append((cls.__name__, x.start, x.end))
+    names = [n for c in cls.__mro__ for n in getattr(c, "__slots__", ()) if n not in _LINKS]
+    for n in dict.fromkeys(names):
+        if n not in ("start", "end", "_length") and hasattr(x, n):
+            spans(getattr(x, n), out)
+    if cls is D.For:
+        out.append(("LoopVar", x.var.start, x.var.end))
+    return out
+
+
+def _where(address: dict) -> tuple:
+    target = address["target"]
+    return (type(target).__name__, target.start, *((k, v) for k, v in address.items() if k != "target"))
+
+
+def state(k: charli.Kernel) -> dict:
+    """What a kernel says about its script, for comparing an edited kernel with a fresh one."""
+    out = {"script": k.to_script(), "spans": spans([k.description.root, *k.description.nodes()]),
+           "numbers": [(_where(p.address), p.value, p.start, p.end) for p in k.numbers()]}
+    for f in FRAMES:
+        try:
+            r = k.goto_frame(f)
+            out[f] = ([(x.kind, x.name, x.params) for x in r], np.asarray(r.world).round(12).tobytes(),
+                      [sorted(a.items()) for a in r.attributes()])
+        except CharliError as err:
+            out[f] = ("error", err.message, err.line, err.column)
+    return out
+
+
+def fresh(text: str):
+    try:
+        return state(charli.loads(text)), None
+    except CharliError as err:
+        return None, err
+
+
+def edits(draw, text: str) -> str:
+    """One edit of a script's text."""
+    kind = draw(st.sampled_from(["number", "number", "insert", "delete", "char", "line"]))
+    if kind == "number":
+        found = list(NUMBER.finditer(text))
+        if found:
+            m = draw(st.sampled_from(found))
+            value = draw(st.sampled_from(["0", "1", "2.5", "0.75", "12", "3.125", "-1"]))
+            return text[:m.start()] + value + text[m.end():]
+    ends = [m.end() for m in re.finditer(r";[^\n]*\n", text)] or [len(text)]
+    if kind == "insert":
+        at = draw(st.sampled_from(ends))
+        stmt = draw(st.sampled_from(["    cube(0.5) translatex(2);\n", "sphere(1) colour(1, 0, 0); // new\n",
+                                     "    // a comment\n", "    rotatey(5);\n", "cube({0 at 0 sec ease 2 at 1 sec});\n"]))
+        return text[:at] + stmt + text[at:]
+    if kind in ("delete", "line"):
+        lines = text.split("\n")
+        if len(lines) > 2:
+            i = draw(st.integers(0, len(lines) - 2))
+            if kind == "delete":
+                del lines[i]
+            else:
+                lines.insert(i, lines[i])
+            return "\n".join(lines)
+    i = draw(st.integers(0, max(0, len(text) - 1)))
+    c = draw(st.sampled_from(list("();{}<>,-=.\" /*0a\n") + ["", "end", "//", "x = 1;"]))
+    return text[:i] + c + text[i + draw(st.integers(0, 2)):]
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=list(HealthCheck))
+@given(scripts(), st.data())
+def test_a_text_edit_equals_a_fresh_load(text, data):
+    k = charli.loads(text)
+    k.goto_frame(data.draw(st.sampled_from(FRAMES)))
+    current = text
+    for _ in range(data.draw(st.integers(1, 3))):
+        new = edits(data.draw, current)
+        want, err = fresh(new)
+        if err is not None:
+            before = state(k)
+            with pytest.raises(CharliError) as got:
+                k.update_source(new)
+            assert got.value.format() == err.format()
+            assert state(k) == before  # refused: nothing changed
+            continue
+        k.update_source(new)
+        assert state(k) == want, (current, new)
+        current = new
+
+
+def field(n: int = 200) -> str:
+    lines = ["def field"]
+    for i in range(n):
+        spin = " rotatey({0 at 0 sec linear 360 at 2 sec})" if i % 10 == 0 else ""
+        lines.append(f"    cube(0.8){spin} translate({i % 20}, 0, {i // 20}); // cube {i}")
+    return "\n".join(lines + ["end;", "field;", ""])
+
+
+def test_a_number_typed_in_a_long_body_reads_two_statements_again():
+    text = field()
+    k = charli.loads(text)
+    k.goto_frame(3)
+    at = text.index("translate(7, 0, 5)") + len("translate(")
+    new = text[:at] + "7.25" + text[at + 1:]
+    done = k.update_source(new)
+    assert not done.whole and done.statements <= 3
+    k.goto_frame(3)
+    assert k.stats["records_rebuilt"] <= 4
+    assert state(k) == state(charli.loads(new))
+
+
+def test_an_inserted_statement_is_read_with_its_neighbours_only():
+    text = field()
+    k = charli.loads(text)
+    at = text.index("    cube(0.8) translate(3, 0, 4);")
+    new = text[:at] + "    sphere(0.3) translate(3, 1, 4);\n" + text[at:]
+    done = k.update_source(new)
+    assert not done.whole and done.statements <= 4
+    assert state(k) == state(charli.loads(new))
+
+
+def test_bad_text_raises_the_load_errors_and_keeps_the_scene():
+    text = field(30)
+    k = charli.loads(text)
+    before = state(k)
+    bad = text.replace("translate(4, 0, 0)", "translate(4, 0, nope)")
+    with pytest.raises(CharliError) as got:
+        k.update_source(bad)
+    with pytest.raises(CharliError) as loaded:
+        charli.loads(bad)
+    assert got.value.format() == loaded.value.format()
+    assert state(k) == before
+
+
+def test_an_api_edit_is_read_again_from_the_next_text():
+    text = field(30)
+    k = charli.loads(text)
+    item = k.node("field").items[12]
+    k.set_argument(item, 0, 0.25)   # the text still says 0.8 there
+    k.update_source(text)           # the text is the truth
+    assert state(k) == state(charli.loads(text))
+    k.insert_item("field", 3, "sphere(2);")  # a statement the text cannot place: read whole
+    assert k.update_source(text).whole
+    assert state(k) == state(charli.loads(text))
+
+
+def test_a_released_valuator_and_its_number_written_in_the_text():
+    text = field(30)
+    k = charli.loads(text)
+    item = k.node("field").items[5]
+    v = k.valuator(item, 0)
+    v.value = 0.5
+    k.refresh()
+    v.release()
+    at = text.index("cube(0.8) translate(5, 0, 0)") + len("cube(")
+    new = text[:at] + "0.5" + text[at + 3:]
+    done = k.update_source(new)
+    assert not done.whole
+    assert state(k) == state(charli.loads(new))
+    assert not k.can_undo  # a text edit is undone in the text
