@@ -1,14 +1,25 @@
-"""Parse-plus-resolve throughput and description memory on a generated 5 MB script.
+"""Reading scripts: parse, and load end to end, in MB of source a second (issue 2; issue 14, point 3).
 
-The workload mixes what real scripts hold: nested definitions with parameters
-and variables, statements with transforms, attributes and arithmetic, `if`
-and `for`, comments, and long interpolation specifications like a baked
-controller capture (thousands of `step` cues with six-digit values).
+Scripts:
+  mixed     a generated script (`--mb`, 5 MB) of what real scripts hold: nested
+            definitions with parameters and variables, statements with transforms,
+            attributes and arithmetic, `if` and `for`, comments, and now and then a
+            baked capture (a variable driven by 3,000 `step` cues)
+  tracks    the same size, half its bytes long tracks: baked captures as `charli bake`
+            writes them (linear cues at frames, 17-digit values), read through `choose`
+  W2        the 10,000-cube field of bench/update.py (390 KB)
+  baked/*   `charli bake` of each of examples/motion/* at its default range
 
-    python bench/parse.py [--mb 5] [--runs 5]
+For each, the median of `--runs` runs of
+  parse     parse and resolve (`read_description`: the scene description)
+  load      what `charli.loads` does before the first realisation: parse, resolve, compile
+Goals: parse >= 1.5 MB/s (mixed); load >= 2 MB/s (W2 and every baked example).
+Also: the description's memory as a multiple of the source (mixed; goal <= 20x),
+and one call of a 6,000-cue track's compiled expression (goal <= 5 us), with the
+binary search it rests on timed both ways: `bisect` on a list and
+`numpy.searchsorted` (the faster is the one `charli.motion.table` uses).
 
-Prints the median of the runs in MB/s and the description's memory as a
-multiple of the source size. Goals (issue 2): >= 1.5 MB/s, <= 20x.
+    python bench/parse.py [--mb 5] [--runs 5] [--no-baked]
 """
 
 from __future__ import annotations
@@ -17,11 +28,24 @@ import argparse
 import gc
 import random
 import statistics
+import sys
 import time
+import timeit
 import tracemalloc
+from bisect import bisect_right
+from pathlib import Path
 
-from charli.kernel.registry import Registry
-from charli.lang.load import read_description
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "bench"))
+
+import charli  # noqa: E402
+from charli.kernel.registry import Registry  # noqa: E402
+from charli.lang.load import read_description  # noqa: E402
+
+from update import grid_script  # noqa: E402  (the W2 field)
 
 
 def model_block(rng: random.Random, k: int) -> str:
@@ -64,12 +88,38 @@ end;
 """
 
 
-def generate(target_bytes: int, seed: int = 1) -> str:
+def baked_block(rng: random.Random, k: int, items: int = 8, frames: int = 240) -> str:
+    """A flock baked as `charli bake` writes it: per item a track of linear cues at the frames a
+    reduction kept, read through `choose`."""
+    tracks = []
+    for _ in range(items):
+        frame, value, cues = 0, rng.uniform(-5, 5), []
+        while frame <= frames:
+            cues.append(f"{'linear ' if cues else ''}{value!r} at frame {frame}")
+            frame += rng.choice((1, 1, 1, 2, 3))
+            value += rng.uniform(-0.2, 0.2)
+        tracks.append("{\n            " + "\n            ".join(cues) + "\n        }")
+    return f"""def flyer{k}
+    cone(0.08, 0.3) rotatez(-90);
+end;
+@@for i = 1 to {items}
+    flyer{k} translatex(choose(i, {", ".join(tracks)}));
+end;
+"""
+
+
+def generate(target_bytes: int, seed: int = 1, tracks: bool = False) -> str:
+    """The mixed script; with `tracks`, half its bytes are baked tracks."""
     rng = random.Random(seed)
     chunks: list[str] = []
     size = k = 0
+    baked = 0
     while size < target_bytes:
-        block = capture_block(rng, k, 3000) if k % 4 == 3 else model_block(rng, k)
+        if tracks and baked < size / 2:
+            block = baked_block(rng, k)
+            baked += len(block)
+        else:
+            block = capture_block(rng, k, 3000) if k % 4 == 3 and not tracks else model_block(rng, k)
         chunks.append(block)
         size += len(block)
         k += 1
@@ -82,25 +132,96 @@ def generate(target_bytes: int, seed: int = 1) -> str:
     return "".join(defs) + "".join(stmts)
 
 
+def baked_examples(out: Path) -> dict[str, str]:
+    """`charli bake` of each of examples/motion/* at its default range (made once, kept in `out`)."""
+    from charli.motion.bake import TOLERANCE, bake
+    from charli.render.loop import animation_frames
+
+    out.mkdir(parents=True, exist_ok=True)
+    texts = {}
+    for path in sorted((ROOT / "examples" / "motion").glob("*.charli")):
+        target = out / path.name
+        if not target.exists() or target.stat().st_mtime < path.stat().st_mtime:
+            k = charli.load(path)
+            text, _ = bake(k, animation_frames(k), TOLERANCE)
+            target.write_text(text)
+        texts[f"baked/{path.stem}"] = target.read_text()
+    return texts
+
+
+def median_time(fn, runs: int) -> float:
+    times = []
+    for _ in range(runs):
+        gc.collect()
+        t = time.perf_counter()
+        kept = fn()
+        times.append(time.perf_counter() - t)
+        del kept
+    return statistics.median(times)
+
+
+def track_call() -> tuple[float, float, float]:
+    """(µs a call of a 6,000-cue track's compiled expression, µs a bisect, µs a searchsorted)."""
+    from charli.kernel.codegen import ExprCompiler
+
+    rng = random.Random(3)
+    values = [rng.uniform(-90, 90) for _ in range(6000)]
+    cues = " ".join(f"{'linear ' if i else ''}{v!r} at frame {i}" for i, v in enumerate(values))
+    k = charli.loads("var x = 0;\nx = {" + cues + "};\ncube(1) rotatey(x);")
+    track = k.description.root.items[0].value
+    program = k._program
+    fn = program.ec.scalar(track, k.description.root)
+
+    class Instant:
+        time = 0.0
+        frame = 0.0
+
+    instants = []
+    for _ in range(1000):
+        c = Instant()
+        c.time = rng.uniform(0, 6000 / 24)
+        instants.append(c)
+    n = 20
+    call = timeit.timeit(lambda: [fn(None, c) for c in instants], number=n) / n / len(instants)
+    empty = timeit.timeit(lambda: [None for c in instants], number=n) / n / len(instants)
+    times = sorted(rng.uniform(0, 250) for _ in range(6000))
+    arr = np.array(times)
+    ts = [c.time for c in instants]
+    bis = timeit.timeit(lambda: [bisect_right(times, t) for t in ts], number=n) / n / len(ts)
+    ss = timeit.timeit(lambda: [arr.searchsorted(t, "right") for t in ts], number=n) / n / len(ts)
+    assert isinstance(ExprCompiler, type)
+    return (call - empty) * 1e6, (bis - empty) * 1e6, (ss - empty) * 1e6
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--mb", type=float, default=5.0)
     ap.add_argument("--runs", type=int, default=5)
+    ap.add_argument("--no-baked", action="store_true", help="leave out the baked examples")
+    ap.add_argument("--out", default="out/parse")
     args = ap.parse_args()
-    text = generate(int(args.mb * 1_000_000))
-    mb = len(text.encode()) / 1e6
     registry = Registry.default()
+    scripts = {"mixed": generate(int(args.mb * 1_000_000)),
+               "tracks": generate(int(args.mb * 1_000_000), tracks=True),
+               "W2": grid_script()}
+    if not args.no_baked:
+        scripts.update(baked_examples(Path(args.out)))
     read_description(generate(20000), "warm-up", registry)
+    charli.loads(generate(20000), registry=registry)
 
-    times = []
-    for _ in range(args.runs):
-        gc.collect()
-        t0 = time.perf_counter()
-        description = read_description(text, "bench.charli", registry)
-        times.append(time.perf_counter() - t0)
-        del description
-    median = statistics.median(times)
+    print(f"{'script':16s} {'MB':>6s} {'parse s':>8s} {'MB/s':>6s} {'load s':>8s} {'MB/s':>6s}  goal")
+    for name, text in scripts.items():
+        mb = len(text.encode()) / 1e6
+        parse = median_time(lambda: read_description(text, "bench.charli", registry), args.runs)
+        load = median_time(lambda: charli.loads(text, "bench.charli", registry=registry), args.runs)
+        goal = ""
+        if name == "mixed":
+            goal = f"parse >= 1.5: {'ok' if mb / parse >= 1.5 else 'MISSED'}"
+        elif name == "W2" or name.startswith("baked/"):
+            goal = f"load >= 2: {'ok' if mb / load >= 2 else 'MISSED'}"
+        print(f"{name:16s} {mb:6.2f} {parse:8.3f} {mb / parse:6.2f} {load:8.3f} {mb / load:6.2f}  {goal}")
 
+    text = scripts["mixed"]
     gc.collect()
     tracemalloc.start()
     before = tracemalloc.get_traced_memory()[0]
@@ -109,12 +230,11 @@ def main() -> None:
     held = tracemalloc.get_traced_memory()[0] - before
     tracemalloc.stop()
     del description
-
-    print(f"script: {mb:.2f} MB, {text.count(chr(10)):,} lines")
-    print(f"parse + resolve: median {median:.3f} s of {args.runs} runs "
-          f"(min {min(times):.3f}, max {max(times):.3f}) -> {mb / median:.2f} MB/s  (goal >= 1.5)")
-    print(f"description memory: {held / 1e6:.1f} MB = {held / len(text.encode()):.1f}x the source "
+    print(f"description memory (mixed): {held / 1e6:.1f} MB = {held / len(text.encode()):.1f}x the source "
           f"(goal <= 20x; the source text itself is kept for diagnostics and counted)")
+    call, bis, ss = track_call()
+    print(f"a 6,000-cue track: {call:.2f} us a call (goal <= 5); its search alone: bisect {bis:.2f} us, "
+          f"numpy.searchsorted {ss:.2f} us")
 
 
 if __name__ == "__main__":

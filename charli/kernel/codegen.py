@@ -17,6 +17,8 @@ from __future__ import annotations
 import math
 from typing import Any, Callable
 
+import numpy as np
+
 from ..errors import CharliEvaluationError, Source
 from ..lang.syntax import Binary, Number, Point, Pseudo, String, Unary
 from ..motion.interpolation import check_times, interpolate
@@ -223,7 +225,7 @@ def holds_spans(e) -> bool:
     if is_literal(e):
         return False
     if type(e) is InterpolatorTrack:
-        return not (all(is_literal(c.value) and is_literal(c.time) for c in e.cues)
+        return not ((e.plain or all(is_literal(c.value) and is_literal(c.time) for c in e.cues))
                     and all(is_literal(a) for f in e.fns for a in f.args))
     return True
 
@@ -427,7 +429,7 @@ class ExprCompiler:
     def constant_timing(self, e: InterpolatorTrack) -> bool:
         """Whether a track's cue times and function arguments are all constants."""
         is_constant = self.is_constant
-        return all(type(c.time) is Number or is_constant(c.time) for c in e.cues) and all(
+        return (e.plain or all(type(c.time) is Number or is_constant(c.time) for c in e.cues)) and all(
             is_constant(a) for f in e.fns for a in f.args)
 
     def cue_table(self, e: InterpolatorTrack, node: D.Node):
@@ -437,11 +439,12 @@ class ExprCompiler:
         if cached is not None and cached[0] is e:
             return cached[1]
         table = None
-        if self.constant_timing(e) and all(type(c.value) is Number or self.is_constant(c.value)
-                                           for c in e.cues):
+        if self.constant_timing(e) and (e.plain or all(type(c.value) is Number or self.is_constant(c.value)
+                                                       for c in e.cues)):
             times, fns = self.cue_times(e), self.cue_functions(e)
-            values = [c.value.value if type(c.value) is Number else self.constant_value(c.value, e)
-                      for c in e.cues]
+            values = ([c.value.value for c in e.cues] if e.plain else
+                      [c.value.value if type(c.value) is Number else self.constant_value(c.value, e)
+                       for c in e.cues])
             kinds = {type(v) for v in values}
             if kinds == {float}:
                 table = self.shared_table(times, tuple(values), fns)
@@ -469,6 +472,17 @@ class ExprCompiler:
     def cue_times(self, e: InterpolatorTrack) -> tuple:
         """The cue times of a track with constant timing, in seconds, checked never to decrease."""
         fps = self.fps
+        cues = e.cues
+        unit = cues[0].unit
+        if (e.plain or all(type(c.time) is Number for c in cues)) and all(c.unit == unit for c in cues):
+            # (a baked track's: in one go)
+            written = np.array([c.time.value for c in cues], dtype=np.float64)
+            times = (written / fps if unit == "frame" else written).tolist()
+            try:
+                check_times(times)
+            except CharliEvaluationError as err:
+                raise err.located(self.rt.source, e.start, e.end) from None
+            return tuple(times)
         times = []
         for c in e.cues:
             x = c.time
@@ -490,6 +504,13 @@ class ExprCompiler:
 
     def cue_functions(self, e: InterpolatorTrack) -> tuple:
         """(function, completed arguments) of each segment of a track with constant arguments."""
+        fns = e.fns
+        if fns and not fns[0].args and all(f is fns[0] for f in fns):
+            f = fns[0]  # (one function for every segment, as a baked track has: completed once)
+            try:
+                return ((f.function, f.function.complete(())),) * len(fns)
+            except CharliEvaluationError as err:
+                raise err.located(self.rt.source, e.start, e.end) from None
         done: dict = {}
         out = []
         for f in e.fns:

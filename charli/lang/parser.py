@@ -445,6 +445,17 @@ class Parser:
                 self.values[text] = value
         return S.Number(value, start, start + len(text))
 
+    def known(self, i: int) -> bool:
+        """Whether number token `i` has a value (it has, unless it is too large: `number` reports it)."""
+        text = self.texts[i]
+        if text in self.values:
+            return True
+        value = float(text)
+        if value == _INF:
+            return False
+        self.values[text] = value
+        return True
+
     def negate(self, value: float) -> float:
         """-value, one float for each distinct value negated (zero keeps its own: -0.0 is not 0.0)."""
         if value == 0.0:   # (0.0 and -0.0 are one key)
@@ -567,8 +578,41 @@ class Parser:
         self.nest()
         cues = [self.cue()]
         fns: list[S.FnSpec] = []
-        kinds = self.kinds
+        kinds, texts, starts = self.kinds, self.texts, self.starts
+        values, names, operators = self.values, self.names, _OPERATORS
+        Number, Cue, FnSpec = S.Number, S.Cue, S.FnSpec
         while kinds[self.i] != "}":
+            i = self.i
+            if kinds[i] == NAME and kinds[i + 1] != "(":
+                # the cue of a baked track, read here whole: `fn [-]number at frame number` or
+                # `fn [-]number at number sec`
+                j = i + 2 if kinds[i + 1] == "-" else i + 1
+                if kinds[j] == NUMBER and kinds[j + 1] == "at":
+                    if kinds[j + 2] == "frame" and kinds[j + 3] == NUMBER and kinds[j + 4] not in operators:
+                        t, after, unit = j + 3, j + 4, "frame"
+                    elif kinds[j + 2] == NUMBER and kinds[j + 3] == "sec":
+                        t, after, unit = j + 2, j + 4, "sec"
+                    else:
+                        t = 0
+                    if t and self.known(j) and self.known(t):
+                        text = texts[i]
+                        at = starts[i]
+                        fns.append(FnSpec(names.setdefault(text, text), [], at, at + len(text)))
+                        text = texts[j]
+                        at = starts[j]
+                        value = values[text]
+                        if j != i + 1:
+                            value = self.negate(value)
+                            v = Number(value, starts[i + 1], at + len(text))
+                        else:
+                            v = Number(value, at, at + len(text))
+                        text = texts[t]
+                        at = starts[t]
+                        end = after - 1
+                        cues.append(Cue(v, Number(values[text], at, at + len(text)), unit, v.start,
+                                        starts[end] + len(texts[end])))
+                        self.i = after
+                        continue
             if kinds[self.i] != NAME:
                 raise self.error(f"expected an interpolation function (such as `linear`) or `}}`, found "
                                  f"{describe(kinds[self.i], self.texts[self.i])}")

@@ -481,9 +481,11 @@ class Resolver:
     def interp(self, e: S.Interp, scope: Scope) -> InterpolatorTrack:
         cues = e.cues
         Number = S.Number
+        plain = True
         for k, c in enumerate(cues):
             if type(c.value) is Number and type(c.time) is Number:  # (baked cues: nothing to resolve)
                 continue
+            plain = False
             value = self.expr(c.value, scope)
             time = self.expr(c.time, scope)
             if value is not c.value or time is not c.time:
@@ -491,10 +493,10 @@ class Resolver:
                     cues = list(cues)
                 cues[k] = S.Cue(value, time, c.unit, c.start, c.end)
         fns = []
-        plain = self.plain_fns
+        shared_fns = self.plain_fns
         for f in e.fns:
             if not f.args:  # one InterpFn for every use of a function without arguments
-                shared = plain.get(f.name)
+                shared = shared_fns.get(f.name)
                 if shared is not None:
                     fns.append(shared)
                     continue
@@ -508,9 +510,11 @@ class Resolver:
                 self.check_args(fn, f.name, args, f.start, f.end)
             made = InterpFn(f.name, fn, args, f.start, f.end)
             if not f.args and fn is not None:
-                plain[f.name] = made
+                shared_fns[f.name] = made
             fns.append(made)
-        return InterpolatorTrack(cues, fns, e.start, e.end)
+        track = InterpolatorTrack(cues, fns, e.start, e.end)
+        track.plain = plain
+        return track
 
     def control(self, c: S.ControlDecl, scope: Scope) -> D.Control | None:
         """A `control` declaration: its kind looked up, its arguments resolved and checked."""
@@ -596,7 +600,8 @@ def is_literal(e) -> bool:
 
 
 def walk_expr(e):
-    """Every expression node in `e`, depth first (tracks' cues and function arguments included)."""
+    """Every expression node in `e`, depth first (tracks' cues and function arguments included, but
+    the plain numbers of their cues: nothing walks for those, and a baked track has thousands)."""
     if type(e) is S.Number or type(e) is S.String:
         return (e,)
     return _walk(e)
@@ -622,10 +627,15 @@ def _walk(e):
             if x.index is not None:
                 stack.append(x.index)
         elif t is InterpolatorTrack or t is S.Interp:
-            for c in x.cues:
-                stack += (c.value, c.time)
+            Number = S.Number
+            for c in () if t is InterpolatorTrack and x.plain else x.cues:
+                if type(c.value) is not Number:
+                    stack.append(c.value)
+                if type(c.time) is not Number:
+                    stack.append(c.time)
             for f in x.fns:
-                stack += f.args
+                if f.args:
+                    stack += f.args
 
 
 def scope_for(node: D.Node, loop_vars=()) -> Scope:

@@ -27,6 +27,8 @@ __all__ = ["CueTable", "segments"]
 
 def segments(fns: Sequence[tuple[Interpolation, tuple]]) -> list[tuple[Interpolation, tuple]]:
     """The (function, arguments) of each segment, equal pairs shared (a baked track repeats one)."""
+    if fns and all(pair is fns[0] for pair in fns):
+        return list(fns)
     shared: dict = {}
     out = []
     for fn, args in fns:

@@ -43,6 +43,10 @@ class InterpolatorTrack(Track):
     fns: list[InterpFn]
     start: int = field(default=-1, compare=False)
     end: int = field(default=-1, compare=False)
+    # every cue's time and value a plain number (set by whoever makes the track knowing it, as the
+    # resolver does; a copy made with `dataclasses.replace` starts again from False, which is safe):
+    # what walks and compiles a baked track's thousands of cues skips looking at each
+    plain: bool = field(default=False, init=False, compare=False, repr=False)
 
 
 @dataclass(slots=True, repr=False)
