@@ -21,7 +21,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from ..lang.resolve import is_literal, walk_expr
-from ..lang.syntax import Pseudo
+from ..lang.syntax import Number, Pseudo
 from ..motion.track import Track
 from ..motion.track import ValuatorTrack
 from ..scene import description as D
@@ -109,6 +109,29 @@ class Analysis:
         return False
 
 
+def plain_statement(item: D.Item) -> bool:
+    """A primitive, transform or attribute statement of plain values (numbers, strings, points of
+    numbers) without a cast: it reads and writes nothing and never varies but by its type (volatile).
+    Most statements of a big script are; knowing it at once spares walking their expressions."""
+    t = type(item)
+    if t is D.PrimitiveItem:
+        if item.cast is not None:
+            return False
+        mods = item.modifiers
+    elif t is D.TransformItem or t is D.AttributeItem:
+        mods = ()
+    else:
+        return False
+    for a in item.args or ():
+        if type(a) is not Number and not is_literal(a):
+            return False
+    for m in mods:
+        for a in m.args or ():
+            if type(a) is not Number and not is_literal(a):
+                return False
+    return True
+
+
 def item_exprs(item: D.Item):
     """The expressions written directly in an item (not in the items nested in `if`/`for`)."""
     t = type(item)
@@ -193,6 +216,8 @@ def _reads(a: Analysis, facts: NodeFacts, e) -> None:
 
 def _items(a: Analysis, facts: NodeFacts, items: list[D.Item], control: tuple) -> None:
     for item in items:
+        if plain_statement(item):
+            continue
         for e in item_exprs(item):
             _reads(a, facts, e)
         t = type(item)

@@ -16,7 +16,7 @@ from ..errors import CharliEvaluationError
 from ..lang.syntax import Number, Point, Pseudo, String
 from ..scene import description as D
 from ..types.base import REQUIRED
-from .analysis import Analysis, analyse, item_exprs
+from .analysis import Analysis, analyse, item_exprs, plain_statement
 from .codegen import ExprCompiler, ModelRef, Runtime
 from .realisation import ATTRIBUTE, PRIMITIVE, TRANSFORM
 from .pieces import (AssignPiece, AttributePiece, CastStage, ConsumerPiece, ForPiece, IfPiece, InstancePiece,
@@ -117,6 +117,7 @@ class Program:
         # a field has half a million)
         self.compiled: dict = {}
         self.reusable: dict = {}   # id(item) -> piece, while recompiling
+        self.defaults: dict = {}  # (type, arguments given) -> the defaults appended to them
         self.makers = 0       # record makers, each with a record cache in the traversal
         self.casts = 0        # cast stages, each with a cache of conversions in the traversal
         self.modifieds = 0    # modifier lists, each with a chain cache in the traversal
@@ -235,8 +236,10 @@ class Program:
                 piece = self.compile_item(item, node)
             items_done.append(item)
             pieces_done.append(piece)
-            varying = self.analysis.item_varying(item, node)
-            pure = self.is_pure(item)
+            if plain_statement(item):  # (nothing to walk: it varies only if its type is volatile)
+                varying, pure = type(item) is D.PrimitiveItem and getattr(item.type, "volatile", False), True
+            else:
+                varying, pure = self.analysis.item_varying(item, node), self.is_pure(item)
             if not varying and pure:
                 group.append((item, piece))
             else:
@@ -284,6 +287,8 @@ class Program:
 
         def visit(its: list[D.Item]) -> None:
             for it in its:
+                if plain_statement(it):
+                    continue
                 t = type(it)
                 for e in item_exprs(it):
                     if is_literal(e):
@@ -415,19 +420,23 @@ class Program:
 
     def maker(self, kind: str, stype, name: str, item, args, node: D.Node, at) -> RecordMaker:
         """The record maker of one type at one place, with its record built now when it is constant."""
-        args = list(args or [])
-        params = stype.params
-        defaults = ()
-        if not (params and params[-1].variadic):
-            defaults = tuple(p.default for p in params[len(args):] if p.default is not REQUIRED)
+        args = args or ()
+        key = (stype, len(args))
+        defaults = self.defaults.get(key)
+        if defaults is None:  # (the same few types and counts throughout a script)
+            params = stype.params
+            defaults = ()
+            if not (params and params[-1].variadic):
+                defaults = tuple(p.default for p in params[len(args):] if p.default is not REQUIRED)
+            self.defaults[key] = defaults
         values = literal_values(args)
         if values is None and all(self.ec.is_constant(x) for x in args):
-            values = self.constant(self.ec.function(args, node), at)
-        fn = self.ec.function(args, node) if values is None else None
+            values = self.constant(self.ec.function(list(args), node), at)
+        fn = self.ec.function(list(args), node) if values is None else None
         maker = RecordMaker(kind, stype, name, item, fn, defaults, at, self.source, self.settings, self.makers)
         self.makers += 1
         if values is not None:
-            maker.const = values + defaults
+            maker.const = values + defaults if defaults else values
         return maker
 
     def constant(self, fn, at) -> tuple:
