@@ -17,6 +17,12 @@ fragmented to give back.
 
 A token's kind is its own text for keywords and punctuation (`def`, `(`,
 `<=`), else one of NAME, NUMBER, STRING; the list ends with an EOF token.
+
+A plain statement right after a `;` — calls whose arguments are numbers,
+`cube(0.8) translate(-50, 0, 3);`, most of a big script — is one STATEMENT
+token, its whole text (the parser reads it without its tokens, which
+would be most of a big script's tokens and their memory). Any other
+statement, and one after a comment, is scanned token by token.
 """
 
 from __future__ import annotations
@@ -34,12 +40,19 @@ KEYWORDS = frozenset(
     "def end var control limit if else for to cast prototype at sec frame time eq neq leq geq".split()
 )
 
-NAME, NUMBER, STRING, EOF = "NAME", "NUMBER", "STRING", "EOF"
+NAME, NUMBER, STRING, EOF, STATEMENT = "NAME", "NUMBER", "STRING", "EOF", "STATEMENT"
 
+_WS = r"[ \t\r\n\f]*+"
+_NUMBER = r"(?:[0-9]++(?:\.[0-9]*+)?+|\.[0-9]++)(?:[eE][+-]?+[0-9]++)?+"
+_CALLEE = r"(?!(?:" + "|".join(sorted(KEYWORDS)) + r")(?![A-Za-z0-9_]))[A-Za-z_][A-Za-z0-9_]*+"
+_ARG = rf"(?:-{_WS})?{_NUMBER}"
+_CALL = rf"{_CALLEE}(?:{_WS}\({_WS}(?:{_ARG}{_WS}(?:,{_WS}{_ARG}{_WS})*+)?\))?+"
+# a plain statement: calls with numbers for arguments and nothing else, right after a `;`
+_PLAIN = rf"(?<=;){_WS}{_CALL}(?:{_WS}{_CALL})*+{_WS};"
 # a token with the white space before it; the alternatives in order of preference (possessive
 # quantifiers: nothing a token matched is given back)
 _TOKEN = re.compile(
-    r"""[ \t\r\n\f]*+(?:
+    _PLAIN + r"""|[ \t\r\n\f]*+(?:
       [A-Za-z_][A-Za-z0-9_]*+
     | (?:[0-9]++(?:\.[0-9]*+)?+|\.[0-9]++)(?:[eE][+-]?+[0-9]++)?+
     | [(),;{}]
@@ -51,7 +64,9 @@ _TOKEN = re.compile(
     )""",
     re.VERBOSE | re.DOTALL,
 )
+_TOKEN_ALONE = re.compile(_TOKEN.pattern[len(_PLAIN) + 1:], re.VERBOSE | re.DOTALL)  # (no plain statements)
 _WHITE = " \t\r\n\f"
+_LETTERS = frozenset("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ_")
 _STRING = re.compile(r'"(?:[^"\\\n]|\\.)*"', re.DOTALL)
 
 # `<=`, `>=`, `==` and `!=` are accepted as spellings of `leq`, `geq`, `eq` and `neq`.
@@ -87,12 +102,14 @@ class Tokens:
     comments: list[Comment]
 
 
-def tokenize(source: Source, errors: list | None = None, start: int = 0, end: int | None = None) -> Tokens:
+def tokenize(source: Source, errors: list | None = None, start: int = 0, end: int | None = None,
+             plain: bool = True) -> Tokens:
     """Scan `source` (or its text from `start` to `end`, offsets counted in the whole text); bad
-    characters are reported into `errors` (or raised) and skipped."""
+    characters are reported into `errors` (or raised) and skipped. `plain`: a plain statement after a
+    `;` is one STATEMENT token (see the module's docstring)."""
     text = source.text
     end = len(text) if end is None else end
-    matches = _TOKEN.findall(text, start, end)  # each token with the white space before it
+    matches = (_TOKEN if plain else _TOKEN_ALONE).findall(text, start, end)  # tokens with white space before
     texts = list(map(str.lstrip, matches))  # (a token that is not stripped is the same object)
     if "" in texts:  # a bad character that str.lstrip takes for white space (\v, \x1c, ...)
         texts = [m.lstrip(_WHITE) for m in matches]
@@ -102,7 +119,9 @@ def tokenize(source: Source, errors: list | None = None, start: int = 0, end: in
     starts.frombytes((ends - np.fromiter(map(len, texts), np.int64, len(texts))).tobytes())
     del ends
     kind, first = _KIND.get, _FIRST.get
-    kinds = [kind(t) or first(t[0], _OTHER) for t in texts]
+    letters = _LETTERS
+    kinds = [kind(t) or (STATEMENT if t[-1] == ";" and t[0] in letters else first(t[0], _OTHER))
+             for t in texts]
     comments: list[Comment] = []
     others = []
     find = kinds.index

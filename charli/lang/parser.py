@@ -28,7 +28,9 @@ from __future__ import annotations
 
 from ..errors import CharliErrors, CharliSyntaxError, Source
 from . import syntax as S
-from .lexer import EOF, NAME, NUMBER, STRING, Tokens, tokenize, unquote
+import re
+
+from .lexer import EOF, NAME, NUMBER, STATEMENT, STRING, Tokens, tokenize, unquote
 
 MAX_NESTING = 100  # deeper nesting of expressions or blocks is refused, never a RecursionError
 MAX_ERRORS = 100
@@ -43,6 +45,12 @@ _POINT_PREC = 5  # the parts of a point are additive expressions
 _EXPR_START = frozenset({NUMBER, NAME, STRING, "(", "-", "!", "<", "{", "time", "frame", "limit"})
 _OPERATORS = frozenset(_BINARY_PREC) | {"^"}
 _ARG_END = frozenset({",", ")"})
+# one call of a plain statement (a STATEMENT token): its name, and its arguments' text when it has them
+_PLAIN_CALL = re.compile(r"[ \t\r\n\f]*([A-Za-z_][A-Za-z0-9_]*)(?:[ \t\r\n\f]*\(([^)]*)\))?")
+
+
+class _TooLarge(Exception):
+    """A plain statement holds a number too large to be one: it is read token by token, which says so."""
 
 _DESCRIBE = {NAME: "a name", NUMBER: "a number", STRING: "a string", EOF: "the end of the file"}
 
@@ -50,6 +58,8 @@ _DESCRIBE = {NAME: "a name", NUMBER: "a number", STRING: "a string", EOF: "the e
 def describe(kind: str, text: str) -> str:
     if kind in (NAME, NUMBER):
         return f"`{text}`"
+    if kind == STATEMENT:  # (what its first token is)
+        return f"`{_PLAIN_CALL.match(text).group(1)}`"
     return _DESCRIBE.get(kind, f"`{text}`")
 
 
@@ -80,6 +90,8 @@ class Parser:
 
     def error(self, message: str, i: int | None = None, hint: str | None = None) -> _Bail:
         i = self.i if i is None else i
+        if self.kinds[i] == STATEMENT:
+            self.expand(i)
         start = self.starts[i]
         end = start + max(1, len(self.texts[i]))
         self.errors.append(CharliSyntaxError(message, self.source, start, end, hint=hint))
@@ -130,6 +142,11 @@ class Parser:
             k = kinds[self.i]
             if k == EOF:
                 return
+            if k == STATEMENT:  # (a whole statement, its `;` included)
+                self.i += 1
+                if depth == 0:
+                    return
+                continue
             if k in ("(", "{"):
                 depth += 1
             elif k in (")", "}"):
@@ -300,6 +317,17 @@ class Parser:
     # -------------------------------------------------------------------- statements
     def statement_semi(self) -> S.Stmt:
         i = self.i
+        if self.kinds[i] == STATEMENT:
+            try:
+                stmt = self.plain(i)
+            except _TooLarge:
+                self.expand(i)
+                return self.statement_semi()
+            self.i = i + 1
+            if self.ci < len(self.comments):
+                stmt.comments.leading = self.leading(self.starts[i])
+                stmt.comments.trailing = self.trailing(self.starts[i] + len(self.texts[i]))
+            return stmt
         if self.ci >= len(self.comments):  # no comment left to attach (most statements of a big script)
             if self.kinds[i] == NAME and self.kinds[i + 1] != "=":
                 stmt = self.call_stmt()
@@ -360,6 +388,64 @@ class Parser:
         if k in ("time", "frame", "limit"):
             raise self.error(f"`{k}` is a pseudo-variable: it cannot be assigned or instanced")
         raise self.error(f"expected a statement, found {describe(k, self.texts[self.i])}")
+
+    def plain(self, i: int) -> S.CallStmt:
+        """The statement of a STATEMENT token: calls whose arguments are numbers (see the lexer), read
+        from its text, with what reading it token by token would give."""
+        text = self.texts[i]
+        base = self.starts[i]
+        names, values, Number = self.names, self.values, S.Number
+        match = _PLAIN_CALL.match
+        calls = []
+        pos = 0
+        while True:
+            m = match(text, pos)
+            if m is None:
+                break
+            name = m.group(1)
+            name = names.setdefault(name, name)
+            at = base + m.start(1)
+            inside = m.group(2)
+            pos = m.end()
+            if inside is None:
+                calls.append(S.Call(name, None, at, at + len(name)))
+                continue
+            args = []
+            if inside and not inside.isspace():
+                p = base + m.start(2)
+                for piece in inside.split(","):
+                    num = piece.strip()
+                    start = p + piece.index(num[0])
+                    p += len(piece) + 1
+                    if num[0] == "-":
+                        digits = num[1:].lstrip()
+                        value = values.get(digits)
+                        if value is None:
+                            value = self.value_of(digits)
+                        value = self.negate(value)
+                    else:
+                        value = values.get(num)
+                        if value is None:
+                            value = self.value_of(num)
+                    args.append(Number(value, start, start + len(num)))
+            calls.append(S.Call(name, args, at, base + pos))
+        head = calls[0]
+        return S.CallStmt(head, calls[1:], None, S.Comments(), head.start, calls[-1].end)
+
+    def value_of(self, text: str) -> float:
+        value = float(text)
+        if value == _INF:
+            raise _TooLarge
+        self.values[text] = value
+        return value
+
+    def expand(self, i: int) -> None:
+        """Put the tokens of STATEMENT token `i` in its place (to report an error at one of them)."""
+        start = self.starts[i]
+        tokens = tokenize(self.source, None, start, start + len(self.texts[i]), plain=False)
+        self.kinds[i:i + 1] = tokens.kinds[:-1]
+        self.texts[i:i + 1] = tokens.texts[:-1]
+        self.starts[i:i + 1] = tokens.starts[:-1]
 
     def call(self) -> S.Call:
         i = self.i

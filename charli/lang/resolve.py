@@ -330,6 +330,12 @@ class Resolver:
         strings, points of them), as the nodes are shared; else a new list."""
         if args is None:
             return None
+        Number = S.Number
+        for a in args:
+            if type(a) is not Number:
+                break
+        else:
+            return args  # (numbers, the commonest arguments, resolve to themselves)
         expr = self.expr
         out = None
         for i, a in enumerate(args):

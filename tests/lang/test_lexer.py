@@ -6,8 +6,16 @@ from __future__ import annotations
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from charli.errors import Source
-from charli.lang.lexer import EOF, KEYWORDS, NAME, NUMBER, STRING, tokenize
+import sys
+from pathlib import Path
+
+from charli.errors import CharliError, Source
+from charli.lang import syntax as S
+from charli.lang.lexer import EOF, KEYWORDS, NAME, NUMBER, STATEMENT, STRING, tokenize
+from charli.lang.parser import Parser
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+from strategies import scripts  # noqa: E402
 
 PIECES = st.sampled_from(
     list('az_Z09.eE+-*/%^(){}<>,;=!&|[]"\\ \t\n\r\f@#é\x0b\xa0\u2003')
@@ -22,9 +30,12 @@ def test_tokens_are_the_text_at_their_offsets(text):
     kinds, texts, starts = tokens.kinds, tokens.texts, list(tokens.starts)
     assert len(kinds) == len(texts) == len(starts) and kinds[-1] == EOF and starts[-1] == len(text)
     covered = []
-    for k, t, s in zip(kinds[:-1], texts[:-1], starts[:-1]):
+    for n, (k, t, s) in enumerate(zip(kinds[:-1], texts[:-1], starts[:-1])):
         assert text[s:s + len(t)] == t and t
-        if k == NAME:
+        if k == STATEMENT:  # a plain statement, whole, right after a `;`
+            assert t[-1] == ";" and n > 0 and kinds[n - 1] == ";"
+            assert set(text[starts[n - 1] + 1:s]) <= set(" \t\r\n\f")
+        elif k == NAME:
             assert t not in KEYWORDS and (t[0].isalpha() or t[0] == "_")
         elif k == NUMBER:
             assert t[0].isdigit() or t[0] == "."
@@ -58,3 +69,38 @@ def test_bad_characters_are_reported_in_order_and_skipped():
     assert [e.message for e in errors] == ["unexpected character '@'", "unexpected character '#'",
                                            "unexpected character '\\x0b'"]
     assert tokens.kinds[:6] == [NAME, "(", NUMBER, ")", NAME, "("]
+
+
+def dump(x):
+    """A syntax tree as nested tuples, spans and comments included."""
+    if isinstance(x, list):
+        return [dump(y) for y in x]
+    cls = type(x)
+    if cls.__module__ != S.__name__:
+        return x.hex() if isinstance(x, float) else x
+    names = [n for c in cls.__mro__ for n in getattr(c, "__slots__", ())]
+    return (cls.__name__, *(dump(getattr(x, n)) for n in dict.fromkeys(names) if hasattr(x, n)))
+
+
+def parsed(text: str, plain: bool):
+    source = Source.of(text, "t.charli")
+    errors: list = []
+    try:
+        tree = Parser(tokenize(source, errors, plain=plain), errors).script()
+    except CharliError as err:
+        return "raised", str(err), [e.format() for e in errors]
+    return dump(tree), [e.format() for e in errors]
+
+
+PLAIN_PIECES = st.sampled_from(
+    ["cube", "translate", "H", "if", "end", "def", "x", "for", "else", "var", "limit", "(", ")", "1", "0.5",
+     "-", "- ", "1e999", ".5", "3.", ",", ", ", ";", ";\n", " ", "\n", "// c\n", "/* b */", "{", "}", "at",
+     "sec", "=", "cast", "to", "mesh", "<", ">", '"s"', "i"])
+
+
+@settings(max_examples=1500, deadline=None)
+@given(st.one_of(st.lists(PLAIN_PIECES, max_size=50).map(lambda ps: "def f\n" + "".join(ps) + "\nend;\nf;\n"),
+                 scripts()))
+def test_a_plain_statement_parses_as_its_tokens_do(text):
+    """Reading a plain statement whole gives the tree, spans, comments and errors its tokens give."""
+    assert parsed(text, plain=True) == parsed(text, plain=False)
