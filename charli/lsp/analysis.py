@@ -195,7 +195,7 @@ def analyse(text: str, filename: str, registry) -> Analysis:
     """Parse and resolve `text` (errors are the checker's business) and pair its names with meanings."""
     source = Source.of(text, filename)
     errors: list[CharliError] = []
-    tokens = tokenize(source, errors)
+    tokens = tokenize(source, errors, plain=False)  # (every token: each is highlighted and hovered)
     try:
         tree = parse(source, errors)
         description = resolve(tree, source, registry, errors)

@@ -49,7 +49,7 @@ class Diagnostic:
 
 def _parse(source: Source, errors: list) -> tuple[S.Script | None, object]:
     """The syntax tree and tokens; no tree when the parser gave up (too many errors)."""
-    tokens = tokenize(source, errors)
+    tokens = tokenize(source, errors, plain=False)  # (every token: the cuts fall after `;` tokens)
     try:
         return Parser(tokens, errors).script(), tokens
     except CharliErrors:
