@@ -1,6 +1,8 @@
 """Charli at a million records (issue 9, point 5): load, realise, update and render on this machine.
 
 Scenes (--scenes):
+  text      issue 15, point 6: a 10 MB script of plain statements (the W2 field at 500 x 500,
+            250,000 cubes) through the kernel and through the studio's path: see `child_text`
   H         H19: the H fractal with limit 19: 524,287 lines, 3,145,719 records (static)
   field     F700: a 700 x 700 field of cubes in one definition, every hundredth turning with
             rotatey({0 at 0 sec linear 360 at 100/24 sec}) — the W2 field of
@@ -61,6 +63,7 @@ from update import grid_script  # noqa: E402  (the W2 field of bench/update.py)
 GOAL_RATE = 400_000       # records per second, full traversal
 GOAL_BYTES = 1024         # per record, all included
 GOAL_UPDATE = 0.020       # seconds per frame, the 1%-animated field
+GOAL_TEXT = 30            # peak memory, as a multiple of the script's size (issue 15, point 6)
 
 
 def h_script(limit: int) -> str:
@@ -78,6 +81,13 @@ def scene_text(name: str, args) -> tuple[str, str]:
         n = args.side
         return grid_script(100, n), f"F{n}: {n} x {n} cubes, 1% turning"
     raise SystemExit(f"unknown scene {name!r} (H, field)")
+
+
+def peak_rss() -> int:
+    """The process's largest resident memory so far, in bytes."""
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
 
 
 def rss() -> int:
@@ -205,6 +215,95 @@ def child_render(name: str, k, args) -> dict:
     return out
 
 
+# ------------------------------------------------------------------ a 10 MB script, in a child process
+def child_text(path: str, args) -> dict:
+    """Memory and time of a big script of plain statements, `path` being "kernel" or "studio".
+
+    kernel: `charli.loads` and the first realisation; then a one-number edit as text
+    (`Kernel.update_source`) and its realisation; then the kernel dropped.
+    studio: the studio's view of a buffer (`SceneView.load`: a kernel, its realisation cast for
+    drawing) and its first scene packet; then the same edit applied as the studio applies a new
+    buffer; then the view dropped.
+    Peak is the process's largest resident memory above what it held before the script was
+    made; kept, what it holds above that after each step (after a collection and handing the C
+    heap's free pages back: `charli.kernel.collector.give_back`).
+    """
+    from charli.kernel.collector import give_back
+
+    text = grid_script(100, args.text_side)
+    size = len(text.encode())
+    at = text.index("cube(0.8) translate(", len(text) // 2) + len("cube(")
+    edited = text[:at] + "0.75" + text[at + 3:]
+    out: dict = {"bytes": size, "statements": args.text_side ** 2}
+
+    def kept() -> int:
+        gc.collect()
+        give_back()
+        return rss() - rss0
+
+    small = grid_script(100, 100)  # a 0.4 MB script of the same kind: does the time follow the size?
+    t = time.perf_counter()
+    warm = charli.loads(small, "small.charli")
+    warm.goto_frame(0)
+    out["small_seconds"], out["small_bytes"] = time.perf_counter() - t, len(small.encode())
+    del warm
+    gc.collect()
+    give_back()
+    rss0 = rss()
+    peak0 = peak_rss()
+    t = time.perf_counter()
+    if path == "kernel":
+        k = charli.loads(text, "text.charli")
+        k.goto_frame(0)
+        out["load"] = time.perf_counter() - t
+        out["peak_load"] = peak_rss() - rss0
+        out["kept_load"] = kept()
+        t = time.perf_counter()
+        k.update_source(edited)
+        k.goto_frame(0)
+        out["edit"] = time.perf_counter() - t
+        out["kept_edit"] = kept()
+        del k
+    else:
+        from charli.studio.view import SceneView
+
+        view = SceneView(str(Path(args.out) / "text.charli"))
+        problems = view.load(text)
+        assert not problems, problems
+        view.sync()
+        out["load"] = time.perf_counter() - t
+        out["peak_load"] = peak_rss() - rss0
+        out["kept_load"] = kept()
+        t = time.perf_counter()
+        problems = view.load(edited)  # (what the studio does with a new buffer)
+        assert not problems, problems
+        view.sync()
+        out["edit"] = time.perf_counter() - t
+        out["kept_edit"] = kept()
+        del view
+    out["peak"] = peak_rss() - rss0
+    out["peak_before"] = max(0, peak0 - rss0)
+    out["kept_after"] = kept()
+    return out
+
+
+def report_text(got: dict) -> None:
+    size = got["bytes"]
+    mb = size / 1e6
+
+    def x(v: int) -> str:
+        return f"{v / 1e6:,.0f} MB = {v / size:.1f}x"
+
+    speed = (got["small_seconds"] / got["small_bytes"]) * size
+    print(f"  {got['path']}: load and first realisation {got['load']:.1f} s ({mb / got['load']:.2f} MB/s; "
+          f"{got['load'] / speed:.2f}x what a 0.4 MB script of the same kind takes for its size); "
+          f"peak {x(got['peak_load'])} ({verdict(got['peak_load'] <= GOAL_TEXT * size)} <= {GOAL_TEXT}x); "
+          f"kept {x(got['kept_load'])}")
+    print(f"  {got['path']}: a one-number edit of the text {got['edit']:.2f} s; peak over both {x(got['peak'])} "
+          f"({verdict(got['peak'] <= GOAL_TEXT * size)}); kept after it {x(got['kept_edit'])}; "
+          f"after dropping it all {x(got['kept_after'])}")
+
+
 # ------------------------------------------------------------------ the parent: run and print
 def spawn(mode: str, name: str, argv: list[str]) -> dict:
     cmd = [sys.executable, str(Path(__file__).resolve()), f"--{mode}", name, *argv]
@@ -270,7 +369,12 @@ def main() -> None:
     ap.add_argument("--no-tracemalloc", dest="tracemalloc", action="store_false")
     ap.add_argument("--scene", help=argparse.SUPPRESS)    # a child: measure one scene, print JSON
     ap.add_argument("--memory", help=argparse.SUPPRESS)   # a child: tracemalloc one scene, print JSON
+    ap.add_argument("--text", help=argparse.SUPPRESS)     # a child: the big script's path, print JSON
+    ap.add_argument("--text-side", type=int, default=500, help="the text scene's field is N x N cubes")
     args = ap.parse_args()
+    if args.text:
+        print(json.dumps(child_text(args.text, args)))
+        return
     if args.scene:
         print(json.dumps(child_scene(args.scene, args)))
         return
@@ -278,12 +382,21 @@ def main() -> None:
         print(json.dumps(child_memory(args.memory, args)))
         return
     argv = [f"--runs={args.runs}", f"--frames={args.frames}", f"--render-frames={args.render_frames}",
-            f"--side={args.side}", f"--limit={args.limit}", f"--out={args.out}"]
+            f"--side={args.side}", f"--limit={args.limit}", f"--out={args.out}", f"--text-side={args.text_side}"]
     if not args.render:
         argv.append("--no-render")
     print(f"charli from {Path(charli.__file__).parent}; {os.cpu_count()} CPUs, "
           f"load average {os.getloadavg()[0]:.1f}")
     for name in args.scenes.split(","):
+        if name == "text":
+            n = args.text_side
+            print(f"text — a script of {n * n:,} plain statements (the W2 field at {n} x {n}), "
+                  f"{len(grid_script(100, n).encode()) / 1e6:.1f} MB")
+            for path in ("kernel", "studio"):
+                got = spawn("text", path, argv)
+                got["path"] = path
+                report_text(got)
+            continue
         _, what = scene_text(name, args)
         got = spawn("scene", name, argv)
         mem = spawn("memory", name, argv) if args.tracemalloc else None
