@@ -38,10 +38,12 @@ from dataclasses import dataclass, field
 
 from ..errors import CharliError
 from ..lang import syntax as S
+from ..lang.resolve import is_literal
 from ..lang.writer import write_expr
 from ..motion.track import ValuatorTrack
 from ..scene import description as D
 from ..scene import declare, edit
+from .analysis import plain_statement
 from .picking import Pick, Picker, made_by
 from .textedit import SourceUpdate, unsynced, update_source
 
@@ -124,6 +126,23 @@ class _EditState:
         self.edits = 0  # changes applied so far (keys the picker's item-to-node table)
 
 
+def keeps_facts(change) -> bool:
+    """Whether a change leaves the load-time analysis as it was: it puts plain values where plain values
+    were (an argument list of numbers for another), or inserts, removes or rewrites statements of plain
+    values alone, which read, write and vary by nothing (`plain_statement`)."""
+    if type(change) is edit.SetField:
+        if change.attr == "args":
+            return _plain_args(change.old) and _plain_args(change.new)
+        return change.attr == "end_comments"
+    if type(change) is edit.Insert or type(change) is edit.Delete:
+        return isinstance(change.element, D.Item) and plain_statement(change.element)
+    return False
+
+
+def _plain_args(args) -> bool:
+    return args is None or all(type(a) is S.Number or is_literal(a) for a in args)
+
+
 class EditingMixin:
     """Editing methods of `Kernel`: edits, valuators, undo and redo, picking, cursors.
 
@@ -149,9 +168,12 @@ class EditingMixin:
     def _mark(self, changes) -> None:
         """Note what changed, so the next update recompiles those nodes and items alone (and the next
         text given to `update_source` reads them again)."""
+        kept = self.__dict__.get("_facts_kept", not self._edited)
         for c in changes:
             self._edited.add(c.node)
             self._edited_items.update(map(id, c.items))
+            kept = kept and keeps_facts(c)
+        self.__dict__["_facts_kept"] = kept
         self._editing().edits += 1
         self.__dict__["_unsynced"] = unsynced(changes, self.__dict__.get("_unsynced", []))
 

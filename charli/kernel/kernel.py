@@ -199,13 +199,15 @@ class Kernel(EditingMixin):
         """Compile what the edits since the last update changed (everything, when nothing is compiled;
         `program` when one was compiled for the description already)."""
         if self._program is not None and self._edited:
-            affected = self._program.recompile(self._edited, self._edited_items)
+            affected = self._program.recompile(self._edited, self._edited_items,
+                                               self.__dict__.pop("_facts_kept", False))
             if affected is None:
                 self._invalidate()
             else:
                 self._traversal.invalidate(affected)
         self._edited.clear()
         self._edited_items.clear()
+        self.__dict__.pop("_facts_kept", None)
         if self._program is None:
             self._program = program or Program(self.description, self.registry, self.settings)
             self._traversal = Traversal(self._program, self.settings)

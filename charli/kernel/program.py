@@ -125,17 +125,19 @@ class Program:
             self.compile_node(cn)
 
     # -------------------------------------------------------------------- edits
-    def recompile(self, edited: set, edited_items: set = frozenset()) -> set[int] | None:
+    def recompile(self, edited: set, edited_items: set = frozenset(), facts_kept: bool = False) -> set[int] | None:
         # edited_items holds the ids of the items the edits changed
         """Recompile after edits to the bodies of `edited` nodes.
 
         Returns the indices of the nodes whose cached realisations may be stale
         (the edited ones, those whose analysed facts changed, and every node
         that can reach one of them), or None when definitions were added or
-        removed and everything must be compiled afresh.
+        removed and everything must be compiled afresh. `facts_kept`: the edits
+        only put plain values where plain values were (`plain_statement`), so
+        the analysis stands as it is.
         """
         old = self.analysis
-        new = analyse(self.description)
+        new = old if facts_kept else analyse(self.description)
         if set(new.facts) != set(old.facts) or any(new.facts[n].index != f.index for n, f in old.facts.items()):
             return None
         changed = set(edited)

@@ -30,10 +30,13 @@ from dataclasses import dataclass
 
 from ..errors import CharliError, Source
 from ..lang import reparse
+from ..lang import syntax as S
+from ..lang.spans import SpanIndex
 from ..lang.load import read_description
 from ..lang.resolve import Resolver, scope_for
 from ..scene import description as D
 from ..scene import edit
+from .analysis import plain_statement
 from .codegen import holds_spans
 from .collector import paused_collector
 
@@ -87,9 +90,10 @@ def update_source(kernel, text: str) -> SourceUpdate:
     if items is None:
         return _whole(kernel, text)
     old_items = node.items[splice.first:splice.last]
-    stale = _spans_compiled_after(description, splice.boundary)
+    index = _index(kernel)
+    stale = index.held_after(splice.boundary)
     # everything is checked: make the edit
-    reparse.shift(description, splice.boundary, region.delta)
+    index.splice(old_items[0].start, splice.boundary, region.delta, node, items)
     changes = [edit.Delete(node=node, items=(it,), container=node.items, index=splice.first, element=it)
                for it in old_items]
     changes += [edit.Insert(node=node, items=(it,), container=node.items, index=splice.first + k, element=it)
@@ -111,6 +115,7 @@ def update_source(kernel, text: str) -> SourceUpdate:
         # put everything back (the spans first, while the new statements stand where they moved to),
         # then let a whole reading of the text raise what loading raises
         reparse.shift(description, splice.boundary + region.delta, -region.delta)
+        kernel.__dict__.pop("_spans", None)
         for c in reversed(changes):
             c.revert()
         source.move_to(old, old_lines)
@@ -121,6 +126,19 @@ def update_source(kernel, text: str) -> SourceUpdate:
         return _whole(kernel, text)
     _text_given(kernel)
     return SourceUpdate(False, len(items))
+
+
+def _index(kernel) -> SpanIndex:
+    """The kernel's index of its description's spans (made when first needed)."""
+    index = kernel.__dict__.get("_spans")
+    if index is None or index.description is not kernel.description:
+        index = kernel.__dict__["_spans"] = SpanIndex(kernel.description, _holds)
+    return index
+
+
+def _holds(x) -> bool:
+    """Whether the compiled code of a statement (or an expression) holds its spans."""
+    return holds_spans(x) if isinstance(x, S.Expr) else not _span_free(x)
 
 
 def _read(kernel, text: str):
@@ -215,29 +233,12 @@ def _all_items(description: D.Description):
         yield from _walk(n.items)
 
 
-def _spans_compiled_after(description: D.Description, boundary: int) -> list:
-    """(node, item) for each item at or after `boundary` whose compiled form holds its spans (code
-    for its expressions, a cast's stage, an `if`'s or `for`'s piece), and (node, None) for each node
-    whose limit or variables after it are compiled with theirs: recompiled after the spans move."""
-    out = []
-    for n in description.nodes():
-        if (n.limit is not None and n.limit.start >= boundary) or any(
-                v.start >= boundary and v.init is not None and holds_spans(v.init) for v in n.variables):
-            out.append((n, None))
-        items = n.items
-        k = len(items)
-        while k > 0 and items[k - 1].start >= boundary:
-            k -= 1
-        for it in items[k:]:
-            if not _span_free(it):
-                out.append((n, it))
-    return out
-
-
 def _span_free(item) -> bool:
     """A statement of plain values and constant tracks, without a cast: its compiled form reads its
     spans from it when it needs them (a constant track is a cue table, which has none), so moving
     them needs no recompiling."""
+    if plain_statement(item):
+        return not any(m.category == "operation" for m in getattr(item, "modifiers", ()))
     t = type(item)
     if t is D.PrimitiveItem:
         if item.cast is not None or any(m.category == "operation" for m in item.modifiers):

@@ -104,22 +104,22 @@ def plan(description: D.Description, old: str, new: str, region: Region, cover=(
         lo, hi = min(lo, start), max(hi, end)
     node = _innermost(description.root, lo, hi)
     items = node.items
-    starts = [it.start for it in items]
-    if any(s < 0 for s in starts) or any(b < a for a, b in zip(starts, starts[1:])):
-        return None  # (an item the editing API made, which has no place in the text)
-    first = bisect_left(starts, lo) - 1       # the last statement that starts before the change
-    after = bisect_right(starts, hi)           # the first that starts after it: kept whole (the margin)
+    first = bisect_left(items, lo, key=_start) - 1    # the last statement that starts before the change
+    after = bisect_right(items, hi, key=_start)        # the first that starts after it: kept whole (the margin)
     if first < 1:
         return None  # the first statement's leading comments follow a declaration: read it all
     root = node.parent is None
     if after + 1 < len(items):
-        last, end = after + 1, starts[after + 1]
+        last, end = after + 1, items[after + 1].start
     elif root:
         last, end = len(items), len(old)
     else:
         return None  # (the end of a definition: its limit, its `end`)
+    around = items[first - 1:last + 1]
+    if any(it.start < 0 for it in around) or any(b.start < a.start for a, b in zip(around, around[1:])):
+        return None  # (an item the editing API made, which has no place in the text)
     source = Source(new, description.source.filename if description.source else "<string>")
-    stmts = _statements(source, start=starts[first], end=end + region.delta, depth=_depth(node))
+    stmts = _statements(source, start=items[first].start, end=end + region.delta, depth=_depth(node))
     if stmts is None:
         return None
     parsed, end_comments = stmts
@@ -134,6 +134,10 @@ def plan(description: D.Description, old: str, new: str, region: Region, cover=(
     if kept:
         parsed[0].comments.leading[:0] = kept
     return Splice(node, first, last, parsed, region, end, end_comments if last == len(items) else None)
+
+
+def _start(item) -> int:
+    return item.start
 
 
 def _innermost(root: D.Node, lo: int, hi: int) -> D.Node:
