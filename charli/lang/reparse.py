@@ -106,18 +106,24 @@ def plan(description: D.Description, old: str, new: str, region: Region, cover=(
     items = node.items
     first = bisect_left(items, lo, key=_start) - 1    # the last statement that starts before the change
     after = bisect_right(items, hi, key=_start)        # the first that starts after it: kept whole (the margin)
-    if first < 1:
-        return None  # the first statement's leading comments follow a declaration: read it all
-    root = node.parent is None
+    if first < 0:
+        return None  # among the declarations
+    trailing = False  # whether the run ends at a `;` whose statement keeps its trailing comment
     if after + 1 < len(items):
         last, end = after + 1, items[after + 1].start
-    elif root:
+    elif node.parent is None:
         last, end = len(items), len(old)
-    else:
-        return None  # (the end of a definition: its limit, its `end`)
-    around = items[first - 1:last + 1]
+    else:  # the end of a definition (its limit, its `end`): the run ends at its last statement's `;`
+        semi = _semicolon(old, items[-1])
+        if semi is None or hi > semi[0]:
+            return None
+        last, end, trailing = len(items), semi[0] + 1, True
+    around = items[max(0, first - 1):last + 1]
     if any(it.start < 0 for it in around) or any(b.start < a.start for a, b in zip(around, around[1:])):
         return None  # (an item the editing API made, which has no place in the text)
+    semi = _semicolon(old, items[first])
+    if semi is None:
+        return None
     source = Source(new, description.source.filename if description.source else "<string>")
     stmts = _statements(source, start=items[first].start, end=end + region.delta, depth=_depth(node))
     if stmts is None:
@@ -125,15 +131,29 @@ def plan(description: D.Description, old: str, new: str, region: Region, cover=(
     parsed, end_comments = stmts
     if not parsed:
         return None
-    # the leading comments of the first statement of the run that lie before it were left out of
-    # the text parsed again: they are the old statement's, and stay
-    before = _comments_before(old, items[first - 1], items[first])
-    if before is None:
-        return None
-    kept = items[first].comments.leading[:before]
+    # the comments before the run's first statement were left out of the text parsed again: they are
+    # the old statement's leading ones but those after its start (before its `;`), and stay
+    leading = items[first].comments.leading
+    kept = leading[:len(leading) - semi[1]]
     if kept:
         parsed[0].comments.leading[:0] = kept
-    return Splice(node, first, last, parsed, region, end, end_comments if last == len(items) else None)
+    if trailing:  # (the comment after the last `;`, if any, is the old last statement's)
+        parsed[-1].comments.trailing = items[-1].comments.trailing
+    return Splice(node, first, last, parsed, region, end, end_comments if end == len(old) else None)
+
+
+def _semicolon(text: str, item) -> tuple[int, int] | None:
+    """(where a statement's `;` stands, how many comments stand between its last token and the `;`)."""
+    at = text.find(";", item.end)
+    for _ in range(16):
+        if at < 0:
+            return None
+        errors: list = []
+        tokens = tokenize(Source(text), errors, item.end, at + 1)
+        if not errors and tokens.kinds == [";", EOF]:
+            return at, len(tokens.comments)
+        at = text.find(";", at + 1)  # (that one stood in a comment)
+    return None
 
 
 def _start(item) -> int:
@@ -184,22 +204,6 @@ def _statements(source: Source, start: int, end: int, depth: int):
     if errors:
         return None
     return out, p.leading(end + 1)
-
-
-def _comments_before(text: str, previous, item) -> int | None:
-    """How many comments stand between `previous`'s `;` (and its trailing comment) and `item`'s first
-    token: the leading comments `item` has before it. None when the gap holds anything else."""
-    errors: list = []
-    tokens = tokenize(Source(text), errors, previous.end, item.start)
-    if errors or tokens.kinds != [";", EOF]:
-        return None
-    after = tokens.starts[0] + 1  # (comments before the `;` are the previous statement's own)
-    comments = [c for c in tokens.comments if c.start >= after]
-    if comments:  # the first may be the previous statement's trailing comment
-        c = comments[0]
-        if "\n" not in text[after:c.start] and "\n" not in c.text:
-            comments = comments[1:]
-    return len(comments)
 
 
 def moved_source(source: Source, new: str, region: Region) -> array:

@@ -205,3 +205,21 @@ def test_a_released_valuator_and_its_number_written_in_the_text():
     assert not done.whole
     assert state(k) == state(charli.loads(new))
     assert not k.can_undo  # a text edit is undone in the text
+
+
+@pytest.mark.parametrize("old, new", [
+    ("cube(1) translatex(1);", "cube(1) translatex(1.5);"),                         # the first statement
+    ("cube(3) translatex(3); // three", "cube(3) translatex(3.5); // three"),         # the last, its comment
+    ("// before two\n    cube(2)", "// before two, again\n    cube(2)"),              # a leading comment
+    ("cube(2) translatex(2);", "cube(2) /* inner */ translatex(2) /* before ; */;"),  # comments inside
+])
+def test_edits_at_the_ends_of_a_definition_body_are_read_alone(old, new):
+    text = ("def m\n    var v = 1;\n    cube(1) translatex(1);\n    // before two\n    cube(2) translatex(2);\n"
+            "    cube(3) translatex(3); // three\n    // the end\n    limit 2;\nend;\nm;\n")
+    assert old in text
+    edited = text.replace(old, new)
+    k = charli.loads(text)
+    k.goto_frame(0)
+    done = k.update_source(edited)
+    assert not done.whole
+    assert state(k) == state(charli.loads(edited))
