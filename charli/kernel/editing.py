@@ -169,10 +169,13 @@ class EditingMixin:
         """Note what changed, so the next update recompiles those nodes and items alone (and the next
         text given to `update_source` reads them again)."""
         kept = self.__dict__.get("_facts_kept", not self._edited)
+        whole = self.__dict__.setdefault("_edited_whole", set())
         for c in changes:
             self._edited.add(c.node)
             self._edited_items.update(map(id, c.items))
             kept = kept and keeps_facts(c)
+            if not c.items:  # (a declaration, a limit, the body's end comments: compiled whole)
+                whole.add(c.node)
         self.__dict__["_facts_kept"] = kept
         self._editing().edits += 1
         self.__dict__["_unsynced"] = unsynced(changes, self.__dict__.get("_unsynced", []))

@@ -200,7 +200,8 @@ class Kernel(EditingMixin):
         `program` when one was compiled for the description already)."""
         if self._program is not None and self._edited:
             affected = self._program.recompile(self._edited, self._edited_items,
-                                               self.__dict__.pop("_facts_kept", False))
+                                               self.__dict__.pop("_facts_kept", False),
+                                               self.__dict__.pop("_edited_whole", set()))
             if affected is None:
                 self._invalidate()
             else:
@@ -208,6 +209,7 @@ class Kernel(EditingMixin):
         self._edited.clear()
         self._edited_items.clear()
         self.__dict__.pop("_facts_kept", None)
+        self.__dict__.pop("_edited_whole", None)
         if self._program is None:
             self._program = program or Program(self.description, self.registry, self.settings)
             self._traversal = Traversal(self._program, self.settings)

@@ -117,6 +117,10 @@ class Program:
         # a field has half a million)
         self.compiled: dict = {}
         self.reusable: dict = {}   # id(item) -> piece, while recompiling
+        self.runs_of: dict = {}    # node -> {id(first item): (items, RunPiece)}: the node's runs
+        self.reusable_runs: dict = {}  # the runs of the nodes being recompiled, while recompiling
+        self.kept_runs: set = set()    # idents of the runs the last recompile kept (their fragments stay)
+        self.layouts: dict = {}    # node -> (its items, its body's pieces, the items each piece stands for)
         self.defaults: dict = {}  # (type, arguments given) -> the defaults appended to them
         self.makers = 0       # record makers, each with a record cache in the traversal
         self.casts = 0        # cast stages, each with a cache of conversions in the traversal
@@ -125,7 +129,8 @@ class Program:
             self.compile_node(cn)
 
     # -------------------------------------------------------------------- edits
-    def recompile(self, edited: set, edited_items: set = frozenset(), facts_kept: bool = False) -> set[int] | None:
+    def recompile(self, edited: set, edited_items: set = frozenset(), facts_kept: bool = False,
+                  whole: set = frozenset()) -> set[int] | None:
         # edited_items holds the ids of the items the edits changed
         """Recompile after edits to the bodies of `edited` nodes.
 
@@ -134,7 +139,9 @@ class Program:
         that can reach one of them), or None when definitions were added or
         removed and everything must be compiled afresh. `facts_kept`: the edits
         only put plain values where plain values were (`plain_statement`), so
-        the analysis stands as it is.
+        the analysis stands as it is. An edited node whose facts stand has only
+        its changed statements compiled again (`patch_body`), unless it is in
+        `whole` (its declarations or limit were edited).
         """
         old = self.analysis
         new = old if facts_kept else analyse(self.description)
@@ -165,13 +172,22 @@ class Program:
         self.reusable = {id(item): piece for node in edited if not self.facts_changed(node, old, new)
                          for item, piece in zip(*self.compiled.get(node, ((), ())))
                          if id(item) not in edited_items}
-        for node in changed:
+        # and the runs of items all untouched: the same pieces in the same order, cached fragments kept
+        self.reusable_runs = {k: run for node in edited if not self.facts_changed(node, old, new)
+                              for k, run in self.runs_of.get(node, {}).items()}
+        self.kept_runs = set()
+        patched = {node for node in changed if node in edited and node not in whole and node not in flipped_nodes
+                   and not self.facts_changed(node, old, new) and self.patch_body(self.by_node[node], edited_items)}
+        for node in changed - patched:
             self.compiled.pop(node, None)
-        for node in changed:
+            self.runs_of.pop(node, None)
+            self.layouts.pop(node, None)
+        for node in changed - patched:
             cn = self.by_node[node]
             cn.__init__(new.facts[node], self.source)
             self.compile_node(cn)
         self.reusable = {}
+        self.reusable_runs = {}
         for cn in self.cnodes:  # (the valuators a body reads change with edits inside the nodes it enters)
             cn.valuators = tuple(new.facts[cn.node].valuators)
         affected = set(changed)
@@ -201,7 +217,9 @@ class Program:
         proto = node.prototype
         if proto is not None:
             cn.proto = self.compile_item(proto.item, node)
-        cn.pieces = self.compile_body(node.items, node)
+        bounds: list = []
+        cn.pieces = self.compile_body(node.items, node, bounds)
+        self.layouts[node] = (list(node.items), cn.pieces, bounds)
 
     @staticmethod
     def facts_changed(node, old, new) -> bool:
@@ -211,10 +229,12 @@ class Program:
                 or bool(f.direct_reads & (new.varying ^ old.varying)))
 
     # -------------------------------------------------------------------- bodies
-    def compile_body(self, items: list[D.Item], node: D.Node) -> list:
-        """Compile items, grouping stretches that cannot change with time into runs."""
+    def compile_body(self, items: list[D.Item], node: D.Node, bounds: list | None = None, base: int = 0) -> list:
+        """Compile items, grouping stretches that cannot change with time into runs. `bounds`, when given,
+        gets the (first, end) indices in `items` (plus `base`) of what each piece returned stands for."""
         out: list = []
         group: list[tuple[D.Item, object]] = []
+        first = 0
 
         def flush() -> None:
             if not group:
@@ -224,13 +244,16 @@ class Program:
                 out.append(pieces[0])
             else:
                 out.append(self.make_run([it for it, _ in group], pieces, node))
+            if bounds is not None:
+                bounds.append((base + first, base + k))
             group.clear()
 
         compiled = self.compiled.get(node)
         if compiled is None:
             compiled = self.compiled[node] = ([], [])
         items_done, pieces_done = compiled
-        for item in items:
+        k = 0
+        for k, item in enumerate(items):
             if type(item) is D.Prototype:
                 continue  # a stand-in: drawn instead of the model only when prototypes are on
             piece = self.reusable.get(id(item))
@@ -243,13 +266,79 @@ class Program:
             else:
                 varying, pure = self.analysis.item_varying(item, node), self.is_pure(item)
             if not varying and pure:
+                if not group:
+                    first = k
                 group.append((item, piece))
             else:
                 flush()
                 piece.entry = True  # re-evaluated whenever its body is patched
                 out.append(piece)
+                if bounds is not None:
+                    bounds.append((base + k, base + k + 1))
+        k = len(items)
         flush()
         return out
+
+    def patch_body(self, cn: CNode, edited_items: set) -> bool:
+        """Compile again only the statements of an edited body that changed (`edited_items`, or not the
+        same objects as before), with the runs and pieces beside them, and keep the rest of the body's
+        pieces; False when the body is to be compiled whole (a prototype, no layout kept)."""
+        node = cn.node
+        layout = self.layouts.get(node)
+        if layout is None or node.prototype is not None:
+            return False
+        old, out, bounds = layout
+        items = node.items
+        n_old, n_new = len(old), len(items)
+        p, most = 0, min(n_old, n_new)
+        while p < most and old[p] is items[p] and id(items[p]) not in edited_items:
+            p += 1
+        q = 0
+        while q < most - p and old[n_old - 1 - q] is items[n_new - 1 - q] and \
+                id(items[n_new - 1 - q]) not in edited_items:
+            q += 1
+        # the pieces standing for the changed items and one item on each side (runs may join or part)
+        lo_i, hi_i = max(0, p - 1), min(n_old, n_old - q + 1)
+        a = 0
+        while a < len(bounds) and bounds[a][1] <= lo_i:
+            a += 1
+        b = a
+        while b < len(bounds) and bounds[b][0] < hi_i:
+            b += 1
+        lo = bounds[a][0] if a < len(bounds) else n_old
+        hi = bounds[b - 1][1] if b > a else lo
+        hi = max(hi, n_old - q)
+        reusable = {}
+        for piece, (blo, bhi) in zip(out[a:b], bounds[a:b]):
+            pieces = piece.pieces if type(piece) is RunPiece else (piece,)
+            for item, done in zip(old[blo:bhi], pieces):
+                if id(item) not in edited_items:
+                    reusable[id(item)] = done
+            if type(piece) is RunPiece:
+                self.runs_of.get(node, {}).pop(id(old[blo]), None)
+        for piece in (*out[:a], *out[b:]):
+            if type(piece) is RunPiece:
+                self.kept_runs.add(piece.ident)
+        shift = n_new - n_old
+        self.reusable = reusable
+        new_bounds: list = []
+        done = self.compiled.pop(node, None)
+        new = self.compile_body(items[lo:hi + shift], node, new_bounds, lo)
+        self.reusable = {}
+        if done is not None:  # what was compiled in the body, in step: the window's stretch replaced
+            made_items, made_pieces = self.compiled[node]
+            flat = done[0]
+            s = next((i for i, it in enumerate(flat) if it is old[lo]), len(flat)) if lo < n_old else len(flat)
+            e = next((i for i in range(s, len(flat)) if flat[i] is old[hi]), len(flat)) if hi < n_old else len(flat)
+            self.compiled[node] = (flat[:s] + made_items + flat[e:], done[1][:s] + made_pieces + done[1][e:])
+        else:
+            self.compiled.pop(node, None)
+        out[a:b] = new
+        bounds[a:b] = new_bounds
+        if shift:
+            bounds[a + len(new):] = [(x + shift, y + shift) for x, y in bounds[a + len(new):]]
+        layout[0][:] = items
+        return True
 
     def is_pure(self, item: D.Item) -> bool:
         """True when realising the item assigns no variable outside the instances it makes."""
@@ -275,6 +364,18 @@ class Program:
         return True
 
     def make_run(self, items: list[D.Item], pieces: list, node: D.Node) -> RunPiece:
+        runs = self.runs_of.setdefault(node, {})
+        old = self.reusable_runs.get(id(items[0]))
+        if old is not None and len(old[0]) == len(items) and all(a is b for a, b in zip(old[0], items)) \
+                and all(a is b for a, b in zip(old[1].pieces, pieces)):
+            runs[id(items[0])] = old
+            self.kept_runs.add(old[1].ident)
+            return old[1]
+        run = self._make_run(items, pieces, node)
+        runs[id(items[0])] = (list(items), run)
+        return run
+
+    def _make_run(self, items: list[D.Item], pieces: list, node: D.Node) -> RunPiece:
         a = self.analysis
         reads: dict = {}
         reach: set = set()

@@ -99,8 +99,8 @@ def update_source(kernel, text: str) -> SourceUpdate:
     changes += [edit.Insert(node=node, items=(it,), container=node.items, index=splice.first + k, element=it)
                 for k, it in enumerate(items)]
     if splice.end_comments is not None:
-        changes.append(edit.SetField(node=node, obj=node, attr="end_comments", old=node.end_comments,
-                                     new=list(splice.end_comments)))
+        changes.append(edit.SetField(node=node, items=tuple(items[-1:]), obj=node, attr="end_comments",
+                                     old=node.end_comments, new=list(splice.end_comments)))
     edit.apply_changes(changes)
     old_lines = source.line_starts
     source.move_to(text, moved.line_starts)
@@ -109,6 +109,8 @@ def update_source(kernel, text: str) -> SourceUpdate:
         kernel._edited.add(owner)
         if item is not None:
             kernel._edited_items.add(id(item))
+        else:  # (its limit or initialisers hold their spans)
+            kernel.__dict__.setdefault("_edited_whole", set()).add(owner)
     try:  # compiled now, as loading compiles: an error of evaluation at load is raised here too
         kernel._recompile()
     except CharliError:

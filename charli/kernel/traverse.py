@@ -208,11 +208,12 @@ class Traversal:
     def invalidate(self, nodes: set[int]) -> None:
         """Drop what may depend on these nodes: their cached bodies, and runs that reach or hold them."""
         info = self.program.run_info
+        kept = self.program.kept_runs  # (runs of untouched items a recompile kept: their fragments stand)
 
         def stale(key) -> bool:
             if key[0] == "run":
                 where, reach = info.get(key[1], (None, ()))
-                return where is None or where in nodes or any(i in nodes for i in reach)
+                return where is None or (where in nodes and key[1] not in kept) or any(i in nodes for i in reach)
             return key[0] in nodes
 
         for table in (self.cache, self.previous):
