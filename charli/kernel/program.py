@@ -167,17 +167,18 @@ class Program:
                 changed.update(node.walk())
         self.analysis = new
         self.ec.analysis = new
-        # an edited node keeps the compiled pieces of its untouched items (and so their records);
-        # a node whose analysed facts changed is compiled afresh
-        self.reusable = {id(item): piece for node in edited if not self.facts_changed(node, old, new)
-                         for item, piece in zip(*self.compiled.get(node, ((), ())))
-                         if id(item) not in edited_items}
-        # and the runs of items all untouched: the same pieces in the same order, cached fragments kept
-        self.reusable_runs = {k: run for node in edited if not self.facts_changed(node, old, new)
-                              for k, run in self.runs_of.get(node, {}).items()}
         self.kept_runs = set()
+        # an edited node whose facts stand has only its changed statements compiled again
         patched = {node for node in changed if node in edited and node not in whole and node not in flipped_nodes
                    and not self.facts_changed(node, old, new) and self.patch_body(self.by_node[node], edited_items)}
+        # the others are compiled whole, keeping the pieces of their untouched items (and so their
+        # records), and the runs of items all untouched (and so their cached fragments); a node whose
+        # analysed facts changed is compiled afresh
+        again = [node for node in edited if node not in patched and not self.facts_changed(node, old, new)]
+        self.reusable = {id(item): piece for node in again
+                         for item, piece in zip(*self.compiled.get(node, ((), ())))
+                         if id(item) not in edited_items}
+        self.reusable_runs = {k: run for node in again for k, run in self.runs_of.get(node, {}).items()}
         for node in changed - patched:
             self.compiled.pop(node, None)
             self.runs_of.pop(node, None)
@@ -285,18 +286,21 @@ class Program:
         pieces; False when the body is to be compiled whole (a prototype, no layout kept)."""
         node = cn.node
         layout = self.layouts.get(node)
-        if layout is None or node.prototype is not None:
+        if layout is None or cn.proto is not None:
             return False
         old, out, bounds = layout
         items = node.items
         n_old, n_new = len(old), len(items)
-        p, most = 0, min(n_old, n_new)
-        while p < most and old[p] is items[p] and id(items[p]) not in edited_items:
-            p += 1
-        q = 0
-        while q < most - p and old[n_old - 1 - q] is items[n_new - 1 - q] and \
-                id(items[n_new - 1 - q]) not in edited_items:
-            q += 1
+        # the items that stay the same objects at the start and at the end (compared in C, by identity)
+        ids_old, ids_new = list(map(id, old)), list(map(id, items))
+        p = _common(ids_old, ids_new)
+        q = _common(ids_old[::-1], ids_new[::-1], min(n_old, n_new) - p)
+        for changed in edited_items:  # (and those edited in place)
+            try:
+                i = ids_new.index(changed)
+            except ValueError:
+                continue
+            p, q = min(p, i), min(q, n_new - 1 - i)
         # the pieces standing for the changed items and one item on each side (runs may join or part)
         lo_i, hi_i = max(0, p - 1), min(n_old, n_old - q + 1)
         a = 0
@@ -308,6 +312,10 @@ class Program:
         lo = bounds[a][0] if a < len(bounds) else n_old
         hi = bounds[b - 1][1] if b > a else lo
         hi = max(hi, n_old - q)
+        shift = n_new - n_old
+        window = items[lo:hi + shift]
+        if any(type(it) is D.Prototype for it in window):
+            return False
         reusable = {}
         for piece, (blo, bhi) in zip(out[a:b], bounds[a:b]):
             pieces = piece.pieces if type(piece) is RunPiece else (piece,)
@@ -319,18 +327,17 @@ class Program:
         for piece in (*out[:a], *out[b:]):
             if type(piece) is RunPiece:
                 self.kept_runs.add(piece.ident)
-        shift = n_new - n_old
         self.reusable = reusable
         new_bounds: list = []
         done = self.compiled.pop(node, None)
-        new = self.compile_body(items[lo:hi + shift], node, new_bounds, lo)
+        new = self.compile_body(window, node, new_bounds, lo)
         self.reusable = {}
         if done is not None:  # what was compiled in the body, in step: the window's stretch replaced
             made_items, made_pieces = self.compiled[node]
-            flat = done[0]
-            s = next((i for i, it in enumerate(flat) if it is old[lo]), len(flat)) if lo < n_old else len(flat)
-            e = next((i for i in range(s, len(flat)) if flat[i] is old[hi]), len(flat)) if hi < n_old else len(flat)
-            self.compiled[node] = (flat[:s] + made_items + flat[e:], done[1][:s] + made_pieces + done[1][e:])
+            flat = list(map(id, done[0]))
+            s = flat.index(id(old[lo])) if lo < n_old and id(old[lo]) in flat else len(flat)
+            e = flat.index(id(old[hi]), s) if hi < n_old and id(old[hi]) in flat else len(flat)
+            self.compiled[node] = (done[0][:s] + made_items + done[0][e:], done[1][:s] + made_pieces + done[1][e:])
         else:
             self.compiled.pop(node, None)
         out[a:b] = new
@@ -547,6 +554,19 @@ class Program:
             return fn(None, None)
         except CharliEvaluationError as err:
             raise err if err.source is not None else err.located(self.source, at.start, at.end) from None
+
+
+def _common(a: list, b: list, most: int | None = None) -> int:
+    """How many elements `a` and `b` have equal at their start (at most `most`), by halving: slices
+    compared in C."""
+    lo, hi = 0, min(len(a), len(b)) if most is None else most
+    while lo < hi:
+        mid = (lo + hi + 1) // 2
+        if a[lo:mid] == b[lo:mid]:
+            lo = mid
+        else:
+            hi = mid - 1
+    return lo
 
 
 def _zero(F, T) -> float:
