@@ -159,6 +159,9 @@ def realise(file: str, frame: int | None, time_: float | None, fps: float | None
 @click.option("--background", default=None, metavar="COLOUR", help="r,g,b from 0 to 1, or #rrggbb (default white).")
 @click.option("--samples", type=click.IntRange(0, 64), default=None,
               help="Multisample anti-aliasing samples of the gl renderer (default 4; 0 for none).")
+@click.option("--camera-fit", type=click.Choice(["animation", "frame"]), default="animation", show_default=True,
+              help="With no camera in the scene: fit the default camera to the scene over every frame "
+                   "rendered (animation), or to each frame alone (frame).")
 @click.option("--progress/--no-progress", default=None,
               help="Show a progress bar (default: when standard error is a terminal).")
 @click.option("--workers", type=click.IntRange(1), default=None, metavar="N",
@@ -168,8 +171,8 @@ def realise(file: str, frame: int | None, time_: float | None, fps: float | None
 @click.option("--chunk", type=click.IntRange(1), default=None, metavar="FRAMES",
               help="Frames per farm task (default: about four chunks a worker).")
 def render(file: str, output: str, frames_text: str | None, fps: float | None, size_text: str,
-           renderer: str | None, background: str | None, samples: int | None, progress: bool | None,
-           workers: int | None, scheduler: str | None, chunk: int | None) -> None:
+           renderer: str | None, background: str | None, samples: int | None, camera_fit: str,
+           progress: bool | None, workers: int | None, scheduler: str | None, chunk: int | None) -> None:
     """Render FILE into OUT: a video, a GIF, PNG frames or one picture (on a farm with --workers
     or --scheduler)."""
     from .render.base import DEFAULT_BACKGROUND, check_colour, parse_size
@@ -191,12 +194,12 @@ def render(file: str, output: str, frames_text: str | None, fps: float | None, s
             from .render.farm import farm, farm_source
 
             result = farm(k, output, workers=workers, scheduler=scheduler, frames=frames, renderer=renderer,
-                          size=size, background=bg, chunk=chunk, progress=progress,
+                          size=size, background=bg, chunk=chunk, progress=progress, camera_fit=camera_fit,
                           source=farm_source(k if k.description.root.controls else file, frames),
                           **options)
         else:
             result = render_frames(k, output, frames=frames, renderer=renderer, size=size, background=bg,
-                                   progress=progress, **options)
+                                   progress=progress, camera_fit=camera_fit, **options)
     except CharliError as err:
         _report(err)
         sys.exit(1)

@@ -382,7 +382,8 @@ def farm(kernel, output, *, workers: int | None = None, scheduler: str | None = 
          frames: range | None = None, renderer: str | None = None, size: tuple[int, int] | None = None,
          background=DEFAULT_BACKGROUND, fps: float | None = None, chunk: int | None = None,
          source: str | None = None, progress: bool | None = False,
-         on_frame: Callable[[int, int, int], None] | None = None, **options) -> FarmResult:
+         on_frame: Callable[[int, int, int], None] | None = None, camera_fit: str = "animation",
+         **options) -> FarmResult:
     """Render `frames` of a kernel into `output` on a Dask cluster (see the module's documentation).
 
     workers: start a LocalCluster of that many processes; scheduler: or use
@@ -390,7 +391,7 @@ def farm(kernel, output, *, workers: int | None = None, scheduler: str | None = 
     (default `chunk_size`). source: the script the workers load (default
     `farm_source(kernel)`). The other arguments are `render`'s: frames
     (default the whole animation), renderer ("gl"), size, background, fps,
-    the renderer's options, progress (a bar on standard error), and
+    the renderer's options, camera_fit ("animation" or "frame"), progress (a bar on standard error), and
     on_frame(frame, done, total) called as frames are reported done.
     """
     from .loop import animation_frames, hold_camera
@@ -416,7 +417,7 @@ def farm(kernel, output, *, workers: int | None = None, scheduler: str | None = 
     name = renderer or "gl"
     if not isinstance(name, str):
         raise CharliError("a farm's renderer is given by name (gl, svg or pov)")
-    camera = options.pop("camera", None) or hold_camera(kernel, frames, size)
+    camera = options.pop("camera", None) or hold_camera(kernel, frames, size, camera_fit)
     text = farm_source(kernel, frames) if source is None else source
     described = kernel.description.source
     filename = described.filename if described is not None else "<string>"

@@ -13,9 +13,9 @@ parameter is left out. A scene without such cues is one frame, frame 0.
 included.
 
 A scene without a camera is seen through one default camera for the whole
-run, framing the union of the scene's boxes at the first, middle and last
-frames (the corners of every instance's box at those frames), so that the
-picture does not jump as the scene moves.
+run, framing the union of the scene's boxes over every frame rendered
+(`look.animation_camera`), so that the picture does not jump and moving
+things stay in it; `camera_fit="frame"` frames each frame alone instead.
 """
 
 from __future__ import annotations
@@ -27,15 +27,11 @@ import time
 from dataclasses import dataclass, field
 from typing import Callable
 
-import numpy as np
-
 from ..errors import CharliError
 from .base import DEFAULT_BACKGROUND, Renderer, renderer_for
-from .camera import Camera, frame as frame_camera, hull_points
+from .camera import Camera
+from .look import CAMERA_FITS, FIT_ANIMATION, animation_camera
 from .video import output_kind, sink_for
-
-HOLD_SAMPLES = 3
-
 
 # ------------------------------------------------------------------ the animation's length
 def _constant(e) -> float | None:
@@ -142,27 +138,10 @@ def parse_frames(text: str, default: range) -> range:
 
 
 # ------------------------------------------------------------------ the default camera
-def hold_camera(kernel, frames: range, size: tuple[int, int]) -> Camera | None:
-    """One default camera for a run over `frames`, or None when the scene has its own camera."""
-    from .scene import GeometryCache, layout, world_points
-
-    n = len(frames)
-    picks = sorted({frames[0], frames[n // 2], frames[-1]}) if n else [0]
-    cache = GeometryCache()
-    points = []
-    for f in picks[:HOLD_SAMPLES]:
-        r = kernel.goto_frame(f)
-        if r.cameras:
-            return None
-        known = r.known_changes()
-        if points and known is not None and known.empty:
-            continue  # patched in place and nothing changed: the same boxes as the sample before
-        pts = world_points(layout(r.prims, r.attributes(), cache).batches, r.world)
-        points.append(pts[hull_points(pts)])  # (what decides the framing: a few points of millions)
-    pts = np.concatenate(points)
-    if not len(pts):
-        return None
-    return frame_camera(pts, size[0] / size[1])
+def hold_camera(kernel, frames: range, size: tuple[int, int], fit: str = FIT_ANIMATION) -> Camera | None:
+    """One default camera for a run over `frames` (`look.animation_camera`: fitted to the scene over
+    every one of them), or None when the scene has its own camera or `fit` is "frame"."""
+    return animation_camera(kernel, frames, size, fit)
 
 
 # ------------------------------------------------------------------ the loop
@@ -247,7 +226,7 @@ def pictures(kernel, renderer, frames):
 
 def render(kernel, output, *, frames: range | None = None, renderer: str | Renderer | None = None,
            size: tuple[int, int] | None = None, background=DEFAULT_BACKGROUND, fps: float | None = None,
-           progress: bool | None = False,
+           progress: bool | None = False, camera_fit: str = FIT_ANIMATION,
            on_frame: Callable[[int, int, int], None] | None = None, **options) -> RenderResult:
     """Render `frames` (default: `animation_frames`) of a kernel into `output`.
 
@@ -257,7 +236,9 @@ def render(kernel, output, *, frames: range | None = None, renderer: str | Rende
     (which is used as it is and not closed); size and background and
     `options` go to a renderer made here. fps: sets the kernel's frame rate,
     which is also the output's. progress: a progress bar (True, False, or
-    None for when standard error is a terminal). on_frame(frame, done, total)
+    None for when standard error is a terminal). camera_fit: "animation" (the
+    default camera fitted over all `frames`) or "frame" (fitted to each frame
+    alone). on_frame(frame, done, total)
     is called after each frame is written; an exception it raises
     (KeyboardInterrupt too) stops the run and leaves no partial output.
     """
@@ -274,6 +255,8 @@ def render(kernel, output, *, frames: range | None = None, renderer: str | Rende
     if kind in ("png", "svg") and len(frames) > 1:
         raise CharliError(f"{output} holds one picture, but {len(frames)} frames were asked for",
                           hint="give one frame (--frames N), or write a pattern such as frames/%04d.png")
+    if camera_fit not in CAMERA_FITS:
+        raise CharliError(f"a camera fit is one of {', '.join(CAMERA_FITS)}, not {camera_fit!r}")
     own = not isinstance(renderer, Renderer)
     restore = False
     if own:
@@ -284,14 +267,14 @@ def render(kernel, output, *, frames: range | None = None, renderer: str | Rende
         from .base import DEFAULT_SIZE
 
         size = size or DEFAULT_SIZE
-        camera = options.pop("camera", None) or hold_camera(kernel, frames, size)
+        camera = options.pop("camera", None) or hold_camera(kernel, frames, size, camera_fit)
         rend = renderer_for(name, size=size, background=background, camera=camera, **options)
     else:
         rend = renderer
         if kind == "svg" and rend.name != "svg":
             raise CharliError(f"{output} is a vector drawing: render it with the svg renderer")
         if getattr(rend, "camera", False) is None:
-            rend.camera = hold_camera(kernel, frames, rend.size)
+            rend.camera = hold_camera(kernel, frames, rend.size, camera_fit)
             restore = True
     start = time.perf_counter()
     bar = None

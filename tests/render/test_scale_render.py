@@ -137,11 +137,7 @@ def test_holding_the_camera_of_a_still_scene_reads_its_boxes_once(monkeypatch):
     original = scene_module.world_points
     monkeypatch.setattr(scene_module, "world_points", lambda *a: calls.append(1) or original(*a))
     held = loop.hold_camera(charli.loads(text), range(0, 49), (320, 240))
-    assert len(calls) == 1                        # frames 0, 24 and 48 are the same picture
-    moving = text.replace("translate(0, 0, 0)", "translate(0, {0 at 0 sec linear 9 at 2 sec}, 0)")
-    calls.clear()
-    loop.hold_camera(charli.loads(moving), range(0, 49), (320, 240))
-    assert len(calls) == 3
+    assert len(calls) == 1                        # every frame is the same picture (see test_framing.py)
     for script in (text, "def H\n    line(<-0.5, 0, 0>, <0.5, 0, 0>);\n    H scalexyz(0.7) rotatey(90) "
                          "translatex(-0.5);\n    H scalexyz(0.7) rotatey(-90) translatex(0.5);\n    limit 7;\nend;\nH;\n"):
         r = charli.loads(script).goto_frame(0)
