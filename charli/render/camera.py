@@ -26,10 +26,13 @@ AZIMUTH, ELEVATION = 30.0, 25.0
 
 @dataclass(frozen=True)
 class Camera:
-    """A camera: `matrix` (4x4, camera to world) and `fov` (vertical, in degrees)."""
+    """A camera: `matrix` (4x4, camera to world) and `fov` (vertical, in degrees); a default camera
+    fitted to a scene keeps the box (lo, hi) it was fitted to as `extent` (renderers fit shadows
+    and the ground to it, the same over an animation)."""
 
     matrix: np.ndarray
     fov: float = DEFAULT_FOV
+    extent: tuple | None = None
 
     @classmethod
     def of(cls, realisation) -> "Camera | None":
@@ -133,7 +136,7 @@ def frame(points, aspect: float, fov: float = DEFAULT_FOV) -> Camera:
         distance, du, dv = fit(target)
         target = target + (right * du + true_up * dv) * distance
     distance, _, _ = fit(target)
-    return Camera(look_at(target + direction * distance, target, up), fov)
+    return Camera(look_at(target + direction * distance, target, up), fov, (lo, hi))
 
 
 def hull_points(pts: np.ndarray) -> np.ndarray:

@@ -1,39 +1,48 @@
 """The `gl` renderer, the default: OpenGL 3.3 through moderngl on a headless (EGL) context.
 
     with GLRenderer(size=(1280, 720)) as gl:
-        pixels = gl.render(kernel.goto_frame(12))     # (720, 1280, 3) uint8
+        pixels = gl.render(kernel.goto_frame(12))     # (720, 1280, 3) uint8, sRGB
 
 What it draws: every surface and line primitive of the realisation, seen
 through the scene's first camera (its `fov`, its world matrix) or, when the
 scene has none, the default camera framing the scene (`camera.frame`; pass
-`camera=` to hold one fixed over an animation, as the render loop does); lit
-by the scene's point, directional and ambient lights or the default rig
-(`lights.py`); Blinn–Phong shading with the `colour`, `opacity` (blended;
-transparent instances are drawn after the opaque ones, back to front, without
-writing depth) and `shininess` attributes (no highlight when a primitive has
-none); flat normals (each polygon's own, quads stay quads); lines and
-polylines as GL lines; `wireframe` draws a surface's polygon edges.
+`camera=` to hold one fixed over an animation, as the render loop does), in
+the default look of `look.py`:
+
+- lit by the scene's point, directional and ambient lights, or the default
+  key, fill and rim rig with a hemisphere ambient (`lights.py`); shading in
+  linear light (colours converted from sRGB by `charli.colour`), Blinn–Phong
+  with the `colour`, `opacity` (blended; transparent instances are drawn
+  after the opaque ones, back to front, without writing depth) and
+  `shininess` attributes (no highlight when a primitive has none); flat
+  normals (each polygon's plane, from the derivatives of the position);
+  pictures written as sRGB;
+- shadows from one light (the key, or the scene's brightest): a depth map
+  from the light, looked up with percentage-closer filtering over a spiral
+  of taps, each a bilinear comparison, so that shadow edges are soft;
+- optionally, screen-space ambient occlusion (a depth pre-pass, then the
+  occlusion of each pixel by its neighbours, scaling the ambient light) and
+  a ground that only catches shadows (`look.Ground`);
+- lines, polylines and `wireframe` edges as screen-space quads with
+  anti-aliased edges, `linewidth` pixels wide at 720 lines (2 by default),
+  scaled with the picture's smaller side.
+
 Multisample anti-aliasing (4 samples by default) is resolved before the
 pixels are read.
 
 How: the geometry of a record is a value shared by every instance and every
-frame, so each geometry is uploaded once (each polygon's corners with its
-normal, a fan of triangles; edges and segments as index buffers), kept while
-frames use it, and all instances of it are drawn in one instanced call, each
-instance's model matrix, colour and shininess read from one instance buffer.
-A frame's work is re-gathering the instance data from the realisation's world
-matrices (opaque instances sorted near to far, so that hidden fragments fail
-the depth test before they are shaded), one write of the instance buffer, a
-draw call per geometry, and the read-back. Normals reach world space through
-the cofactor of each instance's matrix (any transform, mirrors and
-non-uniform scales included) and face the camera (two-sided lighting); back
-faces of closed, consistently outward surfaces are culled.
-
-Lighting that is constant over a flat face (ambient and directional light
-without a highlight, the default rig) is computed once per polygon corner in
-the vertex shader; where it varies over a face (point lights, highlights) a
-second program computes it per pixel. Mesa's llvmpipe runs fragment shaders
-per sample under multisampling, so this keeps 4x MSAA affordable.
+frame, so each geometry is uploaded once (its shared vertices and the
+triangles of its polygons' fans; segments as quads), kept while frames use it,
+and all instances of it are drawn in one instanced call, each instance's
+model matrix, colour and shininess (a line's width) read from one instance
+buffer. A frame's work is re-gathering the instance data from the
+realisation's world matrices (opaque instances sorted near to far, so that
+hidden fragments fail the depth test before they are shaded), one write of
+the instance buffer, the shadow map's depth pass, a draw call per geometry,
+and the read-back. Vertices carry only positions: llvmpipe shades vertices
+on one thread, so a cube is 8 vertex runs an instance, not 24, and lighting
+is done per pixel, where llvmpipe's threads share the work. Back faces of
+closed, consistently outward surfaces are culled.
 
 Pipelining: `render()` is `prepare()` (everything on the CPU, reading the
 realisation), `submit()` (upload, draw, resolve the samples, flush: Mesa's
@@ -52,120 +61,22 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..colour import srgb_to_linear
 from ..errors import CharliError
 from ..kernel.collector import give_back
+from . import glsl
 from .base import CAMERAS_AND_LIGHTS, DEFAULT_BACKGROUND, DEFAULT_SIZE, LINES, SURFACES, Renderer
 from .camera import Camera, view_for
 from .lights import scene_lights
-from .scene import CHUNK, FILL, WIRE, GeometryCache, contrast, handedness, layout, rows, touch
+from .look import DEFAULT, Look, line_pixels
+from .scene import CHUNK, FILL, WIRE, GeometryCache, contrast, handedness, layout, rows, sphere_bounds, touch
+from .shadows import ground_plane, poisson_taps, shadow_view
 
-MAX_LIGHTS = 16
 SPECULAR = 0.5            # the strength of a white highlight
 SLOTS = 2                 # frames in flight
-FLOATS = 21               # per instance: 16 model matrix, 4 colour, 1 shininess (84 bytes)
+FLOATS = 21               # per instance: 16 model matrix, 4 colour, 1 shininess or line width (84 bytes)
 DEBIAN_PACKAGES = "libegl1 libegl-mesa0 libgl1 libgl1-mesa-dri"
-
-_LIGHTS = """
-#define MAX_LIGHTS %d
-uniform vec3 u_eye;
-uniform int u_nlights;
-uniform vec4 u_lpos[MAX_LIGHTS];   // w = 1: a point light's position; w = 0: towards a distant light
-uniform vec3 u_lcol[MAX_LIGHTS];
-uniform vec3 u_ambient;
-uniform float u_specular;
-
-// Blinn-Phong at a point p with normal n (facing the viewer); shine < 0: no highlight
-vec3 shade(vec3 p, vec3 n, vec3 base, float shine) {
-    vec3 V = normalize(u_eye - p);
-    vec3 c = u_ambient * base;
-    for (int i = 0; i < u_nlights; ++i) {
-        vec3 L = u_lpos[i].w > 0.5 ? normalize(u_lpos[i].xyz - p) : u_lpos[i].xyz;
-        float ndl = dot(n, L);
-        if (ndl <= 0.0) continue;
-        c += u_lcol[i] * base * ndl;
-        if (shine >= 0.0) {
-            vec3 H = normalize(L + V);
-            c += u_lcol[i] * u_specular * pow(max(dot(n, H), 0.0), max(shine, 0.0001));
-        }
-    }
-    return c;
-}
-""" % MAX_LIGHTS
-
-_INSTANCE = """
-uniform mat4 u_vp;
-in vec4 i_m0;
-in vec4 i_m1;
-in vec4 i_m2;
-in vec4 i_m3;
-in vec4 i_colour;
-in float i_shine;
-"""
-
-# surfaces: one vertex per polygon corner, with the polygon's normal (flat shading); the normal
-# goes to world space through the cofactor matrix (the inverse transpose up to a positive
-# factor, the determinant's sign taken out), then turns to the side the camera sees
-_SURFACE_VERTEX = _LIGHTS + _INSTANCE + """
-in vec3 in_pos;
-in vec3 in_normal;
-out vec3 v_world;
-flat out vec3 v_normal;
-flat out vec4 v_colour;
-flat out float v_shine;
-void main() {
-    mat4 m = mat4(i_m0, i_m1, i_m2, i_m3);
-    vec4 w = m * vec4(in_pos, 1.0);
-    vec3 a = i_m0.xyz, b = i_m1.xyz, c = i_m2.xyz;
-    mat3 cof = mat3(cross(b, c), cross(c, a), cross(a, b));
-    vec3 n = cof * in_normal * sign(dot(a, cross(b, c)));
-    float len = length(n);
-    n = len > 0.0 ? n / len : vec3(0.0, 0.0, 1.0);
-    if (dot(n, u_eye - w.xyz) < 0.0) n = -n;
-    v_world = w.xyz;
-    v_normal = n;
-    v_shine = i_shine;
-    // lighting that is constant over a flat face is done here, once per corner
-#if PER_PIXEL
-    v_colour = i_colour;
-#else
-    v_colour = vec4(shade(w.xyz, n, i_colour.rgb, -1.0), i_colour.a);
-#endif
-    gl_Position = u_vp * w;
-}
-"""
-
-_SURFACE_FRAGMENT = _LIGHTS + """
-in vec3 v_world;
-flat in vec3 v_normal;
-flat in vec4 v_colour;
-flat in float v_shine;
-out vec4 f_colour;
-void main() {
-#if PER_PIXEL
-    f_colour = vec4(shade(v_world, v_normal, v_colour.rgb, v_shine), v_colour.a);
-#else
-    f_colour = v_colour;
-#endif
-}
-"""
-
-_LINE_VERTEX = "#version 330\n" + _INSTANCE + """
-in vec3 in_pos;
-flat out vec4 v_colour;
-void main() {
-    v_colour = i_colour;
-    gl_Position = u_vp * (mat4(i_m0, i_m1, i_m2, i_m3) * vec4(in_pos, 1.0));
-}
-"""
-
-_LINE_FRAGMENT = """
-#version 330
-flat in vec4 v_colour;
-out vec4 f_colour;
-void main() {
-    f_colour = v_colour;
-}
-"""
+SPIRAL = 12               # occlusion samples a pixel at most (glsl.MAX_KERNEL)
 
 
 def create_context():
@@ -209,17 +120,18 @@ class _Job(NamedTuple):
     total: int
     changed: bool
     dropped: list
+    bounds: tuple | None      # (lo, hi): the box the shadows and the ground are fitted to
 
 
 class _GPUGeometry:
-    """One geometry's buffers, made when first drawn so: each polygon's corners with its normal and
-    the triangles of its fan (FILL); the vertices with edge or segment indices (WIRE, LINE)."""
+    """One geometry's buffers, made when first drawn so: its vertices with the triangles of its
+    polygons' fans (FILL); each edge or segment as a quad of four corners (WIRE, LINE)."""
 
     __slots__ = ("info", "buffers", "vaos")
 
     def __init__(self, info) -> None:
         self.info = info
-        self.buffers: dict[str, tuple] = {}   # kind -> (vertex buffer, index buffer or None, count)
+        self.buffers: dict[str, tuple] = {}   # kind -> (vertex buffer, index buffer, count)
         self.vaos: dict[tuple, object] = {}
 
     def buffers_for(self, ctx, kind: str):
@@ -227,36 +139,23 @@ class _GPUGeometry:
         if got is None:
             v = np.asarray(self.info.geometry.vertices, dtype=np.float64)
             if kind == FILL:
-                # each polygon its own corners, with its (Newell) normal, as a fan of triangles
-                corners, normals, tris, base = [], [], [], 0
-                for a in self.info.faces:                             # (F, n) by corner count
-                    f, n = a.shape
-                    p = v[a]                                          # (F, n, 3)
-                    q = np.roll(p, -1, axis=1)
-                    normal = np.stack([((p[..., 1] - q[..., 1]) * (p[..., 2] + q[..., 2])).sum(1),
-                                       ((p[..., 2] - q[..., 2]) * (p[..., 0] + q[..., 0])).sum(1),
-                                       ((p[..., 0] - q[..., 0]) * (p[..., 1] + q[..., 1])).sum(1)], axis=1)
-                    corners.append(p.reshape(-1, 3))
-                    normals.append(np.repeat(normal, n, axis=0))
-                    start = base + np.arange(f)[:, None] * n
-                    k = np.arange(1, n - 1)[None, :]
-                    tris.append(np.stack([np.broadcast_to(start, (f, n - 2)), start + k, start + k + 1],
-                                         axis=-1).reshape(-1, 3))
-                    base += f * n
-                if corners:
-                    data = np.concatenate([np.concatenate(corners), np.concatenate(normals)], axis=1)
-                    ib = np.concatenate(tris).reshape(-1)
-                else:
-                    data, ib = np.zeros((1, 6)), np.zeros(0)
-                data = np.ascontiguousarray(data, dtype=np.float32)
-                ib = np.ascontiguousarray(ib, dtype=np.uint32)
-                got = (ctx.buffer(data.tobytes()), ctx.buffer(ib.tobytes() if ib.size else b"\0" * 4), len(ib))
+                tris = [np.stack([np.broadcast_to(a[:, :1], (len(a), a.shape[1] - 2)), a[:, 1:-1], a[:, 2:]],
+                                 axis=-1).reshape(-1) for a in self.info.faces if a.shape[1] >= 3]
+                ib = np.concatenate(tris) if tris else np.zeros(0)
+                vb = np.ascontiguousarray(v if len(v) else np.zeros((1, 3)), dtype=np.float32)
             else:
                 idx = self.info.edges if kind == WIRE else self.info.segments
-                vb = np.ascontiguousarray(v, dtype=np.float32)
-                ib = np.ascontiguousarray(idx, dtype=np.uint32).reshape(-1)
-                got = (ctx.buffer(vb.tobytes() if vb.size else b"\0" * 12),
-                       ctx.buffer(ib.tobytes() if ib.size else b"\0" * 4), len(ib))
+                idx = np.asarray(idx, dtype=np.int64).reshape(-1, 2)
+                s = len(idx)
+                corner = np.array([[0.0, -1.0], [0.0, 1.0], [1.0, 1.0], [1.0, -1.0]])
+                data = np.empty((s, 4, 8))
+                data[:, :, 0:3] = v[idx[:, 0]][:, None, :] if s else 0.0
+                data[:, :, 3:6] = v[idx[:, 1]][:, None, :] if s else 0.0
+                data[:, :, 6:8] = corner
+                vb = np.ascontiguousarray(data.reshape(-1, 8) if s else np.zeros((1, 8)), dtype=np.float32)
+                ib = (np.arange(s)[:, None] * 4 + np.array([0, 1, 2, 0, 2, 3])).reshape(-1)
+            ib = np.ascontiguousarray(ib, dtype=np.uint32)
+            got = (ctx.buffer(vb.tobytes()), ctx.buffer(ib.tobytes() if ib.size else b"\0" * 4), len(ib))
             self.buffers[kind] = got
         return got
 
@@ -265,50 +164,63 @@ class _GPUGeometry:
             vao.release()
         for vb, ib, _ in self.buffers.values():
             vb.release()
-            if ib is not None:
-                ib.release()
+            ib.release()
         self.vaos.clear()
         self.buffers.clear()
+
+
+def _uniforms(program, values: dict) -> None:
+    """Set the uniforms a program has (the compiler drops those it does not use)."""
+    for name, value in values.items():
+        if name in program:
+            u = program[name]
+            if isinstance(value, (bytes, bytearray)):
+                u.write(value)
+            else:
+                u.value = value
 
 
 class GLRenderer(Renderer):
     """OpenGL rendering through moderngl on a headless EGL context (Mesa llvmpipe on a CPU).
 
-    size: (width, height); background: (r, g, b); samples: multisample
+    size: (width, height); background: (r, g, b) (sRGB); samples: multisample
     anti-aliasing samples (0 or 1 for none; at most what the driver offers);
     camera: a `Camera` used when the scene has none (default: frame the
-    scene's box every frame); line_width: in pixels (default: one pixel per
-    500 of the picture's smaller side, at least 1; where the driver draws wide
-    lines, as Mesa's llvmpipe does).
+    scene's box every frame); look: a `look.Look` (shadows, occlusion, ground,
+    the default line width); shadows, ssao, ground: switch those on (True) or
+    off (False) over the look's; line_width: the default `linewidth` (pixels
+    at 720 lines) over the look's.
     """
 
     name = "gl"
     accepts = SURFACES | LINES | CAMERAS_AND_LIGHTS
 
     def __init__(self, size=DEFAULT_SIZE, background=DEFAULT_BACKGROUND, *, samples: int = 4,
-                 camera: Camera | None = None, line_width: float | None = None) -> None:
+                 camera: Camera | None = None, look: Look = DEFAULT, shadows: bool | None = None,
+                 ssao: bool | None = None, ground: bool | None = None, line_width: float | None = None) -> None:
         super().__init__(size, background)
         import moderngl
 
         self._mgl = moderngl
+        self.look = look.with_options(shadows=shadows, ssao=ssao, ground=ground)
+        self.line_width = float(line_width) if line_width is not None else self.look.linewidth
         self.ctx = create_context()
         ctx = self.ctx
         self.camera = camera
-        self.line_width = float(line_width) if line_width else max(1.0, min(self.size) / 500.0)
         self.samples = max(0, min(int(samples), int(ctx.max_samples))) if samples and samples > 1 else 0
-        # two surface programs: lighting per polygon corner where it is constant over a flat face
-        # (ambient and directional light, no highlight), per pixel where it is not
-        self._surfaces = [ctx.program(vertex_shader=f"#version 330\n#define PER_PIXEL {i}\n" + _SURFACE_VERTEX,
-                                      fragment_shader=f"#version 330\n#define PER_PIXEL {i}\n" + _SURFACE_FRAGMENT)
-                          for i in (0, 1)]
-        self._flat = ctx.program(vertex_shader=_LINE_VERTEX, fragment_shader=_LINE_FRAGMENT)
+        program = ctx.program
+        self._surface = program(vertex_shader=glsl.SURFACE_VERTEX, fragment_shader=glsl.SURFACE_FRAGMENT)
+        self._line = program(vertex_shader=glsl.LINE_VERTEX, fragment_shader=glsl.LINE_FRAGMENT)
+        self._depth = program(vertex_shader=glsl.DEPTH_VERTEX, fragment_shader=glsl.DEPTH_FRAGMENT)
+        self._ground = program(vertex_shader=glsl.GROUND_VERTEX, fragment_shader=glsl.GROUND_FRAGMENT)
+        self._ground_depth = program(vertex_shader=glsl.GROUND_VERTEX, fragment_shader=glsl.DEPTH_FRAGMENT)
+        self._occlusion = program(vertex_shader=glsl.SCREEN_VERTEX, fragment_shader=glsl.OCCLUSION_FRAGMENT)
         w, h = self.size
         # two of everything a frame is read from, so that one frame can be drawn by Mesa's threads
         # while the next is prepared and set up: pictures and instance buffers, by slot. Under
-        # multisampling the frames share one multisampled target (4 samples of colour and depth:
-        # 29 MB at 720p), each resolved into its slot's picture as soon as it is drawn; Mesa
-        # rasterises the frames in the order they were submitted, so the next frame's drawing into
-        # the shared target follows the resolve of the last
+        # multisampling the frames share one multisampled target, each resolved into its slot's
+        # picture as soon as it is drawn; Mesa rasterises the frames in the order they were
+        # submitted, so the next frame's drawing into the shared target follows the resolve of the last
         if self.samples:
             self._msaa = ctx.framebuffer([ctx.renderbuffer((w, h), 4, samples=self.samples)],
                                          ctx.depth_renderbuffer((w, h), samples=self.samples))
@@ -317,6 +229,31 @@ class GLRenderer(Renderer):
             self._msaa = None
             self._targets = [ctx.framebuffer([ctx.renderbuffer((w, h), 4)], ctx.depth_renderbuffer((w, h)))
                              for _ in range(SLOTS)]
+        # what the surfaces sample: the shadow map (unit 1) and the occlusion (unit 2), or stand-ins
+        self._no_shadow = ctx.depth_texture((1, 1), data=np.ones(1, dtype=np.float32).tobytes())
+        self._no_ao = ctx.texture((1, 1), 1, data=b"\xff")
+        self._shadow_map = self._shadow_fbo = None
+        sh = self.look.shadows
+        if sh is not None:
+            self._shadow_map = ctx.depth_texture((sh.size, sh.size))
+            self._shadow_map.compare_func = "<="
+            self._shadow_map.filter = (moderngl.LINEAR, moderngl.LINEAR)
+            self._shadow_map.repeat_x = self._shadow_map.repeat_y = False
+            self._shadow_fbo = ctx.framebuffer(depth_attachment=self._shadow_map)
+        self._ao_depth = self._ao_depth_fbo = self._ao = self._ao_fbo = None
+        if self.look.occlusion is not None:
+            self._ao_depth = ctx.depth_texture((w, h))
+            self._ao_depth.repeat_x = self._ao_depth.repeat_y = False
+            self._ao_depth.filter = (moderngl.NEAREST, moderngl.NEAREST)
+            self._ao_depth_fbo = ctx.framebuffer(depth_attachment=self._ao_depth)
+            self._ao = ctx.texture((w, h), 1)
+            self._ao.repeat_x = self._ao.repeat_y = False
+            self._ao_fbo = ctx.framebuffer([self._ao])
+        quad = ctx.buffer(np.array([-1, -1, 1, -1, -1, 1, 1, 1], dtype=np.float32).tobytes())
+        self._quad = quad
+        self._ground_vao = ctx.vertex_array(self._ground, [(quad, "2f", "in_pos")])
+        self._ground_depth_vao = ctx.vertex_array(self._ground_depth, [(quad, "2f", "in_pos")])
+        self._screen_vao = ctx.vertex_array(self._occlusion, [(quad, "2f", "in_pos")])
         self._cache = GeometryCache()
         self._flush = _gl_flush()
         self._gpu: dict[int, _GPUGeometry] = {}
@@ -325,6 +262,7 @@ class GLRenderer(Renderer):
         self._slot = 0                            # the slot the next frame is drawn into
         self._in_flight: list[int] = []           # slots submitted and not fetched, oldest first
         self._data = np.zeros((0, FLOATS), dtype=np.float32)
+        self._linear = np.zeros((0, 4), dtype=np.float32)
         self._layout_key: tuple | None = None
         self._drawn_update = -2  # the kernel update of the realisation laid out last
         self._layout = None
@@ -353,8 +291,14 @@ class GLRenderer(Renderer):
         if key is not None and key[0] == prims and key[1] == attrs:
             touch(self._layout.batches, self._cache)
             return self._layout, False
-        lay = layout(prims, attrs, self._cache, line_default=contrast(self.background))
+        lay = layout(prims, attrs, self._cache, line_default=contrast(self.background),
+                     width_default=self.line_width)
         self._layout, self._layout_key = lay, (list(prims), list(attrs))
+        # shading is in linear light: the colours as written (sRGB) converted once a layout
+        linear = np.empty_like(lay.colours)
+        linear[:, :3] = srgb_to_linear(lay.colours[:, :3]) if len(linear) else 0.0
+        linear[:, 3] = lay.colours[:, 3]
+        self._linear = linear
         return lay, True
 
     def _gpu_geometry(self, info) -> _GPUGeometry:
@@ -379,26 +323,25 @@ class GLRenderer(Renderer):
                 g.vaos.pop(key).release()
         return True
 
-    def _vao(self, g: _GPUGeometry, slot: int, kind: str, first: int, per_pixel: bool = False):
-        program = self._surfaces[int(per_pixel)] if kind == FILL else self._flat
+    def _vao(self, g: _GPUGeometry, slot: int, kind: str, first: int, program):
         instances = self._instances[slot]
-        key = (slot, kind, first, per_pixel)
+        key = (slot, kind, first, id(program))
         vao = g.vaos.get(key)
         if vao is None:
             vb, ib, _ = g.buffers_for(self.ctx, kind)
             if kind == FILL:
-                vao = self.ctx.vertex_array(program, [(vb, "3f 3f", "in_pos", "in_normal")], index_buffer=ib,
-                                            index_element_size=4)
+                vao = self.ctx.vertex_array(program, [(vb, "3f", "in_pos")], index_buffer=ib, index_element_size=4)
             else:
-                vao = self.ctx.vertex_array(program, [(vb, "3f", "in_pos")], index_buffer=ib,
-                                            index_element_size=4)
+                vao = self.ctx.vertex_array(program, [(vb, "3f 3f 2f", "in_a", "in_b", "in_corner")],
+                                            index_buffer=ib, index_element_size=4)
             stride = FLOATS * 4
             base = first * stride
             for j, name in enumerate(("i_m0", "i_m1", "i_m2", "i_m3")):
                 vao.bind(program[name].location, "f", instances, "4f", offset=base + 16 * j,
                          stride=stride, divisor=1)
-            vao.bind(program["i_colour"].location, "f", instances, "4f", offset=base + 64,
-                     stride=stride, divisor=1)
+            if "i_colour" in program:
+                vao.bind(program["i_colour"].location, "f", instances, "4f", offset=base + 64,
+                         stride=stride, divisor=1)
             if "i_shine" in program:
                 vao.bind(program["i_shine"].location, "f", instances, "1f", offset=base + 80,
                          stride=stride, divisor=1)
@@ -453,6 +396,7 @@ class GLRenderer(Renderer):
             # gathered a chunk at a time: a million instances' float64 matrices would be a
             # temporary of 128 MB, a chunk's is 4 MB
             sides = set()
+            per = lay.shininess if b.kind == FILL else lay.widths
             for s in range(0, k, CHUNK):
                 part = idx[s:s + CHUNK]
                 m = rows(world, part)   # (a view, when the chunk is one run of the primitives)
@@ -460,14 +404,19 @@ class GLRenderer(Renderer):
                     sides.add(handedness(m))
                 out = block[s:s + len(part)]
                 out[:, :16].reshape(len(part), 4, 4)[...] = m.transpose(0, 2, 1)  # (column-major, cast in one pass)
-                out[:, 16:20] = lay.colours[part]
-                out[:, 20] = lay.shininess[part]
+                out[:, 16:20] = self._linear[part]
+                out[:, 20] = per[part]
             cull = b.info.orientation * (sides.pop() if len(sides) == 1 else 0) if b.kind == FILL else 0
-            per_pixel = b.kind == FILL and bool((block[:, 20] >= 0.0).any())
-            draws.append((b, first, k, cull, per_pixel))
+            draws.append((b, first, k, cull))
             first += k
         dropped = self._cache.prune()   # geometries the last two frames did not use
-        return _Job(view, scene_lights(realisation, view), draws, total, changed, dropped)
+        bounds = None
+        if self.look.shadows is not None or self.look.ground is not None:
+            bounds = sphere_bounds(batches, world, CHUNK)
+            held = getattr(self.camera, "extent", None) if Camera.of(realisation) is None else None
+            if held is not None:
+                bounds = held if bounds is None else (np.minimum(bounds[0], held[0]), np.maximum(bounds[1], held[1]))
+        return _Job(view, scene_lights(realisation, view), draws, total, changed, dropped, bounds)
 
     @property
     def in_flight(self) -> int:
@@ -488,13 +437,13 @@ class GLRenderer(Renderer):
         self._ensure_capacity(slot, job.total)
         if job.total:
             self._instances[slot].write(memoryview(self._data[:job.total]).cast("B"))
-        self._draw(slot, job.view, job.lights, job.draws)
+        shadowed = self._draw(slot, job)
         if job.changed:
             give_back()   # what laying out and first drawing a new set of batches freed (see give_back)
         self._in_flight.append(slot)
         self._slot = (slot + 1) % SLOTS
         self.stats = {"instances": job.total, "draw_calls": len(job.draws), "geometries": len(self._gpu),
-                      "layout_rebuilt": int(job.changed)}
+                      "layout_rebuilt": int(job.changed), "shadow_casters": int(shadowed)}
 
     def fetch(self) -> np.ndarray:
         """The picture of the oldest frame in flight (waits for it to be drawn)."""
@@ -503,34 +452,113 @@ class GLRenderer(Renderer):
         slot = self._in_flight.pop(0)
         return self._read(self._targets[slot])
 
-    def _draw(self, slot, view, lights, draws) -> None:
+    # ---------------------------------------------------------------- drawing
+    def _fills(self, slot, draws, program) -> None:
+        """Every opaque filled batch with `program` (the depth passes)."""
+        for b, first, k, cull in draws:
+            if k == 0 or b.kind != FILL or b.transparent:
+                continue
+            g = self._gpu_geometry(b.info)
+            _, _, count = g.buffers_for(self.ctx, FILL)
+            if count:
+                self._vao(g, slot, FILL, first, program).render(self._mgl.TRIANGLES, vertices=count, instances=k)
+
+    def _shadow_pass(self, slot, job):
+        """Draw the shadow map of the light that casts shadows; its view and index, or None."""
+        sh = self.look.shadows
+        if sh is None or job.bounds is None:
+            return None
+        casters = [i for i, light in enumerate(self._placed) if light.shadows]
+        if not casters:
+            return None
+        light = self._placed[casters[0]]
+        ground_y = self._ground_at(job)[0][1] if self.look.ground is not None else None
+        sv = shadow_view(light, job.bounds[0], job.bounds[1], sh.size, ground_y)
+        if sv is None:
+            return None
+        ctx = self.ctx
+        self._shadow_fbo.use()
+        ctx.viewport = (0, 0, sh.size, sh.size)
+        self._shadow_fbo.clear(depth=1.0)
+        ctx.enable(self._mgl.DEPTH_TEST)
+        ctx.disable(self._mgl.CULL_FACE)        # both sides cast: thin and open surfaces too
+        ctx.polygon_offset = (1.5, 2.0)
+        self._depth["u_vp"].write(np.ascontiguousarray(sv.matrix.T, dtype=np.float32).tobytes())
+        self._fills(slot, job.draws, self._depth)
+        ctx.polygon_offset = (0.0, 0.0)
+        return sv, casters[0]
+
+    def _ground_at(self, job):
+        return ground_plane(job.bounds[0], job.bounds[1], self.look.ground.reach)
+
+    def _occlusion_pass(self, slot, job, vp: bytes, flip) -> bool:
+        """Draw the depth pre-pass and the occlusion texture; False when there is no occlusion."""
+        occ = self.look.occlusion
+        if occ is None:
+            return False
+        ctx, mgl = self.ctx, self._mgl
+        self._ao_depth_fbo.use()
+        ctx.viewport = (0, 0, *self.size)
+        self._ao_depth_fbo.clear(depth=1.0)
+        ctx.enable(mgl.DEPTH_TEST)
+        ctx.disable(mgl.CULL_FACE)
+        self._depth["u_vp"].write(vp)
+        self._fills(slot, job.draws, self._depth)
+        if self.look.ground is not None and job.bounds is not None:
+            centre, half = self._ground_at(job)
+            _uniforms(self._ground_depth, {"u_vp": vp, "u_centre": tuple(centre), "u_half": half})
+            self._ground_depth_vao.render(mgl.TRIANGLE_STRIP)
+        self._ao_fbo.use()
+        ctx.disable(mgl.DEPTH_TEST)
+        self._ao_depth.use(location=3)
+        view = job.view
+        size = max(float(np.linalg.norm(job.bounds[1] - job.bounds[0])), 1e-6) if job.bounds is not None \
+            else max(view.far - view.near, 1e-6) / 4
+        kernel = np.zeros((glsl.MAX_KERNEL, 2), dtype=np.float32)
+        kernel[:SPIRAL] = poisson_taps(SPIRAL, 1.0)
+        _uniforms(self._occlusion, {
+            "u_depth": 3, "u_viewport": tuple(float(x) for x in self.size),
+            "u_unproject": np.ascontiguousarray(np.linalg.inv(flip @ view.projection).T, dtype=np.float32).tobytes(),
+            "u_radius": occ.radius * size, "u_focal": view.focal * self.size[1] / 2.0,
+            "u_strength": occ.strength, "u_kernel": kernel.tobytes(), "u_nkernel": min(occ.samples, SPIRAL)})
+        self._screen_vao.render(mgl.TRIANGLE_STRIP)
+        return True
+
+    def _draw(self, slot, job) -> bool:
+        """Draw a frame into its slot's picture; True when a shadow map was drawn."""
         mgl, ctx = self._mgl, self.ctx
+        view = job.view
+        self._placed = job.lights
+        shadow = self._shadow_pass(slot, job)
+        # drawn upside down, so that the rows read back come top row first: no flip to copy
+        flip = np.diag([1.0, -1.0, 1.0, 1.0])
+        vp = np.ascontiguousarray((flip @ view.view_projection).T, dtype=np.float32).tobytes()
+        occluded = self._occlusion_pass(slot, job, vp, flip)
         fbo = self._msaa if self._msaa is not None else self._targets[slot]
         fbo.use()
         ctx.viewport = (0, 0, *self.size)
         ctx.clear(*self.background, 1.0, depth=1.0)
         ctx.enable(mgl.DEPTH_TEST)
         ctx.blend_func = mgl.SRC_ALPHA, mgl.ONE_MINUS_SRC_ALPHA
-        try:
-            ctx.line_width = self.line_width
-        except Exception:  # a driver without wide lines draws them one pixel wide
-            pass
-        # drawn upside down, so that the rows read back come top row first: no flip to copy
-        flip = np.diag([1.0, -1.0, 1.0, 1.0])
-        vp = np.ascontiguousarray((flip @ view.view_projection).T, dtype=np.float32).tobytes()
-        for p in (*self._surfaces, self._flat):
-            p["u_vp"].write(vp)
-        point_lights = self._set_lights(view, lights)
+        (self._shadow_map if shadow is not None else self._no_shadow).use(location=1)
+        (self._ao if occluded else self._no_ao).use(location=2)
+        common = self._light_uniforms(view, job.lights, shadow)
+        common.update({"u_vp": vp, "u_viewport": tuple(float(x) for x in self.size), "u_shadow_map": 1,
+                       "u_ao": 2, "u_use_ao": int(occluded), "u_scale": line_pixels(1.0, self.size)})
+        for p in (self._surface, self._line, self._ground):
+            _uniforms(p, common)
         fbo.depth_mask = True
-        for b, first, k, cull, per_pixel in draws:
+        ground_drawn = self.look.ground is None or job.bounds is None
+        for b, first, k, cull in job.draws:
+            if not ground_drawn and b.transparent:
+                self._draw_ground(job, shadow)
+                ground_drawn = True
             if k == 0:
                 continue
             g = self._gpu_geometry(b.info)
             _, _, count = g.buffers_for(ctx, b.kind)
             if count == 0:
                 continue
-            # lighting per pixel where it varies over a face (point lights, highlights)
-            per_pixel = b.kind == FILL and (per_pixel or point_lights)
             # back faces of closed, outward-facing surfaces are culled (mirrored instances: front);
             # counter-clockwise faces turn clockwise in the upside-down picture
             if cull:
@@ -538,14 +566,16 @@ class GLRenderer(Renderer):
                 ctx.front_face = "cw" if cull > 0 else "ccw"
             else:
                 ctx.disable(mgl.CULL_FACE)
-            # blending only where something is transparent: it costs on every sample
-            if b.transparent:
+            # blending only where something is transparent or a line's edge fades: it costs on every sample
+            if b.transparent or b.kind != FILL:
                 ctx.enable(mgl.BLEND)
             else:
                 ctx.disable(mgl.BLEND)
             fbo.depth_mask = not b.transparent
-            mode = mgl.TRIANGLES if b.kind == FILL else mgl.LINES
-            self._vao(g, slot, b.kind, first, per_pixel).render(mode, vertices=count, instances=k)
+            program = self._surface if b.kind == FILL else self._line
+            self._vao(g, slot, b.kind, first, program).render(mgl.TRIANGLES, vertices=count, instances=k)
+        if not ground_drawn:
+            self._draw_ground(job, shadow)
         fbo.depth_mask = True
         ctx.disable(mgl.CULL_FACE | mgl.BLEND)
         ctx.front_face = "ccw"
@@ -553,35 +583,60 @@ class GLRenderer(Renderer):
             ctx.copy_framebuffer(self._targets[slot], self._msaa)   # resolve the samples
         if self._flush is not None:
             self._flush()   # Mesa's threads start drawing now, while the caller goes on
+        return shadow is not None
 
-    def _set_lights(self, view, lights) -> bool:
-        """Set the light uniforms; True when a point light is among them."""
-        ambient = np.zeros(3)
-        pos = np.zeros((MAX_LIGHTS, 4), dtype=np.float32)
-        col = np.zeros((MAX_LIGHTS, 3), dtype=np.float32)
-        n = 0
-        for light in lights:
+    def _draw_ground(self, job, shadow) -> None:
+        """The ground under the opaque surfaces: depth tested, writing no depth."""
+        if job.view.eye[1] <= self._ground_at(job)[0][1]:
+            return   # seen from below: it would hide what stands on it
+        ctx, mgl = self.ctx, self._mgl
+        centre, half = self._ground_at(job)
+        towards = shadow[0].towards if shadow is not None else np.zeros(3)
+        _uniforms(self._ground, {"u_centre": tuple(centre), "u_half": half, "u_towards": tuple(towards),
+                                 "u_darkness": self.look.ground.darkness,
+                                 "u_background": tuple(float(x) for x in srgb_to_linear(self.background))})
+        ctx.disable(mgl.CULL_FACE | mgl.BLEND)
+        ctx.depth_mask = False
+        self._ground_vao.render(mgl.TRIANGLE_STRIP)
+        ctx.depth_mask = True
+
+    def _light_uniforms(self, view, lights, shadow) -> dict:
+        """The light and shadow uniforms: positions, colours, ambient, the shadowed light's map."""
+        ambient, sky, below = np.zeros(3), np.zeros(3), np.zeros(3)
+        pos = np.zeros((glsl.MAX_LIGHTS, 4), dtype=np.float32)
+        col = np.zeros((glsl.MAX_LIGHTS, 3), dtype=np.float32)
+        n, shadowed = 0, -1
+        for i, light in enumerate(lights):
             if light.kind == "ambient":
                 ambient += light.colour
                 continue
-            if n == MAX_LIGHTS:
+            if light.kind == "hemisphere":
+                sky += light.colour
+                below += light.ground
+                continue
+            if n == glsl.MAX_LIGHTS:
                 continue
             if light.kind == "point":
                 pos[n] = (*light.position, 1.0)
             else:
                 pos[n] = (*(-np.asarray(light.direction)), 0.0)
             col[n] = light.colour
+            if shadow is not None and i == shadow[1]:
+                shadowed = n
             n += 1
-        values = {"u_eye": tuple(float(x) for x in view.eye), "u_nlights": n,
-                  "u_ambient": tuple(float(x) for x in ambient), "u_specular": SPECULAR}
-        for p in self._surfaces:      # a program may not use every uniform (the compiler drops them)
-            for name, value in values.items():
-                if name in p:
-                    p[name].value = value
-            if "u_lpos" in p:
-                p["u_lpos"].write(pos.tobytes())
-                p["u_lcol"].write(col.tobytes())
-        return any(light.kind == "point" for light in lights)
+        values = {"u_eye": tuple(float(x) for x in view.eye), "u_nlights": n, "u_lpos": pos.tobytes(),
+                  "u_lcol": col.tobytes(), "u_ambient": tuple(ambient), "u_sky": tuple(sky),
+                  "u_below": tuple(below), "u_specular": SPECULAR, "u_shadowed": shadowed}
+        if shadow is not None:
+            sh = self.look.shadows
+            texel = 1.0 / sh.size
+            taps = np.zeros((glsl.MAX_TAPS, 2), dtype=np.float32)
+            n_taps = min(sh.taps, glsl.MAX_TAPS)
+            taps[:n_taps] = poisson_taps(n_taps, sh.softness * texel)
+            values.update({"u_shadow_vp": np.ascontiguousarray(shadow[0].matrix.T, dtype=np.float32).tobytes(),
+                           "u_taps": taps.tobytes(), "u_ntaps": n_taps, "u_bias": sh.bias * texel * 0.5,
+                           "u_offset": shadow[0].texel * sh.bias})
+        return values
 
     def _read(self, fbo) -> np.ndarray:
         w, h = self.size

@@ -52,11 +52,13 @@ class RigLight:
     shadows: bool = False
 
 
-KEY = RigLight("key", (-0.55, 0.75, 0.45), (2.3, 2.2, 2.05), shadows=True)
-FILL = RigLight("fill", (0.95, 0.1, 0.35), (0.42, 0.46, 0.55))
-RIM = RigLight("rim", (0.35, 0.6, -0.75), (0.9, 0.9, 0.95))
-SKY = (0.24, 0.26, 0.30)      # hemisphere ambient from above (linear)
-GROUND = (0.10, 0.09, 0.08)   # ... and from below
+# calibrated on the default surface colour (0.8 sRGB, 0.60 linear): a face turned to the key
+# reads about 0.85 sRGB, a face in its shadow about 0.45, a face seen against the light about 0.35
+KEY = RigLight("key", (-0.5, 0.95, 0.4), (1.05, 1.0, 0.92), shadows=True)
+FILL = RigLight("fill", (0.95, 0.1, 0.35), (0.26, 0.29, 0.36))
+RIM = RigLight("rim", (0.35, 0.6, -0.75), (0.5, 0.5, 0.55))
+SKY = (0.20, 0.22, 0.26)      # hemisphere ambient from above (linear)
+GROUND = (0.07, 0.065, 0.06)  # ... and from below
 RIG = (KEY, FILL, RIM)
 
 # ------------------------------------------------------------------ shadows, occlusion, ground
@@ -96,12 +98,13 @@ class Ground:
 
 @dataclass(frozen=True, slots=True)
 class Look:
-    """The renderers' look options: shadows (on by default), SSAO and the ground (off by default),
-    and the line width in pixels at 720 lines (scaled with the picture's smaller side)."""
+    """The renderers' look options: shadows and the shadow-catching ground (on by default), SSAO
+    (off by default: it costs a second geometry pass), and the line width in pixels at 720 lines
+    (scaled with the picture's smaller side)."""
 
     shadows: Shadows | None = field(default_factory=Shadows)
     occlusion: Occlusion | None = None
-    ground: Ground | None = None
+    ground: Ground | None = field(default_factory=Ground)
     linewidth: float = 2.0
 
     def with_options(self, *, shadows: bool | None = None, ssao: bool | None = None,

@@ -4,7 +4,7 @@ In: a `Realisation` (its primitive records, world matrices and attributes).
 Out: `Batch`es — the drawable primitives grouped by shared geometry and by
 how they are drawn (filled, wireframe, lines; opaque or transparent) with
 the index of each instance in `realisation.prims` — and per-instance
-colours (r, g, b, opacity) and shininess, ready for instanced drawing; the
+colours (r, g, b, opacity), shininess and line widths, ready for instanced drawing; the
 world-space bounding box of the scene.
 
 Records are values shared across instances and frames, so one geometry
@@ -26,6 +26,7 @@ FILL, WIRE, LINE = "fill", "wire", "line"
 CHUNK = 1 << 15   # instances worked on at a time in a frame's per-instance arrays: temporaries of a few MB
 
 DEFAULT_SURFACE = (0.8, 0.8, 0.8)
+DEFAULT_LINEWIDTH = 2.0   # pixels at 720 lines (charli.render.look.Look.linewidth)
 
 
 def contrast(background) -> tuple[float, float, float]:
@@ -166,12 +167,13 @@ class Layout(NamedTuple):
     """The batches of a realisation and the look of every primitive (indexed like `prims`)."""
 
     batches: list[Batch]
-    colours: np.ndarray   # (P, 4) float32: r, g, b, opacity
+    colours: np.ndarray   # (P, 4) float32: r, g, b (sRGB, as written), opacity
     shininess: np.ndarray  # (P,) float32: the Phong exponent, or -1 when none is set
+    widths: np.ndarray     # (P,) float32: line width in pixels at 720 lines (`linewidth`)
 
 
 def layout(prims, attrs, cache: GeometryCache, surface_default=DEFAULT_SURFACE,
-           line_default=(0.08, 0.08, 0.08)) -> Layout:
+           line_default=(0.08, 0.08, 0.08), width_default: float = DEFAULT_LINEWIDTH) -> Layout:
     """Group the drawable primitives into batches and gather their colours and shininess.
 
     A million primitives share a handful of (geometry, attributes, type)
@@ -183,7 +185,7 @@ def layout(prims, attrs, cache: GeometryCache, surface_default=DEFAULT_SURFACE,
     colours = np.zeros((n, 4), dtype=np.float32)
     shine = np.full(n, -1.0, dtype=np.float32)
     if not n:
-        return Layout([], colours, shine)
+        return Layout([], colours, shine, np.zeros(0, dtype=np.float32))
     geoms = list(map(_data, prims))
     types = list(map(_type, prims))
     ids = np.empty((3, n), dtype=np.int64)  # (ids are addresses: they fit in int64 on every platform)
@@ -202,11 +204,12 @@ def layout(prims, attrs, cache: GeometryCache, surface_default=DEFAULT_SURFACE,
         c = combos.get(key)
         if c is None:
             c = combos[key] = len(looks)
-            looks.append(_look(prims[i], geoms[i], attrs[i], sd, ld, cache, infos))
+            looks.append(_look(prims[i], geoms[i], attrs[i], sd, ld, width_default, cache, infos))
         run_combo[r] = c
     combo = np.repeat(run_combo, ends - starts)          # each primitive's combination
     colours[:] = np.array([lk[1] for lk in looks], dtype=np.float32)[combo]
     shine[:] = np.array([lk[2] for lk in looks], dtype=np.float32)[combo]
+    widths = np.array([lk[3] for lk in looks], dtype=np.float32)[combo]
     # batches: combinations drawn alike (same geometry, kind, transparency), in order of first use
     batch_of: dict[tuple, int] = {}
     combo_batch = np.full(len(looks), -1, dtype=np.intp)
@@ -221,17 +224,18 @@ def layout(prims, attrs, cache: GeometryCache, surface_default=DEFAULT_SURFACE,
     first = [int(p[0]) for p in pieces]
     batches = [Batch(infos[gid], kind, transparent, pieces[b].astype(np.int64, copy=False))
                for (gid, kind, transparent), b in sorted(batch_of.items(), key=lambda kv: first[kv[1]])]
-    return Layout(batches, colours, shine)
+    return Layout(batches, colours, shine, widths)
 
 
 _data, _type = attrgetter("data"), attrgetter("type")
 
 
-def _look(rec, geometry, a, sd, ld, cache: GeometryCache, infos: dict) -> tuple:
-    """(batch key or None when not drawn, colour (r, g, b, opacity), shininess) of one combination."""
+def _look(rec, geometry, a, sd, ld, wd, cache: GeometryCache, infos: dict) -> tuple:
+    """(batch key or None when not drawn, colour (r, g, b, opacity), shininess, line width) of one
+    combination."""
     role = rec.role
     if (role != "surface" and role != "line") or geometry is None:
-        return None, (0.0, 0.0, 0.0, 0.0), -1.0
+        return None, (0.0, 0.0, 0.0, 0.0), -1.0, 0.0
     c = a.get("colour")
     op = float(a.get("opacity", 1.0))
     op = 0.0 if op < 0.0 else 1.0 if op > 1.0 else op
@@ -243,10 +247,11 @@ def _look(rec, geometry, a, sd, ld, cache: GeometryCache, infos: dict) -> tuple:
     else:
         kind = WIRE if a.get("wireframe", False) else FILL
         colour = (*c, op) if c is not None else ((*sd[:3], op) if kind == FILL else (*ld[:3], op))
+    width = max(0.0, float(a.get("linewidth", wd)))
     gid = id(geometry)
     if gid not in infos:
         infos[gid] = cache.info(geometry)
-    return (gid, kind, op < 1.0), colour, s
+    return (gid, kind, op < 1.0), colour, s, width
 
 
 def touch(batches, cache: GeometryCache) -> None:
@@ -320,3 +325,24 @@ def depth_extent(batches, world: np.ndarray, view, chunk: int = CHUNK) -> tuple[
                 return math.nan, math.nan
             lo, hi, seen = min(lo, near), max(hi, far), True
     return (lo, hi) if seen else None
+
+
+def sphere_bounds(batches, world: np.ndarray, chunk: int = CHUNK) -> tuple[np.ndarray, np.ndarray] | None:
+    """A world box (lo, hi) around every instance's bounding sphere (as `depth_extent` makes them),
+    or None when there is no instance: looser than the boxes' corners, and a few array operations
+    a frame (the shadow map and the ground are fitted to it)."""
+    lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
+    for b in batches:
+        k = len(b.indices)
+        if not k:
+            continue
+        reach = float(np.linalg.norm(np.maximum(np.abs(b.info.lo), np.abs(b.info.hi))))
+        for s in range(0, k, chunk):
+            m = rows(world, b.indices[s:s + chunk])
+            o = m[:, :3, 3]
+            r = (reach * np.sqrt((m[:, :3, :3] ** 2).sum(axis=(1, 2))))[:, None]
+            lo = np.minimum(lo, (o - r).min(axis=0))
+            hi = np.maximum(hi, (o + r).max(axis=0))
+    if not np.isfinite(lo).all() or not np.isfinite(hi).all():
+        return None
+    return lo, hi

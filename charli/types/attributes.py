@@ -21,8 +21,9 @@ from .base import Attribute, Param
 class Colour(Attribute):
     """The surface colour, as red, green and blue.
 
-    colour(r, g, b) (or color): each component from 0 (none) to 1 (full), in
-    the renderer's working colour space. The slot "colour" holds (r, g, b).
+    colour(r, g, b) (or color): each component from 0 (none) to 1 (full), as
+    sRGB (as colour pickers give them; renderers shade in linear light, see
+    `charli.colour`). The slot "colour" holds (r, g, b).
     """
 
     name = "colour"
@@ -134,4 +135,20 @@ class Wireframe(Attribute):
         return bool(args[0] != 0)
 
 
-SHIPPED: tuple[type[Attribute], ...] = (Colour, HSV, Opacity, Shininess, Texture, Wireframe)
+class LineWidth(Attribute):
+    """How wide lines are drawn.
+
+    linewidth(px): the width of lines, polylines and wireframe edges in
+    pixels of a picture 720 pixels high (2 by default); renderers scale it
+    with the picture's smaller side, so a picture looks alike at any size.
+    """
+
+    name = "linewidth"
+    key = "linewidth"
+    params = (Param("px", low=0.0, high=16.0),)
+
+    def value(self, args: tuple) -> float:
+        return float(args[0])
+
+
+SHIPPED: tuple[type[Attribute], ...] = (Colour, HSV, Opacity, Shininess, Texture, Wireframe, LineWidth)

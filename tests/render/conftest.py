@@ -35,6 +35,9 @@ def gl():
 
     def make(**options):
         options.setdefault("size", (160, 120))
+        # these tests read where things are drawn: the ground's shadows around them (tested in
+        # test_look.py) would count as drawn
+        options.setdefault("ground", False)
         r = GLRenderer(**options)
         made.append(r)
         return r

@@ -119,7 +119,7 @@ def test_lights_light_the_faces_they_face(gl):
     behind = render(gl, FRONT + "dirlight(1) lookat(<0, 0, -1>, <0, 0, 0>); cube(1);").astype(int)
     assert front[60, 80].mean() > 180 and behind[60, 80].max() < 10   # no ambient light: black
     amb = render(gl, FRONT + "ambient(0.5); cube(1) colour(1, 1, 1);").astype(int)
-    assert 110 < amb[60, 80].mean() < 145
+    assert 184 < amb[60, 80].mean() < 191        # half the light, in linear light: 0.735 as sRGB
     point = render(gl, FRONT + "pointlight(1) translatez(3); cube(1);").astype(int)
     assert point[60, 80].mean() > 150
     tinted = render(gl, FRONT + "dirlight(1) lookat(<0, 0, 1>, <0, 0, 0>) colour(1, 0, 0); cube(1);")
@@ -163,7 +163,8 @@ def test_instances_share_geometry_and_the_layout_is_reused_between_frames(gl):
     k = charli.loads("def field\n" + "\n".join(lines) + "\nend;\nfield;\n")
     r = gl()
     a = r.render(k.goto_frame(0))
-    assert r.stats == {"instances": 100, "draw_calls": 1, "geometries": 1, "layout_rebuilt": 1}
+    assert r.stats == {"instances": 100, "draw_calls": 1, "geometries": 1, "layout_rebuilt": 1,
+                       "shadow_casters": 1}
     b = r.render(k.goto_frame(3))
     assert r.stats["layout_rebuilt"] == 0 and r.stats["geometries"] == 1
     assert (a != b).any()     # the turning cubes moved
@@ -266,7 +267,7 @@ def test_a_frame_gathered_in_small_chunks_is_the_picture_gathered_in_one(gl, mon
         job = r.prepare(charli.loads(text).goto_frame(0))
         data = r._data[:job.total].copy()
         r.submit(job)
-        return r.fetch(), data, [(b.transparent, first, k, cull, pp) for b, first, k, cull, pp in job.draws], job.view
+        return r.fetch(), data, [(b.transparent, first, k, cull) for b, first, k, cull in job.draws], job.view
 
     whole, data, draws, view = frame()
     monkeypatch.setattr(glmod, "CHUNK", 3)
