@@ -170,11 +170,14 @@ class _GPUGeometry:
 
 
 def _uniforms(program, values: dict) -> None:
-    """Set the uniforms a program has (the compiler drops those it does not use)."""
+    """Set the uniforms a program has (the compiler drops those it does not use, and the unused end
+    of an array: an array, given as rows of a numpy array, is cut to the length the program keeps)."""
     for name, value in values.items():
         if name in program:
             u = program[name]
-            if isinstance(value, (bytes, bytearray)):
+            if isinstance(value, np.ndarray):
+                u.write(np.ascontiguousarray(value[:u.array_length], dtype=np.float32).tobytes())
+            elif isinstance(value, (bytes, bytearray)):
                 u.write(value)
             else:
                 u.value = value
@@ -195,8 +198,8 @@ class GLRenderer(Renderer):
     name = "gl"
     accepts = SURFACES | LINES | CAMERAS_AND_LIGHTS
 
-    def __init__(self, size=DEFAULT_SIZE, background=DEFAULT_BACKGROUND, *, samples: int = 4,
-                 camera: Camera | None = None, look: Look = DEFAULT, shadows: bool | None = None,
+    def __init__(self, size=DEFAULT_SIZE, background=DEFAULT_BACKGROUND, *, samples: int = 0,
+                 fxaa: bool = True, camera: Camera | None = None, look: Look = DEFAULT, shadows: bool | None = None,
                  ssao: bool | None = None, ground: bool | None = None, line_width: float | None = None) -> None:
         super().__init__(size, background)
         import moderngl
@@ -209,10 +212,9 @@ class GLRenderer(Renderer):
         self.camera = camera
         self.samples = max(0, min(int(samples), int(ctx.max_samples))) if samples and samples > 1 else 0
         program = ctx.program
-        self._surface = program(vertex_shader=glsl.SURFACE_VERTEX, fragment_shader=glsl.SURFACE_FRAGMENT)
+        self._programs: dict[tuple, object] = {}   # surface and ground programs by combination
         self._line = program(vertex_shader=glsl.LINE_VERTEX, fragment_shader=glsl.LINE_FRAGMENT)
         self._depth = program(vertex_shader=glsl.DEPTH_VERTEX, fragment_shader=glsl.DEPTH_FRAGMENT)
-        self._ground = program(vertex_shader=glsl.GROUND_VERTEX, fragment_shader=glsl.GROUND_FRAGMENT)
         self._ground_depth = program(vertex_shader=glsl.GROUND_VERTEX, fragment_shader=glsl.DEPTH_FRAGMENT)
         self._occlusion = program(vertex_shader=glsl.SCREEN_VERTEX, fragment_shader=glsl.OCCLUSION_FRAGMENT)
         w, h = self.size
@@ -221,9 +223,17 @@ class GLRenderer(Renderer):
         # multisampling the frames share one multisampled target, each resolved into its slot's
         # picture as soon as it is drawn; Mesa rasterises the frames in the order they were
         # submitted, so the next frame's drawing into the shared target follows the resolve of the last
+        self.fxaa = bool(fxaa) and not self.samples
+        self._image = None
         if self.samples:
             self._msaa = ctx.framebuffer([ctx.renderbuffer((w, h), 4, samples=self.samples)],
                                          ctx.depth_renderbuffer((w, h), samples=self.samples))
+            self._targets = [ctx.framebuffer([ctx.renderbuffer((w, h), 4)]) for _ in range(SLOTS)]
+        elif self.fxaa:
+            # drawn into one shared picture, then anti-aliased into the slot's (as the samples are resolved)
+            self._image = ctx.texture((w, h), 4)
+            self._image.repeat_x = self._image.repeat_y = False
+            self._msaa = ctx.framebuffer([self._image], ctx.depth_renderbuffer((w, h)))
             self._targets = [ctx.framebuffer([ctx.renderbuffer((w, h), 4)]) for _ in range(SLOTS)]
         else:
             self._msaa = None
@@ -251,9 +261,10 @@ class GLRenderer(Renderer):
             self._ao_fbo = ctx.framebuffer([self._ao])
         quad = ctx.buffer(np.array([-1, -1, 1, -1, -1, 1, 1, 1], dtype=np.float32).tobytes())
         self._quad = quad
-        self._ground_vao = ctx.vertex_array(self._ground, [(quad, "2f", "in_pos")])
         self._ground_depth_vao = ctx.vertex_array(self._ground_depth, [(quad, "2f", "in_pos")])
         self._screen_vao = ctx.vertex_array(self._occlusion, [(quad, "2f", "in_pos")])
+        self._fxaa = program(vertex_shader=glsl.SCREEN_VERTEX, fragment_shader=glsl.FXAA_FRAGMENT)
+        self._fxaa_vao = ctx.vertex_array(self._fxaa, [(quad, "2f", "in_pos")])
         self._cache = GeometryCache()
         self._flush = _gl_flush()
         self._gpu: dict[int, _GPUGeometry] = {}
@@ -407,7 +418,8 @@ class GLRenderer(Renderer):
                 out[:, 16:20] = self._linear[part]
                 out[:, 20] = per[part]
             cull = b.info.orientation * (sides.pop() if len(sides) == 1 else 0) if b.kind == FILL else 0
-            draws.append((b, first, k, cull))
+            specular = b.kind == FILL and bool((block[:, 20] >= 0.0).any())   # (a highlight costs a pow)
+            draws.append((b, first, k, cull, specular))
             first += k
         dropped = self._cache.prune()   # geometries the last two frames did not use
         bounds = None
@@ -453,11 +465,20 @@ class GLRenderer(Renderer):
         return self._read(self._targets[slot])
 
     # ---------------------------------------------------------------- drawing
-    def _fills(self, slot, draws, program) -> None:
-        """Every opaque filled batch with `program` (the depth passes)."""
-        for b, first, k, cull in draws:
+    def _fills(self, slot, draws, program, cull: bool = False) -> None:
+        """Every opaque filled batch with `program` (the depth passes), back faces culled where they
+        can be when `cull` (the picture is not flipped there: counter-clockwise is front)."""
+        ctx, mgl = self.ctx, self._mgl
+        ctx.disable(mgl.CULL_FACE)
+        for b, first, k, side, _ in draws:
             if k == 0 or b.kind != FILL or b.transparent:
                 continue
+            if cull:
+                if side:
+                    ctx.enable(mgl.CULL_FACE)
+                    ctx.front_face = "ccw" if side > 0 else "cw"
+                else:
+                    ctx.disable(mgl.CULL_FACE)
             g = self._gpu_geometry(b.info)
             _, _, count = g.buffers_for(self.ctx, FILL)
             if count:
@@ -481,11 +502,11 @@ class GLRenderer(Renderer):
         ctx.viewport = (0, 0, sh.size, sh.size)
         self._shadow_fbo.clear(depth=1.0)
         ctx.enable(self._mgl.DEPTH_TEST)
-        ctx.disable(self._mgl.CULL_FACE)        # both sides cast: thin and open surfaces too
         ctx.polygon_offset = (1.5, 2.0)
         self._depth["u_vp"].write(np.ascontiguousarray(sv.matrix.T, dtype=np.float32).tobytes())
-        self._fills(slot, job.draws, self._depth)
+        self._fills(slot, job.draws, self._depth, cull=True)   # (open surfaces cast from both sides)
         ctx.polygon_offset = (0.0, 0.0)
+        ctx.disable(self._mgl.CULL_FACE)
         return sv, casters[0]
 
     def _ground_at(self, job):
@@ -520,7 +541,7 @@ class GLRenderer(Renderer):
             "u_depth": 3, "u_viewport": tuple(float(x) for x in self.size),
             "u_unproject": np.ascontiguousarray(np.linalg.inv(flip @ view.projection).T, dtype=np.float32).tobytes(),
             "u_radius": occ.radius * size, "u_focal": view.focal * self.size[1] / 2.0,
-            "u_strength": occ.strength, "u_kernel": kernel.tobytes(), "u_nkernel": min(occ.samples, SPIRAL)})
+            "u_strength": occ.strength, "u_kernel": kernel, "u_nkernel": min(occ.samples, SPIRAL)})
         self._screen_vao.render(mgl.TRIANGLE_STRIP)
         return True
 
@@ -542,16 +563,17 @@ class GLRenderer(Renderer):
         ctx.blend_func = mgl.SRC_ALPHA, mgl.ONE_MINUS_SRC_ALPHA
         (self._shadow_map if shadow is not None else self._no_shadow).use(location=1)
         (self._ao if occluded else self._no_ao).use(location=2)
-        common = self._light_uniforms(view, job.lights, shadow)
+        common, kinds, shadowed = self._light_uniforms(view, job.lights, shadow)
         common.update({"u_vp": vp, "u_viewport": tuple(float(x) for x in self.size), "u_shadow_map": 1,
-                       "u_ao": 2, "u_use_ao": int(occluded), "u_scale": line_pixels(1.0, self.size)})
-        for p in (self._surface, self._line, self._ground):
-            _uniforms(p, common)
+                       "u_ao": 2, "u_scale": line_pixels(1.0, self.size)})
+        self._frame_uniforms, self._set = common, set()
+        _uniforms(self._line, common)
+        taps = min(self.look.shadows.taps, glsl.MAX_TAPS) if shadow is not None else 0
         fbo.depth_mask = True
         ground_drawn = self.look.ground is None or job.bounds is None
-        for b, first, k, cull in job.draws:
+        for b, first, k, cull, specular in job.draws:
             if not ground_drawn and b.transparent:
-                self._draw_ground(job, shadow)
+                self._draw_ground(job, shadow, taps, occluded)
                 ground_drawn = True
             if k == 0:
                 continue
@@ -572,40 +594,70 @@ class GLRenderer(Renderer):
             else:
                 ctx.disable(mgl.BLEND)
             fbo.depth_mask = not b.transparent
-            program = self._surface if b.kind == FILL else self._line
+            program = self._program("surface", kinds, shadowed, specular, taps, occluded) if b.kind == FILL \
+                else self._line
             self._vao(g, slot, b.kind, first, program).render(mgl.TRIANGLES, vertices=count, instances=k)
         if not ground_drawn:
-            self._draw_ground(job, shadow)
+            self._draw_ground(job, shadow, taps, occluded)
         fbo.depth_mask = True
         ctx.disable(mgl.CULL_FACE | mgl.BLEND)
         ctx.front_face = "ccw"
-        if self._msaa is not None:
+        if self.fxaa:
+            self._targets[slot].use()
+            ctx.disable(mgl.DEPTH_TEST)
+            self._image.use(location=4)
+            _uniforms(self._fxaa, {"u_image": 4, "u_texel": (1.0 / self.size[0], 1.0 / self.size[1])})
+            self._fxaa_vao.render(mgl.TRIANGLE_STRIP)
+        elif self._msaa is not None:
             ctx.copy_framebuffer(self._targets[slot], self._msaa)   # resolve the samples
         if self._flush is not None:
             self._flush()   # Mesa's threads start drawing now, while the caller goes on
         return shadow is not None
 
-    def _draw_ground(self, job, shadow) -> None:
-        """The ground under the opaque surfaces: depth tested, writing no depth."""
-        if job.view.eye[1] <= self._ground_at(job)[0][1]:
-            return   # seen from below: it would hide what stands on it
-        ctx, mgl = self.ctx, self._mgl
+    def _program(self, what: str, *combination):
+        """The surface or ground program of a combination (made once), its frame's uniforms set."""
+        key = (what, *combination)
+        got = self._programs.get(key)
+        if got is None:
+            if what == "surface":
+                got = self.ctx.program(vertex_shader=glsl.SURFACE_VERTEX,
+                                       fragment_shader=glsl.surface_fragment(*combination))
+            else:
+                prog = self.ctx.program(vertex_shader=glsl.GROUND_VERTEX,
+                                        fragment_shader=glsl.ground_fragment(*combination))
+                got = (prog, self.ctx.vertex_array(prog, [(self._quad, "2f", "in_pos")]))
+            self._programs[key] = got
+        program = got if what == "surface" else got[0]
+        if key not in self._set:
+            _uniforms(program, self._frame_uniforms)
+            self._set.add(key)
+        return got
+
+    def _draw_ground(self, job, shadow, taps: int, occluded: bool) -> None:
+        """The ground under the opaque surfaces: depth tested, writing no depth; only where a shadow
+        or the occlusion can darken it (else it is the background)."""
         centre, half = self._ground_at(job)
-        towards = shadow[0].towards if shadow is not None else np.zeros(3)
-        _uniforms(self._ground, {"u_centre": tuple(centre), "u_half": half, "u_towards": tuple(towards),
-                                 "u_darkness": self.look.ground.darkness,
-                                 "u_background": tuple(float(x) for x in srgb_to_linear(self.background))})
+        if job.view.eye[1] <= centre[1]:
+            return   # seen from below: it would hide what stands on it
+        lit_from_above = shadow is not None and shadow[0].towards[1] > 0.0
+        if not lit_from_above and not occluded:
+            return
+        ctx, mgl = self.ctx, self._mgl
+        program, vao = self._program("ground", taps if lit_from_above else 0, occluded)
+        _uniforms(program, {"u_centre": tuple(centre), "u_half": half, "u_darkness": self.look.ground.darkness,
+                            "u_background": tuple(float(x) for x in srgb_to_linear(self.background))})
         ctx.disable(mgl.CULL_FACE | mgl.BLEND)
         ctx.depth_mask = False
-        self._ground_vao.render(mgl.TRIANGLE_STRIP)
+        vao.render(mgl.TRIANGLE_STRIP)
         ctx.depth_mask = True
 
-    def _light_uniforms(self, view, lights, shadow) -> dict:
-        """The light and shadow uniforms: positions, colours, ambient, the shadowed light's map."""
+    def _light_uniforms(self, view, lights, shadow) -> tuple[dict, tuple, int]:
+        """The light and shadow uniforms (positions, colours, ambient, the shadowed light's map), the
+        kinds of the lights in the uniforms' order and the index of the shadowed one (-1: none)."""
         ambient, sky, below = np.zeros(3), np.zeros(3), np.zeros(3)
         pos = np.zeros((glsl.MAX_LIGHTS, 4), dtype=np.float32)
         col = np.zeros((glsl.MAX_LIGHTS, 3), dtype=np.float32)
-        n, shadowed = 0, -1
+        n, shadowed, kinds = 0, -1, []
         for i, light in enumerate(lights):
             if light.kind == "ambient":
                 ambient += light.colour
@@ -621,12 +673,13 @@ class GLRenderer(Renderer):
             else:
                 pos[n] = (*(-np.asarray(light.direction)), 0.0)
             col[n] = light.colour
+            kinds.append(light.kind)
             if shadow is not None and i == shadow[1]:
                 shadowed = n
             n += 1
-        values = {"u_eye": tuple(float(x) for x in view.eye), "u_nlights": n, "u_lpos": pos.tobytes(),
-                  "u_lcol": col.tobytes(), "u_ambient": tuple(ambient), "u_sky": tuple(sky),
-                  "u_below": tuple(below), "u_specular": SPECULAR, "u_shadowed": shadowed}
+        values = {"u_eye": tuple(float(x) for x in view.eye), "u_lpos": pos,
+                  "u_lcol": col, "u_ambient": tuple(ambient), "u_sky": tuple(sky),
+                  "u_below": tuple(below), "u_specular": SPECULAR}
         if shadow is not None:
             sh = self.look.shadows
             texel = 1.0 / sh.size
@@ -634,9 +687,9 @@ class GLRenderer(Renderer):
             n_taps = min(sh.taps, glsl.MAX_TAPS)
             taps[:n_taps] = poisson_taps(n_taps, sh.softness * texel)
             values.update({"u_shadow_vp": np.ascontiguousarray(shadow[0].matrix.T, dtype=np.float32).tobytes(),
-                           "u_taps": taps.tobytes(), "u_ntaps": n_taps, "u_bias": sh.bias * texel * 0.5,
+                           "u_taps": taps[:n_taps], "u_bias": sh.bias * texel * 0.5,
                            "u_offset": shadow[0].texel * sh.bias})
-        return values
+        return values, tuple(kinds), shadowed
 
     def _read(self, fbo) -> np.ndarray:
         w, h = self.size

@@ -1,11 +1,12 @@
 """The gl renderer's shaders (GLSL 3.30): sources in, nothing computed here.
 
-Programs: `SURFACE` (filled polygons lit per pixel in linear light, shadowed,
-with ambient occlusion when given, written as sRGB), `LINE` (lines and
-wireframe edges as screen-space quads with anti-aliased edges), `DEPTH` (the
-shadow map's and the occlusion pre-pass's depth only), `GROUND` (the plane
-that only catches shadows) and `OCCLUSION` (screen-space ambient occlusion
-from the pre-pass's depth). `encode` is the sRGB transfer function of
+Programs: surfaces (`surface_fragment`: filled polygons lit per pixel in
+linear light, shadowed, with ambient occlusion when given, written as sRGB;
+made for each combination of lights, as straight-line code), `LINE` (lines
+and wireframe edges as screen-space quads with anti-aliased edges), `DEPTH`
+(the shadow map's and the occlusion pre-pass's depth only), the ground
+(`ground_fragment`: the plane that only catches shadows) and `OCCLUSION`
+(screen-space ambient occlusion from the pre-pass's depth). `encode` is the sRGB transfer function of
 IEC 61966-2-1, the same curve as `charli.colour.linear_to_srgb` (a test
 compares the two).
 """
@@ -31,61 +32,66 @@ vec3 encode(vec3 c) {
 }
 """
 
-SHADOW = """
-#define MAX_TAPS %d
-uniform int u_shadowed;            // the index of the light that casts shadows, -1: none
+def shadow_source(taps: int) -> str:
+    """`visibility(p, n)`: the fraction of the shadowed light reaching p (normal n), percentage-closer
+    filtered over `taps` taps, each a bilinear 2x2 comparison (0 taps: always 1)."""
+    head = """
 uniform sampler2DShadow u_shadow_map;
 uniform mat4 u_shadow_vp;
-uniform vec2 u_taps[MAX_TAPS];
-uniform int u_ntaps;
+uniform vec2 u_taps[%d];
 uniform float u_bias;              // along the light, in the map's depth units
 uniform float u_offset;            // along the normal, in world units (about a texel)
-
-// the fraction of the shadowed light reaching p (normal n): percentage-closer filtered over the
-// taps, each a bilinear 2x2 comparison
+""" % max(taps, 1)
+    if taps <= 0:
+        return head + "float visibility(vec3 p, vec3 n) { return 1.0; }\n"
+    return head + """
 float visibility(vec3 p, vec3 n) {
     vec4 s = u_shadow_vp * vec4(p + n * u_offset, 1.0);
     vec3 q = s.xyz / s.w * 0.5 + 0.5;
-    if (q.x <= 0.0 || q.x >= 1.0 || q.y <= 0.0 || q.y >= 1.0 || q.z >= 1.0) return 1.0;
+    float inside = step(0.0, q.x) * step(q.x, 1.0) * step(0.0, q.y) * step(q.y, 1.0) * step(q.z, 1.0);
     float sum = 0.0;
-    for (int i = 0; i < u_ntaps; ++i)
+    for (int i = 0; i < %d; ++i)
         sum += texture(u_shadow_map, vec3(q.xy + u_taps[i], q.z - u_bias));
-    return sum / float(u_ntaps);
+    return mix(1.0, sum / %d.0, inside);
 }
-""" % MAX_TAPS
+""" % (taps, taps)
 
-LIGHTS = """
+
+def lights_source(kinds: tuple[str, ...], shadowed: int, specular: bool) -> str:
+    """`shade(p, n, base, shine, ao)`: Blinn-Phong in linear light at p with normal n (facing the
+    viewer) under the lights of `kinds` ("point" or "dir", in the order of the uniforms), the one
+    at `shadowed` (-1: none) shadowed; a highlight where `specular` and shine >= 0; ao scales the
+    ambient light. Straight-line code, a program per combination: llvmpipe runs both sides of a
+    branch and every turn of a loop over uniforms, so loops over lights cost as much as the
+    longest case."""
+    lines = ["""
 #define MAX_LIGHTS %d
 uniform vec3 u_eye;
-uniform int u_nlights;
-uniform vec4 u_lpos[MAX_LIGHTS];   // w = 1: a point light's position; w = 0: towards a distant light
+uniform vec4 u_lpos[MAX_LIGHTS];   // a point light's position, or the way towards a distant light
 uniform vec3 u_lcol[MAX_LIGHTS];
 uniform vec3 u_ambient;            // even ambient light
 uniform vec3 u_sky;                // hemisphere ambient from above ...
 uniform vec3 u_below;              // ... and from below
 uniform float u_specular;
-
-// Blinn-Phong in linear light at p with normal n (facing the viewer); shine < 0: no highlight;
-// ao scales the ambient light
 vec3 shade(vec3 p, vec3 n, vec3 base, float shine, float ao) {
-    vec3 V = normalize(u_eye - p);
     vec3 c = (u_ambient + mix(u_below, u_sky, 0.5 + 0.5 * n.y)) * base * ao;
-    for (int i = 0; i < u_nlights; ++i) {
-        vec3 L = u_lpos[i].w > 0.5 ? normalize(u_lpos[i].xyz - p) : u_lpos[i].xyz;
-        float ndl = dot(n, L);
-        if (ndl <= 0.0) continue;
-        float vis = i == u_shadowed ? visibility(p, n) : 1.0;
-        if (vis <= 0.0) continue;
-        vec3 lit = base * ndl;
-        if (shine >= 0.0) {
-            vec3 H = normalize(L + V);
-            lit += u_specular * pow(max(dot(n, H), 0.0), max(shine, 0.0001));
-        }
-        c += u_lcol[i] * lit * vis;
-    }
-    return c;
-}
-""" % MAX_LIGHTS
+    vec3 V = normalize(u_eye - p);
+    vec3 L;
+    float ndl;
+    vec3 lit;""" % MAX_LIGHTS]
+    for i, kind in enumerate(kinds[:MAX_LIGHTS]):
+        towards = f"normalize(u_lpos[{i}].xyz - p)" if kind == "point" else f"u_lpos[{i}].xyz"
+        lines.append(f"    L = {towards};")
+        lines.append("    ndl = max(dot(n, L), 0.0);")
+        lines.append("    lit = base * ndl;")
+        if specular:
+            lines.append("    if (shine >= 0.0) lit += u_specular * pow(max(dot(n, normalize(L + V)), 0.0), "
+                         "max(shine, 0.0001)) * step(0.0, ndl - 1e-6);")
+        vis = " * visibility(p, n)" if i == shadowed else ""
+        lines.append(f"    c += u_lcol[{i}] * lit{vis};")
+    lines.append("    return c;\n}\n")
+    return "\n".join(lines)
+
 
 SURFACE_VERTEX = "#version 330\n" + INSTANCE + """
 in vec3 in_pos;
@@ -103,9 +109,12 @@ void main() {
 
 # flat normals from the derivatives of the world position: each polygon's own plane, whatever
 # the instance's transform (mirrors and non-uniform scales included), turned to the viewer
-SURFACE_FRAGMENT = "#version 330\n" + SHADOW + LIGHTS + ENCODE + """
+def surface_fragment(kinds: tuple[str, ...], shadowed: int, specular: bool, taps: int, occlusion: bool) -> str:
+    """The surfaces' fragment shader for one combination of lights, shadow and occlusion."""
+    ao = "texture(u_ao, gl_FragCoord.xy / u_viewport).r" if occlusion else "1.0"
+    return ("#version 330\n" + shadow_source(taps if shadowed >= 0 else 0) + lights_source(kinds, shadowed, specular)
+            + ENCODE + """
 uniform sampler2D u_ao;
-uniform int u_use_ao;
 uniform vec2 u_viewport;
 in vec3 v_world;
 flat in vec4 v_colour;
@@ -115,11 +124,11 @@ void main() {
     vec3 n = cross(dFdx(v_world), dFdy(v_world));
     float len = length(n);
     n = len > 0.0 ? n / len : vec3(0.0, 1.0, 0.0);
-    if (dot(n, u_eye - v_world) < 0.0) n = -n;
-    float ao = u_use_ao == 1 ? texture(u_ao, gl_FragCoord.xy / u_viewport).r : 1.0;
-    f_colour = vec4(encode(shade(v_world, n, v_colour.rgb, v_shine, ao)), v_colour.a);
+    n *= sign(dot(n, u_eye - v_world) + 1e-30);
+    f_colour = vec4(encode(shade(v_world, n, v_colour.rgb, v_shine, %s)), v_colour.a);
 }
-"""
+""" % ao)
+
 
 # a segment as a quad: both ends projected, pushed apart across the segment by half the width
 # plus a pixel of fringe, and out along it by half the width (square caps join polylines)
@@ -202,24 +211,26 @@ void main() {
 }
 """
 
-GROUND_FRAGMENT = "#version 330\n" + SHADOW + ENCODE + """
+def ground_fragment(taps: int, occlusion: bool) -> str:
+    """The ground's fragment shader: the background's colour, darkened by the shadow (`taps` > 0) and
+    the occlusion, fading out towards its edge."""
+    ao = "texture(u_ao, gl_FragCoord.xy / u_viewport).r" if occlusion else "1.0"
+    return ("#version 330\n" + shadow_source(taps) + ENCODE + """
 uniform vec3 u_background;         // linear
-uniform vec3 u_towards;            // towards the shadowed light (its direction, or from the centre)
 uniform float u_darkness;
 uniform sampler2D u_ao;
-uniform int u_use_ao;
 uniform vec2 u_viewport;
 in vec3 v_world;
 in vec2 v_at;
 out vec4 f_colour;
 void main() {
     float fade = 1.0 - smoothstep(0.55, 1.0, length(v_at));
-    float shadow = u_shadowed >= 0 && u_towards.y > 0.0 ? 1.0 - visibility(v_world, vec3(0.0, 1.0, 0.0)) : 0.0;
-    float ao = u_use_ao == 1 ? texture(u_ao, gl_FragCoord.xy / u_viewport).r : 1.0;
-    float keep = (1.0 - u_darkness * shadow * fade) * mix(1.0, ao, fade);
+    float shadow = 1.0 - visibility(v_world, vec3(0.0, 1.0, 0.0));
+    float keep = (1.0 - u_darkness * shadow * fade) * mix(1.0, %s, fade);
     f_colour = vec4(encode(u_background * keep), 1.0);
 }
-"""
+""" % ao)
+
 
 SCREEN_VERTEX = """
 #version 330
@@ -264,3 +275,34 @@ void main() {
     f_ao = clamp(1.0 - u_strength * occluded / float(u_nkernel), 0.0, 1.0);
 }
 """ % MAX_KERNEL
+
+# fast approximate anti-aliasing (after Lottes's FXAA, its first PC version): along an edge found
+# from the luma of the four diagonal neighbours, the picture is blurred a little; where the blur
+# would overshoot the neighbourhood's range, a shorter one is kept
+FXAA_FRAGMENT = """
+#version 330
+uniform sampler2D u_image;
+uniform vec2 u_texel;
+out vec4 f_colour;
+float luma(vec3 c) { return dot(c, vec3(0.299, 0.587, 0.114)); }
+void main() {
+    vec2 uv = gl_FragCoord.xy * u_texel;
+    vec3 nw = texture(u_image, uv + vec2(-0.5, -0.5) * u_texel).rgb;
+    vec3 ne = texture(u_image, uv + vec2(0.5, -0.5) * u_texel).rgb;
+    vec3 sw = texture(u_image, uv + vec2(-0.5, 0.5) * u_texel).rgb;
+    vec3 se = texture(u_image, uv + vec2(0.5, 0.5) * u_texel).rgb;
+    vec3 m = texture(u_image, uv).rgb;
+    float lnw = luma(nw), lne = luma(ne), lsw = luma(sw), lse = luma(se), lm = luma(m);
+    float lo = min(lm, min(min(lnw, lne), min(lsw, lse)));
+    float hi = max(lm, max(max(lnw, lne), max(lsw, lse)));
+    vec2 dir = vec2(-((lnw + lne) - (lsw + lse)), (lnw + lsw) - (lne + lse));
+    float reduce = max((lnw + lne + lsw + lse) * (0.25 / 8.0), 1.0 / 128.0);
+    float scale = 1.0 / (min(abs(dir.x), abs(dir.y)) + reduce);
+    dir = clamp(dir * scale, vec2(-8.0), vec2(8.0)) * u_texel;
+    vec3 a = 0.5 * (texture(u_image, uv + dir * (1.0 / 3.0 - 0.5)).rgb
+                    + texture(u_image, uv + dir * (2.0 / 3.0 - 0.5)).rgb);
+    vec3 b = a * 0.5 + 0.25 * (texture(u_image, uv - dir * 0.5).rgb + texture(u_image, uv + dir * 0.5).rgb);
+    float lb = luma(b);
+    f_colour = vec4((lb < lo || lb > hi) ? a : b, 1.0);
+}
+"""

@@ -54,7 +54,7 @@ class RigLight:
 
 # calibrated on the default surface colour (0.8 sRGB, 0.60 linear): a face turned to the key
 # reads about 0.85 sRGB, a face in its shadow about 0.45, a face seen against the light about 0.35
-KEY = RigLight("key", (-0.5, 0.95, 0.4), (1.05, 1.0, 0.92), shadows=True)
+KEY = RigLight("key", (-0.45, 0.8, 0.6), (1.05, 1.0, 0.92), shadows=True)
 FILL = RigLight("fill", (0.95, 0.1, 0.35), (0.26, 0.29, 0.36))
 RIM = RigLight("rim", (0.35, 0.6, -0.75), (0.5, 0.5, 0.55))
 SKY = (0.20, 0.22, 0.26)      # hemisphere ambient from above (linear)

@@ -267,7 +267,7 @@ def test_a_frame_gathered_in_small_chunks_is_the_picture_gathered_in_one(gl, mon
         job = r.prepare(charli.loads(text).goto_frame(0))
         data = r._data[:job.total].copy()
         r.submit(job)
-        return r.fetch(), data, [(b.transparent, first, k, cull) for b, first, k, cull in job.draws], job.view
+        return r.fetch(), data, [(b.transparent, first, k, cull, sp) for b, first, k, cull, sp in job.draws], job.view
 
     whole, data, draws, view = frame()
     monkeypatch.setattr(glmod, "CHUNK", 3)

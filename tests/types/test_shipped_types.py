@@ -42,7 +42,7 @@ SAMPLES: dict[str, tuple] = {
     "scale": (1.0, 2.0, 3.0), "scalexyz": (2.0,),
     "lookat": ((0.0, 2.0, 5.0), (0.0, 0.0, 0.0)),
     "colour": (1.0, 0.5, 0.0), "hsv": (120.0, 1.0, 1.0), "opacity": (0.5,), "shininess": (32.0,),
-    "texture": ("wood.png",), "wireframe": (),
+    "texture": ("wood.png",), "wireframe": (), "linewidth": (3.0,),
     "select": ((0.5, 0.5, 0.5),), "range": (0.5,), "decay": ("linear",), "pull": (0.2,),
     "extrude": (1.0, 0.3), "subdivide": (1.0,), "smooth": (1.0,), "twist": (10.0,),
 }
@@ -137,7 +137,7 @@ def test_documented_and_valid_signature(t: SceneType):
         assert t.role in ("surface", "line", "camera", "light")
         assert not t.volatile
     if isinstance(t, Attribute):
-        assert t.key in ("colour", "opacity", "shininess", "texture", "wireframe")
+        assert t.key in ("colour", "opacity", "shininess", "texture", "wireframe", "linewidth")
 
 
 @pytest.mark.parametrize("t", [t for t in TYPES if SAMPLES[t.name] is not None], ids=lambda t: t.name)
