@@ -154,11 +154,18 @@ def realise(file: str, frame: int | None, time_: float | None, fps: float | None
 @click.option("--fps", type=float, default=None, help="Frames per second of the kernel and the output (default 24).")
 @click.option("--size", "size_text", default="1280x720", show_default=True, metavar="WxH",
               help="Picture size in pixels.")
-@click.option("--renderer", type=click.Choice(["gl", "svg", "pov"]), default=None,
-              help="gl (default; svg for .svg outputs), svg (line drawings) or pov (POV-Ray).")
+@click.option("--renderer", type=click.Choice(["gl", "svg", "pov", "mitsuba"]), default=None,
+              help="gl (default; svg for .svg outputs), svg (line drawings), pov (POV-Ray) or mitsuba "
+                   "(path traced by Mitsuba 3: pip install 'charli[pbr]').")
 @click.option("--background", default=None, metavar="COLOUR", help="r,g,b from 0 to 1, or #rrggbb (default white).")
 @click.option("--samples", type=click.IntRange(0, 64), default=None,
-              help="Multisample anti-aliasing samples of the gl renderer (default 4; 0 for none).")
+              help="Multisample anti-aliasing samples of the gl renderer (default 0: FXAA instead).")
+@click.option("--spp", type=click.IntRange(1), default=None,
+              help="Samples per pixel of the mitsuba renderer (default 64).")
+@click.option("--shadows/--no-shadows", default=None, help="Shadows of the gl renderer (default on; a path tracer always has them).")
+@click.option("--ground/--no-ground", default=None,
+              help="A ground under the scene that only catches shadows (gl; default on).")
+@click.option("--ssao/--no-ssao", default=None, help="Screen-space ambient occlusion (gl; default off).")
 @click.option("--camera-fit", type=click.Choice(["animation", "frame"]), default="animation", show_default=True,
               help="With no camera in the scene: fit the default camera to the scene over every frame "
                    "rendered (animation), or to each frame alone (frame).")
@@ -171,8 +178,8 @@ def realise(file: str, frame: int | None, time_: float | None, fps: float | None
 @click.option("--chunk", type=click.IntRange(1), default=None, metavar="FRAMES",
               help="Frames per farm task (default: about four chunks a worker).")
 def render(file: str, output: str, frames_text: str | None, fps: float | None, size_text: str,
-           renderer: str | None, background: str | None, samples: int | None, camera_fit: str,
-           progress: bool | None, workers: int | None, scheduler: str | None, chunk: int | None) -> None:
+           renderer: str | None, background: str | None, samples: int | None, spp: int | None,
+           shadows: bool | None, ground: bool | None, ssao: bool | None, camera_fit: str, progress: bool | None, workers: int | None, scheduler: str | None, chunk: int | None) -> None:
     """Render FILE into OUT: a video, a GIF, PNG frames or one picture (on a farm with --workers
     or --scheduler)."""
     from .render.base import DEFAULT_BACKGROUND, check_colour, parse_size
@@ -187,9 +194,12 @@ def render(file: str, output: str, frames_text: str | None, fps: float | None, s
         bg = check_colour(background, "background") if background is not None else DEFAULT_BACKGROUND
         k = _kernel(file, fps)
         frames = parse_frames(frames_text, animation_frames(k)) if frames_text is not None else None
-        options = {"samples": samples} if samples is not None and renderer in (None, "gl") else {}
-        if options and output.lower().endswith(".svg"):
-            options = {}
+        options = {}
+        if renderer in (None, "gl") and not output.lower().endswith(".svg"):
+            switches = {"samples": samples, "shadows": shadows, "ground": ground, "ssao": ssao}
+            options = {k: v for k, v in switches.items() if v is not None}
+        elif renderer == "mitsuba":
+            options = {k: v for k, v in {"spp": spp}.items() if v is not None}
         if workers is not None or scheduler is not None:
             from .render.farm import farm, farm_source
 

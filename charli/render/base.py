@@ -144,11 +144,12 @@ def check_colour(colour, what: str = "colour") -> tuple[float, float, float]:
     return (r, g, b)
 
 
-RENDERERS = ("gl", "svg", "pov")
+RENDERERS = ("gl", "svg", "pov", "mitsuba")
 
 
 def renderer_for(name: str = "gl", **options: Any) -> Renderer:
-    """A renderer by name: "gl" (the default, OpenGL), "svg" (line drawings) or "pov" (POV-Ray).
+    """A renderer by name: "gl" (the default, OpenGL), "svg" (line drawings), "pov" (POV-Ray) or
+    "mitsuba" (Mitsuba 3, path traced; the `charli[pbr]` extra).
 
     options go to the renderer's constructor: size=(w, h), background=(r, g, b),
     and the renderer's own (see `GLRenderer`, `SVGRenderer`).
@@ -165,4 +166,8 @@ def renderer_for(name: str = "gl", **options: Any) -> Renderer:
         from .pov import POVRenderer
 
         return POVRenderer(**options)
+    if name == "mitsuba":
+        from .mitsuba import MitsubaRenderer
+
+        return MitsubaRenderer(**options)
     raise CharliError(f"unknown renderer {name!r}", hint=f"choose one of {', '.join(RENDERERS)}")

@@ -255,6 +255,7 @@ class GLRenderer(Renderer):
             self._ao_depth = ctx.depth_texture((w, h))
             self._ao_depth.repeat_x = self._ao_depth.repeat_y = False
             self._ao_depth.filter = (moderngl.NEAREST, moderngl.NEAREST)
+            self._ao_depth.compare_func = ""     # read as depth values, not compared
             self._ao_depth_fbo = ctx.framebuffer(depth_attachment=self._ao_depth)
             self._ao = ctx.texture((w, h), 1)
             self._ao.repeat_x = self._ao.repeat_y = False

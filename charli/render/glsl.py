@@ -60,10 +60,9 @@ float visibility(vec3 p, vec3 n) {
 def lights_source(kinds: tuple[str, ...], shadowed: int, specular: bool) -> str:
     """`shade(p, n, base, shine, ao)`: Blinn-Phong in linear light at p with normal n (facing the
     viewer) under the lights of `kinds` ("point" or "dir", in the order of the uniforms), the one
-    at `shadowed` (-1: none) shadowed; a highlight where `specular` and shine >= 0; ao scales the
-    ambient light. Straight-line code, a program per combination: llvmpipe runs both sides of a
+    at `shadowed` (-1: none) shadowed; a highlight where `specular` and shine >= 0. Straight-line code, a program per combination: llvmpipe runs both sides of a
     branch and every turn of a loop over uniforms, so loops over lights cost as much as the
-    longest case."""
+    longest case. The occlusion dims the ambient light and the lights that cast no shadow."""
     lines = ["""
 #define MAX_LIGHTS %d
 uniform vec3 u_eye;
@@ -87,7 +86,7 @@ vec3 shade(vec3 p, vec3 n, vec3 base, float shine, float ao) {
         if specular:
             lines.append("    if (shine >= 0.0) lit += u_specular * pow(max(dot(n, normalize(L + V)), 0.0), "
                          "max(shine, 0.0001)) * step(0.0, ndl - 1e-6);")
-        vis = " * visibility(p, n)" if i == shadowed else ""
+        vis = " * visibility(p, n)" if i == shadowed else " * ao"
         lines.append(f"    c += u_lcol[{i}] * lit{vis};")
     lines.append("    return c;\n}\n")
     return "\n".join(lines)

@@ -16,8 +16,8 @@ relative to the camera, the photographers' three-point lighting:
   the camera's left shoulder), the one that casts shadows;
 - **fill**: cool and weak, from the camera's right at eye height, so that
   the key's shadow side is not black;
-- **rim**: from behind and above, outlining silhouettes against the
-  background (it separates the torso from the arms of the thesis's body);
+- **rim**: from behind and above, brightening the tops and backs of
+  things so that their silhouettes stand off the background;
 
 plus a hemisphere ambient: sky colour from above, ground colour from below,
 so that faces turned away from every light still show their shape.
@@ -55,8 +55,8 @@ class RigLight:
 # calibrated on the default surface colour (0.8 sRGB, 0.60 linear): a face turned to the key
 # reads about 0.85 sRGB, a face in its shadow about 0.45, a face seen against the light about 0.35
 KEY = RigLight("key", (-0.45, 0.8, 0.6), (1.05, 1.0, 0.92), shadows=True)
-FILL = RigLight("fill", (0.95, 0.1, 0.35), (0.26, 0.29, 0.36))
-RIM = RigLight("rim", (0.35, 0.6, -0.75), (0.5, 0.5, 0.55))
+FILL = RigLight("fill", (0.95, 0.1, 0.35), (0.2, 0.22, 0.28))
+RIM = RigLight("rim", (0.0, 0.55, -0.85), (0.45, 0.45, 0.5))
 SKY = (0.20, 0.22, 0.26)      # hemisphere ambient from above (linear)
 GROUND = (0.07, 0.065, 0.06)  # ... and from below
 RIG = (KEY, FILL, RIM)
@@ -79,7 +79,8 @@ class Shadows:
 @dataclass(frozen=True, slots=True)
 class Occlusion:
     """Screen-space ambient occlusion: `samples` a pixel within `radius` (a fraction of the
-    scene's size), scaling ambient and fill light by up to `strength`."""
+    scene's size), scaling the ambient light and the lights that cast no shadow (fill, rim) by
+    up to `strength`."""
 
     samples: int = 12
     radius: float = 0.04

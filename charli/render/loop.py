@@ -177,7 +177,7 @@ class RenderResult:
         return f'<img src="{src}" alt="{title}">'
 
 
-def _progress(enabled: bool | None, total: int, label: str):
+def _progress(enabled: bool | None, total: int, label: str, unit: str = "frames"):
     """A Rich progress bar on standard error (when enabled, or by default when it is a terminal)."""
     if enabled is None:
         enabled = sys.stderr.isatty()
@@ -188,7 +188,7 @@ def _progress(enabled: bool | None, total: int, label: str):
                                TimeRemainingColumn)
 
     progress = Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
-                        TextColumn("frames"), TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(),
+                        TextColumn(unit), TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(),
                         console=Console(stderr=True), transient=False)
     progress.start()
     progress.task = progress.add_task(label, total=total)  # type: ignore[attr-defined]
@@ -268,6 +268,8 @@ def render(kernel, output, *, frames: range | None = None, renderer: str | Rende
 
         size = size or DEFAULT_SIZE
         camera = options.pop("camera", None) or hold_camera(kernel, frames, size, camera_fit)
+        if name == "mitsuba":   # its bar follows the samples of each frame when there is one frame
+            options.setdefault("progress", progress if len(frames) == 1 else False)
         rend = renderer_for(name, size=size, background=background, camera=camera, **options)
     else:
         rend = renderer
