@@ -2,8 +2,11 @@
 
     .venv/bin/python docs/make_gallery.py
 
-Each example under examples/ is rendered with the gl renderer at the middle
-frame of its animation (frame 0 for a static scene) into docs/gallery/.
+Each example under examples/ is rendered with the gl renderer in its default
+look (`charli/render/look.py`: the key, fill and rim rig, soft shadows, the
+ground that catches them) at the middle frame of its animation (frame 0 for a
+static scene), seen through the default camera fitted over the whole
+animation as `charli render` fits it, into docs/gallery/.
 """
 
 from __future__ import annotations
@@ -17,7 +20,10 @@ sys.path.insert(0, str(ROOT))
 import charli  # noqa: E402
 from charli.fileio import write_atomic  # noqa: E402
 from charli.render import render  # noqa: E402
-from charli.render.loop import animation_frames  # noqa: E402
+from charli.render.loop import animation_frames, hold_camera  # noqa: E402
+
+
+SIZE = (480, 320)
 
 
 def first_comment(path: Path) -> str:
@@ -32,21 +38,23 @@ def first_comment(path: Path) -> str:
 def main() -> None:
     out = ROOT / "docs" / "gallery"
     out.mkdir(parents=True, exist_ok=True)
-    rows = ["# Gallery", "", "One picture per example, rendered by Charli's gl renderer at the middle of each "
-            "animation. Regenerate with `.venv/bin/python docs/make_gallery.py`.", ""]
-    for group in ("thesis", "modelling", "motion"):
+    rows = ["# Gallery", "", "One picture per example, rendered by Charli's gl renderer in its default look at the "
+            "middle of each animation, through the camera `charli render` would use for the whole animation. "
+            "Regenerate with `.venv/bin/python docs/make_gallery.py`.", ""]
+    for group in ("demo", "thesis", "modelling", "motion"):
         rows += [f"## examples/{group}", ""]
         for path in sorted((ROOT / "examples" / group).glob("*.charli")):
             k = charli.load(path)
             frames = animation_frames(k)
             frame = frames[len(frames) // 2]
             image = out / f"{group}_{path.stem}.png"
-            render(k, str(image), frames=range(frame, frame + 1), size=(480, 320))
+            camera = hold_camera(k, frames, SIZE)
+            render(k, str(image), frames=range(frame, frame + 1), size=SIZE, camera=camera)
             rows += [f"### {path.name}", "", first_comment(path), "",
                      f"![{path.stem}](gallery/{image.name})", ""]
             print(f"rendered {path.relative_to(ROOT)} (frame {frame}) -> {image.relative_to(ROOT)}")
     write_atomic(ROOT / "docs" / "gallery.md", "\n".join(rows))
-    banner(out, ["thesis_tree", "thesis_body_fixed", "thesis_h", "modelling_creature"])
+    banner(out, ["demo_tree", "thesis_body_fixed", "thesis_h", "modelling_creature"])
 
 
 def banner(out: Path, names: list[str]) -> None:

@@ -69,7 +69,7 @@ from .base import CAMERAS_AND_LIGHTS, DEFAULT_BACKGROUND, DEFAULT_SIZE, LINES, S
 from .camera import Camera, view_for
 from .lights import scene_lights
 from .look import DEFAULT, Look, line_pixels
-from .scene import CHUNK, FILL, WIRE, GeometryCache, contrast, handedness, layout, rows, sphere_bounds, touch
+from .scene import CHUNK, FILL, WIRE, GeometryCache, contrast, handedness, layout, rows, touch, world_bounds
 from .shadows import ground_plane, poisson_taps, shadow_view
 
 SPECULAR = 0.5            # the strength of a white highlight
@@ -425,11 +425,18 @@ class GLRenderer(Renderer):
         dropped = self._cache.prune()   # geometries the last two frames did not use
         bounds = None
         if self.look.shadows is not None or self.look.ground is not None:
-            bounds = sphere_bounds(batches, world, CHUNK)
-            held = getattr(self.camera, "extent", None) if Camera.of(realisation) is None else None
-            if held is not None:
-                bounds = held if bounds is None else (np.minimum(bounds[0], held[0]), np.maximum(bounds[1], held[1]))
+            bounds = self._bounds(view, batches, world)
         return _Job(view, scene_lights(realisation, view), draws, total, changed, dropped, bounds)
+
+    @staticmethod
+    def _bounds(view, batches, world):
+        """The box the shadow map and the ground are fitted to: the default camera's (the scene's
+        box over the animation when it is held, so shadows keep still; this frame's otherwise), or
+        for a scene's own camera this frame's instances' boxes."""
+        extent = view.camera.extent
+        if extent is not None:
+            return np.asarray(extent[0], dtype=np.float64), np.asarray(extent[1], dtype=np.float64)
+        return world_bounds(batches, world)
 
     @property
     def in_flight(self) -> int:
