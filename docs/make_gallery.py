@@ -47,6 +47,10 @@ def main() -> None:
             k = charli.load(path)
             frames = animation_frames(k)
             frame = frames[len(frames) // 2]
+            if group == "demo":   # the demo grows: seen when grown, as its poster is
+                from charli.demo import POSTER_SECONDS
+
+                frame = min(round(POSTER_SECONDS * k.fps), frames[-1])
             image = out / f"{group}_{path.stem}.png"
             camera = hold_camera(k, frames, SIZE)
             render(k, str(image), frames=range(frame, frame + 1), size=SIZE, camera=camera)

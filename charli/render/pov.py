@@ -9,9 +9,13 @@ geometry once as a `mesh2` (surfaces) or a union of thin cylinders (lines,
 as wide as the gl renderer's lines at the depth of the scene's middle), each
 instance an `object` with its world matrix and its colour, opacity
 (as transmission) and shininess (`phong`); the camera and lights
-are those of the gl renderer (the scene's, or the same defaults), the
-background a `background`; colours are written linearly, as the gl
-renderer writes them (`File_Gamma=1.0`). POV-Ray is left-handed: the scene is mirrored in
+are those of the gl renderer (the scene's, or the default rig of `look.py`:
+the key casting soft shadows through an area light, fill and rim without
+shadows, the hemisphere's mean as ambient light), the background a
+`background`. Shading is in linear light, as the gl renderer's: colours
+(sRGB as written) are converted to linear (`charli.colour`), POV-Ray works in
+gamma 1.0 and writes sRGB (`File_Gamma=sRGB`). The gl renderer's
+shadow-catching ground has no counterpart here. POV-Ray is left-handed: the scene is mirrored in
 Z on the way (a `scale <1, 1, -1>` around everything), so the picture is the
 same. Anti-aliasing: POV-Ray's adaptive supersampling (+A0.1).
 
@@ -31,8 +35,10 @@ import numpy as np
 
 from ..errors import CharliError
 from .base import CAMERAS_AND_LIGHTS, DEFAULT_BACKGROUND, DEFAULT_SIZE, LINES, SURFACES, Renderer
+from ..colour import srgb_to_linear, srgb_to_linear_rgb
 from .camera import Camera, view_for
 from .lights import scene_lights
+from .look import DEFAULT, line_pixels
 from .scene import FILL, LINE, GeometryCache, contrast, layout
 
 TIMEOUT = 600
@@ -73,13 +79,13 @@ class POVRenderer(Renderer):
         """The POV-Ray scene of a realisation."""
         self.check_types(realisation)
         lay = layout(realisation.prims, realisation.attributes(), self._cache,
-                     line_default=contrast(self.background))
+                     line_default=contrast(self.background), width_default=DEFAULT.linewidth)
         self._cache.prune()
         view = view_for(realisation, self.size, lay.batches, self.camera)
         w, h = self.size
         out = ["#version 3.7;",
                "global_settings { assumed_gamma 1.0 ambient_light rgb <1, 1, 1> max_trace_level 8 }",
-               f"background {{ rgb {_v(self.background)} }}"]
+               f"background {{ rgb {_v(srgb_to_linear_rgb(self.background))} }}"]
         # the camera, mirrored in Z with the scene
         f = np.array([1.0, 1.0, -1.0])
         eye, fwd, up, right = view.eye * f, view.forward * f, view.up * f, view.right * f
@@ -89,17 +95,28 @@ class POVRenderer(Renderer):
         ambient = np.zeros(3)
         for light in scene_lights(realisation, view):
             c = _v(light.colour)
+            shadow = "" if light.shadows else " shadowless"
             if light.kind == "ambient":
                 ambient += light.colour
+            elif light.kind == "hemisphere":
+                ambient += (np.asarray(light.colour) + np.asarray(light.ground)) / 2.0
             elif light.kind == "point":
-                out.append(f"light_source {{ {_v(np.asarray(light.position) * f)} color rgb {c} }}")
+                out.append(f"light_source {{ {_v(np.asarray(light.position) * f)} color rgb {c}{shadow} }}")
             else:
                 d = np.asarray(light.direction) * f
                 far = view.eye * f - d * (view.far * 10 + 1.0)
-                out.append(f"light_source {{ {_v(far)} color rgb {c} parallel point_at {_v(far + d)} }}")
+                soft = ""
+                if light.shadows:   # soft edges: an area light about a fortieth of the distance across
+                    u = np.cross(d, [0.0, 1.0, 0.0] if abs(d[1]) < 0.9 else [1.0, 0.0, 0.0])
+                    u /= np.linalg.norm(u)
+                    v = np.cross(d, u)
+                    span = (view.far * 10 + 1.0) / 40.0
+                    soft = f" area_light {_v(u * span)}, {_v(v * span)}, 5, 5 adaptive 1 jitter"
+                out.append(f"light_source {{ {_v(far)} color rgb {c} parallel point_at {_v(far + d)}"
+                           f"{soft}{shadow} }}")
         # lines as wide as the gl renderer draws them, at the depth of the middle of the scene
         depth = (view.near + view.far) / 2.0
-        radius = max(1.5, min(w, h) / 500.0) / 2.0 * (2.0 * depth * half) / h
+        world_per_pixel = (2.0 * depth * half) / h
         world = realisation.world
         declared: dict[int, str] = {}
         body = []
@@ -109,10 +126,13 @@ class POVRenderer(Renderer):
             name = declared.get(key)
             if name is None:
                 name = declared[key] = f"G{len(declared)}"
+                width = float(lay.widths[b.indices[0]]) if len(b.indices) else 0.0
+                radius = max(line_pixels(width, self.size), 1.0) / 2.0 * world_per_pixel
                 out.append(f"#declare {name} = " + self._shape(b, radius))
             for i in b.indices:
                 m = world[i]
-                r, g, bl, a = (float(x) for x in lay.colours[i])
+                r, g, bl = (float(x) for x in srgb_to_linear(lay.colours[i][:3]))
+                a = float(lay.colours[i][3])
                 s = float(lay.shininess[i])
                 finish = f"ambient rgb {_v(ambient)} diffuse 1"
                 if s >= 0 and b.kind == FILL:
@@ -154,7 +174,7 @@ class POVRenderer(Renderer):
             with open(src, "w", encoding="utf-8") as f:
                 f.write(text)
             args = [self.program, f"+I{src}", f"+O{png}", f"+W{w}", f"+H{h}", "+FN8", "-D", "-V",
-                    "-GA", "-P", "File_Gamma=1.0"]
+                    "-GA", "-P", "File_Gamma=sRGB"]
             if self.antialias is not None:
                 args.append(f"+A{self.antialias:g}")
             try:
