@@ -285,15 +285,18 @@ uniform vec2 u_texel;
 out vec4 f_colour;
 float luma(vec3 c) { return dot(c, vec3(0.299, 0.587, 0.114)); }
 void main() {
-    vec2 uv = gl_FragCoord.xy * u_texel;
-    vec3 nw = texture(u_image, uv + vec2(-0.5, -0.5) * u_texel).rgb;
-    vec3 ne = texture(u_image, uv + vec2(0.5, -0.5) * u_texel).rgb;
-    vec3 sw = texture(u_image, uv + vec2(-0.5, 0.5) * u_texel).rgb;
-    vec3 se = texture(u_image, uv + vec2(0.5, 0.5) * u_texel).rgb;
-    vec3 m = texture(u_image, uv).rgb;
+    ivec2 at = ivec2(gl_FragCoord.xy);
+    ivec2 top = textureSize(u_image, 0) - 1;
+    // the four diagonal neighbours and the pixel itself, read unfiltered
+    vec3 nw = texelFetch(u_image, clamp(at + ivec2(-1, -1), ivec2(0), top), 0).rgb;
+    vec3 ne = texelFetch(u_image, clamp(at + ivec2(1, -1), ivec2(0), top), 0).rgb;
+    vec3 sw = texelFetch(u_image, clamp(at + ivec2(-1, 1), ivec2(0), top), 0).rgb;
+    vec3 se = texelFetch(u_image, clamp(at + ivec2(1, 1), ivec2(0), top), 0).rgb;
+    vec3 m = texelFetch(u_image, at, 0).rgb;
     float lnw = luma(nw), lne = luma(ne), lsw = luma(sw), lse = luma(se), lm = luma(m);
     float lo = min(lm, min(min(lnw, lne), min(lsw, lse)));
     float hi = max(lm, max(max(lnw, lne), max(lsw, lse)));
+    vec2 uv = gl_FragCoord.xy * u_texel;
     vec2 dir = vec2(-((lnw + lne) - (lsw + lse)), (lnw + lsw) - (lne + lse));
     float reduce = max((lnw + lne + lsw + lse) * (0.25 / 8.0), 1.0 / 128.0);
     float scale = 1.0 / (min(abs(dir.x), abs(dir.y)) + reduce);
@@ -305,3 +308,4 @@ void main() {
     f_colour = vec4((lb < lo || lb > hi) ? a : b, 1.0);
 }
 """
+

@@ -69,9 +69,9 @@ class Shadows:
     """Shadow maps: `size` texels a side, percentage-closer filtered over `taps` samples spread
     `softness` texels around the lookup (soft edges), `bias` in texels along the light."""
 
-    size: int = 2048
-    taps: int = 8
-    softness: float = 1.75
+    size: int = 1024
+    taps: int = 6
+    softness: float = 1.5
     bias: float = 1.5
     darkness: float = 1.0     # 1: the shadowed light is fully blocked
 

@@ -121,3 +121,4 @@ def test_look_options_switch_features():
     lk = look.Look().with_options(shadows=False, ssao=True, ground=False)
     assert lk.shadows is None and lk.occlusion is not None and lk.ground is None
     assert look.line_pixels(2.0, (1920, 1080)) == 3.0 and look.line_pixels(2.0, (1280, 720)) == 2.0
+

@@ -129,8 +129,8 @@ def test_lights_light_the_faces_they_face(gl):
 
 def test_shininess_adds_a_highlight(gl):
     scene = FRONT + "pointlight(1) translate(1, 1, 4); sphere(1) colour(0.5, 0, 0){};"
-    dull = render(gl, scene.format(""), size=(200, 150)).astype(int)
-    shiny = render(gl, scene.format(" shininess(30)"), size=(200, 150)).astype(int)
+    dull = render(gl, scene.format(""), size=(200, 150), fxaa=False).astype(int)
+    shiny = render(gl, scene.format(" shininess(30)"), size=(200, 150), fxaa=False).astype(int)
     sphere = ink(dull)
     for _ in range(2):     # leave out the anti-aliased rim, where the sphere blends with the paper
         sphere = sphere & np.roll(sphere, 1, 0) & np.roll(sphere, -1, 0) & np.roll(sphere, 1, 1) & np.roll(sphere, -1, 1)
