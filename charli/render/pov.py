@@ -106,11 +106,11 @@ class POVRenderer(Renderer):
                 d = np.asarray(light.direction) * f
                 far = view.eye * f - d * (view.far * 10 + 1.0)
                 soft = ""
-                if light.shadows:   # soft edges: an area light about a fortieth of the distance across
+                if light.shadows:   # soft edges: an area light of about 0.4 degrees
                     u = np.cross(d, [0.0, 1.0, 0.0] if abs(d[1]) < 0.9 else [1.0, 0.0, 0.0])
                     u /= np.linalg.norm(u)
                     v = np.cross(d, u)
-                    span = (view.far * 10 + 1.0) / 40.0
+                    span = (view.far * 10 + 1.0) / 150.0
                     soft = f" area_light {_v(u * span)}, {_v(v * span)}, 5, 5 adaptive 1 jitter"
                 out.append(f"light_source {{ {_v(far)} color rgb {c} parallel point_at {_v(far + d)}"
                            f"{soft}{shadow} }}")
