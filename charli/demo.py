@@ -33,7 +33,7 @@ def main(out_dir: str = "out") -> int:
         frames = animation_frames(k)
         start = time.perf_counter()
         # one camera for the video and the poster: fitted over every frame
-        camera = hold_camera(k, frames, (1280, 720))
+        camera = hold_camera(k, frames, (1280, 720), ground=True)
         result = render(k, str(video), frames=frames, size=(1280, 720), progress=None, camera=camera)
         elapsed = time.perf_counter() - start
         frame = min(round(POSTER_SECONDS * k.fps), frames[-1])

@@ -52,7 +52,7 @@ def main() -> None:
         k = charli.load(path)
         frames = animation_frames(k)
         frame = frames[len(frames) // 2] if seconds is None else min(round(seconds * k.fps), frames[-1])
-        camera = hold_camera(k, frames, SIZE)
+        camera = hold_camera(k, frames, SIZE, ground=True)
         cells = []
         for name, options in RENDERERS:
             image = out / f"{path.stem}_{name}.png"

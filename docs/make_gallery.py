@@ -52,7 +52,7 @@ def main() -> None:
 
                 frame = min(round(POSTER_SECONDS * k.fps), frames[-1])
             image = out / f"{group}_{path.stem}.png"
-            camera = hold_camera(k, frames, SIZE)
+            camera = hold_camera(k, frames, SIZE, ground=True)
             render(k, str(image), frames=range(frame, frame + 1), size=SIZE, camera=camera)
             rows += [f"### {path.name}", "", first_comment(path), "",
                      f"![{path.stem}](gallery/{image.name})", ""]

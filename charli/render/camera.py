@@ -85,13 +85,15 @@ def look_at(eye, target, up=(0.0, 1.0, 0.0)) -> np.ndarray:
     return m
 
 
-def frame(points, aspect: float, fov: float = DEFAULT_FOV) -> Camera:
+def frame(points, aspect: float, fov: float = DEFAULT_FOV, shadow_from=None) -> Camera:
     """The default camera: every point of `points` (M, 3) seen, centred, with a small margin.
 
     The direction is chosen from the points' box (a 3/4 view, or straight at
     a flat scene); the distance is the least at which every point fits
     the picture with the margin, and the target is moved so that the points'
-    picture is centred.
+    picture is centred. shadow_from(right, up, back), given the camera's axes,
+    is the direction of a light's rays: the shadows the points throw on a
+    ground under their lowest are fitted in too.
     """
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
     if not len(pts):
@@ -118,6 +120,12 @@ def frame(points, aspect: float, fov: float = DEFAULT_FOV) -> Camera:
         up = np.array([0.0, 1.0, 0.0])
     basis = look_at(centre + direction, centre, up)
     right, true_up, back = basis[:3, 0], basis[:3, 1], basis[:3, 2]
+    if shadow_from is not None and not flat[1]:
+        # where the points' shadows fall on a ground under them, seen too
+        d = np.asarray(shadow_from(right, true_up, back), dtype=np.float64)
+        if d[1] < -1e-3:
+            t = (lo[1] - pts[:, 1]) / d[1]
+            pts = np.concatenate([pts, pts + t[:, None] * d])
     pts = pts[_extreme_points(pts, right, true_up, back)]
     ty = math.tan(math.radians(fov) / 2.0)
     tx = ty * aspect

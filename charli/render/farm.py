@@ -394,7 +394,7 @@ def farm(kernel, output, *, workers: int | None = None, scheduler: str | None = 
     the renderer's options, camera_fit ("animation" or "frame"), progress (a bar on standard error), and
     on_frame(frame, done, total) called as frames are reported done.
     """
-    from .loop import animation_frames, hold_camera
+    from .loop import animation_frames, ground_shadows, hold_camera
 
     started = time.perf_counter()
     if (workers is None) == (scheduler is None):
@@ -417,7 +417,8 @@ def farm(kernel, output, *, workers: int | None = None, scheduler: str | None = 
     name = renderer or "gl"
     if not isinstance(name, str):
         raise CharliError("a farm's renderer is given by name (gl, svg or pov)")
-    camera = options.pop("camera", None) or hold_camera(kernel, frames, size, camera_fit)
+    camera = options.pop("camera", None) or hold_camera(kernel, frames, size, camera_fit,
+                                                        ground_shadows(name, options))
     text = farm_source(kernel, frames) if source is None else source
     described = kernel.description.source
     filename = described.filename if described is not None else "<string>"

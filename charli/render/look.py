@@ -52,11 +52,12 @@ class RigLight:
     shadows: bool = False
 
 
-# calibrated on the default surface colour (0.8 sRGB, 0.60 linear): a face turned to the key
-# reads about 0.85 sRGB, a face in its shadow about 0.45, a face seen against the light about 0.35
-KEY = RigLight("key", (-0.45, 0.8, 0.6), (1.05, 1.0, 0.92), shadows=True)
-FILL = RigLight("fill", (0.95, 0.1, 0.35), (0.2, 0.22, 0.28))
-RIM = RigLight("rim", (0.0, 0.55, -0.85), (0.45, 0.45, 0.5))
+# calibrated on the default surface colour (0.8 sRGB, 0.60 linear): a face turned up reads about
+# 0.85 sRGB (a ground plane stays off the white background), the three faces of a cube seen by the
+# default camera read apart, a face in the key's shadow about 0.45
+KEY = RigLight("key", (-0.45, 0.8, 0.6), (0.9, 0.86, 0.79), shadows=True)
+FILL = RigLight("fill", (0.95, 0.1, 0.35), (0.16, 0.18, 0.23))
+RIM = RigLight("rim", (0.0, 0.55, -0.85), (0.35, 0.35, 0.4))
 SKY = (0.20, 0.22, 0.26)      # hemisphere ambient from above (linear)
 GROUND = (0.07, 0.065, 0.06)  # ... and from below
 RIG = (KEY, FILL, RIM)
@@ -203,10 +204,11 @@ def _instance_points(r, indices, cache) -> np.ndarray:
     return pts[np.isfinite(pts).all(axis=1)]
 
 
-def animation_camera(kernel, frames, size: tuple[int, int], fit: str = FIT_ANIMATION):
+def animation_camera(kernel, frames, size: tuple[int, int], fit: str = FIT_ANIMATION, ground: bool = False):
     """The default camera for rendering `frames` at `size`: fitted to the scene over all of them
     (`fit="animation"`), or None — the scene has a camera, or `fit="frame"` asks for each frame
-    to be framed alone."""
+    to be framed alone. With `ground` (a shadow-catching ground, shadows on) and the default rig
+    (a scene without lights), the key's shadows on the ground are fitted in too."""
     from .camera import frame
 
     if fit == FIT_FRAME:
@@ -214,4 +216,7 @@ def animation_camera(kernel, frames, size: tuple[int, int], fit: str = FIT_ANIMA
     pts = animation_points(kernel, frames)
     if pts is None or not len(pts):
         return None
-    return frame(pts, size[0] / size[1])
+    key = None
+    if ground and not kernel.goto_frame(frames[0] if len(frames) else 0).lights:
+        key = lambda right, up, back: rig_directions(right, up, back)[0][1]   # noqa: E731
+    return frame(pts, size[0] / size[1], shadow_from=key)

@@ -138,10 +138,18 @@ def parse_frames(text: str, default: range) -> range:
 
 
 # ------------------------------------------------------------------ the default camera
-def hold_camera(kernel, frames: range, size: tuple[int, int], fit: str = FIT_ANIMATION) -> Camera | None:
+def hold_camera(kernel, frames: range, size: tuple[int, int], fit: str = FIT_ANIMATION,
+                ground: bool = False) -> Camera | None:
     """One default camera for a run over `frames` (`look.animation_camera`: fitted to the scene over
-    every one of them), or None when the scene has its own camera or `fit` is "frame"."""
-    return animation_camera(kernel, frames, size, fit)
+    every one of them, and the key's shadows on the ground with `ground`), or None when the scene
+    has its own camera or `fit` is "frame"."""
+    return animation_camera(kernel, frames, size, fit, ground)
+
+
+def ground_shadows(renderer: str, options: dict) -> bool:
+    """Whether the renderer made by this name and these options draws shadows on a ground (the gl
+    renderer's default), so that the default camera should fit them in."""
+    return renderer == "gl" and options.get("ground", True) is not False and options.get("shadows", True) is not False
 
 
 # ------------------------------------------------------------------ the loop
@@ -267,7 +275,8 @@ def render(kernel, output, *, frames: range | None = None, renderer: str | Rende
         from .base import DEFAULT_SIZE
 
         size = size or DEFAULT_SIZE
-        camera = options.pop("camera", None) or hold_camera(kernel, frames, size, camera_fit)
+        camera = options.pop("camera", None) or hold_camera(kernel, frames, size, camera_fit,
+                                                            ground_shadows(name, options))
         if name == "mitsuba":   # its bar follows the samples of each frame when there is one frame
             options.setdefault("progress", progress if len(frames) == 1 else False)
         rend = renderer_for(name, size=size, background=background, camera=camera, **options)

@@ -86,3 +86,15 @@ def test_camera_fit_frame_fits_each_frame_alone_and_a_scene_camera_wins():
     assert hold_camera(charli.loads("camera(40) translatez(5); cube(1);"), range(0, 3), (160, 90)) is None
     with pytest.raises(charli.CharliError, match="camera fit"):
         charli.render.render(k, "/tmp/never.png", camera_fit="sideways")
+
+
+def test_with_a_ground_the_default_camera_fits_the_key_shadow_in(gl):
+    # a tall post: its shadow on the ground reaches beyond its box, and the camera that fits the
+    # shadow in shows all of the shadow's dark pixels inside the picture
+    text = "cylinder(0.3, 6) translatey(3);\n"
+    k = charli.loads(text)
+    size = (160, 90)
+    plain, grounded = hold_camera(k, range(0, 1), size), hold_camera(k, range(0, 1), size, ground=True)
+    assert np.linalg.norm(grounded.eye - plain.eye) > 0.1
+    px = gl(size=size, camera=grounded, ground=True).render(k.goto_frame(0))
+    assert ink(px).sum() > 200 and _border_ink(px, 2) == 0
