@@ -64,7 +64,7 @@ from ..lang.resolve import walk_expr
 from ..lang.syntax import Pseudo
 from ..motion.track import InterpolatorTrack, Track
 from ..render.loop import animation_frames, parse_frames  # noqa: F401  (the render loop's, re-exported)
-from ..render.lights import Light, default_rig, placed_lights
+from ..render.lights import Light, default_rig, placed_lights, without_hemisphere
 from ..scene import description as D
 
 DEFAULT_SURFACE = (0.8, 0.8, 0.8)
@@ -646,7 +646,7 @@ SceneLight = Light  # a light in world space: charli.render.lights
 
 def scene_lights(realisation, camera) -> list[SceneLight]:
     """The realisation's lights, or, when it has none, the gl renderer's default rig placed for `camera`."""
-    return placed_lights(realisation) or default_rig(*camera.basis())
+    return placed_lights(realisation) or without_hemisphere(default_rig(*camera.basis()))
 
 
 def fmt(x: float) -> str:

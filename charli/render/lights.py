@@ -72,6 +72,13 @@ def default_rig(right, up, back) -> list[Light]:
     return rig + [Light("hemisphere", SKY, ground=GROUND, name="hemisphere")]
 
 
+def without_hemisphere(lights: list[Light]) -> list[Light]:
+    """The lights with a hemisphere ambient replaced by an even ambient light of its mean colour
+    (for formats that know only even ambient light)."""
+    return [Light("ambient", tuple((np.asarray(light.colour) + np.asarray(light.ground)) / 2.0), name=light.name)
+            if light.kind == "hemisphere" else light for light in lights]
+
+
 def scene_lights(realisation, view) -> list[Light]:
     """The lights of a realisation, or the default rig (placed for `view`) when it has none."""
     return placed_lights(realisation) or default_rig(view.right, view.up, -view.forward)

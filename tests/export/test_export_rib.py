@@ -99,7 +99,7 @@ def test_a_scene_without_lights_gets_the_default_rig(tmp_path):
     export(thesis("body_fixed"), tmp_path / "b.rib")
     (frame,) = rib_frames(rib_requests((tmp_path / "b.rib").read_text()))
     lights = [a[0] for n, a in frame["requests"] if n == "LightSource"]
-    assert lights == ["distantlight", "distantlight", "ambientlight"]
+    assert lights == ["distantlight", "distantlight", "distantlight", "ambientlight"]   # key, fill, rim
 
 
 def test_blobs_are_blended_and_placed_where_the_kernel_puts_them(tmp_path):
