@@ -51,4 +51,6 @@ nav:
       - Editors and the language server: editors.md
       - Jupyter: jupyter.md
       - The frame farm: farm.md
+      - Renderers side by side: compare.md
+      - Path tracers on the W3 frame: pbr.md
   - Gallery: gallery.md

@@ -144,6 +144,7 @@ class LineWidth(Attribute):
     """
 
     name = "linewidth"
+    example = "line(<-1, 0, 0>, <1, 0, 0>) linewidth(6);"
     key = "linewidth"
     params = (Param("px", low=0.0, high=16.0),)
 
