@@ -18,6 +18,8 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from . import polygons
+
 REQUIRED: Any = object()
 """Marks a parameter with no default."""
 
@@ -61,53 +63,99 @@ class Geometry:
     """The built internal representation of a primitive, in local coordinates.
 
     vertices: (N, 3) float64 (read-only once built: geometry is shared between
-    records and frames). faces: polygons as 0-based vertex-index tuples (each
-    of 3 or more). lines: polylines as vertex-index tuples (each of 2 or more).
-    A surface primitive has faces, a line primitive has lines.
+    records and frames). A surface primitive has faces, a line primitive has
+    lines (polylines as vertex-index tuples, each of 2 or more).
 
-    A mesh may be built from an (M, 3) triangle array instead of face tuples
-    (`Geometry.from_triangles`): the tuples are then made only if someone asks
-    for `.faces`, since making them for a 100,000-triangle mesh costs more than
-    building the mesh.
+    **Faces are polygons** of any size >= 3, kept as they were made (a cube's
+    six squares, a grid's quads, an OBJ file's n-gons), counter-clockwise seen
+    from the front. Two views of them, both read-only and 0-based:
+
+    - `faces`: a tuple of vertex-index tuples, one a face (the kernel API's
+      form, DESIGN.md §3: `record.faces`);
+    - `face_offsets` (F + 1,) and `face_indices` (K,): the same faces packed,
+      face f being face_indices[face_offsets[f]:face_offsets[f + 1]]
+      (`charli.types.polygons`), for code that works on whole arrays.
+
+    Either is made from the other on first use, so a mesh built from arrays
+    (`from_polygons`, `from_triangles`) never makes a tuple per face unless
+    someone asks for `.faces`. `triangles` is the faces split into triangles
+    for the consumers that need them (renderers, glTF, picking): the one
+    place a polygon is triangulated (`polygons.triangulate`).
     """
 
-    __slots__ = ("vertices", "_faces", "lines", "_triangles")
+    __slots__ = ("vertices", "_faces", "lines", "_offsets", "_indices", "_triangles", "_triangle_faces")
 
-    def __init__(self, vertices: np.ndarray, faces: tuple = (), lines: tuple = (),
-                 _triangles: list | None = None) -> None:
+    def __init__(self, vertices: np.ndarray, faces: tuple = (), lines: tuple = ()) -> None:
         self.vertices = vertices
         self._faces = faces
         self.lines = lines
-        self._triangles = _triangles[0] if _triangles else None
+        self._offsets = self._indices = self._triangles = self._triangle_faces = None
+
+    @classmethod
+    def from_polygons(cls, vertices: np.ndarray, offsets: np.ndarray, indices: np.ndarray) -> "Geometry":
+        """A surface of packed polygon faces (see the class docstring); the arrays are kept read-only."""
+        g = cls(vertices)
+        g._faces = None
+        g._offsets = polygons.frozen_ints(offsets)
+        g._indices = polygons.frozen_ints(indices)
+        return g
 
     @classmethod
     def from_triangles(cls, vertices: np.ndarray, triangles: np.ndarray) -> "Geometry":
-        g = cls(vertices)
+        """A surface whose faces are the rows of an (M, 3) triangle array."""
         tris = np.ascontiguousarray(triangles, dtype=np.int64).reshape(-1, 3)
         tris.setflags(write=False)
+        g = cls.from_polygons(vertices, np.arange(len(tris) + 1) * 3, tris.reshape(-1))
         g._triangles = tris
-        g._faces = None
+        g._triangle_faces = None
         return g
 
     @property
     def faces(self) -> tuple:
         if self._faces is None:
-            self._faces = tuple(map(tuple, self._triangles.tolist()))
+            self._faces = polygons.unpack(self.face_offsets, self.face_indices)
         return self._faces
 
     @property
+    def face_offsets(self) -> np.ndarray:
+        """(F + 1,) int64: where each face starts in `face_indices` (and where the last ends)."""
+        if self._offsets is None:
+            self._offsets, self._indices = polygons.pack(self._faces)
+        return self._offsets
+
+    @property
+    def face_indices(self) -> np.ndarray:
+        """(K,) int64: the vertex indices of every face, one face after another."""
+        if self._indices is None:
+            self._offsets, self._indices = polygons.pack(self._faces)
+        return self._indices
+
+    @property
     def triangles(self) -> np.ndarray:
-        """(M, 3) int array: the faces split into triangles (fans), computed once."""
+        """(M, 3) int array: the faces split into triangles, in face order, computed once."""
         if self._triangles is None:
-            tris = [(f[0], f[i], f[i + 1]) for f in self._faces for i in range(1, len(f) - 1)]
-            t = np.asarray(tris, dtype=np.int64).reshape(-1, 3)
-            t.setflags(write=False)
-            self._triangles = t
+            tris, owner = polygons.triangulate(self.vertices, self.face_offsets, self.face_indices)
+            tris = np.ascontiguousarray(tris, dtype=np.int64).reshape(-1, 3)
+            tris.setflags(write=False)
+            self._triangles, self._triangle_faces = tris, owner
         return self._triangles
 
     @property
+    def triangle_faces(self) -> np.ndarray:
+        """(M,) int array: the face each of `triangles` comes from."""
+        if self._triangle_faces is None:
+            tris = self.triangles
+            if self._triangle_faces is None:
+                offsets = self.face_offsets
+                if len(tris) == len(offsets) - 1:  # every face a triangle
+                    self._triangle_faces = np.arange(len(tris))
+                else:
+                    self._triangle_faces = polygons.triangulate(self.vertices, offsets, self.face_indices)[1]
+        return self._triangle_faces
+
+    @property
     def face_count(self) -> int:
-        return len(self._triangles) if self._faces is None else len(self._faces)
+        return len(self._faces) if self._faces is not None else len(self.face_offsets) - 1
 
     def __repr__(self) -> str:
         return f"<Geometry {len(self.vertices)} vertices, {self.face_count} faces, {len(self.lines)} lines>"

@@ -26,19 +26,20 @@ uses it when its caller passes a `memo` (one dict per cast, kept by the
 kernel). The blob conversion follows change: a model of blobs of which one
 moved is polygonised again only around that blob.
 
-**A "mesh" Geometry is a welded triangle mesh**: faces are triangles
-(`Geometry.from_triangles`), vertices that coincide within
+**A "mesh" Geometry is a welded polygon mesh**: faces are polygons of 3 or
+more corners, kept as the source made them (a cube's squares, a grid's
+quads; soft objects and tubes give triangles), vertices that coincide within
 `conversions.DEFAULT_TOLERANCE` are one shared vertex (so a mesh operation
-moves a corner without tearing the surface), no face repeats a vertex, no
-vertex is unused, and faces are counter-clockwise seen from their front. It
-is what `MeshState.from_geometry` expects.
+moves a corner without tearing the surface), no face repeats a vertex in a
+row, no vertex is unused, and faces are counter-clockwise seen from their
+front. It is what `MeshState.from_geometry` expects.
 
 The shipped conversions (cost 1 each, so the cheapest chain is the shortest):
 
     polygon, cube, sphere, cylinder, cone, torus, grid, morph, lathe -> mesh
-            all pieces placed, fan-triangulated, concatenated and welded into ONE mesh
-            (`conversions.polygons_to_mesh`): a model of 3,200 triangles becomes one
-            mesh of shared vertices; a mirroring matrix keeps each face's front
+            all pieces placed, concatenated and welded into ONE mesh, their polygons
+            kept (`conversions.polygons_to_mesh`): a model of 3,200 triangles becomes
+            one mesh of shared vertices; a mirroring matrix keeps each face's front
     mesh -> polygon
             one polygon per face of every piece, placed (a list)
     line, polyline -> mesh

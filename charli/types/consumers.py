@@ -53,7 +53,8 @@ import numpy as np
 
 from ..errors import CharliEvaluationError
 from .base import BuildSettings, Geometry, Param, Primitive
-from .conversions import DEFAULT_TOLERANCE, weld, place_vertices
+from . import polygons
+from .conversions import DEFAULT_TOLERANCE, place_vertices, weld_polygons
 
 DEFAULT_SAMPLES = 2562
 """Sample directions of a morph by default: the icosphere of subdivision level 4."""
@@ -412,9 +413,11 @@ def _chain(parts: list[np.ndarray], tol: float) -> list[tuple[np.ndarray, bool]]
     return chains
 
 
-def _revolve(pts: np.ndarray, closed: bool, segments: int, tol: float) -> tuple[np.ndarray, np.ndarray]:
-    """Vertices and triangles of one (x, y) profile revolved about Y; the outside is on the
-    right of the profile's direction of travel, seen from +Z."""
+def _revolve(pts: np.ndarray, closed: bool, segments: int, tol: float
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Vertices and packed faces (offsets, indices) of one (x, y) profile revolved about Y: a
+    quad between each two rings, a triangle where one of its edges lies on the axis. The
+    outside is on the right of the profile's direction of travel, seen from +Z."""
     x = np.where(pts[:, 0] <= tol, 0.0, pts[:, 0])
     y = pts[:, 1]
     on_axis = x == 0.0
@@ -431,10 +434,10 @@ def _revolve(pts: np.ndarray, closed: bool, segments: int, tol: float) -> tuple[
     i1 = (i0 + 1) % len(x)
     a, b = index[i0], np.roll(index[i0], -1, axis=1)       # (i, j), (i, j+1)
     d, cc = index[i1], np.roll(index[i1], -1, axis=1)      # (i+1, j), (i+1, j+1)
-    tris = np.concatenate([np.stack([a, b, cc], axis=-1).reshape(-1, 3),
-                           np.stack([a, cc, d], axis=-1).reshape(-1, 3)])
-    keep = (tris[:, 0] != tris[:, 1]) & (tris[:, 1] != tris[:, 2]) & (tris[:, 2] != tris[:, 0])
-    return vertices, tris[keep]
+    quads = np.stack([a, b, cc, d], axis=-1).reshape(-1, 4)
+    offsets, indices = polygons.uniform(quads)
+    offsets, indices, _ = polygons.drop_repeats(offsets, indices)
+    return vertices, offsets, indices
 
 
 def _outward_open(pts: np.ndarray) -> np.ndarray:
@@ -461,7 +464,8 @@ def lathe(profile, segments: int = DEFAULT_SEGMENTS) -> Geometry:
     steps around (3 to 4096), the ring starting on +X and running
     counter-clockwise seen from above, like the shipped round primitives.
 
-    Out: one welded triangle mesh. A profile point on the axis (x = 0)
+    Out: one welded mesh of quads (a triangle where a quad's edge lies on the
+    axis), one band of `segments` faces per profile segment. A profile point on the axis (x = 0)
     becomes one vertex, so a profile whose two ends touch the axis makes a
     closed (watertight) solid, as does a closed loop (a ring, like a torus).
     Orientation: a closed solid faces outwards (positive volume) whichever
@@ -483,7 +487,7 @@ def lathe(profile, segments: int = DEFAULT_SEGMENTS) -> Geometry:
     if total > MAX_LATHE_VERTICES:
         raise CharliEvaluationError(f"lathe: {total:,} vertices would be more than the {MAX_LATHE_VERTICES:,} "
                                     f"allowed (fewer segments, or a simpler profile)")
-    all_v, all_f, offset = [], [], 0
+    all_v, all_o, all_i, offset, corner = [], [np.zeros(1, dtype=np.int64)], [], 0, 0
     for pts, closed in profiles:
         if not np.isfinite(pts).all():
             raise CharliEvaluationError("lathe: the profile has non-finite coordinates")
@@ -494,17 +498,20 @@ def lathe(profile, segments: int = DEFAULT_SEGMENTS) -> Geometry:
         ends_on_axis = not closed and pts[0, 0] <= tol and pts[-1, 0] <= tol
         if not closed and not ends_on_axis:
             pts = _outward_open(pts)
-        v, f = _revolve(pts, closed, n, tol)
-        if (closed or ends_on_axis) and _signed_volume(v, f) < 0.0:
-            f = f[:, ::-1]
+        v, offs, idx = _revolve(pts, closed, n, tol)
+        if (closed or ends_on_axis) and _signed_volume(v, polygons.triangulate(v, offs, idx)[0]) < 0.0:
+            idx = polygons.reverse(offs, idx)
         all_v.append(v)
-        all_f.append(f + offset)
+        all_o.append(offs[1:] + corner)
+        all_i.append(idx + offset)
         offset += len(v)
+        corner += len(idx)
     if not all_v:
         return Geometry.from_triangles(_frozen(np.zeros((0, 3))), np.zeros((0, 3), dtype=np.int64))
-    vertices, faces = weld(np.concatenate(all_v), np.concatenate(all_f), DEFAULT_TOLERANCE * extent,
-                           drop_unused=True)
-    return Geometry.from_triangles(_frozen(vertices), faces)
+    vertices, offsets, indices = weld_polygons(np.concatenate(all_v), np.concatenate(all_o),
+                                               np.concatenate(all_i), DEFAULT_TOLERANCE * extent,
+                                               drop_unused=True)
+    return Geometry.from_polygons(_frozen(vertices), offsets, indices)
 
 
 # -- the primitives -------------------------------------------------------------------------

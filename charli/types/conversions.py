@@ -6,14 +6,18 @@ the cast. Out: new `Geometry` values, vertices read-only like every built
 geometry. The kernel registers these functions as `Conversion`s and decides
 when to call them; nothing here knows about scripts.
 
+    merge_vertices(vertices, tolerance)  coincident vertices made one: (merged, remap)
     weld(vertices, faces, tolerance)     merge coincident vertices of a triangle soup
+    weld_polygons(v, offsets, indices)   the same for packed polygons
     polygons_to_mesh([(g, matrix), ...]) many polygons (a whole model) -> one welded mesh
-    surface_to_mesh(g)                   any surface -> a welded triangle mesh
+    surface_to_mesh(g)                   any surface -> a welded polygon mesh
     mesh_to_polygons(g)                  a mesh -> one polygon per face
     lines_to_tube(g, radius, segments)   lines and polylines -> a closed tube mesh
 
-Meshes made here are triangles only (fans of each polygon), with shared
-vertices, counter-clockwise seen from the front: what `MeshState` expects.
+Meshes made here keep the polygons they were made of (a cast triangulates
+nothing: `Geometry.triangles` does, for the consumers that need triangles),
+with shared vertices, counter-clockwise seen from the front: what `MeshState`
+expects. Tubes are made of triangles.
 """
 
 from __future__ import annotations
@@ -23,6 +27,7 @@ from typing import Iterable
 
 import numpy as np
 
+from . import polygons
 from .base import Geometry
 
 DEFAULT_TOLERANCE = 1e-9
@@ -43,31 +48,19 @@ def _mesh(vertices: np.ndarray, triangles: np.ndarray) -> Geometry:
 
 
 # -- welding --------------------------------------------------------------------------------
-def weld(vertices: np.ndarray, faces: np.ndarray, tolerance: float = DEFAULT_TOLERANCE, *,
-         drop_unused: bool = False) -> tuple[np.ndarray, np.ndarray]:
-    """Merge vertices that coincide to within `tolerance`, and renumber the faces.
+def merge_vertices(vertices: np.ndarray, tolerance: float = DEFAULT_TOLERANCE) -> tuple[np.ndarray, np.ndarray]:
+    """(merged (K, 3), remap (N,)): vertices that coincide to within `tolerance` made one.
 
-    vertices (N, 3) float, faces (M, 3) int (0-based triangles) in;
-    vertices (K, 3) float64 and faces (L, 3) int64 out, K <= N, L <= M.
-
-    Exact semantics: two vertices merge when their coordinates, divided by
-    `tolerance` and rounded to the nearest integer, agree on all three axes
-    (cells of a grid of spacing `tolerance`). So merged vertices are less than
-    tolerance·√3 apart; vertices closer than `tolerance` usually merge, but two
-    that straddle a cell boundary (a coordinate near (k + ½)·tolerance) do not.
-    tolerance <= 0 merges exactly equal coordinates only. A merged vertex is
-    the first of its group (lowest index), positions unchanged; output
-    vertices come in the order of their first occurrence, so welding a welded
-    mesh returns it unchanged (weld is idempotent). Faces that now repeat a
-    vertex are dropped (collinear faces with three distinct vertices, and
-    faces that now duplicate another, are kept). With `drop_unused`,
-    vertices no face uses are dropped too.
-    Vertices must be finite.
+    Two vertices merge when their coordinates, divided by `tolerance` and
+    rounded to the nearest integer, agree on all three axes (cells of a grid
+    of spacing `tolerance`); tolerance <= 0 merges exactly equal coordinates
+    only. A merged vertex is the first of its group (lowest index), position
+    unchanged; merged vertices come in the order of their first occurrence,
+    and remap[i] is where vertex i went.
     """
     v = np.asarray(vertices, dtype=np.float64).reshape(-1, 3)
-    f = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
     if len(v) == 0:
-        return v.copy(), f[:0].copy()
+        return v.copy(), np.zeros(0, dtype=np.int64)
     key = np.round(v / tolerance) if tolerance > 0 else v
     order = np.lexsort(key.T[::-1])  # stable: the first of a group sorts first
     sorted_key = key[order]
@@ -80,8 +73,27 @@ def weld(vertices: np.ndarray, faces: np.ndarray, tolerance: float = DEFAULT_TOL
     by_first = np.argsort(first, kind="stable")
     rank = np.empty_like(by_first)
     rank[by_first] = np.arange(len(by_first))
-    remap = rank[group]
-    out_v = v[first[by_first]]
+    return v[first[by_first]], rank[group]
+
+
+def weld(vertices: np.ndarray, faces: np.ndarray, tolerance: float = DEFAULT_TOLERANCE, *,
+         drop_unused: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Merge vertices that coincide to within `tolerance`, and renumber the triangles.
+
+    vertices (N, 3) float, faces (M, 3) int (0-based triangles) in;
+    vertices (K, 3) float64 and faces (L, 3) int64 out, K <= N, L <= M.
+    Vertices merge as `merge_vertices` says: so merged vertices are less than
+    tolerance·√3 apart; vertices closer than `tolerance` usually merge, but two
+    that straddle a cell boundary (a coordinate near (k + ½)·tolerance) do not.
+    Welding a welded mesh returns it unchanged (weld is idempotent). Faces
+    that now repeat a vertex are dropped (collinear faces with three distinct
+    vertices, and faces that now duplicate another, are kept). With
+    `drop_unused`, vertices no face uses are dropped too. Vertices must be finite.
+    """
+    f = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
+    out_v, remap = merge_vertices(vertices, tolerance)
+    if len(out_v) == 0:
+        return out_v, f[:0].copy()
     out_f = remap[f]
     keep = ((out_f[:, 0] != out_f[:, 1]) & (out_f[:, 1] != out_f[:, 2])
             & (out_f[:, 2] != out_f[:, 0]))
@@ -91,8 +103,27 @@ def weld(vertices: np.ndarray, faces: np.ndarray, tolerance: float = DEFAULT_TOL
     return out_v, out_f
 
 
+def weld_polygons(vertices: np.ndarray, offsets: np.ndarray, indices: np.ndarray,
+                  tolerance: float = DEFAULT_TOLERANCE, *,
+                  drop_unused: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """`weld` for packed polygons: (vertices, offsets, indices) in and out.
+
+    Vertices merge as `merge_vertices` says; a corner that now repeats the
+    one before it is dropped, and a face left with fewer than three corners
+    is dropped (a quad with one collapsed edge becomes a triangle).
+    """
+    out_v, remap = merge_vertices(vertices, tolerance)
+    if len(out_v) == 0:
+        return out_v, np.zeros(1, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    offsets, out_i, _ = polygons.drop_repeats(np.asarray(offsets, dtype=np.int64), remap[indices])
+    if drop_unused:
+        out_v, out_i = compact(out_v, out_i)
+    return out_v, offsets, out_i
+
+
 def compact(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Drop the vertices (N, 3) no face (M, 3) uses, keeping the others' order; renumber faces."""
+    """Drop the vertices (N, 3) no face uses, keeping the others' order; renumber the faces
+    (an index array of any shape: triangles (M, 3) or packed polygons' indices (K,))."""
     used = np.zeros(len(vertices), dtype=bool)
     used[faces.reshape(-1)] = True
     if used.all():
@@ -104,40 +135,45 @@ def compact(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.nda
 # -- polygons and surfaces to meshes --------------------------------------------------------
 def polygons_to_mesh(geometries: Iterable[tuple[Geometry, np.ndarray]],
                      tolerance: float = DEFAULT_TOLERANCE) -> Geometry:
-    """Many surface pieces, each with its 4x4 matrix, made into one welded triangle mesh.
+    """Many surface pieces, each with its 4x4 matrix, made into one welded polygon mesh.
 
     In: (geometry, matrix) pairs; each geometry's vertices (N_i, 3) are in its
     local coordinates and the matrix (4, 4, column vectors, `M @ [x, y, z, 1]`)
     places them in the cast's coordinates. Geometries without faces (lines)
-    are skipped. Out: one Geometry with vertices (K, 3) and triangle faces:
-    every face fan-triangulated, all pieces concatenated, welded with `weld`
-    (vertices used by no face dropped). A matrix that mirrors (negative
-    determinant) reverses its faces' winding, so each face keeps the front
-    it was seen from. This is how a model made of polygons becomes one mesh:
-    the thesis's 40 × 40 grid of 3,200 separate triangles becomes 1,681
-    shared vertices and 3,200 triangles.
+    are skipped. Out: one Geometry with vertices (K, 3) and the pieces' faces
+    as they were (polygons of any size, not triangulated), all pieces
+    concatenated, welded with `weld_polygons` (vertices used by no face
+    dropped). A matrix that mirrors (negative determinant) reverses its faces'
+    corner order, so each face keeps the front it was seen from. This is how
+    a model made of polygons becomes one mesh: the thesis's 40 × 40 grid of
+    3,200 separate triangles becomes 1,681 shared vertices and 3,200
+    triangles; a cube's six squares stay six squares.
     """
     pieces_v: list[np.ndarray] = []
-    pieces_f: list[np.ndarray] = []
+    pieces_o: list[np.ndarray] = []
+    pieces_i: list[np.ndarray] = []
     matrices: list[np.ndarray] = []
     n_vertices: list[int] = []
     n_faces: list[int] = []
-    offset = 0
+    offset = corner = 0
     for g, matrix in geometries:
-        tris = g.triangles
-        if len(tris) == 0:
+        if g.face_count == 0:
             continue
+        offs, idx = g.face_offsets, g.face_indices
         pieces_v.append(g.vertices)
-        pieces_f.append(tris + offset)
+        pieces_o.append(offs[1:] + corner)
+        pieces_i.append(idx + offset)
         matrices.append(matrix)
         n_vertices.append(len(g.vertices))
-        n_faces.append(len(tris))
+        n_faces.append(len(offs) - 1)
         offset += len(g.vertices)
+        corner += len(idx)
     if not pieces_v:
         return Geometry(vertices=_frozen(np.zeros((0, 3))))
     mats = np.asarray(matrices, dtype=np.float64).reshape(-1, 4, 4)
     local = np.concatenate(pieces_v).astype(np.float64, copy=False)
-    faces = np.concatenate(pieces_f)
+    offsets = np.concatenate([np.zeros(1, dtype=np.int64), *pieces_o])
+    indices = np.concatenate(pieces_i)
     # row by row, gathering each matrix entry per vertex: no (N, 4, 4) temporary
     owner = np.repeat(np.arange(len(mats)), n_vertices)
     x, y, z = local[:, 0], local[:, 1], local[:, 2]
@@ -150,22 +186,29 @@ def polygons_to_mesh(geometries: Iterable[tuple[Geometry, np.ndarray]],
         vertices = vertices / row(3)[:, None]
     mirrored = np.linalg.det(mats[:, :3, :3]) < 0.0
     if mirrored.any():
-        flip = np.repeat(mirrored, n_faces)
-        faces[flip] = faces[flip][:, ::-1]
-    vertices, faces = weld(vertices, faces, tolerance, drop_unused=True)
-    return _mesh(vertices, faces)
+        indices = polygons.reverse(offsets, indices, np.repeat(mirrored, n_faces))
+    vertices, offsets, indices = weld_polygons(vertices, offsets, indices, tolerance, drop_unused=True)
+    return _polygon_mesh(vertices, offsets, indices)
+
+
+def _polygon_mesh(vertices: np.ndarray, offsets: np.ndarray, indices: np.ndarray) -> Geometry:
+    """A Geometry of packed faces, triangle-backed when every face is a triangle."""
+    if len(offsets) > 1 and (np.diff(offsets) == 3).all():
+        return _mesh(vertices, indices.reshape(-1, 3))
+    return Geometry.from_polygons(_frozen(vertices), offsets, indices)
 
 
 def surface_to_mesh(g: Geometry, tolerance: float = DEFAULT_TOLERANCE) -> Geometry:
-    """Any surface geometry made into a welded triangle mesh.
+    """Any surface geometry made into a welded polygon mesh.
 
     In: a Geometry with vertices (N, 3) and polygon faces of 3 or more
-    corners. Out: a Geometry with vertices (K, 3), K <= N, and triangle faces
-    (fans of each polygon), welded with `weld`, vertices used by no face
-    dropped; lines are not kept.
+    corners. Out: a Geometry with vertices (K, 3), K <= N, and the same
+    polygons, welded with `weld_polygons`, vertices used by no face dropped;
+    lines are not kept.
     """
-    vertices, faces = weld(g.vertices, g.triangles, tolerance, drop_unused=True)
-    return _mesh(vertices, faces)
+    vertices, offsets, indices = weld_polygons(g.vertices, g.face_offsets, g.face_indices, tolerance,
+                                               drop_unused=True)
+    return _polygon_mesh(vertices, offsets, indices)
 
 
 def mesh_to_polygons(g: Geometry) -> list[Geometry]:

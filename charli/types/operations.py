@@ -1,7 +1,7 @@
 """Mesh modelling operations: a `MeshState` and evaluated arguments in, the state changed.
 
-In: the working state of one mesh (`MeshState`: shared vertices, triangles,
-the selected vertex and the range and decay of influence) and an operation's
+In: the working state of one mesh (`MeshState`: shared vertices, polygon
+faces, the selected vertex and the range and decay of influence) and an operation's
 evaluated arguments (floats, `(x, y, z)` tuples, strings, defaults filled).
 Out: the same state, changed in place. The operations written after a mesh
 primitive or a `cast to mesh` run in the order written on one state
@@ -10,10 +10,12 @@ vertex, sets how far and how softly a change spreads from it, then pulls.
 
 Decisions, with their reasons:
 
-- **Triangles only.** A state holds (M, 3) triangles: every operation below
-  (normals, Loop subdivision, extrusion) is simplest and exact on triangles,
-  and a mesh made of quads or larger polygons is fan-triangulated when it
-  becomes a state (`Geometry.triangles`).
+- **Polygons.** A state holds the mesh's faces as written, polygons of any
+  size packed as (offsets, indices) (`charli.types.polygons`): `extrude`
+  pushes out a whole face, `pull` and `smooth` follow the polygons' own
+  edges and normals (a quad's diagonal is no edge), and `subdivide` is Loop
+  on an all-triangle mesh and Catmull–Clark otherwise
+  (`charli.types.subdivision`). Nothing here triangulates.
 - **The selection is a vertex index** and survives the operations that follow:
   `subdivide` keeps the old vertices first (at their new positions), `extrude`
   and the casts only append, `smooth`, `twist` and `pull` move vertices but
@@ -43,8 +45,8 @@ Decisions, with their reasons:
   fractions; `extrude`'s face number must be whole (within 1e-6), since
   rounding it would silently extrude another face.
 - **Bounds**: at most `MAX_SUBDIVIDE_ROUNDS` rounds of subdivision (each
-  multiplies the faces by 4) and a result of at most `MAX_SUBDIVIDED_FACES`
-  triangles; at most `MAX_SMOOTH_ROUNDS` rounds of smoothing.
+  multiplies the faces by about 4) and a result of at most
+  `MAX_SUBDIVIDED_FACES` faces; at most `MAX_SMOOTH_ROUNDS` rounds of smoothing.
 
 Every operation is vectorised NumPy: no Python loop visits vertices or faces
 (only rounds are looped). Errors caused by arguments are
@@ -54,12 +56,13 @@ Every operation is vectorised NumPy: no Python loop visits vertices or faces
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import CharliEvaluationError
+from . import polygons
 from .base import Geometry, Operation, Param
+from .subdivision import catmull_clark, gather_add, loop_subdivide
 
 DECAYS = ("bell", "linear", "constant")
 """The falloffs `decay` accepts (see `decay_weights`)."""
@@ -79,13 +82,14 @@ TAUBIN_MU = -0.53
 
 
 # -- the working state ----------------------------------------------------------------------
-@dataclass
 class MeshState:
     """The working state that a chain of mesh operations changes, in place.
 
     vertices: (N, 3) float64, shared between the faces that meet there.
-    faces: (M, 3) int64, 0-based vertex indices of triangles, counter-clockwise
-    seen from the front (the right-hand rule gives the face normal).
+    offsets (F + 1,), indices (K,): the faces, polygons of 3 or more corners
+    packed as in `charli.types.polygons`, counter-clockwise seen from the front.
+    `faces` may be given instead: an (F, k) int array or a sequence of
+    vertex-index sequences.
     selection: index of the selected vertex, or None before any `select`.
     range: radius of influence around the selection (>= 0), default 1.
     decay: how influence falls off over the range: "bell", "linear" or
@@ -95,94 +99,88 @@ class MeshState:
     from a cached, read-only geometry never changes that geometry.
     """
 
-    vertices: np.ndarray
-    faces: np.ndarray
-    selection: int | None = None
-    range: float = 1.0
-    decay: str = "bell"
+    __slots__ = ("vertices", "offsets", "indices", "selection", "range", "decay")
 
-    def __post_init__(self) -> None:
-        self.vertices = np.asarray(self.vertices, dtype=np.float64).reshape(-1, 3)
-        self.faces = np.asarray(self.faces, dtype=np.int64).reshape(-1, 3)
+    def __init__(self, vertices, faces=None, *, offsets=None, indices=None, selection: int | None = None,
+                 range: float = 1.0, decay: str = "bell") -> None:
+        self.vertices = np.asarray(vertices, dtype=np.float64).reshape(-1, 3)
+        if offsets is None:
+            if faces is None or len(faces) == 0:
+                offsets, indices = np.zeros(1, dtype=np.int64), polygons.EMPTY
+            elif isinstance(faces, np.ndarray) and faces.ndim == 2:
+                offsets, indices = polygons.uniform(faces)
+            else:
+                offsets, indices = polygons.pack(faces)
+        self.offsets = np.asarray(offsets, dtype=np.int64)
+        self.indices = np.asarray(indices, dtype=np.int64)
+        self.selection = selection
+        self.range = range
+        self.decay = decay
+
+    @property
+    def faces(self) -> tuple[tuple[int, ...], ...]:
+        """The faces as vertex-index tuples."""
+        return polygons.unpack(self.offsets, self.indices)
+
+    @property
+    def face_count(self) -> int:
+        return len(self.offsets) - 1
+
+    @property
+    def all_triangles(self) -> bool:
+        return bool((np.diff(self.offsets) == 3).all())
 
     @classmethod
     def from_geometry(cls, g: Geometry) -> "MeshState":
-        """A fresh state from a surface geometry: its vertices copied, its faces
-        fan-triangulated (quads and larger polygons become triangles).
+        """A fresh state from a surface geometry: its vertices copied, its polygons kept.
 
         Vertices are not welded here (a `cast to mesh` welds); lines are dropped.
         """
         vertices = np.array(g.vertices, dtype=np.float64, copy=True).reshape(-1, 3)
-        faces = np.array(g.triangles, dtype=np.int64, copy=True).reshape(-1, 3)
-        if faces.size and (faces.min() < 0 or faces.max() >= len(vertices)):
+        offsets, indices = g.face_offsets, g.face_indices
+        if indices.size and (indices.min() < 0 or indices.max() >= len(vertices)):
             raise CharliEvaluationError(
                 f"a mesh face refers to a vertex that does not exist (it has {len(vertices)} vertices)")
-        return cls(vertices, faces)
+        return cls(vertices, offsets=offsets, indices=indices)
 
     def to_geometry(self) -> Geometry:
-        """The state as a `Geometry`: a read-only copy of the vertices, the
-        triangles as tuples of ints (the selection, range and decay are not kept)."""
+        """The state as a `Geometry`: a read-only copy of the vertices and the faces
+        (the selection, range and decay are not kept)."""
         vertices = np.array(self.vertices, dtype=np.float64, copy=True)
         vertices.flags.writeable = False
-        faces = self.faces.copy()
-        faces.flags.writeable = False
-        # prime the Geometry's triangle cache with the array: a later `from_geometry` or
-        # renderer then skips re-triangulating the tuples
-        return Geometry.from_triangles(vertices, faces)
+        if self.all_triangles:  # the triangle cache primed: a renderer then skips triangulating
+            return Geometry.from_triangles(vertices, self.indices.reshape(-1, 3))
+        return Geometry.from_polygons(vertices, self.offsets, self.indices)
 
 
 # -- pure mesh maths ------------------------------------------------------------------------
-def face_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    """(M, 3) cross products (b − a) × (c − a) of triangles (M, 3) over vertices (N, 3).
-
-    Each has the direction of the face's normal and a length of twice its
-    area, so sums of them are area-weighted.
-    """
-    a, b, c = vertices[faces[:, 0]], vertices[faces[:, 1]], vertices[faces[:, 2]]
-    return np.cross(b - a, c - a)
+def face_normals(vertices: np.ndarray, offsets: np.ndarray, indices: np.ndarray) -> np.ndarray:
+    """(F, 3) face normals of packed polygons, each of length twice the face's area (Newell),
+    so sums of them are area-weighted."""
+    return polygons.area_vectors(vertices, offsets, indices)
 
 
-def vertex_normal(vertices: np.ndarray, faces: np.ndarray, index: int) -> np.ndarray | None:
+def vertex_normal(vertices: np.ndarray, offsets: np.ndarray, indices: np.ndarray,
+                  index: int) -> np.ndarray | None:
     """The unit normal (3,) at one vertex: the area-weighted mean of the normals
-    of the triangles around it; None when it has none (no faces, or they cancel).
+    of the faces around it; None when it has none (no faces, or they cancel).
     """
-    around = faces[(faces == index).any(axis=1)]
-    total = face_normals(vertices, around).sum(axis=0)
+    faces = np.unique(polygons.corner_faces(offsets)[indices == index])
+    if len(faces) == 0:
+        return None
+    normals = face_normals(vertices, offsets, indices)[faces]
+    total = normals.sum(axis=0)
     length = float(np.linalg.norm(total))
     if not length > 0.0 or not math.isfinite(length):
         return None
     return total / length
 
 
-def unique_edges(faces: np.ndarray, n_vertices: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The undirected edges of triangles (M, 3) over `n_vertices` vertices.
-
-    Returns edges (E, 2) int64 with edges[:, 0] < edges[:, 1], sorted;
-    face_edges (M, 3): the edge index of each face's sides (a, b), (b, c),
-    (c, a); and counts (E,): how many faces use each edge (1 on a boundary,
-    2 inside a manifold surface).
-    """
-    sides = faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
-    lo, hi = np.minimum(sides[:, 0], sides[:, 1]), np.maximum(sides[:, 0], sides[:, 1])
-    n = np.int64(max(n_vertices, 1))
-    keys, inverse, counts = np.unique(lo * n + hi, return_inverse=True, return_counts=True)
-    edges = np.stack([keys // n, keys % n], axis=1)
-    return edges, inverse.reshape(-1, 3), counts
-
-
-def _columns(vertices: np.ndarray) -> list[np.ndarray]:
-    """The x, y and z coordinates of (N, 3) vertices as three contiguous (N,) arrays."""
-    return [np.ascontiguousarray(vertices[:, c]) for c in range(3)]
-
-
-def _gather_add(columns: list[np.ndarray], to: np.ndarray, frm: np.ndarray, size: int) -> list[np.ndarray]:
-    """Per coordinate, (size,) sums of columns[c][frm[k]] into row to[k].
-
-    One bincount per contiguous coordinate column: about three times faster
-    than gathering (K, 3) rows and summing strided columns, and ten times
-    faster than `np.add.at`.
-    """
-    return [np.bincount(to, weights=col[frm], minlength=size) for col in columns]
+def unique_edges(offsets: np.ndarray, indices: np.ndarray,
+                 n_vertices: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The undirected edges of packed polygons: (edges (E, 2), corner_edges (K,), counts (E,));
+    see `charli.types.polygons.polygon_edges`."""
+    return polygons.polygon_edges(offsets, indices, n_vertices)
 
 
 def decay_weights(distances: np.ndarray, radius: float, decay: str) -> np.ndarray:
@@ -208,69 +206,9 @@ def decay_weights(distances: np.ndarray, radius: float, decay: str) -> np.ndarra
     return np.where(inside, w, 0.0)
 
 
-def loop_subdivide(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """One round of Loop subdivision (Loop 1987): (N, 3), (M, 3) in; (N + E, 3), (4M, 3) out.
-
-    Every triangle splits into four at its edge midpoints, then points move
-    towards the limit surface: an old vertex with k neighbours becomes
-    (1 − kβ)v + β Σ neighbours, β = (5/8 − (3/8 + cos(2π/k)/4)²)/k; a new
-    edge point is 3/8 (a + b) + 1/8 (c + d) from the edge's ends a, b and the
-    opposite corners c, d. Boundary (and non-manifold) edges follow the curve
-    rules: an edge point is their midpoint, an old boundary vertex becomes
-    3/4 v + 1/4 (mean of its boundary neighbours), so a flat open patch stays
-    flat with the same outline. Old vertices keep their indices; edge point i
-    is vertex N + i; face f's four children are faces 4f to 4f + 3, the corner
-    triangles at its vertices a, b, c then the middle one.
-    """
-    n = len(vertices)
-    if len(faces) == 0:
-        return vertices.copy(), faces.copy()
-    edges, face_edges, counts = unique_edges(faces, n)
-    ea, eb = edges[:, 0], edges[:, 1]
-    n_edges = len(edges)
-
-    cols = _columns(vertices)
-    both_to = np.concatenate([ea, eb])    # each edge seen from both ends
-    both_frm = np.concatenate([eb, ea])
-
-    # new edge points
-    opposite = faces[:, [2, 0, 1]].reshape(-1)  # the corner facing each side (a,b), (b,c), (c,a)
-    opp_sum = np.stack(_gather_add(cols, face_edges.reshape(-1), opposite, n_edges), axis=1)
-    ends = vertices[ea] + vertices[eb]
-    interior = counts == 2
-    edge_points = np.where(interior[:, None], 0.375 * ends + 0.125 * opp_sum, 0.5 * ends)
-
-    # old vertices moved
-    valence = np.bincount(both_to, minlength=n)
-    ring = np.stack(_gather_add(cols, both_to, both_frm, n), axis=1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        k = valence.astype(np.float64)
-        beta = np.where(valence > 0, (0.625 - (0.375 + 0.25 * np.cos(2.0 * np.pi / k)) ** 2) / k, 0.0)
-    moved = (1.0 - k * beta)[:, None] * vertices + beta[:, None] * ring
-    rim = ~interior
-    if rim.any():
-        b_to = np.concatenate([ea[rim], eb[rim]])
-        b_frm = np.concatenate([eb[rim], ea[rim]])
-        b_valence = np.bincount(b_to, minlength=n)
-        b_ring = np.stack(_gather_add(cols, b_to, b_frm, n), axis=1)
-        on_rim = b_valence > 0
-        moved[on_rim] = 0.75 * vertices[on_rim] + 0.25 * b_ring[on_rim] / b_valence[on_rim, None]
-    moved[valence == 0] = vertices[valence == 0]
-
-    a, b, c = faces[:, 0], faces[:, 1], faces[:, 2]
-    e0, e1, e2 = (face_edges + n).T  # the new points on sides (a,b), (b,c), (c,a)
-    children = np.stack([
-        np.stack([a, e0, e2], axis=1),
-        np.stack([e0, b, e1], axis=1),
-        np.stack([e2, e1, c], axis=1),
-        np.stack([e0, e1, e2], axis=1),
-    ], axis=1).reshape(-1, 3)
-    return np.concatenate([moved, edge_points]), children
-
-
-def taubin_smooth(vertices: np.ndarray, faces: np.ndarray, rounds: int,
+def taubin_smooth(vertices: np.ndarray, offsets: np.ndarray, indices: np.ndarray, rounds: int,
                   lam: float = TAUBIN_LAMBDA, mu: float = TAUBIN_MU) -> np.ndarray:
-    """`rounds` rounds of Taubin λ|μ smoothing: (N, 3), (M, 3) in, (N, 3) out.
+    """`rounds` rounds of Taubin λ|μ smoothing over the polygons' edges: (N, 3) in, (N, 3) out.
 
     Each round moves every interior vertex by λ·L(v), then by μ·L(v), where
     L(v) is the mean of its edge neighbours minus v (uniform weights).
@@ -278,9 +216,9 @@ def taubin_smooth(vertices: np.ndarray, faces: np.ndarray, rounds: int,
     hold still. The faces do not change.
     """
     n = len(vertices)
-    if rounds <= 0 or len(faces) == 0:
+    if rounds <= 0 or len(indices) == 0:
         return np.array(vertices, dtype=np.float64, copy=True)
-    edges, _, counts = unique_edges(faces, n)
+    edges, _, counts = polygons.polygon_edges(offsets, indices, n)
     to = np.concatenate([edges[:, 0], edges[:, 1]])
     frm = np.concatenate([edges[:, 1], edges[:, 0]])
     valence = np.bincount(to, minlength=n)
@@ -290,11 +228,11 @@ def taubin_smooth(vertices: np.ndarray, faces: np.ndarray, rounds: int,
     # step is then 0 * (0 - v) = 0 and no masking is needed inside the loop
     inv = np.zeros(n)
     inv[free] = 1.0 / valence[free]
-    cols = _columns(np.asarray(vertices, dtype=np.float64))
+    cols = [np.ascontiguousarray(vertices[:, c], dtype=np.float64) for c in range(3)]
     mask = free.astype(np.float64)
     for _ in range(rounds):
         for factor in (lam, mu):
-            sums = _gather_add(cols, to, frm, n)
+            sums = gather_add(cols, to, frm, n)
             cols = [col + factor * (s * inv - col * mask) for col, s in zip(cols, sums)]
     return np.stack(cols, axis=1)
 
@@ -311,35 +249,37 @@ def twist_vertices(vertices: np.ndarray, deg_per_unit: float) -> np.ndarray:
     return np.stack([c * x + s * z, vertices[:, 1], c * z - s * x], axis=1)
 
 
-def extrude_face(vertices: np.ndarray, faces: np.ndarray, index: int,
-                 distance: float) -> tuple[np.ndarray, np.ndarray]:
-    """Extrude triangle `index` (0-based) along its unit normal by `distance`.
+def extrude_face(vertices: np.ndarray, offsets: np.ndarray, indices: np.ndarray, index: int,
+                 distance: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Extrude face `index` (0-based), a polygon of k corners, along its unit normal by `distance`.
 
-    (N, 3), (M, 3) in; (N + 3, 3), (M + 6, 3) out. Three new vertices (N, N+1,
-    N+2) are copies of the face's corners a, b, c moved by distance × normal;
-    the face keeps its index and now uses them (so the surface stays closed
-    if it was); six side triangles, two per edge, are appended in the order
-    of the sides (a, b), (b, c), (c, a), wound to face outwards (inwards into
-    the dent for a negative distance). Raises `CharliEvaluationError` for a
-    face with no area, which has no normal.
+    (N, 3) vertices and F packed faces in; N + k vertices and F + k faces out.
+    The k new vertices (N to N + k − 1) are copies of the face's corners, in
+    its order, moved by distance × normal (the Newell normal, so a warped quad
+    moves along its best plane's normal); the face keeps its index and now uses
+    them (so the surface stays closed if it was); k side quads, one per edge,
+    are appended in the order of the face's sides (c0, c1), (c1, c2), ...,
+    (c(k−1), c0), each (ci, ci+1, ci+1', ci'), wound to face outwards (inwards
+    into the dent for a negative distance). Raises `CharliEvaluationError` for
+    a face with no area, which has no normal.
     """
-    tri = faces[index]
-    corners = vertices[tri]
-    normal = np.cross(corners[1] - corners[0], corners[2] - corners[0])
+    a, b = int(offsets[index]), int(offsets[index + 1])
+    ring = indices[a:b]
+    corners = vertices[ring]
+    normal = np.cross(corners, np.roll(corners, -1, axis=0)).sum(axis=0)
     length = float(np.linalg.norm(normal))
     scale = float(np.max(np.abs(corners - corners[0]))) ** 2
     if not length > 1e-14 * scale or not math.isfinite(length):
         raise CharliEvaluationError(f"extrude: face {index + 1} has no area, so no normal to extrude along")
     top = corners + (distance / length) * normal
-    n = len(vertices)
-    a, b, c = (int(i) for i in tri)
-    a2, b2, c2 = n, n + 1, n + 2
-    new_faces = faces.copy()
-    new_faces[index] = (a2, b2, c2)
-    sides = np.array([(a, b, b2), (a, b2, a2),
-                      (b, c, c2), (b, c2, b2),
-                      (c, a, a2), (c, a2, c2)], dtype=np.int64)
-    return np.concatenate([vertices, top]), np.concatenate([new_faces, sides])
+    n, k = len(vertices), len(ring)
+    lifted = np.arange(n, n + k, dtype=np.int64)
+    new_indices = indices.copy()
+    new_indices[a:b] = lifted
+    nxt = np.roll(np.arange(k), -1)
+    sides = np.stack([ring, ring[nxt], lifted[nxt], lifted], axis=1).reshape(-1)
+    new_offsets = np.concatenate([offsets, offsets[-1] + 4 * np.arange(1, k + 1)])
+    return np.concatenate([vertices, top]), new_offsets, np.concatenate([new_indices, sides])
 
 
 # -- argument checks ------------------------------------------------------------------------
@@ -456,7 +396,7 @@ class Pull(Operation):
     def apply(self, state: MeshState, args: tuple) -> None:
         d = _finite(args[0], "pull's distance")
         index = _selected(state, "pull")
-        normal = vertex_normal(state.vertices, state.faces, index)
+        normal = vertex_normal(state.vertices, state.offsets, state.indices, index)
         if normal is None:
             raise CharliEvaluationError("pull: the selected vertex has no normal (it is on no face with area)")
         v = state.vertices
@@ -470,13 +410,14 @@ class Pull(Operation):
 
 
 class Extrude(Operation):
-    """Extrude one triangle of the mesh along its normal, adding side walls.
+    """Extrude one face of the mesh along its normal, adding side walls.
 
     extrude(face, distance): the face number, counted from 1 in the order the
-    mesh's triangles were made (a quad of the source counts as two), and the
-    distance to move it (negative makes a dent). The face keeps its number;
-    its three corners are new vertices, and six side triangles are added
-    after the existing faces.
+    mesh's faces were made (a cube's are +X, −X, +Y, −Y, +Z, −Z; a grid's go
+    along X, then along Z), and the distance to push the whole face out
+    (negative makes a dent). The face keeps its number; its corners are new
+    vertices, and one four-sided wall per edge is added after the existing
+    faces.
     """
 
     name = "extrude"
@@ -487,24 +428,27 @@ class Extrude(Operation):
     def apply(self, state: MeshState, args: tuple) -> None:
         face = _finite(args[0], "extrude's face number")
         distance = _finite(args[1], "extrude's distance")
-        count = len(state.faces)
+        count = state.face_count
         whole = math.floor(face + 0.5)
         if abs(face - whole) > 1e-6:
             raise CharliEvaluationError(f"extrude: the face number must be a whole number, not {face:g}")
         if not 1 <= whole <= count:
             valid = f"faces 1 to {count}" if count else "no faces"
             raise CharliEvaluationError(f"extrude: there is no face {whole}: the mesh has {valid}")
-        state.vertices, state.faces = extrude_face(state.vertices, state.faces, whole - 1, distance)
+        state.vertices, state.offsets, state.indices = extrude_face(
+            state.vertices, state.offsets, state.indices, whole - 1, distance)
 
 
 class Subdivide(Operation):
-    """Refine the mesh by Loop subdivision, making it smoother and finer.
+    """Refine the mesh by subdivision, making it smoother and finer.
 
     subdivide(n): the number of rounds (default 1; rounded to a whole number;
-    0 to 6). Each round splits every triangle into four and moves the points
-    towards a smooth limit surface; an open edge stays a smooth curve. Each
-    round adds one vertex per edge and multiplies the faces by four, so a
-    result of more than 4,000,000 triangles is refused. The existing vertices
+    0 to 6). A mesh of triangles only is refined by Loop's scheme (each round
+    splits every triangle into four); any other mesh (quads, or polygons
+    mixed) by Catmull–Clark's (each round makes a quad at every corner of
+    every face, so after one round it is all quads). Either moves the points
+    towards a smooth limit surface, and an open edge stays a smooth curve. A
+    result of more than 4,000,000 faces is refused. The existing vertices
     keep their numbers, so a selection stays on the same vertex.
     """
 
@@ -514,14 +458,25 @@ class Subdivide(Operation):
 
     def apply(self, state: MeshState, args: tuple) -> None:
         rounds = _rounds(args[0], "subdivide", MAX_SUBDIVIDE_ROUNDS)
-        if len(state.faces) * 4 ** rounds > MAX_SUBDIVIDED_FACES:
+        if rounds == 0:
+            return
+        loop = state.all_triangles
+        first = state.face_count * 4 if loop else len(state.indices)   # faces after one round
+        total = first * 4 ** (rounds - 1)
+        if total > MAX_SUBDIVIDED_FACES:
             raise CharliEvaluationError(
-                f"subdivide({rounds}): {len(state.faces):,} triangles would become "
-                f"{len(state.faces) * 4 ** rounds:,}, more than the {MAX_SUBDIVIDED_FACES:,} allowed")
-        v, f = state.vertices, state.faces
-        for _ in range(rounds):
-            v, f = loop_subdivide(v, f)
-        state.vertices, state.faces = v, f
+                f"subdivide({rounds}): {state.face_count:,} faces would become {total:,}, more than "
+                f"the {MAX_SUBDIVIDED_FACES:,} allowed")
+        v, offsets, indices = state.vertices, state.offsets, state.indices
+        if loop:
+            f = indices.reshape(-1, 3)
+            for _ in range(rounds):
+                v, f = loop_subdivide(v, f)
+            offsets, indices = np.arange(len(f) + 1, dtype=np.int64) * 3, f.reshape(-1)
+        else:
+            for _ in range(rounds):
+                v, offsets, indices = catmull_clark(v, offsets, indices)
+        state.vertices, state.offsets, state.indices = v, offsets, indices
 
 
 class Smooth(Operation):
@@ -542,7 +497,7 @@ class Smooth(Operation):
 
     def apply(self, state: MeshState, args: tuple) -> None:
         rounds = _rounds(args[0], "smooth", MAX_SMOOTH_ROUNDS)
-        state.vertices = taubin_smooth(state.vertices, state.faces, rounds)
+        state.vertices = taubin_smooth(state.vertices, state.offsets, state.indices, rounds)
 
 
 class Twist(Operation):

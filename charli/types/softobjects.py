@@ -603,7 +603,8 @@ class BlobGeometry(Geometry):
     `centre` (3,), `radius` and `strength` are the blob's, in its local
     coordinates; the vertices and faces (its own field polygonised, a sphere
     of radius `iso_radius(radius, strength, threshold)`) are computed only
-    when `vertices`, `faces`, `triangles` or `face_count` is first read. So a
+    when `vertices`, `faces`, `face_offsets`, `face_indices`, `triangles` or `face_count`
+    is first read. So a
     blob that is only ever cast together with others (`blob` → `mesh` in
     `charli.types.casting`, which reads the blob data and not the mesh) never
     pays for its own polygonisation.
@@ -621,6 +622,7 @@ class BlobGeometry(Geometry):
         self.resolution = int(resolution)
         self.threshold = float(threshold)
         self.lines = ()
+        self._faces = self._offsets = self._indices = self._triangles = self._triangle_faces = None
         self._built = False
 
     def _build(self) -> None:
@@ -628,7 +630,10 @@ class BlobGeometry(Geometry):
                              self.resolution, self.threshold)
         Geometry.vertices.__set__(self, g.vertices)
         Geometry._faces.__set__(self, None)
+        Geometry._offsets.__set__(self, g.face_offsets)
+        Geometry._indices.__set__(self, g.face_indices)
         Geometry._triangles.__set__(self, g.triangles)
+        Geometry._triangle_faces.__set__(self, None)
         self._built = True
 
     @property
@@ -648,6 +653,18 @@ class BlobGeometry(Geometry):
         if not self._built:
             self._build()
         return Geometry.triangles.fget(self)
+
+    @property
+    def face_offsets(self) -> np.ndarray:
+        if not self._built:
+            self._build()
+        return Geometry.face_offsets.fget(self)
+
+    @property
+    def face_indices(self) -> np.ndarray:
+        if not self._built:
+            self._build()
+        return Geometry.face_indices.fget(self)
 
     @property
     def face_count(self) -> int:

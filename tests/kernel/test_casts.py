@@ -55,7 +55,7 @@ def test_a_cast_model_whose_realisation_changes_is_cast_again():
 def test_chains_of_conversions_and_casting_back():
     k = charli.loads("cube(2) cast to mesh cast to polygon;\nline(<0,0,0>, <1,0,0>) cast to mesh;\n")
     prims = [r for r in k.realisation if r.kind == "primitive"]
-    assert [r.name for r in prims[:-1]] == ["polygon"] * 12  # the cube's 12 triangles, one polygon each
+    assert [r.name for r in prims[:-1]] == ["polygon"] * 6  # the cube's 6 squares, one polygon each
     assert prims[-1].name == "mesh" and len(prims[-1].faces) > 0
 
 
@@ -153,7 +153,7 @@ def test_blobs_left_for_automatic_casting_blend_and_follow_their_motion():
 def test_a_cast_that_makes_several_primitives_marks_them_as_one_group():
     k = charli.loads("cube(2) cast to mesh cast to polygon;")
     prims = [r for r in k.realisation if r.kind == "primitive"]
-    assert prims[0].group == 12 and all(p.group == 1 for p in prims[1:])
+    assert prims[0].group == 6 and all(p.group == 1 for p in prims[1:])
 
 
 def test_the_log_of_operations_appends_to_the_cast_and_to_the_script():

@@ -119,8 +119,8 @@ def test_surfaces_to_mesh_places_pieces_and_welds_between_them():
 def test_mesh_to_polygons_one_per_face_placed():
     mesh = surfaces_to_mesh([(build("cube", 1.0), I4)], SETTINGS)
     polys = mesh_to_polygon([(mesh, translate(2.0))], SETTINGS)
-    assert isinstance(polys, list) and len(polys) == 12
-    assert all(len(p.faces) == 1 and len(p.vertices) == 3 for p in polys)
+    assert isinstance(polys, list) and len(polys) == 6  # the cube's six squares
+    assert all(len(p.faces) == 1 and len(p.vertices) == 4 for p in polys)
     assert np.allclose(np.mean([p.vertices.mean(axis=0) for p in polys], axis=0), (2.0, 0, 0))
     # a mirroring matrix keeps each polygon's front outside
     mirrored = mesh_to_polygon([(mesh, np.diag([-1.0, 1.0, 1.0, 1.0]))], SETTINGS)
@@ -200,7 +200,7 @@ def test_chains_through_the_shipped_conversions():
 def test_chain_applies_end_to_end():
     cube = build("cube", 1.0)
     polys = apply_chain(find_chain(SHIPPED_CONVERSIONS, "cube", {"polygon"}), [(cube, translate(3.0))], SETTINGS)
-    assert len(polys) == 12 and all(isinstance(p, Geometry) for p in polys)
+    assert len(polys) == 6 and all(isinstance(p, Geometry) for p in polys)
     back = apply_chain(find_chain(SHIPPED_CONVERSIONS, "polygon", {"mesh"}), [(p, I4) for p in polys], SETTINGS)
     assert len(back) == 1 and len(back[0].vertices) == 8
     assert as_trimesh(back[0]).volume == pytest.approx(1.0)

@@ -14,6 +14,7 @@ from charli.types.conversions import (
     lines_to_tube, mesh_to_polygons, polygons_to_mesh, surface_to_mesh, weld,
 )
 from charli.types.operations import face_normals, unique_edges
+from charli.types.polygons import next_corners
 
 # the unit cube as 6 quads over 8 corners (corner i has x, y, z = bits 0, 1, 2 of i)
 CORNERS = ((np.arange(8)[:, None] >> np.arange(3)) & 1) - 0.5
@@ -38,9 +39,10 @@ def volume(vertices: np.ndarray, faces: np.ndarray) -> float:
 
 
 def watertight(g: Geometry) -> bool:
-    faces = np.asarray(g.faces, dtype=np.int64)
-    _, _, counts = unique_edges(faces, len(g.vertices))
-    directed = faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
+    """Every edge used by two faces, each direction of it once (so the faces agree on a front)."""
+    offsets, indices = g.face_offsets, g.face_indices
+    _, _, counts = unique_edges(offsets, indices, len(g.vertices))
+    directed = np.stack([indices, indices[next_corners(offsets)]], axis=1)
     return bool(np.all(counts == 2)) and len(np.unique(directed, axis=0)) == len(directed)
 
 
@@ -123,18 +125,17 @@ def test_polygons_to_mesh_transforms_and_welds():
     right[0, 3] = 1.0
     line = Geometry(np.array([(0, 0, 0), (5, 5, 5)], float), lines=((0, 1),))
     mesh = polygons_to_mesh([(square, np.eye(4)), (square, right), (line, np.eye(4))])
-    assert len(mesh.vertices) == 6 and len(mesh.faces) == 4  # two quads sharing an edge
+    assert len(mesh.vertices) == 6 and mesh.faces == ((0, 1, 2, 3), (1, 4, 5, 2))  # two quads, an edge shared
     assert mesh.vertices[:, 0].max() == 2.0
-    assert all(len(face) == 3 for face in mesh.faces)
     assert not mesh.vertices.flags.writeable
-    assert np.array_equal(mesh.triangles, np.array(mesh.faces))
+    assert mesh.triangles.tolist() == [[0, 1, 2], [0, 2, 3], [1, 4, 5], [1, 5, 2]]  # for the renderers
 
 
 def test_polygons_to_mesh_keeps_the_front_of_a_mirrored_polygon():
     tri = Geometry(np.array([(0, 0, 0), (0, 0, 1), (1, 0, 0)], float), faces=((0, 1, 2),))  # faces +Y
     mirror = np.diag([-1.0, 1.0, 1.0, 1.0])
     mesh = polygons_to_mesh([(tri, mirror)])
-    n = face_normals(mesh.vertices, mesh.triangles)
+    n = face_normals(mesh.vertices, mesh.face_offsets, mesh.face_indices)
     assert n[0, 1] > 0
 
 
@@ -145,9 +146,16 @@ def test_polygons_to_mesh_of_nothing():
 
 def test_surface_to_mesh_of_a_cube():
     mesh = surface_to_mesh(cube())
-    assert len(mesh.vertices) == 8 and len(mesh.faces) == 12
+    assert len(mesh.vertices) == 8 and mesh.faces == QUADS  # the squares kept
     assert watertight(mesh)
     assert volume(mesh.vertices, mesh.triangles) == pytest.approx(1.0)  # outward
+
+
+def test_welding_drops_collapsed_corners_and_faces():
+    # a quad whose last two corners coincide becomes a triangle; a sliver with two corners goes
+    v = np.array([(0, 0, 0), (1, 0, 0), (1, 1, 0), (1, 1, 1e-12), (5, 5, 5), (5, 5, 5 + 1e-12)], float)
+    mesh = surface_to_mesh(Geometry(v, faces=((0, 1, 2, 3), (4, 5, 4))))
+    assert mesh.faces == ((0, 1, 2),) and len(mesh.vertices) == 3
 
 
 def test_surface_to_mesh_welds_a_soup():
@@ -163,7 +171,8 @@ def test_mesh_to_polygons_and_back():
         assert poly.faces == ((0, 1, 2, 3),)
         assert np.array_equal(poly.vertices, CORNERS[list(quad)])
     again = polygons_to_mesh([(p, np.eye(4)) for p in polygons])
-    assert len(again.vertices) == 8 and len(again.faces) == 12 and watertight(again)
+    assert len(again.vertices) == 8 and len(again.faces) == 6 and watertight(again)
+    assert all(len(f) == 4 for f in again.faces)
 
 
 # -- tubes ----------------------------------------------------------------------------------

@@ -19,6 +19,7 @@ from charli.types.operations import (
     MAX_SUBDIVIDE_ROUNDS, SHIPPED_OPERATIONS, MeshState, decay_weights, face_normals,
     unique_edges, vertex_normal,
 )
+from charli.types.polygons import next_corners, triangulate
 
 OPS = {cls.name: cls() for cls in SHIPPED_OPERATIONS}
 
@@ -73,21 +74,25 @@ def sphere_state(subdivisions: int = 3) -> MeshState:
     return MeshState(np.asarray(s.vertices), np.asarray(s.faces, dtype=np.int64))
 
 
+def triangles(state: MeshState) -> np.ndarray:
+    return triangulate(state.vertices, state.offsets, state.indices)[0]
+
+
 def signed_volume(state: MeshState) -> float:
-    v, f = state.vertices, state.faces
+    v, f = state.vertices, triangles(state)
     return float(np.einsum("ij,ij->i", v[f[:, 0]], np.cross(v[f[:, 1]], v[f[:, 2]])).sum() / 6.0)
 
 
 def closed(state: MeshState) -> bool:
     """Every edge used by exactly two faces, once in each direction (oriented, watertight)."""
-    _, _, counts = unique_edges(state.faces, len(state.vertices))
-    directed = state.faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
+    _, _, counts = unique_edges(state.offsets, state.indices, len(state.vertices))
+    directed = np.stack([state.indices, state.indices[next_corners(state.offsets)]], axis=1)
     return bool(np.all(counts == 2)) and len(np.unique(directed, axis=0)) == len(directed)
 
 
 def roughness(state: MeshState) -> float:
     """Mean distance of a vertex from the mean of its edge neighbours."""
-    edges, _, _ = unique_edges(state.faces, len(state.vertices))
+    edges, _, _ = unique_edges(state.offsets, state.indices, len(state.vertices))
     n = len(state.vertices)
     to = np.concatenate([edges[:, 0], edges[:, 1]])
     frm = np.concatenate([edges[:, 1], edges[:, 0]])
@@ -125,14 +130,14 @@ def test_state_round_trips_through_geometry():
     quads = Geometry(np.array([(0, 0, 0), (1, 0, 0), (1, 0, 1), (0, 0, 1)], float), faces=((0, 1, 2, 3),))
     quads.vertices.flags.writeable = False
     state = MeshState.from_geometry(quads)
-    assert state.faces.tolist() == [[0, 1, 2], [0, 2, 3]]  # triangulated on the way in
+    assert state.faces == ((0, 1, 2, 3),)  # the quad kept
     assert state.vertices.flags.writeable and state.selection is None
     assert (state.range, state.decay) == (1.0, "bell")
     run(state, ("twist", 10.0))  # the source geometry is never written to
     g = state.to_geometry()
-    assert g.faces == ((0, 1, 2), (0, 2, 3)) and all(type(i) is int for i in g.faces[0])
+    assert g.faces == ((0, 1, 2, 3),) and all(type(i) is int for i in g.faces[0])
     assert not g.vertices.flags.writeable
-    assert np.array_equal(MeshState.from_geometry(g).faces, state.faces)
+    assert MeshState.from_geometry(g).faces == state.faces
 
 
 # -- the hill (thesis §3.3 "Casting") -------------------------------------------------------
@@ -146,10 +151,11 @@ def test_hill_grid_welds_to_1681_vertices_and_3200_triangles(hill_mesh):
 def test_hill_grid_faces_point_up(hill_mesh):
     """The thesis's winding (<i,0,j>, <i,0,j+1>, <i+1,0,j>) is counter-clockwise seen from +Y."""
     state = hill_state(hill_mesh)
-    normals = face_normals(state.vertices, state.faces)
+    normals = face_normals(state.vertices, state.offsets, state.indices)
     assert np.allclose(normals, [0.0, 1.0, 0.0])  # each twice a half-unit triangle's area
     run(state, ("select", (13.4, 0.0, 23.87)))
-    assert np.array_equal(vertex_normal(state.vertices, state.faces, state.selection), [0.0, 1.0, 0.0])
+    assert np.array_equal(vertex_normal(state.vertices, state.offsets, state.indices, state.selection),
+                          [0.0, 1.0, 0.0])
 
 
 def test_hill_pull(hill_mesh):
@@ -217,13 +223,13 @@ def test_pull_on_a_sphere_moves_outwards():
 def test_extrude_counts_and_moves_the_face():
     state = box_state()
     v0, f0 = len(state.vertices), len(state.faces)
-    corners = state.vertices[state.faces[0]].copy()
+    corners = state.vertices[list(state.faces[0])].copy()
     normal = np.cross(corners[1] - corners[0], corners[2] - corners[0])
     normal /= np.linalg.norm(normal)
     volume = signed_volume(state)
     run(state, ("extrude", 1, 0.5))
-    assert len(state.vertices) == v0 + 3 and len(state.faces) == f0 + 6
-    assert np.allclose(state.vertices[state.faces[0]], corners + 0.5 * normal)  # same face number
+    assert len(state.vertices) == v0 + 3 and len(state.faces) == f0 + 3  # a wall on each edge
+    assert np.allclose(state.vertices[list(state.faces[0])], corners + 0.5 * normal)  # same face number
     assert closed(state)
     area = 0.5 * np.linalg.norm(np.cross(corners[1] - corners[0], corners[2] - corners[0]))
     assert signed_volume(state) == pytest.approx(volume + 0.5 * area)  # a prism added, sides outward
@@ -239,7 +245,7 @@ def test_extrude_inwards_makes_a_dent():
 
 def test_extrude_thesis_fourth_face_of_the_hill(hill_mesh):
     state = run(hill_state(hill_mesh), ("extrude", 4, 1.0))
-    assert (len(state.vertices), len(state.faces)) == (1684, 3206)
+    assert (len(state.vertices), len(state.faces)) == (1684, 3203)  # a triangle: three walls
     assert np.all(state.vertices[-3:, 1] == 1.0)
 
 
@@ -257,6 +263,74 @@ def test_extrude_refuses_a_face_without_area():
         run(state, ("extrude", 1, 1.0))
 
 
+def cube_state() -> MeshState:
+    """The shipped cube (six squares, +X, −X, +Y, −Y, +Z, −Z) cast to a mesh."""
+    from charli.types.base import BuildSettings
+    from charli.types.primitives import Cube
+
+    return MeshState.from_geometry(polygons_to_mesh([(Cube().build((1.0,), BuildSettings()), np.eye(4))]))
+
+
+def test_extrude_pushes_out_a_whole_square():
+    state = cube_state()
+    assert state.face_count == 6 and all(len(f) == 4 for f in state.faces)
+    top = state.vertices[list(state.faces[2])].copy()
+    assert np.all(top[:, 1] == 0.5)  # face 3 is +Y
+    run(state, ("extrude", 3, 0.75))
+    assert (len(state.vertices), state.face_count) == (8 + 4, 6 + 4)
+    assert all(len(f) == 4 for f in state.faces)  # four square-sided walls
+    assert np.allclose(state.vertices[list(state.faces[2])], top + (0, 0.75, 0))  # all four corners
+    assert closed(state)
+    assert signed_volume(state) == pytest.approx(1.0 + 0.75)
+
+
+def test_extrude_a_pentagon_and_a_warped_quad():
+    ring = np.array([(np.cos(a), 0.0, -np.sin(a)) for a in np.arange(5) * 2 * np.pi / 5])
+    state = run(MeshState(ring, [tuple(range(5))]), ("extrude", 1, 2.0))
+    assert state.face_count == 6 and state.faces[0] == (5, 6, 7, 8, 9)
+    assert np.allclose(state.vertices[5:], ring + (0, 2, 0))
+    warped = np.array([(0, 0, 0), (1, 0, 0), (1, 0.1, 1), (0, 0, 1)], float)
+    state = run(MeshState(warped, [(0, 3, 2, 1)]), ("extrude", 1, 1.0))
+    moved = state.vertices[4:] - warped[[0, 3, 2, 1]]
+    assert np.allclose(moved, moved[0]) and np.linalg.norm(moved[0]) == pytest.approx(1.0)
+
+
+def test_catmull_clark_on_the_cube():
+    state = run(cube_state(), ("select", (0.5, 0.5, 0.5)))
+    corner = state.selection
+    run(state, ("subdivide", 1))
+    # V + E + F = 8 + 12 + 6 vertices, a quad at each of the 24 corners
+    assert (len(state.vertices), state.face_count) == (26, 24)
+    assert all(len(f) == 4 for f in state.faces) and closed(state)
+    # a cube corner (valence 3): (Q + 2R + 0·P)/3, Q = (1/6, 1/6, 1/6) the mean of the three face
+    # centres around it, R = (1/3, 1/3, 1/3) the mean of its three edges' midpoints
+    assert state.selection == corner
+    assert np.allclose(state.vertices[corner], [5 / 18, 5 / 18, 5 / 18])
+    assert signed_volume(state) > 0
+    run(state, ("subdivide", 2))
+    assert state.face_count == 24 * 16 and closed(state)
+    r = np.linalg.norm(state.vertices, axis=1)
+    assert r.std() / r.mean() < 0.05  # the limit of a cube is nearly round
+
+
+def test_catmull_clark_on_a_mixed_mesh_and_a_flat_patch(hill_mesh):
+    pyramid = np.array([(0, 0, 0), (1, 0, 0), (1, 0, 1), (0, 0, 1), (0.5, 1, 0.5)], float)
+    faces = [(0, 1, 2, 3), (1, 0, 4), (2, 1, 4), (3, 2, 4), (0, 3, 4)]
+    state = run(MeshState(pyramid, faces), ("subdivide", 1))
+    assert (len(state.vertices), state.face_count) == (5 + 8 + 5, 4 + 4 * 3) and closed(state)
+    grid = MeshState(*_grid(4))
+    run(grid, ("subdivide", 1))
+    assert np.all(grid.vertices[:, 1] == 0.0)  # a flat patch stays flat
+    assert grid.vertices[:, [0, 2]].min() == 0.0 and grid.vertices[:, [0, 2]].max() == 4.0
+
+
+def _grid(n: int):
+    i, j = np.meshgrid(np.arange(n + 1.0), np.arange(n + 1.0), indexing="ij")
+    vertices = np.stack([i.ravel(), np.zeros(i.size), j.ravel()], axis=1)
+    a = (np.arange(n)[:, None] * (n + 1) + np.arange(n)[None, :]).ravel()
+    return vertices, np.stack([a, a + 1, a + n + 2, a + n + 1], 1)
+
+
 # -- subdivide ------------------------------------------------------------------------------
 def test_subdivide_counts_closed():
     state = sphere_state(0)  # icosahedron: V 12, E 30, F 20
@@ -271,14 +345,14 @@ def test_subdivide_counts_closed():
 
 def test_subdivide_counts_open_and_keeps_a_flat_patch_flat(hill_mesh):
     state = hill_state(hill_mesh)
-    _, _, counts = unique_edges(state.faces, len(state.vertices))
+    _, _, counts = unique_edges(state.offsets, state.indices, len(state.vertices))
     v, e, f = 1681, len(counts), 3200
     assert e == 4880
     run(state, ("subdivide", 1))
     assert (len(state.vertices), len(state.faces)) == (v + e, 4 * f) == (81 * 81, 12800)
     assert np.all(state.vertices[:, 1] == 0.0)
     assert state.vertices[:, [0, 2]].min() == 0.0 and state.vertices[:, [0, 2]].max() == 40.0
-    assert np.allclose(face_normals(state.vertices, state.faces)[:, 1] > 0, True)
+    assert np.allclose(face_normals(state.vertices, state.offsets, state.indices)[:, 1] > 0, True)
 
 
 def test_subdivide_rounds_rounding_and_limits():
@@ -299,10 +373,10 @@ def test_smooth_reduces_roughness_and_keeps_the_mesh():
     state = sphere_state(3)
     rng = np.random.default_rng(7)
     state.vertices = state.vertices + rng.normal(0, 0.02, state.vertices.shape)
-    faces = state.faces.copy()
+    faces = state.faces
     before = roughness(state)
     run(state, ("smooth", 5))
-    assert len(state.vertices) == 642 and np.array_equal(state.faces, faces)
+    assert len(state.vertices) == 642 and state.faces == faces
     assert roughness(state) < 0.5 * before
 
 
@@ -372,7 +446,7 @@ def test_operations_on_an_empty_mesh():
     with pytest.raises(CharliEvaluationError, match="no faces"):
         run(empty, ("extrude", 1, 1.0))
     run(empty, ("subdivide", 2), ("smooth", 2), ("twist", 5))
-    assert empty.vertices.shape == (0, 3) and empty.faces.shape == (0, 3)
+    assert empty.vertices.shape == (0, 3) and empty.face_count == 0 and empty.faces == ()
 
 
 def test_pull_at_a_vertex_on_no_face():
@@ -406,7 +480,8 @@ def test_results_of_operation_chains_are_finite_and_valid(ops):
         except CharliEvaluationError:
             pass  # e.g. a degenerate face to extrude after a pull flattened it
         assert np.all(np.isfinite(state.vertices))
-        assert state.faces.min() >= 0 and state.faces.max() < len(state.vertices)
+        assert state.indices.min() >= 0 and state.indices.max() < len(state.vertices)
+        assert state.offsets[0] == 0 and state.offsets[-1] == len(state.indices)
         assert state.selection is not None and state.selection < len(state.vertices)
 
 

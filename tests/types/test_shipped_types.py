@@ -156,7 +156,7 @@ def test_evaluates_with_sample_arguments(t: SceneType):
         state = MeshState.from_geometry(build("cube"))
         state.selection = 0
         t.apply(state, args)
-        assert np.isfinite(state.vertices).all() and len(state.faces) >= 12
+        assert np.isfinite(state.vertices).all() and len(state.faces) >= 6
     else:
         g = t.build(args, SETTINGS)
         if t.role in ("camera", "light"):
