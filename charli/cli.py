@@ -18,6 +18,14 @@ def _report(err: CharliError) -> None:
     click.echo(err.format(), err=True)
 
 
+def include_dir_option(f):
+    """`--include-dir DIR` (repeatable): where `include` looks after the script's folder and CHARLI_PATH."""
+    return click.option("--include-dir", "include_dirs", multiple=True, metavar="DIR",
+                        type=click.Path(file_okay=False),
+                        help="Also look for included files in DIR (after the script's folder and "
+                             "CHARLI_PATH); may be given more than once.")(f)
+
+
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(package_name="charli")
 def main() -> None:
@@ -26,14 +34,15 @@ def main() -> None:
 
 @main.command()
 @click.argument("files", nargs=-1, required=True, type=click.Path(dir_okay=False))
-def check(files: tuple[str, ...]) -> None:
+@include_dir_option
+def check(files: tuple[str, ...], include_dirs: tuple[str, ...]) -> None:
     """Check scripts; print every diagnostic. Exit 0 when all are clean, 1 otherwise."""
     from .lang.load import read_file
 
     bad = 0
     for path in files:
         try:
-            read_file(path)
+            read_file(path, include_dirs=include_dirs)
         except CharliError as err:
             _report(err)
             bad += 1
@@ -47,8 +56,10 @@ def check(files: tuple[str, ...]) -> None:
 @click.argument("files", nargs=-1, required=True, type=click.Path(dir_okay=False))
 @click.option("--check", "check_only", is_flag=True, help="Exit 1 if a file is not canonically formatted.")
 @click.option("--write", "write_back", is_flag=True, help="Rewrite files in place (atomically).")
-def fmt(files: tuple[str, ...], check_only: bool, write_back: bool) -> None:
-    """Write scripts in canonical form, comments kept (to standard output by default)."""
+@include_dir_option
+def fmt(files: tuple[str, ...], check_only: bool, write_back: bool, include_dirs: tuple[str, ...]) -> None:
+    """Write scripts in canonical form, comments kept, `include`s kept as written (to standard
+    output by default)."""
     from .lang.load import read_file
     from .lang.writer import write
 
@@ -57,7 +68,7 @@ def fmt(files: tuple[str, ...], check_only: bool, write_back: bool) -> None:
     failed = changed = 0
     for path in files:
         try:
-            description = read_file(path)
+            description = read_file(path, include_dirs=include_dirs)
             with open(path, encoding="utf-8") as f:
                 original = f.read()
             text = write(description)
@@ -84,11 +95,11 @@ def fmt(files: tuple[str, ...], check_only: bool, write_back: bool) -> None:
         sys.exit(1)
 
 
-def _kernel(path: str, fps: float | None = None):
+def _kernel(path: str, fps: float | None = None, include_dirs=()):
     from .kernel.kernel import load
 
     options = {} if fps is None else {"fps": fps}
-    return load(path, **options)
+    return load(path, include_dirs=include_dirs, **options)
 
 
 def _json_value(v):
@@ -103,14 +114,16 @@ def _json_value(v):
 @click.option("--time", "time_", type=float, default=None, help="Realise this time, in seconds.")
 @click.option("--fps", type=float, default=None, help="Frames per second (default 24).")
 @click.option("--json", "as_json", is_flag=True, help="Print a JSON document instead of the listing.")
-def realise(file: str, frame: int | None, time_: float | None, fps: float | None, as_json: bool) -> None:
+@include_dir_option
+def realise(file: str, frame: int | None, time_: float | None, fps: float | None, as_json: bool,
+            include_dirs: tuple[str, ...]) -> None:
     """Print the scene realisation of FILE at one instant (frame 0 by default)."""
     import json
 
     if frame is not None and time_ is not None:
         raise click.UsageError("give --frame or --time, not both")
     try:
-        k = _kernel(file, fps)
+        k = _kernel(file, fps, include_dirs)
         r = k.goto_time(time_) if time_ is not None else k.goto_frame(frame or 0)
     except CharliError as err:
         _report(err)
@@ -177,9 +190,11 @@ def realise(file: str, frame: int | None, time_: float | None, fps: float | None
               help="Render on the frame farm of an existing Dask cluster (see docs/farm.md).")
 @click.option("--chunk", type=click.IntRange(1), default=None, metavar="FRAMES",
               help="Frames per farm task (default: about four chunks a worker).")
+@include_dir_option
 def render(file: str, output: str, frames_text: str | None, fps: float | None, size_text: str,
            renderer: str | None, background: str | None, samples: int | None, spp: int | None,
-           shadows: bool | None, ground: bool | None, ssao: bool | None, camera_fit: str, progress: bool | None, workers: int | None, scheduler: str | None, chunk: int | None) -> None:
+           shadows: bool | None, ground: bool | None, ssao: bool | None, camera_fit: str, progress: bool | None,
+           workers: int | None, scheduler: str | None, chunk: int | None, include_dirs: tuple[str, ...]) -> None:
     """Render FILE into OUT: a video, a GIF, PNG frames or one picture (on a farm with --workers
     or --scheduler)."""
     from .render.base import DEFAULT_BACKGROUND, check_colour, parse_size
@@ -192,7 +207,7 @@ def render(file: str, output: str, frames_text: str | None, fps: float | None, s
     try:
         size = parse_size(size_text)
         bg = check_colour(background, "background") if background is not None else DEFAULT_BACKGROUND
-        k = _kernel(file, fps)
+        k = _kernel(file, fps, include_dirs)
         frames = parse_frames(frames_text, animation_frames(k)) if frames_text is not None else None
         options = {}
         if renderer in (None, "gl") and not output.lower().endswith(".svg"):
@@ -228,13 +243,15 @@ def render(file: str, output: str, frames_text: str | None, fps: float | None, s
               help="Port to listen on (0: a free one).")
 @click.option("--host", default=None, metavar="H",
               help="Listen on H instead of 127.0.0.1; then a token, printed in the URL, is required.")
-@click.option("--allow-dir", is_flag=True, help="Also let the page open the .charli scripts beside FILE.")
-def studio(file: str, port: int, host: str | None, allow_dir: bool) -> None:
+@click.option("--allow-dir", is_flag=True, help="Also let the page open the .charli scripts beside FILE, "
+              "and edit the files it includes from there (others open read-only).")
+@include_dir_option
+def studio(file: str, port: int, host: str | None, allow_dir: bool, include_dirs: tuple[str, ...]) -> None:
     """Edit FILE in the web studio: script and scene side by side. Prints the URL to open."""
     from .studio.server import serve
 
     try:
-        serve(file, host=host, port=port, allow_dir=allow_dir)
+        serve(file, host=host, port=port, allow_dir=allow_dir, include_dirs=include_dirs)
     except CharliError as err:
         _report(err)
         sys.exit(1)

@@ -22,16 +22,33 @@ from array import array
 from dataclasses import dataclass, field
 
 
+FILE_SHIFT = 40
+"""Offsets into the n-th file of a load (the script is 0, its includes 1, 2, ...) start at n << 40,
+so one offset names the file as well as the place, and the spans of statements read from an
+included file point there (a file of up to a terabyte)."""
+
+
 @dataclass(frozen=True, slots=True)
 class Source:
-    """A script's text and name, with the line table that turns offsets into positions."""
+    """A script's text and name, with the line table that turns offsets into positions.
+
+    `base` is where this file's offsets start (n << FILE_SHIFT for the n-th file
+    of a load); `table` the list of every Source of that load, by n, shared by
+    them all (None for a lone script), so that any of them can find the file an
+    offset points into (`at`); `included_from` the (Source, start, end) of the
+    `include` that first brought this file in.
+    """
 
     text: str
     filename: str = "<string>"
     line_starts: array = field(default_factory=lambda: array("q", [0]), compare=False, repr=False)
+    base: int = field(default=0, compare=False)
+    table: list | None = field(default=None, compare=False, repr=False)
+    included_from: tuple | None = field(default=None, compare=False, repr=False)
 
     @classmethod
-    def of(cls, text: str, filename: str = "<string>") -> "Source":
+    def of(cls, text: str, filename: str = "<string>", *, base: int = 0, table: list | None = None,
+           included_from: tuple | None = None) -> "Source":
         # an array of machine ints: a tuple of Python ints would outweigh the text itself
         starts = array("q", [0])
         find = text.find
@@ -39,11 +56,18 @@ class Source:
         while i >= 0:
             starts.append(i + 1)
             i = find("\n", i + 1)
-        return cls(text, filename, starts)
+        return cls(text, filename, starts, base, table, included_from)
+
+    def at(self, offset: int | None) -> "Source":
+        """The Source of the load that `offset` points into (this one for a lone script)."""
+        if self.table is None or offset is None or offset < 0:
+            return self
+        n = offset >> FILE_SHIFT
+        return self.table[n] if n < len(self.table) else self
 
     def position(self, offset: int) -> tuple[int, int]:
         """1-based (line, column) of a character offset."""
-        offset = max(0, min(offset, len(self.text)))
+        offset = max(0, min(offset - self.base, len(self.text)))
         line = bisect.bisect_right(self.line_starts, offset) - 1
         return line + 1, offset - self.line_starts[line] + 1
 
@@ -75,6 +99,9 @@ class CharliError(Exception):
         self.end = end if end is not None else (start + 1 if start is not None else None)
         self.hint = hint
         self.frame = frame
+        if source is not None and start is not None:
+            source = source.at(start)   # an offset into an included file: that file
+            self.source = source
         self.file = file if file is not None else (source.filename if source else None)
         if source is not None and start is not None:
             self.line, self.column = source.position(start)
@@ -103,7 +130,17 @@ class CharliError(Exception):
             text += f"\n    {line}\n    {' ' * (self.column - 1)}{'^' * width}"
         if self.hint:
             text += f"\n  hint: {self.hint}"
-        return text
+        return text + self.include_chain()
+
+    def include_chain(self) -> str:
+        """`  included from main.charli:3:1` lines: the includes that brought the erring file in."""
+        lines, src, seen = [], self.source, 0
+        while src is not None and src.included_from is not None and seen < 100:
+            by, start, _ = src.included_from
+            line, column = by.position(start)
+            lines.append(f"\n  included from {by.filename}:{line}:{column}")
+            src, seen = by, seen + 1
+        return "".join(lines)
 
     def __str__(self) -> str:
         return self.format()

@@ -28,8 +28,10 @@ _FORMATS = "; ".join(f"{s} {d}" for s, d in (
 @click.option("--size", "size_text", default=None, metavar="WxH",
               help="Picture size for the RIB and POV-Ray cameras and line widths (default 1280x720); "
                    "the aspect ratio of USD cameras.")
+@click.option("--include-dir", "include_dirs", multiple=True, metavar="DIR", type=click.Path(file_okay=False),
+              help="Also look for included files in DIR (after the script's folder and CHARLI_PATH).")
 def export_command(file: str, output: str, frames_text: str | None, fps: float | None,
-                   size_text: str | None) -> None:
+                   size_text: str | None, include_dirs: tuple[str, ...]) -> None:
     """Export FILE's animated scene to OUT for another tool: glTF, USD, OBJ, RIB or POV-Ray."""
     from . import export, exporter_for
     from .sampling import animation_frames, parse_frames
@@ -44,7 +46,7 @@ def export_command(file: str, output: str, frames_text: str | None, fps: float |
             options = {"size": size, "aspect": size[0] / size[1]}
         from ..kernel.kernel import load
 
-        k = load(file, **({} if fps is None else {"fps": fps}))
+        k = load(file, include_dirs=include_dirs, **({} if fps is None else {"fps": fps}))
         frames = parse_frames(frames_text, animation_frames(k)) if frames_text is not None else None
         files = export(k, output, frames=frames, **options)
     except CharliError as err:

@@ -19,6 +19,7 @@ from ..errors import CharliError, CharliEvaluationError
 from ..lang.load import read_description
 from ..lang.writer import write
 from ..scene.description import Description
+from ..types.assets import Assets
 from .control import MotionControl
 from .editing import EditingMixin
 from .program import Program
@@ -37,7 +38,8 @@ class Kernel(EditingMixin):
                  resolution: int = 24, base_dir: str = ".") -> None:
         self.description = description
         self.registry = registry if registry is not None else Registry.default()
-        self.settings = Settings(fps, max_records, max_depth, use_prototypes, resolution, base_dir)
+        self.settings = Settings(fps, max_records, max_depth, use_prototypes, resolution, base_dir,
+                                 description.assets)
         self._program: Program | None = None
         self._traversal: Traversal | None = None
         self._registry_version = -1
@@ -131,7 +133,8 @@ class Kernel(EditingMixin):
             source = self.description.source
             self.description = read_description(write(self.description),
                                                 source.filename if source is not None else "<string>",
-                                                self.registry)
+                                                self.registry, include_dirs=self.description.include_dirs,
+                                                assets=self.description.assets)
             self._invalidate()
         if self._motion is not None and self._edited:
             self._motion.edited(self._edited)
@@ -265,15 +268,31 @@ class Kernel(EditingMixin):
         return render(self, output, **options)
 
     def to_script(self) -> str:
-        """The scene description written as canonical Charli source."""
+        """The scene description written as canonical Charli source (`include`s kept as written)."""
         return write(self.description)
 
+    def add_script(self, source_or_path) -> None:
+        """Read a script in and add it to the scene description (thesis §3.5.1), one undoable edit.
 
-def loads(source: str, filename: str = "<string>", *, registry: Registry | None = None, **options) -> Kernel:
-    """A kernel for Charli source text; `options` are the kernel settings (fps, max_records, ...)."""
+        A path (a str ending in `.charli`, or an `os.PathLike`) is added as `include "path";` at
+        the end of the script, so to_script() names the file; Charli source text is added as
+        written: its variables, definitions and statements after the script's own."""
+        from ..lang.include import plan_add_script
+
+        self._planned("add script", plan_add_script, self.registry, source_or_path)
+
+
+def loads(source: str, filename: str = "<string>", *, registry: Registry | None = None, include_dirs=(),
+          files: dict[str, bytes] | None = None, **options) -> Kernel:
+    """A kernel for Charli source text; `options` are the kernel settings (fps, max_records, ...).
+
+    include_dirs: folders `include` looks in after the including file's and `CHARLI_PATH`'s;
+    files: contents of files by absolute path, read instead of the disk (the farm's workers get
+    the scene's included scripts and mesh files so)."""
     registry = registry if registry is not None else Registry.default()
     with paused_collector():  # (millions of objects for a large script: see charli.kernel.collector)
-        description = read_description(source, filename, registry)
+        description = read_description(source, filename, registry, include_dirs=include_dirs,
+                                       assets=Assets(files))
         options.setdefault("base_dir", os.path.dirname(os.path.abspath(filename)) if filename != "<string>" else ".")
         k = Kernel(description, registry, **options)
         k.compile()

@@ -17,14 +17,14 @@ class Settings:
     """fps, use_prototypes, budgets, build resolution and the script's folder."""
 
     def __init__(self, fps: float = 24.0, max_records: int = 5_000_000, max_depth: int = 10_000,
-                 use_prototypes: bool = False, resolution: int = 24, base_dir: str = ".") -> None:
+                 use_prototypes: bool = False, resolution: int = 24, base_dir: str = ".", assets=None) -> None:
         if not (fps > 0):
             raise CharliEvaluationError(f"fps must be positive, not {fps!r}")
         self.fps = float(fps)
         self.max_records = int(max_records)
         self.max_depth = int(max_depth)
         self.use_prototypes = bool(use_prototypes)
-        self.build = BuildSettings(resolution=int(resolution), base_dir=str(base_dir))
+        self.build = BuildSettings(resolution=int(resolution), base_dir=str(base_dir), assets=assets)
         self._geometry: dict = {}
         self._matrices: dict = {}
         self._numbers: dict = {}

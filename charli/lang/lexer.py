@@ -23,7 +23,7 @@ from dataclasses import dataclass
 from ..errors import CharliSyntaxError, Source
 
 KEYWORDS = frozenset(
-    "def end var control limit if else for to cast prototype at sec frame time eq neq leq geq".split()
+    "def end var control include limit if else for to cast prototype at sec frame time eq neq leq geq".split()
 )
 
 NAME, NUMBER, STRING, EOF = "NAME", "NUMBER", "STRING", "EOF"
@@ -93,13 +93,14 @@ def tokenize(source: Source, errors: list | None = None) -> Tokens:
         elif group == "END":
             break
         else:  # BAD or UNCLOSED
+            at = start + source.base
             if group == "UNCLOSED":
-                err = CharliSyntaxError("unterminated comment: `/*` has no closing `*/`", source, start, start + 2)
+                err = CharliSyntaxError("unterminated comment: `/*` has no closing `*/`", source, at, at + 2)
             elif value[0] == '"':
                 err = CharliSyntaxError("unterminated string: a string must end with `\"` on its line",
-                                        source, start, start + 1)
+                                        source, at, at + 1)
             else:
-                err = CharliSyntaxError(f"unexpected character {value!r}", source, start, start + 1)
+                err = CharliSyntaxError(f"unexpected character {value!r}", source, at, at + 1)
             if errors is None:
                 raise err
             errors.append(err)
@@ -111,6 +112,10 @@ def tokenize(source: Source, errors: list | None = None) -> Tokens:
     kinds.append(EOF)
     texts.append("")
     starts.append(len(text))
+    base = source.base
+    if base:  # an included file: its offsets start at its base (`charli.errors.FILE_SHIFT`)
+        starts = [s + base for s in starts]
+        comments = [Comment(c.text, c.start + base, c.end + base) for c in comments]
     # the offsets as machine ints (the parser makes an int object only for an offset it reads), and
     # their objects freed before the parse begins
     return Tokens(source, kinds, texts, array("q", starts), comments)

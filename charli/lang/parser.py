@@ -112,7 +112,8 @@ class Parser:
         ci = self.ci
         if ci < len(self.comments):
             c = self.comments[ci]
-            if c.start < self.starts[self.i] and "\n" not in self.source.text[after:c.start] \
+            base = self.source.base  # (offsets of an included file start at its base)
+            if c.start < self.starts[self.i] and "\n" not in self.source.text[after - base:c.start - base] \
                     and "\n" not in c.text:
                 self.ci = ci + 1
                 return c.text
@@ -133,7 +134,7 @@ class Parser:
             elif depth == 0 and k == ";":
                 self.i += 1
                 return
-            elif depth == 0 and k in ("end", "else", "def", "var", "control"):
+            elif depth == 0 and k in ("end", "else", "def", "var", "control", "include"):
                 return
             self.i += 1
 
@@ -179,6 +180,8 @@ class Parser:
                         self.error("`control` declarations come after the `var` declarations of "
                                    "the script, before definitions and statements")
                     body.controls.append(self.control_decl())
+                elif k == "include":
+                    body.includes.append(self.include(body))
                 elif k == "def":
                     if body.stmts:
                         self.error("definitions come before the statements of a body")
@@ -189,6 +192,25 @@ class Parser:
                 self.synchronize()
         body.end_comments = self.leading(self.starts[self.i])
         return body
+
+    def include(self, body: S.Body) -> S.IncludeStmt:
+        """`include "path";`, placed after what the body holds so far."""
+        start_i = self.i
+        leading = self.leading(self.starts[start_i])
+        self.i += 1
+        path_i = self.expect(STRING, 'the file to include, as a string: include "shapes.charli";')
+        semi = self.expect(";", "`;` after the include")
+        if body.stmts:
+            where = ("stmts", len(body.stmts))
+        elif body.defs:
+            where = ("defs", len(body.defs))
+        else:
+            where = ("head", len(body.vars))
+        inc = S.IncludeStmt(unquote(self.texts[path_i]), *where, S.Comments(leading), self.starts[start_i],
+                            self.end_of(path_i))
+        inc.comments.leading += self.leading(self.starts[semi])
+        inc.comments.trailing = self.trailing(self.end_of(semi))
+        return inc
 
     def var_decl(self) -> S.VarDecl:
         start_i = self.i
@@ -272,9 +294,10 @@ class Parser:
             k = kinds[self.i]
             if k == EOF:
                 raise self.error("this block has no `end`", hint="close `if` and `for` with `end;`")
-            if k in ("def", "var", "limit"):
-                self.error(f"`{k}` cannot stand inside `if` or `for`; declare it in the "
-                           "enclosing definition")
+            if k in ("def", "var", "limit", "include"):
+                self.error(f"`{k}` cannot stand inside `if` or `for`; "
+                           + ("include the file in the enclosing definition" if k == "include" else
+                              "declare it in the enclosing definition"))
                 try:  # read it whole, so that its own `end` does not close this block
                     if k == "def":
                         self.definition()

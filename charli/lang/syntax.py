@@ -283,14 +283,34 @@ class ControlDecl:
 
 
 @dataclass(slots=True)
+class IncludeStmt:
+    """`include "path";`: another file's definitions and statements, placed where it stands.
+
+    section and position say where it stands among the body's own declarations
+    and statements: "head" (before any definition or statement: after
+    `position` variables), "defs" (after `position` definitions) or "stmts"
+    (after `position` statements).
+    """
+
+    path: str
+    section: str
+    position: int
+    comments: Comments = field(default_factory=Comments)
+    start: int = field(default=-1, compare=False)
+    end: int = field(default=-1, compare=False)
+
+
+@dataclass(slots=True)
 class Body:
-    """`script` of the grammar: variables (and, in the script, controllers), then definitions, then statements."""
+    """`script` of the grammar: variables (and, in the script, controllers), then definitions, then
+    statements; the `include`s among them, each knowing where it stands."""
 
     vars: list[VarDecl] = field(default_factory=list)
     controls: list[ControlDecl] = field(default_factory=list)
     defs: list["Definition"] = field(default_factory=list)
     stmts: list[Stmt] = field(default_factory=list)
     end_comments: list[str] = field(default_factory=list)
+    includes: list[IncludeStmt] = field(default_factory=list)
 
 
 @dataclass(slots=True)

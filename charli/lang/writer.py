@@ -231,38 +231,70 @@ def _items(items: list[D.Item], out: _Out, indent: str) -> None:
         _item(item, out, indent)
 
 
-def _node_body(node: D.Node, out: _Out, indent: str) -> None:
-    for v in node.variables:
+def _include(inc: D.Include, out: _Out, indent: str) -> None:
+    out.line(f"include {quote(inc.path)};", indent, inc.comments)
+
+
+def _node_body(node: D.Node, out: _Out, indent: str, foreign) -> None:
+    # what an `include` placed is written as the include, never inlined (DESIGN.md §8)
+    def mine(x) -> bool:
+        return not foreign(x)
+
+    variables = [v for v in node.variables if mine(v)]
+    controls = [c for c in node.controls if mine(c)]
+    definitions = [d for d in node.definitions if mine(d)]
+    items = [it for it in node.items if mine(it)]
+    at = {section: sorted((inc for inc in node.includes if inc.section == section), key=lambda i: i.position)
+          for section in ("head", "defs", "stmts")}
+
+    def includes(section: str, before: int | None) -> None:
+        pending = at[section]
+        while pending and (before is None or pending[0].position <= before):
+            _include(pending.pop(0), out, indent)
+
+    for i, v in enumerate(variables):
+        includes("head", i)
         init = f" = {write_expr(v.init, indent)}" if v.init is not None else ""
         out.line(f"var {v.name}{init};", indent, v.comments)
-    for c in node.controls:
+    wrote_head = bool(at["head"])
+    includes("head", None)
+    for c in controls:
         out.line(f"control {c.name} = {c.kind_name}({_args(c.args, indent)});", indent, c.comments)
-    if node.controls and (node.definitions or node.items):
+    if (controls or (node.parent is None and wrote_head)) and (definitions or items):
         out.lines.append("")
-    for d in node.definitions:
-        _definition(d, out, indent)
+    for i, d in enumerate(definitions):
+        includes("defs", i)
+        _definition(d, out, indent, foreign)
         if node.parent is None:
             out.lines.append("")
-    _items(node.items, out, indent)
+    includes("defs", None)
+    for i, item in enumerate(items):
+        includes("stmts", i)
+        _item(item, out, indent)
+    includes("stmts", None)
     out.comments(node.end_comments, indent)
 
 
-def _definition(node: D.Node, out: _Out, indent: str) -> None:
+def _definition(node: D.Node, out: _Out, indent: str, foreign) -> None:
     out.comments(node.comments.leading, indent)
     params = f"({', '.join(p.name for p in node.params)})" if node.params else ""
     out.lines.append(f"{indent}def {node.name}{params}")
     inner = indent + INDENT
-    _node_body(node, out, inner)
+    _node_body(node, out, inner, foreign)
     if node.limit is not None:
         out.lines.append(f"{inner}limit {write_expr(node.limit, inner)};")
     out.line("end;", indent, S.Comments([], node.comments.trailing))
 
 
 def write(description: D.Description | D.Node) -> str:
-    """The whole description as canonical Charli source, ending with a newline."""
-    root = description.root if isinstance(description, D.Description) else description
+    """The whole description as canonical Charli source, ending with a newline; what an `include`
+    placed is written as the `include`."""
+    if isinstance(description, D.Description):
+        root, foreign = description.root, description.from_include
+    else:
+        root, foreign = description, (lambda x: D.file_index(x.start) != 0)
     out = _Out()
-    _node_body(root, out, "")
+    _node_body(root, out, "", foreign)
     while out.lines and out.lines[-1] == "":
         out.lines.pop()
     return "\n".join(out.lines) + "\n" if out.lines else ""

@@ -22,15 +22,17 @@ from ..fileio import write_atomic
                    "0 keeps every frame where the motion bends).")
 @click.option("--exact", is_flag=True,
               help="A cue at every frame where a value changes: every frame exactly as captured.")
+@click.option("--include-dir", "include_dirs", multiple=True, metavar="DIR", type=click.Path(file_okay=False),
+              help="Also look for included files in DIR (after the script's folder and CHARLI_PATH).")
 def bake_command(file: str, output: str, frames_text: str | None, fps: float | None,
-                 tolerance: float | None, exact: bool) -> None:
+                 tolerance: float | None, exact: bool, include_dirs: tuple[str, ...]) -> None:
     """Run the controllers of FILE and write a script with their motion as editable keyframes."""
     from ..kernel.kernel import load
     from ..render.loop import animation_frames, parse_frames
     from .bake import TOLERANCE, bake
 
     try:
-        k = load(file, **({} if fps is None else {"fps": fps}))
+        k = load(file, include_dirs=include_dirs, **({} if fps is None else {"fps": fps}))
         default = animation_frames(k)
         frames = parse_frames(frames_text, default) if frames_text else default
         text, report = bake(k, frames, TOLERANCE if tolerance is None else tolerance, exact=exact)

@@ -22,9 +22,16 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+from ..errors import FILE_SHIFT
 from ..lang.syntax import (  # noqa: F401  (re-exported: the description's expressions)
     Binary, Comments, Cue, Expr, Number, Point, Pseudo, String, Unary,
 )
+
+def file_index(offset: int) -> int:
+    """Which file of a load an offset points into: 0 for the script, n for its n-th include
+    (`charli.errors.FILE_SHIFT`); an item made by an edit (offset −1) counts as the script's."""
+    return offset >> FILE_SHIFT if offset >= 0 else 0
+
 
 # ---------------------------------------------------------------------------- bindings
 
@@ -254,6 +261,28 @@ class Control:
     __hash__ = object.__hash__
 
 
+@dataclass(slots=True)
+class Include:
+    """`include "path";` in a body: the file whose definitions, variables and statements were
+    placed there (they are in the node's lists like its own, their spans in that file).
+
+    path: as written; file: the file it named (an absolute path, or "charli:NAME" for the
+    shipped library); section and position: where it stands among the node's own
+    declarations and statements (see `charli.lang.syntax.IncludeStmt`); added: how many
+    variables, definitions and statements it placed (0 of each when the file was already
+    included around it, so it added nothing).
+    """
+
+    path: str
+    file: str = field(compare=False)
+    section: str = "stmts"
+    position: int = 0
+    comments: Comments = field(default_factory=Comments)
+    added: tuple = field(default=(0, 0, 0), compare=False)
+    start: int = field(default=-1, compare=False)
+    end: int = field(default=-1, compare=False)
+
+
 @dataclass(slots=True, eq=False)
 class Node:
     """One model definition (the script itself is the root node, with no name)."""
@@ -270,6 +299,7 @@ class Node:
     end_comments: list[str] = field(default_factory=list)
     start: int = -1
     end: int = -1
+    includes: list[Include] = field(default_factory=list)
 
     @property
     def prototype(self) -> Prototype | None:
@@ -312,7 +342,8 @@ class Node:
                 and self.limit == other.limit
                 and self.controls == other.controls
                 and self.comments == other.comments
-                and self.end_comments == other.end_comments)
+                and self.end_comments == other.end_comments
+                and self.includes == other.includes)
 
     __hash__ = object.__hash__
 
@@ -326,6 +357,18 @@ class Description:
 
     root: Node
     source: Any = field(default=None, repr=False)  # charli.errors.Source
+    include_dirs: tuple = field(default=(), repr=False)  # where `include` looked, after the file's folder
+    assets: Any = field(default=None, repr=False)        # charli.types.assets.Assets: the files it read
+
+    def from_include(self, thing) -> bool:
+        """Whether a variable, definition, control or item was read from an included file
+        rather than written in the script itself (edits, and text added with `add_script`,
+        count as the script's)."""
+        k = file_index(getattr(thing, "start", -1))
+        if k == 0:
+            return False
+        table = getattr(self.source, "table", None)
+        return table is None or k >= len(table) or table[k].included_from is not None
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Description):

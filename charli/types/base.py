@@ -244,8 +244,10 @@ class BuildSettings:
 
     resolution: segments around a sphere, cylinder, cone or torus (and half as
     many rings on a sphere); base_dir: the folder that relative file names in a
-    script are read from.
+    script are read from; assets: where files are read and parsed meshes kept
+    (`charli.types.assets.Assets`, one per kernel; None reads from disk).
     """
 
     resolution: int = 24
     base_dir: str = "."
+    assets: Any = None  # charli.types.assets.Assets: the kernel's files (mesh files read through it)

@@ -1,0 +1,207 @@
+"""`include`: a script's `include "path";` statements in, the files they name found, read and parsed.
+
+DESIGN.md §8: `include "path.charli";` stands at the top level or in a
+definition's body, and the file's variables, definitions and statements are
+placed where it stands, with the scoping of text written there. This module
+finds and reads the files; `charli.lang.resolve` places them (`Resolver.expand`).
+
+- **Where a file is looked for**: a path is taken relative to the folder of
+  the file that includes it, then to each folder of `CHARLI_PATH` (separated
+  by `os.pathsep`), then to each `--include-dir` (`include_dirs`), in that
+  order; an absolute path is itself. `"charli:NAME"` names the file
+  `NAME.charli` of the library shipped in the package (`charli/library/`).
+  A name with no extension also finds `name.charli`.
+- **Each file is read once** per load (its text kept, its Source numbered:
+  the n-th file read has offsets from n << `FILE_SHIFT`, so the spans of
+  what it holds point into it and errors there name it). An `include` of a
+  file already included in the same body or a body around it adds nothing
+  (its definitions are visible there already).
+- **A cycle is refused**: a file that includes, directly or not, a file on
+  the chain of includes that brought it in, with the chain in the message.
+- Errors in an included file name that file, line and column, and then the
+  include that brought it in (`CharliError.include_chain`).
+"""
+
+from __future__ import annotations
+
+import os
+
+from ..errors import FILE_SHIFT, CharliFileError, Source
+from ..types.assets import Assets
+
+LIBRARY = "charli:"
+"""The prefix of a file of the shipped library: `include "charli:shapes";`."""
+
+
+def library_dir() -> str:
+    """The folder of the shipped library (`charli/library/`, package data)."""
+    return os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "library")
+
+
+def env_dirs() -> tuple[str, ...]:
+    """The folders of `CHARLI_PATH`, in order."""
+    return tuple(d for d in os.environ.get("CHARLI_PATH", "").split(os.pathsep) if d)
+
+
+class Includer:
+    """The files of one load: the script (file 0) and those it includes, by number, read once."""
+
+    def __init__(self, main: Source, include_dirs=(), assets: Assets | None = None) -> None:
+        self.table: list[Source] = main.table if main.table is not None else [main]
+        self.dirs = tuple(os.fspath(d) for d in include_dirs)
+        self.assets = assets if assets is not None else Assets()
+        self.sources: dict[str, Source] = {}
+        if main.filename not in ("<string>", "") and not main.filename.startswith("<"):
+            self.sources[self.key(main.filename)] = main
+        self.placed: dict[int, set[str]] = {}
+
+    @staticmethod
+    def key(file: str) -> str:
+        return file if file.startswith(LIBRARY) else os.path.abspath(file)
+
+    def folders(self, including: Source) -> list[str]:
+        name = including.filename
+        if name.startswith("<") and self.table and not self.table[0].filename.startswith("<"):
+            name = self.table[0].filename  # text added to a script (add_script): the script's folder
+        here = (os.path.dirname(os.path.abspath(name)) if not name.startswith("<") and not name.startswith(LIBRARY)
+                else library_dir() if name.startswith(LIBRARY) else os.getcwd())
+        return [here, *env_dirs(), *self.dirs]
+
+    def find(self, path: str, including: Source) -> tuple[str | None, list[str]]:
+        """(the file `path` names, or None; the folders looked in)."""
+        names = [path] if os.path.splitext(path)[1] else [path, path + ".charli"]
+        if path.startswith(LIBRARY):
+            rest = path[len(LIBRARY):]
+            names = [rest] if os.path.splitext(rest)[1] else [rest + ".charli"]
+            folders = [library_dir()]
+        elif os.path.isabs(path):
+            folders = [""]
+        else:
+            folders = self.folders(including)
+        for folder in folders:
+            for name in names:
+                candidate = os.path.join(folder, name)
+                if self.assets.exists(candidate):
+                    return os.path.abspath(candidate), folders
+        return None, folders
+
+    def chain(self, source: Source) -> list[str]:
+        """The files from `source` back to the script, along the includes that brought them in."""
+        out, src = [], source
+        while src is not None and len(out) < 1000:
+            out.append(src.filename)
+            src = src.included_from[0] if src.included_from else None
+        return out
+
+    def source(self, file: str, including: Source, start: int, end: int) -> Source:
+        """The Source of a file (read the first time it is asked for); CharliFileError when unreadable."""
+        key = self.key(file)
+        src = self.sources.get(key)
+        if src is not None:
+            return src
+        try:
+            text = self.assets.read(file).decode("utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise CharliFileError(f"cannot read the included file {file}: {exc}", including, start, end) from None
+        shown = file
+        if file.startswith(library_dir() + os.sep):
+            shown = LIBRARY + os.path.splitext(os.path.relpath(file, library_dir()))[0]
+        src = Source.of(text, shown, base=len(self.table) << FILE_SHIFT, table=self.table,
+                        included_from=(including, start, end))
+        self.table.append(src)
+        self.sources[key] = src
+        return src
+
+    def already(self, node, file: str) -> bool:
+        """Whether `file` is already included in `node`'s body or one around it; notes it in `node`'s."""
+        n = node
+        while n is not None:
+            if file in self.placed.get(id(n), ()):
+                return True
+            n = n.parent
+        self.placed.setdefault(id(node), set()).add(file)
+        return False
+
+
+def main_source(text: str, filename: str) -> Source:
+    """The Source of a script that may include others: file 0 of a table of its own."""
+    table: list[Source] = []
+    src = Source.of(text, filename, table=table)
+    table.append(src)
+    return src
+
+
+def is_path(source_or_path) -> bool:
+    """Whether `add_script` was given a file rather than Charli text: an `os.PathLike`, or a str
+    with no `;` or line break that ends in `.charli` or names a file."""
+    if isinstance(source_or_path, os.PathLike):
+        return True
+    text = str(source_or_path)
+    return ";" not in text and "\n" not in text and (text.endswith(".charli") or os.path.isfile(text))
+
+
+def plan_add_script(description, registry, source_or_path) -> list:
+    """The changes that add a script to a description's top level (`Kernel.add_script`).
+
+    A file is added as an `include` of it after the script's own statements; Charli text is
+    resolved in the scope of the script (so it may use the script's models and variables) and
+    its variables, definitions and statements are added after the script's own, as if written
+    there. A name the script already declares is refused; so are controllers (declared only
+    when a script is loaded)."""
+    from ..errors import CharliErrors, CharliError, CharliNameError
+    from ..scene import description as D
+    from ..scene.edit import Insert
+    from .lexer import quote
+    from .parser import parse
+    from .resolve import Resolver, Scope, scope_for
+
+    root = description.root
+    main = description.source
+    if main is None or main.table is None:
+        raise CharliError("this scene description was not read from a script: add_script needs one")
+    includer = Includer(main, description.include_dirs, description.assets)
+    for inc in root.includes:
+        includer.placed.setdefault(id(root), set()).add(includer.key(inc.file))
+    if is_path(source_or_path):
+        path = os.path.abspath(os.fspath(source_or_path))
+        if not main.filename.startswith("<"):  # written relative to the script, as a user would
+            path = os.path.relpath(path, os.path.dirname(os.path.abspath(main.filename)))
+        text, name, included_from = f"include {quote(path)};", "<add_script>", None
+    else:
+        text, name, included_from = str(source_or_path), "<add_script>", None
+    table = main.table
+    src = Source.of(text, name, base=len(table) << FILE_SHIFT, table=table, included_from=included_from)
+    table.append(src)
+    errors: list[CharliError] = []
+    tree = parse(src, errors)
+    temp = D.Node(None, start=src.base)
+    if not errors:
+        outer = scope_for(root)
+        Resolver(main, registry, errors, includer=includer).body(temp, tree.body, Scope(outer, temp))
+        for thing in (*temp.definitions, *temp.variables):
+            if outer.names.get(thing.name) is not None:
+                errors.append(CharliNameError(f"`{thing.name}` is already declared in the script", main,
+                                              thing.start, thing.start + len(thing.name)))
+        if temp.controls:
+            c = temp.controls[0]
+            errors.append(CharliNameError("add_script cannot add a controller: declare it in the script",
+                                          main, c.start, c.end))
+    if errors:
+        raise errors[0] if len(errors) == 1 else CharliErrors(errors)
+    changes = []
+    for v in temp.variables:
+        v.node = root
+        changes.append(Insert(node=root, container=root.variables, index=len(root.variables) + len(changes),
+                              element=v))
+    n = len(root.definitions)
+    for i, d in enumerate(temp.definitions):
+        d.parent = root
+        changes.append(Insert(node=root, container=root.definitions, index=n + i, element=d))
+    n = len(root.items)
+    for i, item in enumerate(temp.items):
+        changes.append(Insert(node=root, container=root.items, index=n + i, element=item, items=(item,)))
+    own = sum(1 for it in root.items if not description.from_include(it))
+    for i, inc in enumerate(temp.includes):
+        inc.section, inc.position = "stmts", own
+        changes.append(Insert(node=root, container=root.includes, index=len(root.includes) + i, element=inc))
+    return changes
