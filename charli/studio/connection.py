@@ -35,7 +35,7 @@ class Connection:
         self.studio = studio
         self.session = studio.session
         self.ws = ws
-        self.view = SceneView(self.session.path)
+        self.view = SceneView(self.session.path, self.session.include_dirs)
         self.inbox: list[dict] = []
         self.wake = asyncio.Event()
         self.aspect = 16 / 9
@@ -198,12 +198,14 @@ class Connection:
                 out.append(encode_json(reload))
                 others.append(reload)
                 return True
+        elif kind == "include":  # the text of an included file, to show its definitions (read-only)
+            out.append(encode_json({"type": "included", **view.included(msg["file"], session)}))
         elif kind == "open":
             session.switch(msg["name"])
             view.path = session.path
             reload = {"type": "reload", "text": session.text, "version": session.version, "name": session.name,
                       "reason": f"opened {session.name}"}
-            self.view = SceneView(session.path)
+            self.view = SceneView(session.path, session.include_dirs)
             self.view.frame = view.frame
             out.append(encode_json(reload))
             others.append(reload)

@@ -294,11 +294,11 @@ def loopback_hosts(host: str, port: int) -> set[str]:
     return {f"{n if ':' not in n or n.startswith('[') else f'[{n}]'}:{port}" for n in names}
 
 
-def serve(path: str, host: str | None = None, port: int = 0, allow_dir: bool = False) -> None:
+def serve(path: str, host: str | None = None, port: int = 0, allow_dir: bool = False, include_dirs=()) -> None:
     """Serve the studio for `path` until interrupted, printing its URL on one line first."""
     import uvicorn
 
-    session = Session(path, allow_dir=allow_dir)
+    session = Session(path, allow_dir=allow_dir, include_dirs=include_dirs)
     listen = host or "127.0.0.1"
     # a host given (even a loopback one: the user chose where it listens) needs the token
     token = None if host is None else secrets.token_urlsafe(24)

@@ -78,7 +78,7 @@ class Session:
     Methods are safe to call from several threads (each connection's work runs in a worker thread).
     """
 
-    def __init__(self, path: str | os.PathLike, allow_dir: bool = False) -> None:
+    def __init__(self, path: str | os.PathLike, allow_dir: bool = False, include_dirs=()) -> None:
         real = os.path.realpath(os.fspath(path))
         self.directory = os.path.dirname(real)
         if not os.path.isdir(self.directory):
@@ -86,6 +86,7 @@ class Session:
         if os.path.exists(real) and not os.path.isfile(real):
             raise CharliFileError(f"cannot edit {os.fspath(path)}: it is not a file", file=os.fspath(path))
         self.allow_dir = allow_dir
+        self.include_dirs = tuple(include_dirs)  # where the script's `include`s look (--include-dir)
         self.lock = threading.RLock()
         self.path = real
         self.base = _decode(self._read(), real)

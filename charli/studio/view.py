@@ -52,8 +52,9 @@ class Drag:
 class SceneView:
     """The scene one client sees: a kernel for the last text that parsed, and what was sent of it."""
 
-    def __init__(self, path: str) -> None:
+    def __init__(self, path: str, include_dirs=()) -> None:
         self.path = path
+        self.include_dirs = tuple(include_dirs)
         self.kernel: Kernel | None = None
         self.text: str | None = None          # the text the kernel was made from
         self.offsets = Offsets("")
@@ -68,7 +69,7 @@ class SceneView:
         """Parse and realise `text` at the current frame; the diagnostics (none when it worked)."""
         offsets = Offsets(text)
         try:
-            kernel = loads(text, self.path)
+            kernel = loads(text, self.path, include_dirs=self.include_dirs)
             kernel.goto_frame(self.frame)
             kernel.realisation_for(DRAWN)
         except CharliErrors as errs:
@@ -133,7 +134,8 @@ class SceneView:
             if self.drag.valuator is not None:
                 self.drag.valuator.value = float(value)
             else:
-                self.preview = loads(self.text[:start] + literal + self.text[end:], self.path)
+                self.preview = loads(self.text[:start] + literal + self.text[end:], self.path,
+                                     include_dirs=self.include_dirs)
             return self.goto(self.frame)
         except CharliError as err:
             return None, [diagnostic(err, self.offsets, len(self.text or ""))]
@@ -188,13 +190,39 @@ class SceneView:
 
     # ---------------------------------------------------------------- outline and framing
     def outline(self) -> list[dict]:
-        """The definitions, nested: name, parameters and the span of the `def` line."""
-        def entry(node: D.Node) -> dict:
-            return {"name": node.name, "params": [p.name for p in node.params],
-                    "from": self.offsets.to_utf16(max(node.start, 0)), "to": self.offsets.to_utf16(max(node.end, 0)),
-                    "children": [entry(d) for d in node.definitions]}
+        """The definitions, nested: name, parameters and the span of the `def` line; a definition
+        read from an included file also has `file` (its name, for the "include" message) and the
+        span is in that file's text."""
+        description = self.kernel.description
 
-        return [entry(d) for d in self.kernel.description.root.definitions]
+        def entry(node: D.Node) -> dict:
+            out = {"name": node.name, "params": [p.name for p in node.params],
+                   "children": [entry(d) for d in node.definitions]}
+            if description.from_include(node):
+                src = description.source.at(node.start)
+                offsets = Offsets(src.text)
+                out.update({"file": src.filename, "from": offsets.to_utf16(node.start - src.base),
+                            "to": offsets.to_utf16(node.end - src.base)})
+            else:
+                out.update({"from": self.offsets.to_utf16(max(node.start, 0)),
+                            "to": self.offsets.to_utf16(max(node.end, 0))})
+            return out
+
+        return [entry(d) for d in description.root.definitions]
+
+    def included(self, file: str, session) -> dict:
+        """An included file's text, and whether it may be edited: only a `.charli` script beside
+        the one edited, with --allow-dir (it is then opened with the "open" message); any other
+        included file is shown read-only."""
+        table = getattr(self.kernel.description.source, "table", None) if self.kernel else None
+        for src in (table or ())[1:]:
+            if src.filename == file and src.included_from is not None:
+                try:
+                    editable = os.path.realpath(session.sibling(os.path.basename(file))) == os.path.realpath(file)
+                except CharliError:
+                    editable = False
+                return {"file": file, "name": os.path.basename(file), "text": src.text, "editable": editable}
+        raise CharliError(f"{file} is not a file this script includes")
 
     def framing(self, aspect: float) -> dict:
         """The default camera (charli.render.camera.frame) for a picture of this aspect: eye,

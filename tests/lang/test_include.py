@@ -181,3 +181,26 @@ def test_add_script_text_and_path(tmp_path):
     assert names(k) == ["cone"] and k.to_script() == "def base\n    cone(1);\nend;\n\nbase;\n"
     with pytest.raises(charli.CharliNameError, match="already declared"):
         k.add_script("def base sphere(1); end;")
+
+
+def test_the_studio_outline_shows_included_definitions_read_only_or_editable(tmp_path):
+    from charli.studio.session import Session
+    from charli.studio.view import SceneView
+
+    write(tmp_path, "lib.charli", LIB)
+    write(tmp_path / "far", "far.charli", "def far_away cube(1); end;\n")
+    script = write(tmp_path, "main.charli", 'include "lib.charli";\ninclude "far/far.charli";\ndef own post(1); end;\nown;\n')
+    view = SceneView(str(script))
+    assert view.load(script.read_text()) == []
+    outline = {e["name"]: e for e in view.outline()}
+    assert "file" not in outline["own"]
+    post = outline["post"]
+    assert post["file"] == str(tmp_path / "lib.charli")
+    assert LIB[post["from"]:].startswith("def post")   # the span is in the included file's text
+    shown = view.included(post["file"], Session(script))
+    assert shown["text"] == LIB and shown["editable"] is False   # read-only without --allow-dir
+    assert view.included(post["file"], Session(script, allow_dir=True))["editable"] is True
+    far = view.included(outline["far_away"]["file"], Session(script, allow_dir=True))
+    assert far["editable"] is False                            # not beside the script: read-only
+    with pytest.raises(charli.CharliError, match="not a file this script includes"):
+        view.included(str(script), Session(script))
