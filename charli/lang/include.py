@@ -25,6 +25,9 @@ finds and reads the files; `charli.lang.resolve` places them (`Resolver.expand`)
 from __future__ import annotations
 
 import os
+import re
+
+import numpy as np
 
 from ..errors import FILE_SHIFT, CharliFileError, Source
 from ..types.assets import Assets
@@ -100,9 +103,15 @@ class Includer:
         if src is not None:
             return src
         try:
-            text = self.assets.read(file).decode("utf-8")
+            data = self.assets.read(file)
+            if os.path.splitext(file)[1].lower() in SCENE_FORMATS:
+                text = scene_script(data, file)
+            else:
+                text = data.decode("utf-8")
         except (OSError, UnicodeDecodeError) as exc:
             raise CharliFileError(f"cannot read the included file {file}: {exc}", including, start, end) from None
+        except CharliFileError as err:
+            raise CharliFileError(err.message, including, start, end) from None
         shown = file
         if file.startswith(library_dir() + os.sep):
             shown = LIBRARY + os.path.splitext(os.path.relpath(file, library_dir()))[0]
@@ -121,6 +130,94 @@ class Includer:
             n = n.parent
         self.placed.setdefault(id(node), set()).add(file)
         return False
+
+
+SCENE_FORMATS = (".glb", ".gltf")
+"""Files whose node hierarchy an `include` reads as a model (`scene_script`)."""
+
+
+def charli_name(text: str, taken: set[str]) -> str:
+    """A Charli name for a node's name: other characters made `_`, a leading digit or a keyword
+    prefixed, a name already taken numbered (`_2`, `_3`, ...); it is added to `taken`."""
+    from .lexer import KEYWORDS
+
+    name = re.sub(r"[^A-Za-z0-9_]", "_", text) or "node"
+    if name[0].isdigit() or name in KEYWORDS:
+        name = "n_" + name
+    base, k = name, 2
+    while name in taken:
+        name, k = f"{base}_{k}", k + 1
+    taken.add(name)
+    return name
+
+
+def _transforms(matrix: np.ndarray, what: str) -> str:
+    """Charli transforms written after an item for a TRS matrix: scale, then rotate, then translate."""
+    from .writer import fmt_number
+
+    m = np.asarray(matrix, dtype=np.float64)
+    t = m[:3, 3]
+    basis = m[:3, :3]
+    scale = np.linalg.norm(basis, axis=0)
+    if np.linalg.det(basis) < 0:
+        scale[0] = -scale[0]
+    if not (np.abs(scale) > 1e-300).all():
+        raise CharliFileError(f"node {what!r} has a transform that flattens it (a zero scale)")
+    rotation = basis / scale
+    if not np.allclose(rotation.T @ rotation, np.eye(3), atol=1e-6):
+        raise CharliFileError(f"node {what!r} has a sheared transform, which Charli's transforms cannot write")
+    from scipy.spatial.transform import Rotation
+
+    rotvec = Rotation.from_matrix(rotation).as_rotvec()
+    angle = float(np.linalg.norm(rotvec))
+    n = lambda v: fmt_number(float(v) + 0.0)  # noqa: E731  (+0.0: no -0)
+    out = []
+    if not np.allclose(scale, 1.0, rtol=0, atol=1e-15):
+        out.append(f"scale({n(scale[0])}, {n(scale[1])}, {n(scale[2])})")
+    if angle > 1e-15:
+        axis = rotvec / angle
+        out.append(f"rotate({n(np.degrees(angle))}, <{n(axis[0])}, {n(axis[1])}, {n(axis[2])}>)")
+    if np.any(t != 0.0):
+        out.append(f"translate({n(t[0])}, {n(t[1])}, {n(t[2])})")
+    return (" " + " ".join(out)) if out else ""
+
+
+def scene_script(data: bytes, file: str) -> str:
+    """The node hierarchy of a glTF/GLB file as Charli: one model named after the file, holding
+    an item per root node; a node with children is a model of its own (nested, named after the
+    node) whose items are its mesh and its children, each placed by its transform; a node
+    without children is its mesh, `mesh("file", "node")`, placed so."""
+    from ..types.meshfiles import scene_nodes
+    from .lexer import quote
+
+    roots = scene_nodes(data, file)
+    taken: set[str] = set()
+    model = charli_name(os.path.splitext(os.path.basename(file))[0], taken)
+    lines = [f"// {os.path.basename(file)}: its node hierarchy, read by `include` (a model per node with children)"]
+
+    def body(node, indent: str) -> list[str]:
+        out = []
+        inner: set[str] = set()
+        names = {id(c): charli_name(c.name, inner) for c in node.children if c.children}
+        for c in node.children:
+            if c.children:
+                out.append(f"{indent}def {names[id(c)]}")
+                out.extend(body(c, indent + "    "))
+                out.append(f"{indent}end;")
+        if node.has_mesh:
+            out.append(f"{indent}mesh({quote(file)}, {quote(node.name)});")
+        for c in node.children:
+            head = names[id(c)] if c.children else f"mesh({quote(file)}, {quote(c.name)})"
+            if c.children or c.has_mesh:
+                out.append(f"{indent}{head}{_transforms(c.matrix, c.name)};")
+        return out
+
+    from ..types.meshfiles import SceneNode
+
+    lines.append(f"def {model}")
+    lines.extend(body(SceneNode(model, np.eye(4), False, tuple(roots)), "    "))
+    lines.append("end;")
+    return "\n".join(lines) + "\n"
 
 
 def main_source(text: str, filename: str) -> Source:

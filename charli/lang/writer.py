@@ -260,7 +260,7 @@ def _node_body(node: D.Node, out: _Out, indent: str, foreign) -> None:
     includes("head", None)
     for c in controls:
         out.line(f"control {c.name} = {c.kind_name}({_args(c.args, indent)});", indent, c.comments)
-    if (controls or (node.parent is None and wrote_head)) and (definitions or items):
+    if (controls and (definitions or items)) or (node.parent is None and wrote_head and definitions):
         out.lines.append("")
     for i, d in enumerate(definitions):
         includes("defs", i)

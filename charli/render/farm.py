@@ -17,7 +17,10 @@ How a run goes:
   chunk is one Dask task, submitted in frame order (earlier chunks first).
 - The script travels as text with the folder it came from (`base_dir`:
   relative file names in it, such as `mesh("bunny.obj")`, are read there on
-  the worker) inside a Dask worker plugin, `Stage`, sent once to each worker.
+  the worker) inside a Dask worker plugin, `Stage`, sent once to each worker,
+  together with the contents of every file the scene read on the client (its
+  included scripts and mesh files): a worker reads those from the job, not
+  from its disk, so it needs none of the scene's folders.
   A worker loads and compiles the script, and makes its renderer (its own
   EGL context), at its first chunk and keeps both for its later chunks, so
   the incremental update works inside a chunk and from one chunk to the next.
@@ -47,8 +50,8 @@ How a run goes:
 
 A remote cluster (`scheduler=`) needs, on every worker: this version of
 Charli with the same plugins (`charli.plugins` entry points), EGL and Mesa
-(see `charli.render.gl`), and the output's folder and the script's folder
-(for the files it reads) mounted at the same paths as on the client. One
+(see `charli.render.gl`), and the output's folder mounted at the same path
+as on the client (the scene's files travel with the job). One
 thread a worker (`dask worker --nthreads 1`) is best: a worker thread with a
 chunk holds its own kernel and GL context, and Python's lock serialises the
 threads of one process.
@@ -122,6 +125,13 @@ def farm_source(scene, frames: range | None = None) -> str:
     return baked
 
 
+def _scene_files(kernel) -> dict[str, bytes]:
+    """The files the scene has read besides its script (included scripts, mesh files), by absolute
+    path: they travel with the job, so a worker needs none of the scene's folders."""
+    assets = kernel.description.assets
+    return dict(assets.files) if assets is not None else {}
+
+
 @dataclass(frozen=True, slots=True)
 class Job:
     """Everything a worker needs to render any frame of a run."""
@@ -134,6 +144,8 @@ class Job:
     options: dict               # its options: size, background, camera, samples, ...
     target: str                 # the frame files: a pattern filled with the frame number
     topic: str                  # the Dask event topic of the run's progress
+    files: dict = field(default_factory=dict)  # the included scripts and mesh files, by absolute path
+    include_dirs: tuple = ()    # where the script's includes look (--include-dir)
 
 
 @dataclass(frozen=True, slots=True)
@@ -211,7 +223,8 @@ class Stage(WorkerPlugin):
 
         job = self.job
         t = time.perf_counter()
-        kernel = loads(job.source, job.filename, base_dir=job.base_dir, **job.settings)
+        kernel = loads(job.source, job.filename, base_dir=job.base_dir, include_dirs=job.include_dirs,
+                       files=job.files, **job.settings)
         report["load"] = time.perf_counter() - t
         t = time.perf_counter()
         renderer = renderer_for(job.renderer, **job.options)
@@ -429,7 +442,8 @@ def farm(kernel, output, *, workers: int | None = None, scheduler: str | None = 
               {"fps": s.fps, "max_records": s.max_records, "max_depth": s.max_depth,
                "resolution": s.build.resolution},
               name, {"size": size, "background": background, "camera": camera, **options},
-              target, f"charli-farm-{token}")
+              target, f"charli-farm-{token}", files=_scene_files(kernel),
+              include_dirs=tuple(kernel.description.include_dirs))
     folder = os.path.dirname(target)
     sink = None
     try:

@@ -26,7 +26,7 @@ class Assets:
     def __init__(self, shipped: dict[str, bytes] | None = None) -> None:
         self.shipped: dict[str, bytes] = dict(shipped or {})
         self.files: dict[str, bytes] = {}
-        self._parsed: dict[tuple[str, str], Any] = {}
+        self._parsed: dict[tuple[str, str, str], Any] = {}
         self.parses = 0
 
     def exists(self, path: str) -> bool:
@@ -43,10 +43,11 @@ class Assets:
         self.files[path] = data
         return data
 
-    def parsed(self, path: str, parse: Callable[[bytes, str], Any]) -> Any:
-        """`parse(contents, path)` of a file, kept by its path and the hash of its contents."""
+    def parsed(self, path: str, parse: Callable[[bytes, str], Any], part: str = "") -> Any:
+        """`parse(contents, path)` of a file, kept by its path, the hash of its contents and
+        `part` (which of its parts `parse` reads)."""
         data = self.read(path)
-        key = (os.path.abspath(path), hashlib.sha256(data).hexdigest())
+        key = (os.path.abspath(path), hashlib.sha256(data).hexdigest(), part)
         hit = self._parsed.get(key)
         if hit is None:
             hit = self._parsed[key] = parse(data, path)

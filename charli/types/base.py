@@ -81,15 +81,21 @@ class Geometry:
     someone asks for `.faces`. `triangles` is the faces split into triangles
     for the consumers that need them (renderers, glTF, picking): the one
     place a polygon is triangulated (`polygons.triangulate`).
+
+    colours: None, or (N, 4) floats from 0 to 1, a colour (sRGB, as in a
+    script) and opacity per vertex, as a mesh file gave them; exporters write
+    them (glTF COLOR_0, USD displayColor).
     """
 
-    __slots__ = ("vertices", "_faces", "lines", "_offsets", "_indices", "_triangles", "_triangle_faces")
+    __slots__ = ("vertices", "_faces", "lines", "_offsets", "_indices", "_triangles", "_triangle_faces",
+                 "colours")
 
     def __init__(self, vertices: np.ndarray, faces: tuple = (), lines: tuple = ()) -> None:
         self.vertices = vertices
         self._faces = faces
         self.lines = lines
         self._offsets = self._indices = self._triangles = self._triangle_faces = None
+        self.colours = None
 
     @classmethod
     def from_polygons(cls, vertices: np.ndarray, offsets: np.ndarray, indices: np.ndarray) -> "Geometry":

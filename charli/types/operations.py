@@ -62,7 +62,7 @@ import numpy as np
 from ..errors import CharliEvaluationError
 from . import polygons
 from .base import Geometry, Operation, Param
-from .subdivision import catmull_clark, gather_add, loop_subdivide
+from .subdivision import catmull_clark, gather_add, loop_subdivide, subdivided_colours
 
 DECAYS = ("bell", "linear", "constant")
 """The falloffs `decay` accepts (see `decay_weights`)."""
@@ -99,7 +99,7 @@ class MeshState:
     from a cached, read-only geometry never changes that geometry.
     """
 
-    __slots__ = ("vertices", "offsets", "indices", "selection", "range", "decay")
+    __slots__ = ("vertices", "offsets", "indices", "selection", "range", "decay", "colours")
 
     def __init__(self, vertices, faces=None, *, offsets=None, indices=None, selection: int | None = None,
                  range: float = 1.0, decay: str = "bell") -> None:
@@ -116,6 +116,7 @@ class MeshState:
         self.selection = selection
         self.range = range
         self.decay = decay
+        self.colours = None  # (N, 4) vertex colours, when the mesh came with them (a mesh file)
 
     @property
     def faces(self) -> tuple[tuple[int, ...], ...]:
@@ -141,7 +142,9 @@ class MeshState:
         if indices.size and (indices.min() < 0 or indices.max() >= len(vertices)):
             raise CharliEvaluationError(
                 f"a mesh face refers to a vertex that does not exist (it has {len(vertices)} vertices)")
-        return cls(vertices, offsets=offsets, indices=indices)
+        state = cls(vertices, offsets=offsets, indices=indices)
+        state.colours = getattr(g, "colours", None)
+        return state
 
     def to_geometry(self) -> Geometry:
         """The state as a `Geometry`: a read-only copy of the vertices and the faces
@@ -149,8 +152,12 @@ class MeshState:
         vertices = np.array(self.vertices, dtype=np.float64, copy=True)
         vertices.flags.writeable = False
         if self.all_triangles:  # the triangle cache primed: a renderer then skips triangulating
-            return Geometry.from_triangles(vertices, self.indices.reshape(-1, 3))
-        return Geometry.from_polygons(vertices, self.offsets, self.indices)
+            g = Geometry.from_triangles(vertices, self.indices.reshape(-1, 3))
+        else:
+            g = Geometry.from_polygons(vertices, self.offsets, self.indices)
+        if self.colours is not None and len(self.colours) == len(vertices):
+            g.colours = self.colours
+        return g
 
 
 # -- pure mesh maths ------------------------------------------------------------------------
@@ -435,6 +442,9 @@ class Extrude(Operation):
         if not 1 <= whole <= count:
             valid = f"faces 1 to {count}" if count else "no faces"
             raise CharliEvaluationError(f"extrude: there is no face {whole}: the mesh has {valid}")
+        ring = state.indices[state.offsets[whole - 1]:state.offsets[whole]]
+        if state.colours is not None:  # the lifted corners keep their colours
+            state.colours = np.concatenate([state.colours, state.colours[ring]])
         state.vertices, state.offsets, state.indices = extrude_face(
             state.vertices, state.offsets, state.indices, whole - 1, distance)
 
@@ -468,14 +478,16 @@ class Subdivide(Operation):
                 f"subdivide({rounds}): {state.face_count:,} faces would become {total:,}, more than "
                 f"the {MAX_SUBDIVIDED_FACES:,} allowed")
         v, offsets, indices = state.vertices, state.offsets, state.indices
-        if loop:
-            f = indices.reshape(-1, 3)
-            for _ in range(rounds):
-                v, f = loop_subdivide(v, f)
-            offsets, indices = np.arange(len(f) + 1, dtype=np.int64) * 3, f.reshape(-1)
-        else:
-            for _ in range(rounds):
+        colours = state.colours
+        for _ in range(rounds):
+            if colours is not None:
+                colours = subdivided_colours(colours, offsets, indices, loop)
+            if loop:
+                v, f = loop_subdivide(v, indices.reshape(-1, 3))
+                offsets, indices = np.arange(len(f) + 1, dtype=np.int64) * 3, f.reshape(-1)
+            else:
                 v, offsets, indices = catmull_clark(v, offsets, indices)
+        state.colours = colours
         state.vertices, state.offsets, state.indices = v, offsets, indices
 
 

@@ -293,62 +293,42 @@ class Grid(Primitive):
 class Mesh(Primitive):
     """A polygon mesh read from a file.
 
-    mesh("file.obj"): the file, relative to the script's folder (or
-    absolute); Wavefront OBJ, or any other format trimesh reads (STL, PLY,
-    OFF, glTF), judged by its extension. Polygons come in as triangles, the
-    objects of a multi-object file as one mesh, and vertices at the same
-    position are welded, keeping the file's order otherwise. Materials and
-    texture coordinates are ignored. The file is read when the mesh is built
-    (on load, or when its name changes), not cached between kernels.
+    mesh("file.obj", "node"): the file, relative to the script's folder (or
+    absolute), judged by its extension: Wavefront OBJ, PLY, OFF, STL, glTF or
+    GLB. Faces stay the polygons the file has (OBJ, PLY and OFF faces of any
+    size; STL and glTF are triangles), vertex colours are kept, vertices at
+    the same position are welded, in the file's order otherwise; materials and
+    texture coordinates are ignored. Of a glTF file, the whole scene comes in
+    as one mesh, each node's mesh placed; name a node (the optional second
+    argument) for that node's mesh alone, in its own coordinates (`include
+    "file.glb";` makes a model of the whole node hierarchy). A file is parsed
+    once per kernel for the same contents (it is read again, and parsed again
+    only if it changed, when the mesh is rebuilt).
     """
 
     name = "mesh"
     thesis = "§3.3"
     example = 'mesh("tetrahedron.obj") scalexyz(2);'
-    params = (Param("file", "string"),)
+    params = (Param("file", "string"), Param("node", "string", default=""))
 
     def build(self, args: tuple, settings: BuildSettings) -> Geometry:
-        path = os.path.join(settings.base_dir, args[0])  # an absolute name stays itself
-        vertices, faces = _read_mesh(path)
-        return _geometry(vertices, faces=_tuples(faces))
+        from .assets import Assets
+        from .meshfiles import read_mesh
 
-
-def _read_mesh(path: str) -> tuple[np.ndarray, np.ndarray]:
-    """(vertices, triangles) of a mesh file, welded; CharliFileError when unreadable."""
-    if not os.path.isfile(path):
-        raise CharliFileError(f"cannot read mesh {path!r}: no such file")
-    import trimesh  # deferred: only scripts that read meshes pay for the import
-
-    try:
-        loaded = trimesh.load(path, process=False, skip_materials=True, maintain_order=True)
-    except Exception as exc:  # trimesh raises whatever its parsers raise; all are bad input
-        raise CharliFileError(f"cannot read mesh {path!r}: {exc}") from None
-    if isinstance(loaded, trimesh.Trimesh):
-        parts = [(np.asarray(loaded.vertices, dtype=np.float64), np.asarray(loaded.faces))]
-    elif isinstance(loaded, trimesh.Scene):  # glTF and friends: place each node's mesh
-        parts = []
-        for node in loaded.graph.nodes_geometry:
-            placement, key = loaded.graph[node]
-            geom = loaded.geometry.get(key)
-            if isinstance(geom, trimesh.Trimesh):
-                v = np.asarray(geom.vertices, dtype=np.float64)
-                parts.append((v @ placement[:3, :3].T + placement[:3, 3], np.asarray(geom.faces)))
-    else:
-        parts = []
-    parts = [(v, f) for v, f in parts if len(f)]
-    if not parts:
-        raise CharliFileError(f"cannot read mesh {path!r}: it holds no faces")
-    offsets = np.cumsum([0] + [len(v) for v, _ in parts[:-1]])
-    vertices = np.concatenate([v for v, _ in parts])
-    faces = np.concatenate([f + o for (_, f), o in zip(parts, offsets)]).astype(np.int64)
-    if not np.isfinite(vertices).all():
-        raise CharliFileError(f"cannot read mesh {path!r}: it has non-finite vertex coordinates")
-    # weld equal positions, numbering the survivors in order of first appearance
-    _, first, inverse = np.unique(vertices, axis=0, return_index=True, return_inverse=True)
-    order = np.argsort(first)
-    rank = np.empty_like(order)
-    rank[order] = np.arange(len(order))
-    return vertices[first[order]], rank[inverse.reshape(-1)][faces]
+        file, node = args[0], (args[1] if len(args) > 1 else "")
+        path = os.path.join(settings.base_dir, file)  # an absolute name stays itself
+        assets = settings.assets if settings.assets is not None else Assets()
+        if not assets.exists(path):
+            raise CharliFileError(f"cannot read mesh {file!r}: no such file ({os.path.abspath(path)})")
+        try:
+            data = assets.parsed(path, lambda contents, p: read_mesh(contents, p, node), node)
+        except OSError as exc:
+            raise CharliFileError(f"cannot read mesh {file!r}: {exc.strerror or exc}") from None
+        except CharliFileError as err:
+            raise CharliFileError(err.message) from None   # (placed at the statement by the kernel)
+        g = Geometry.from_polygons(data.vertices, data.offsets, data.indices)
+        g.colours = data.colours
+        return g
 
 
 # -- cameras and lights ---------------------------------------------------------------------

@@ -623,6 +623,7 @@ class BlobGeometry(Geometry):
         self.threshold = float(threshold)
         self.lines = ()
         self._faces = self._offsets = self._indices = self._triangles = self._triangle_faces = None
+        self.colours = None
         self._built = False
 
     def _build(self) -> None:

@@ -164,3 +164,19 @@ def catmull_clark(vertices: np.ndarray, offsets: np.ndarray,
     quads = np.stack([indices, after, centre, before], axis=1).reshape(-1)
     new_offsets = np.arange(len(indices) + 1, dtype=np.int64) * 4
     return np.concatenate([moved, edge_points, face_points]), new_offsets, quads
+
+
+def subdivided_colours(colours: np.ndarray, offsets: np.ndarray, indices: np.ndarray, loop: bool) -> np.ndarray:
+    """The vertex colours (N, c) after one round of subdivision of these faces: old vertices keep
+    theirs, an edge point takes the mean of its ends', a face point (Catmull–Clark) the mean of
+    its face's corners', in the order the new vertices are made."""
+    n = len(colours)
+    edges, _, _ = polygon_edges(offsets, indices, n)
+    edge = 0.5 * (colours[edges[:, 0]] + colours[edges[:, 1]])
+    if loop:
+        return np.concatenate([colours, edge])
+    face = corner_faces(offsets)
+    sizes = np.diff(offsets).astype(np.float64)
+    centre = np.stack([np.bincount(face, weights=colours[indices, c], minlength=len(sizes))
+                       for c in range(colours.shape[1])], axis=1) / sizes[:, None]
+    return np.concatenate([colours, edge, centre])

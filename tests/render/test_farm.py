@@ -195,3 +195,24 @@ def test_render_survives_a_killed_worker(gl, scene, tmp_path, cluster):
     assert result.runs > len(result.reports) == 4              # the killed worker's chunk ran again
     assert pattern_hashes(pattern, frames) == reference
     assert sorted(os.listdir(tmp_path / "farm")) == [f"{f:03d}.png" for f in frames]   # no temporary files
+
+
+def test_included_scripts_and_mesh_files_travel_with_the_job(gl, tmp_path, cluster):
+    """The workers read the scene's included script and mesh file from the job: they are gone from
+    the disk by the time the chunks run."""
+    address, _ = cluster
+    (tmp_path / "parts").mkdir()
+    (tmp_path / "parts" / "tetra.obj").write_text(TETRA)
+    (tmp_path / "parts" / "parts.charli").write_text(
+        'def spinner\n    mesh("parts/tetra.obj") rotatey({0 at 0 sec linear 360 at 2 sec});\nend;\n')
+    path = tmp_path / "scene.charli"
+    path.write_text('include "parts/parts.charli";\nspinner colour(0.2, 0.4, 1);\ncube(0.3) translatex(1);\n')
+    frames = range(0, 6)
+    reference = pattern_hashes(single(str(path), str(tmp_path / "one" / "%03d.png"), frames), frames)
+    kernel = charli.load(path)
+    kernel.goto_frame(0)
+    (tmp_path / "parts" / "tetra.obj").unlink()
+    (tmp_path / "parts" / "parts.charli").unlink()
+    pattern = str(tmp_path / "farm" / "%03d.png")
+    farm(kernel, pattern, scheduler=address, frames=frames, size=SIZE, chunk=2, source=path.read_text())
+    assert pattern_hashes(pattern, frames) == reference
