@@ -12,13 +12,17 @@ singular value decomposition) that holds the mesh and the children. Meshes
 are shared by every node whose primitive has the same geometry (by content)
 and material.
 
-**Geometry.** Surfaces are triangle lists (polygons split into fans) without
-normals, so that viewers shade them flat (glTF §3.7.2.1), as Charli's gl
-renderer does; lines and polylines, and surfaces with the `wireframe`
-attribute, are `LINES` primitives.
+**Geometry.** Surfaces are triangle lists (each polygon triangulated by
+`Geometry.triangles`, glTF having no polygons) without normals, so that
+viewers shade them flat (glTF §3.7.2.1), as Charli's gl renderer does; a
+mesh read with vertex colours carries them as COLOR_0 (linear); lines and
+polylines, and surfaces with the `wireframe` attribute, are `LINES`
+primitives. A mesh's vertex data is written once and shared by the meshes
+that draw it with other materials.
 
 **Materials** (metallic-roughness approximation of Charli's Blinn–Phong):
-`baseColorFactor` = (colour, opacity), with the gl renderer's defaults (0.8
+`baseColorFactor` = (colour in linear light, opacity): glTF's colours are
+linear, the script's sRGB (`charli.colour`), with the gl renderer's defaults (0.8
 grey surfaces, 0.08 near-black lines); `metallicFactor` 0; `roughnessFactor`
 = (2 / (shininess + 2))^¼ (a Blinn–Phong exponent n matches a GGX α² of
 2/(n+2), and glTF's roughness is √α), and 1 when no shininess is set (Charli
@@ -29,10 +33,15 @@ double-sided (Charli lights both sides). Lines and wireframes are
 **Cameras and lights.** `camera(fov)` becomes a perspective camera with
 `yfov` = fov (radians), `znear` 0.01 and no `zfar` (both look down local −Z).
 `pointlight` and `dirlight` become `KHR_lights_punctual` point and
-directional lights with `color` = the light's colour attribute and
-`intensity` = Charli's intensity, unconverted (Charli's lights are not
-photometric); `ambient` has no glTF counterpart: its node is kept, with
-`extras.ambient` = its intensity and colour.
+directional lights with `color` = the light's colour attribute (linear) and
+`intensity` in the extension's photometric units: lux, and candela for a
+point light, chosen so that a physically based renderer lights the middle of
+the scene as Charli does (`charli.export.sampling.LUX_PER_INTENSITY`;
+measured with Blender 3.4, bench/blender_lights.py); `ambient` has no glTF
+counterpart: its node is kept, with `extras.ambient` = its intensity and
+colour. The scene's `extras` hold its frame range and rate (`frame_start`,
+`frame_end`, `fps`): Blender 3.4's importer sets no timeline from a file, it
+keeps them as the scene's custom properties.
 
 **Animation.** Every frame of the animation is traversed (`sample`); one
 animation, "charli", has one input accessor of the frame times (seconds,
@@ -48,13 +57,22 @@ frames linearly (`spline`, `ease` and the other curves are not written as
 through the frames would need tangents the kernel does not expose). A moving
 shear animates both of its nodes (the decomposition is exact at every frame;
 between frames, where the singular values cross, it may blend differently
-from the kernel). A camera's `yfov`, a
-light's `color` and `intensity`, and a material's `baseColorFactor` and
-`roughnessFactor` are animated through `KHR_animation_pointer`
-(`/materials/N/pbrMetallicRoughness/baseColorFactor`); a primitive whose look
-changes gets a material of its own.
+from the kernel). A camera's `yfov` and a light's `color` and `intensity` are
+animated through `KHR_animation_pointer`. A primitive whose look (colour,
+opacity, shininess) changes is a **material switch**, which every importer
+plays (Blender 3.4's ignores KHR_animation_pointer): a child per distinct
+look, colours to the nearest of 256 sRGB steps, each drawing the same vertex
+data with its own material, shown at its frames by a STEP `scale`; one whose
+shape changes as well keeps one material animated through the pointer. A
+STEP channel has keys only where its value changes, so a switch costs a few
+keys, whatever the frame count.
 
-**Shape changes.** A primitive whose geometry changes but keeps its vertex
+**Moving lines** are a child node per segment, a unit segment along +X
+placed by `translation`, `rotation` and an x `scale` of its length: data that
+grows with the frame count (morph targets with one weight per shape a frame
+grow with its square).
+
+**Shape changes.** A surface whose geometry changes but keeps its vertex
 count and its faces (an animated `cube(size)`, `pull`, `twist`) becomes a
 mesh with one **morph target** per further distinct shape, and a `weights`
 channel that is one-hot at each frame (so, with `LINEAR`, the shape at every
@@ -80,7 +98,10 @@ import numpy as np
 
 from ..errors import CharliError
 from ..fileio import write_atomic
-from .sampling import IDENTITY, Samples, continuous, decompose_many, edges, look, sample, segments, split_shear
+from ..colour import srgb_to_linear
+from ..types.base import Geometry
+from .sampling import (IDENTITY, LUX_PER_INTENSITY, Samples, continuous, decompose_many, edges, light_distance, look,
+                       sample, segments, split_shear)
 
 FLOAT, UINT = 5126, 5125
 ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER = 34962, 34963
@@ -153,6 +174,8 @@ class _Builder:
         self.lights: list[dict] = []
         self.extensions: set[str] = set()
         self.inner: dict[str, int] = {}   # node key -> the glTF node its children attach to
+        self.vertex_data: dict[tuple, tuple] = {}  # geometry key -> its accessors (shared by meshes)
+        self._unit_segment: Geometry | None = None
         self.static: dict[str, tuple] = {}  # node key -> decomposition of a node that does not move
 
     # ------------------------------------------------------------ materials and meshes
@@ -162,7 +185,7 @@ class _Builder:
             return self.materials[key]
         lib = self.lib
         m = lib.Material(
-            pbrMetallicRoughness=lib.PbrMetallicRoughness(baseColorFactor=_vec(lk.rgba), metallicFactor=0.0,
+            pbrMetallicRoughness=lib.PbrMetallicRoughness(baseColorFactor=_vec(lk.linear_rgba), metallicFactor=0.0,
                                                           roughnessFactor=roughness(lk.shininess)),
             doubleSided=True, alphaMode="BLEND" if lk.opacity < 1.0 else "OPAQUE")
         if unlit:
@@ -184,6 +207,8 @@ class _Builder:
             topo = hashlib.blake2b(idx.tobytes(), digest_size=16).hexdigest()
             mode = LINES if role == "line" or wire else TRIANGLES
             digest = hashlib.blake2b(v.tobytes(), digest_size=16).hexdigest() + topo
+            if _colours(geometry, role, wire) is not None:
+                digest += hashlib.blake2b(np.ascontiguousarray(geometry.colours).tobytes(), digest_size=8).hexdigest()
             got = self.geo_keys[k] = (digest, mode, len(v), topo)
         return got
 
@@ -201,9 +226,21 @@ class _Builder:
         idx = self.indices(geometry, role, wire)
         if not len(v) or not len(idx):
             return None
-        pos = self.buf.accessor(v, "VEC3", target=ARRAY_BUFFER, minmax=True)
-        ind = self.buf.accessor(idx.reshape(-1), "SCALAR", UINT, target=ELEMENT_ARRAY_BUFFER)
-        p = lib.Primitive(attributes=lib.Attributes(POSITION=pos), indices=ind, material=material,
+        gkey = self.geometry_key(geometry, role, wire)
+        shared = self.vertex_data.get(gkey) if not targets else None
+        if shared is None:
+            pos = self.buf.accessor(v, "VEC3", target=ARRAY_BUFFER, minmax=True)
+            ind = self.buf.accessor(idx.reshape(-1), "SCALAR", UINT, target=ELEMENT_ARRAY_BUFFER)
+            colours = _colours(geometry, role, wire)
+            col = None if colours is None else self.buf.accessor(colours, "VEC4", target=ARRAY_BUFFER)
+            shared = (pos, ind, col)
+            if not targets:
+                self.vertex_data[gkey] = shared
+        pos, ind, col = shared
+        attributes = lib.Attributes(POSITION=pos)
+        if col is not None:
+            attributes.COLOR_0 = col
+        p = lib.Primitive(attributes=attributes, indices=ind, material=material,
                           mode=LINES if role == "line" or wire else TRIANGLES)
         if targets:
             p.targets = [lib.Attributes(POSITION=self.buf.accessor(t - v, "VEC3", target=ARRAY_BUFFER, minmax=True))
@@ -303,19 +340,8 @@ class _Builder:
         looks = self._looks(node)
         # material: shared when the look is constant, its own (animated) otherwise
         unlit = role == "line" or any(lk.wireframe for lk in looks)
-        if all(lk == looks[0] for lk in looks):
-            mat = self.material(looks[0], unlit)
-        else:
-            mat = self.material(looks[0], unlit, own=True)
-            interp = s.interpolation(node.attr_items)
-            rgba = np.array([lk.rgba for lk in looks])
-            if _varies(rgba):
-                self.pointer(f"/materials/{mat}/pbrMetallicRoughness/baseColorFactor", rgba, interp)
-            rough = np.array([[roughness(lk.shininess)] for lk in looks])
-            if _varies(rough):
-                self.pointer(f"/materials/{mat}/pbrMetallicRoughness/roughnessFactor", rough, interp)
-            if any(lk.opacity < 1.0 for lk in looks):
-                self.g.materials[mat].alphaMode = "BLEND"
+        constant_look = all(lk == looks[0] for lk in looks)
+        mat = self.material(looks[0], unlit) if constant_look else None
         # shapes
         shapes: dict[str, int] = {}
         shape_geo: list = []
@@ -332,10 +358,17 @@ class _Builder:
                 shape_wire.append(wire)
             per_frame.append(shapes[sk])
         gnode = self.g.nodes[index]
+        if not constant_look:
+            if len(shape_geo) == 1 and len(set(shape_wire)) == 1:
+                self.look_switch(node, index, shape_geo[0], shape_wire[0], looks, unlit)
+                return
+            mat = self.animated_material(node, looks, unlit)  # (a changing shape too: the pointer only)
         if len(shape_geo) == 1:
             m = self.mesh(node.name, shape_geo[0], role, shape_wire[0], mat)
             if m is not None:
                 gnode.mesh = m
+            return
+        if role == "line" and self.segment_nodes(node, index, records, mat):
             return
         keys = [self.geometry_key(g, role, w) for g, w in zip(shape_geo, shape_wire)]
         same = all(k[1:] == keys[0][1:] for k in keys) and len(set(shape_wire)) == 1
@@ -366,6 +399,75 @@ class _Builder:
                                   "STEP"))
             gnode.children.append(child)
 
+    def animated_material(self, node, looks, unlit: bool) -> int:
+        """A material of the node's own whose colour, opacity and roughness follow the frames
+        through KHR_animation_pointer."""
+        mat = self.material(looks[0], unlit, own=True)
+        interp = self.s.interpolation(node.attr_items)
+        rgba = np.array([lk.linear_rgba for lk in looks])
+        if _varies(rgba):
+            self.pointer(f"/materials/{mat}/pbrMetallicRoughness/baseColorFactor", rgba, interp)
+        rough = np.array([[roughness(lk.shininess)] for lk in looks])
+        if _varies(rough):
+            self.pointer(f"/materials/{mat}/pbrMetallicRoughness/roughnessFactor", rough, interp)
+        if any(lk.opacity < 1.0 for lk in looks):
+            self.g.materials[mat].alphaMode = "BLEND"
+        return mat
+
+    def look_switch(self, node, index: int, geometry, wire: bool, looks, unlit: bool) -> None:
+        """A changing look as a switch of materials: a child per distinct look (colours to the
+        nearest of 256 steps of sRGB, as a picture would show them), each with the same vertex data
+        and its own material, shown at its frames by a STEP `scale` (keys only where it changes).
+        Every importer plays it, Blender 3.4's included, which ignores KHR_animation_pointer."""
+        def step(lk):
+            return (tuple(int(round(c * 255)) for c in lk.rgba), roughness(lk.shininess))
+
+        which: dict[tuple, int] = {}
+        per_frame = [which.setdefault(step(lk), len(which)) for lk in looks]
+        first_look = {k: looks[per_frame.index(k)] for k in range(len(which))}
+        for k in range(len(which)):
+            mat = self.material(first_look[k], unlit)
+            m = self.mesh(node.name, geometry, node.kind, wire, mat)
+            shown = np.array([1.0 if x == k else 0.0 for x in per_frame])
+            child = self.add_node(name=f"{node.name}:look{k + 1}", scale=[float(shown[node.first()])] * 3)
+            if m is not None:
+                self.g.nodes[child].mesh = m
+            self.channels.append(({"node": child, "path": "scale"}, np.repeat(shown[:, None], 3, axis=1), "STEP"))
+            self.g.nodes[index].children.append(child)
+
+    def unit_segment(self) -> Geometry:
+        if self._unit_segment is None:
+            v = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
+            v.setflags(write=False)
+            self._unit_segment = Geometry(v, lines=((0, 1),))
+        return self._unit_segment
+
+    def segment_nodes(self, node, index: int, records, mat: int) -> bool:
+        """A moving line as a child node per segment, each a unit segment along +X placed by TRS
+        channels (translation at its start, rotation onto its direction, its length as the x
+        scale): data that grows with the frames, where morph targets with a weight per shape grow
+        with their square. False when the frames' segment counts differ."""
+        pairs = [segments(r.geometry) for r in records]
+        if not pairs or any(len(p) != len(pairs[0]) for p in pairs) or not len(pairs[0]):
+            return False
+        ends = np.stack([np.asarray(r.geometry.vertices, dtype=np.float64)[p] for r, p in zip(records, pairs)])
+        start, d = ends[:, :, 0], ends[:, :, 1] - ends[:, :, 0]          # (F, K, 3)
+        length = np.linalg.norm(d, axis=2)
+        q = _turns_from_x(d, length)
+        mesh = self.mesh(f"{node.name}:segment", self.unit_segment(), "line", False, mat)
+        interp = self.s.interpolation([r.item for r in records if r is not None] + list(node.items.values()))
+        f0 = node.first()
+        for k in range(len(pairs[0])):
+            child = self.add_node(name=f"{node.name}:segment{k + 1}", mesh=mesh)
+            scale = np.stack([length[:, k], np.ones(len(length)), np.ones(len(length))], axis=1)
+            qk = continuous(list(q[:, k]))
+            _set_trs(self.g.nodes[child], start[f0, k], qk[f0], scale[f0])
+            for path, values in (("translation", start[:, k]), ("rotation", qk), ("scale", scale)):
+                if _varies(values):
+                    self.channels.append(({"node": child, "path": path}, values, interp))
+            self.g.nodes[index].children.append(child)
+        return True
+
     def attach_camera(self, node, index: int) -> None:
         lib = self.lib
         records = node.held(node.record)
@@ -385,12 +487,16 @@ class _Builder:
         name = records[node.first()].name
         intensity = np.array([[float(r.params[0]) if r.params else 1.0] for r in records])
         colour = np.array([list((a or {}).get("colour", (1.0, 1.0, 1.0))) for a in attrs], dtype=np.float64)
+        colour = srgb_to_linear(np.clip(colour, 0.0, None))
         if name not in ("pointlight", "dirlight"):
             self.g.nodes[index].extras = {"path": node.path, name: float(intensity[node.first(), 0]),
                                           "colour": _vec(colour[node.first()])}
             return
         self.extensions.add("KHR_lights_punctual")
         f = node.first()
+        # photometric: lux for a directional light, candela for a point light (see LUX_PER_INTENSITY)
+        units = LUX_PER_INTENSITY * (light_distance(self.s, node) ** 2 if name == "pointlight" else 1.0)
+        intensity = intensity * units
         self.lights.append({"type": "point" if name == "pointlight" else "directional",
                             "color": _vec(colour[f]), "intensity": float(intensity[f, 0]), "name": node.path})
         i = len(self.lights) - 1
@@ -414,7 +520,10 @@ class _Builder:
             indices[key] = self.build_node(node)
             if node.parent is not None:
                 self.g.nodes[self.inner[node.parent]].children.append(indices[key])
-        self.g.scenes = [lib.Scene(name="charli", nodes=[indices[k] for k in s.roots])]
+        # the frame range: Blender 3.4's importer sets no timeline from a file (it reads the keys'
+        # times at the scene's fps); it keeps a scene's extras as custom properties
+        extras = {"fps": float(s.fps), "frame_start": int(s.frames[0]), "frame_end": int(s.frames[-1])}
+        self.g.scenes = [lib.Scene(name="charli", nodes=[indices[k] for k in s.roots], extras=extras)]
         if self.lights:
             self.g.extensions = {**(self.g.extensions or {}), "KHR_lights_punctual": {"lights": self.lights}}
         if self.channels and len(s) > 1:
@@ -424,8 +533,15 @@ class _Builder:
             for target, values, interp in self.channels:
                 values = np.asarray(values, dtype=np.float64).reshape(len(s), -1)
                 type_ = widths.get(values.shape[1], "SCALAR")
+                source = times
+                if interp == "STEP":  # a key only where the value changes (and the first)
+                    keep = np.ones(len(values), dtype=bool)
+                    keep[1:] = np.any(values[1:] != values[:-1], axis=1)
+                    if not keep.all():
+                        values = values[keep]
+                        source = self.buf.accessor(s.times[keep], "SCALAR", minmax=True)
                 out = self.buf.accessor(values.reshape(-1), type_)
-                anim.samplers.append(lib.AnimationSampler(input=times, output=out, interpolation=interp))
+                anim.samplers.append(lib.AnimationSampler(input=source, output=out, interpolation=interp))
                 if "pointer" in target:
                     t = lib.AnimationChannelTarget(path="pointer")
                     t.extensions = {"KHR_animation_pointer": {"pointer": target["pointer"]}}
@@ -457,6 +573,27 @@ def _varies(a, tol: float = 1e-9) -> bool:
     if len(a) < 2:
         return False
     return float(np.abs(a - a[0]).max()) > tol * max(1.0, float(np.abs(a).max()))
+
+
+def _colours(geometry, role: str, wire: bool) -> np.ndarray | None:
+    """A surface's vertex colours for COLOR_0 (linear, with their opacity), or None."""
+    c = getattr(geometry, "colours", None)
+    if c is None or role != "surface" or wire or len(c) != len(geometry.vertices):
+        return None
+    c = np.asarray(c, dtype=np.float64)
+    return np.concatenate([srgb_to_linear(c[:, :3]), c[:, 3:4]], axis=1)
+
+
+def _turns_from_x(d: np.ndarray, length: np.ndarray) -> np.ndarray:
+    """(..., 4) quaternions (x, y, z, w) turning +X onto the directions d (..., 3) of the given
+    lengths (the shortest turn; a half turn about +Y for −X; the identity for a zero length)."""
+    u = np.where(length[..., None] > 0, d / np.where(length > 0, length, 1.0)[..., None], (1.0, 0.0, 0.0))
+    axis = np.stack([np.zeros_like(u[..., 0]), -u[..., 2], u[..., 1]], axis=-1)   # +X × u
+    w = 1.0 + u[..., 0]
+    q = np.concatenate([axis, w[..., None]], axis=-1)
+    opposite = w < 1e-12
+    q[opposite] = (0.0, 1.0, 0.0, 0.0)
+    return q / np.linalg.norm(q, axis=-1, keepdims=True)
 
 
 def _fov(record) -> float:

@@ -60,6 +60,7 @@ from typing import Any
 
 import numpy as np
 
+from ..colour import srgb_to_linear_rgb
 from ..lang.resolve import walk_expr
 from ..lang.syntax import Pseudo
 from ..motion.track import InterpolatorTrack, Track
@@ -89,6 +90,15 @@ class Look:
     @property
     def rgba(self) -> tuple[float, float, float, float]:
         return (*self.colour, self.opacity)
+
+    @property
+    def linear(self) -> tuple[float, float, float]:
+        """The colour in linear light (the script's colour is sRGB: `charli.colour`)."""
+        return srgb_to_linear_rgb(self.colour)
+
+    @property
+    def linear_rgba(self) -> tuple[float, float, float, float]:
+        return (*self.linear, self.opacity)
 
 
 def _clamp01(x: float) -> float:
@@ -301,6 +311,7 @@ class Samples:
     description: Any = None
     structure_changes: bool = False
     size: float = 1.0            # the diagonal of the scene's world bounds at the first frame
+    centre: Any = None           # the centre of those bounds, (3,) (None when there is nothing drawn)
     _sources: dict | None = field(default=None, repr=False)
 
     def __len__(self) -> int:
@@ -408,11 +419,13 @@ def sample(kernel, frames: range | None = None) -> Samples:
         frames = animation_frames(kernel)
     n = len(frames)
     nodes: dict[str, Node] = {}
-    size = 1.0
+    size, centre = 1.0, None
     for i, f in enumerate(frames):
         r = realise(kernel, f)
         if i == 0:
             size = scene_size(r)
+            bounds = world_bounds(r)
+            centre = None if bounds is None else (bounds[0] + bounds[1]) / 2.0
         for e in walk(r, check=r is not kernel.realisation):
             node = nodes.get(e.key)
             if node is None:
@@ -439,7 +452,7 @@ def sample(kernel, frames: range | None = None) -> Samples:
     roots = [k for k, v in nodes.items() if v.parent is None]
     changes = any(not v.always for v in nodes.values())
     times = np.array([f / kernel.fps for f in frames], dtype=np.float64)
-    return Samples(frames, kernel.fps, times, nodes, roots, kernel.description, changes, size)
+    return Samples(frames, kernel.fps, times, nodes, roots, kernel.description, changes, size, centre)
 
 
 # ---------------------------------------------------------------------------- matrices
@@ -552,6 +565,42 @@ def scale_factor(m: np.ndarray) -> float:
     """How much a matrix scales lengths, on average (the cube root of its linear part's |determinant|)."""
     d = abs(float(np.linalg.det(np.asarray(m)[:3, :3])))
     return d ** (1.0 / 3.0) if d > 1e-300 else 0.0
+
+
+# ---------------------------------------------------------------------------- lights
+LUMENS_PER_WATT = 683.0
+"""Luminous efficacy, lm/W: the factor glTF importers (Blender's) convert photometric units by."""
+
+LUX_PER_INTENSITY = LUMENS_PER_WATT * math.pi
+"""Illuminance (lux) of a Charli light of intensity 1, for the formats with photometric lights.
+
+Charli lights a diffuse surface of (linear) albedo ρ to ρ·intensity·cos θ, with no fall-off; a
+renderer of physical units (Blender's Cycles, measured: bench/blender_lights.py) lights it to
+ρ·E·cos θ/π for an irradiance E in W/m², and glTF importers take E = lux / 683. So a directional
+light of intensity I is 683π·I lux, and a point light, whose light falls off with the square of
+the distance d, is 683π·I·d² candela, d its distance from the middle of the scene at the first
+frame (`light_distance`): as bright as Charli's there, brighter nearer, dimmer further.
+"""
+
+
+def world_at(samples: "Samples", node: "Node", frame: int | None = None) -> np.ndarray:
+    """A node's world matrix at a frame (its first present frame by default): its locals composed."""
+    i = node.first() if frame is None else frame
+    m = np.eye(4)
+    n: Node | None = node
+    while n is not None:
+        m = np.asarray(n.locals_held()[i]) @ m
+        n = samples.nodes.get(n.parent) if n.parent is not None else None
+    return m
+
+
+def light_distance(samples: "Samples", node: "Node") -> float:
+    """The distance from a light to the middle of the scene at its first frame (at least a
+    hundredth of the scene's size; the scene's size when nothing is drawn)."""
+    if samples.centre is None:
+        return max(samples.size, 1e-6)
+    position = world_at(samples, node)[:3, 3]
+    return max(float(np.linalg.norm(position - np.asarray(samples.centre))), 0.01 * samples.size, 1e-6)
 
 
 # ---------------------------------------------------------------------------- bounds

@@ -140,9 +140,17 @@ def world_points(g, t: float) -> list[tuple[str, np.ndarray]]:
         meshes = []
         if g.nodes[h].mesh is not None:
             meshes.append((h, g.nodes[h].mesh))
+        segs = []
         for c in g.nodes[h].children:
-            if g.nodes[c].mesh is not None and ":shape" in (g.nodes[c].name or ""):
+            name = g.nodes[c].name or ""
+            if g.nodes[c].mesh is not None and (":shape" in name or ":look" in name):
                 meshes.append((c, g.nodes[c].mesh))
+            elif g.nodes[c].mesh is not None and ":segment" in name:
+                segs.append(c)
+        if segs:  # a moving line: a unit segment per child, its ends placed by the child's TRS
+            ends = [np.array([[0, 0, 0, 1], [1, 0, 0, 1.0]]) @ w[c].T for c in segs]
+            pts = np.array([e[0, :3] for e in ends] + [ends[-1][1, :3]])
+            out.append((path, pts))
         for node_i, mi in meshes:
             m = w[node_i]
             if abs(np.linalg.det(m[:3, :3])) < 1e-12:

@@ -11,6 +11,7 @@ import pytest
 pygltflib = pytest.importorskip("pygltflib")
 
 import charli  # noqa: E402
+from charli.colour import linear_to_srgb, srgb_to_linear  # noqa: E402
 from charli.export import export  # noqa: E402
 from charli.export.gltf import roughness  # noqa: E402
 from charli.export.sampling import animation_frames, realise, walk  # noqa: E402
@@ -144,28 +145,33 @@ def test_h_animated_every_level_moves(tmp_path):
     check_frames(g, k, [0, 13, 48, 71, 96])
 
 
-def test_animated_colour_through_khr_animation_pointer(tmp_path):
+def test_animated_colour_as_a_material_switch_in_linear_light(tmp_path):
+    """Blender 3.4 ignores KHR_animation_pointer: an animated colour is a child per colour step, each
+    with its own material (linear values), shown at its frames by a STEP scale keyed at changes."""
     k = thesis("colours")
     export(k, tmp_path / "c.gltf")
     g = load(tmp_path / "c.gltf")
     assert g.buffers[0].uri.startswith("data:application/octet-stream;base64,")
-    assert "KHR_animation_pointer" in g.extensionsUsed
-    anim = g.animations[0]
-    assert len(anim.channels) == 1
-    ch = anim.channels[0]
-    assert ch.target.path == "pointer"
-    pointer = ch.target.extensions["KHR_animation_pointer"]["pointer"]
-    n = int(pointer.split("/")[2])
-    assert pointer == f"/materials/{n}/pbrMetallicRoughness/baseColorFactor"
-    assert anim.samplers[ch.sampler].interpolation == "LINEAR"
-    for t in (0.0, 5.0, 10.0):
-        _, pointers = animated(g, t)
+    assert "KHR_animation_pointer" not in (g.extensionsUsed or [])
+    looks = [i for i, n in enumerate(g.nodes) if ":look" in (n.name or "")]
+    frames = animation_frames(k)
+    assert 2 < len(looks) <= len(frames)
+    for t in (0.0, 2.5, 5.0, 10.0):
+        shown = [i for i in looks if abs(np.linalg.det(worlds(g, t)[i][:3, :3])) > 1e-12]
+        assert len(shown) == 1
+        material = g.materials[g.meshes[g.nodes[shown[0]].mesh].primitives[0].material]
         r = k.goto_time(t)
-        colours = [a["colour"] for _, _, a in r.primitives()]
-        assert pointers[pointer] == pytest.approx([*colours[1], 1.0], abs=1e-6)
-    # the constant colour is a material of its own, not animated
-    others = [m for i, m in enumerate(g.materials) if i != n]
-    assert [m.pbrMetallicRoughness.baseColorFactor for m in others] == [pytest.approx([0.4, 0.4, 0.4, 1.0])]
+        srgb = [a["colour"] for _, _, a in r.primitives()][1]
+        shown_srgb = linear_to_srgb(np.asarray(material.pbrMetallicRoughness.baseColorFactor[:3]))
+        assert np.abs(shown_srgb - np.asarray(srgb)).max() <= 1 / 255  # the step's colour
+    # the keys of each switch: at most three (hidden, shown, hidden again), not one a frame
+    anim = g.animations[0]
+    for ch in anim.channels:
+        assert accessor(g, anim.samplers[ch.sampler].input).shape[0] <= 3
+    # the constant colour is a material of its own, in linear light
+    constant = g.materials[g.meshes[g.nodes[by_path(g)["thing/cube"]].mesh].primitives[0].material]
+    assert constant.pbrMetallicRoughness.baseColorFactor == pytest.approx([*srgb_to_linear([0.4] * 3), 1.0])
+    check_frames(g, k, [0, 30, 120, 240])
 
 
 def test_step_interpolation_gives_step_samplers(tmp_path):
@@ -252,15 +258,23 @@ def test_materials_cameras_and_lights(tmp_path):
     _, pointers = animated(g, 1.0)
     assert pointers["/cameras/0/perspective/yfov"] == pytest.approx([math.radians(60)], abs=1e-6)
     lights = g.extensions["KHR_lights_punctual"]["lights"]
-    assert [(x["type"], x["intensity"], x["color"]) for x in lights] == [
-        ("point", 2.0, [1.0, 0.0, 0.0]), ("directional", 0.5, [1.0, 1.0, 1.0])]
+    # photometric units (see charli.export.sampling.LUX_PER_INTENSITY): lux, and candela at the
+    # light's distance from the middle of the scene (here 3 from the point light)
+    lux = 683 * math.pi
+    middle = (-0.5 + 4.0) / 2  # the scene spans x = -0.5 (the cube) to 4 (the sphere), y and z about 0
+    d2 = middle ** 2 + 3.0 ** 2
+    assert [(x["type"], x["color"]) for x in lights] == [("point", [1.0, 0.0, 0.0]), ("directional", [1.0, 1.0, 1.0])]
+    assert lights[0]["intensity"] == pytest.approx(2.0 * lux * d2)
+    assert lights[1]["intensity"] == pytest.approx(0.5 * lux)
     nodes = by_path(g)
     assert g.nodes[nodes["pointlight"]].extensions == {"KHR_lights_punctual": {"light": 0}}
     assert g.nodes[nodes["pointlight"]].translation == [0.0, 3.0, 0.0]
     assert g.nodes[nodes["ambient"]].extras["ambient"] == pytest.approx(0.3)
     cube = g.meshes[g.nodes[nodes["cube"]].mesh].primitives[0]
     mat = g.materials[cube.material]
-    assert mat.pbrMetallicRoughness.baseColorFactor == pytest.approx([0.2, 0.4, 0.6, 0.5])
+    # glTF colours are linear (the script's are sRGB: IEC 61966-2-1's curve)
+    assert mat.pbrMetallicRoughness.baseColorFactor == pytest.approx([*srgb_to_linear([0.2, 0.4, 0.6]), 0.5])
+    assert mat.pbrMetallicRoughness.baseColorFactor[0] == pytest.approx(0.0331048, abs=1e-6)
     assert mat.pbrMetallicRoughness.metallicFactor == 0
     assert mat.pbrMetallicRoughness.roughnessFactor == pytest.approx((2 / 32) ** 0.25)
     assert mat.alphaMode == "BLEND" and mat.doubleSided
@@ -304,3 +318,21 @@ def test_blobs_are_blended_as_the_renderers_draw_them(tmp_path):
     check_frames(g, k, range(0, 3))
     r = realise(k, 0)
     assert [p.name for p in r.prims] == ["mesh", "mesh"]  # one blended surface, and the sphere
+
+
+def test_animated_lines_grow_linearly_with_the_frames(tmp_path):
+    """A moving line is a node per segment with TRS keys: whip's glTF grows with the frame count
+    (at 289 frames well under 1 MB), and every segment is where the kernel puts it."""
+    whip = Path(__file__).resolve().parents[2] / "examples" / "motion" / "whip.charli"
+    sizes = {}
+    for n in (73, 289):
+        k = charli.load(whip)
+        out = tmp_path / f"whip{n}.glb"
+        export(k, out, frames=range(0, n))
+        sizes[n] = out.stat().st_size
+    assert sizes[289] <= 1_000_000
+    assert sizes[289] / sizes[73] < 4.2  # (4 times the frames; a fixed part besides)
+    g = load(tmp_path / "whip289.glb")
+    assert any(":segment" in (n.name or "") for n in g.nodes)
+    assert not any(p.targets for m in g.meshes for p in m.primitives)  # no morph targets
+    check_frames(g, charli.load(whip), [0, 40, 150, 288])
