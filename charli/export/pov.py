@@ -26,8 +26,15 @@ surfaces' edges, are cylinders 1.5 pixels wide at the distance of the
 centre of the scene's box from the camera (as the gl renderer draws lines
 one pixel wide, antialiased; 1.5 so that every line covers pixel centres),
 with `emission 1 diffuse 0` (unshaded) and no shadow.
-`texture` is left out. POV-Ray writes gamma-encoded pictures by default;
-render with `File_Gamma=1.0` for pixel values that equal the gl renderer's.
+`texture` is left out.
+
+**Colour** (DESIGN.md §8, `charli.colour`): every colour is written in linear
+light (the script's are sRGB) and the scene says `assumed_gamma 1.0`, so
+POV-Ray shades in linear light as `charli render` does; render it with
+`File_Gamma=sRGB` (POV-Ray 3.7's default for PNG output) for a picture in
+sRGB, as `charli render` writes it. The camera's vectors are made exactly
+orthonormal and written with every digit, so POV-Ray finds them
+perpendicular.
 
 **Camera and lights.** The scene's first camera, else the render loop's
 default camera. `pointlight` → `light_source` (POV-Ray's point lights do not
@@ -45,9 +52,10 @@ import os
 
 import numpy as np
 
+from ..colour import srgb_to_linear
 from ..fileio import write_atomic
-from .sampling import (realise, DEFAULT_SIZE, camera_for, edges, fmt, frame_name, held_camera, look, pixel_size,
-                       scene_lights, scene_size, walk, world_bounds)
+from .sampling import (realise, DEFAULT_SIZE, camera_for, edges, exact, fmt, frame_name, held_camera, linear_light,
+                       look, pixel_size, scene_lights, scene_size, walk, world_bounds)
 
 MIRROR = np.diag([1.0, 1.0, -1.0, 1.0])
 LINE_PIXELS = 1.5  # the width of lines, in pixels at the centre of the scene (1.5: every line covers a pixel centre)
@@ -90,7 +98,7 @@ def _mesh2(g) -> str | None:
 
 
 def _texture(lk, line: bool) -> str:
-    r, g, b = lk.colour
+    r, g, b = lk.linear
     pigment = f"pigment {{ color rgbt <{fmt(r)}, {fmt(g)}, {fmt(b)}, {fmt(1.0 - lk.opacity)}> }}"
     if line:
         finish = "finish { emission 1 ambient 0 diffuse 0 }"
@@ -102,36 +110,55 @@ def _texture(lk, line: bool) -> str:
     return f"texture {{ {pigment} {finish} }}"
 
 
+def _orthonormal(right, up, back) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The camera's axes made exactly orthonormal (Gram–Schmidt from its back and up axes)."""
+    b = np.asarray(back, dtype=np.float64)
+    b = b / np.linalg.norm(b)
+    u = np.asarray(up, dtype=np.float64) - b * float(np.dot(up, b))
+    u = u / np.linalg.norm(u)
+    r = np.cross(u, b)
+    if float(np.dot(r, right)) < 0:  # (a mirrored camera keeps its handedness)
+        r = -r
+    return r, u, b
+
+
+def _ve(p) -> str:
+    x, y, z = (float(c) for c in p)
+    return f"<{exact(x)}, {exact(y)}, {exact(z)}>"
+
+
 def _camera(cam, size) -> str:
     w, h = size
-    right, up, back = cam.basis()
+    right, up, back = _orthonormal(*cam.basis())
     forward = -back
     d = 0.5 / math.tan(math.radians(min(max(float(cam.fov), 1e-3), 179.0)) / 2.0)
     f = MIRROR[:3, :3]
+    # every digit: POV-Ray warns of camera vectors that are not perpendicular at 9 significant digits
     return ("camera {\n  perspective\n"
-            f"  location {_v(f @ cam.eye)}\n"
-            f"  direction {_v(f @ forward * d)}\n"
-            f"  up {_v(f @ up)}\n"
-            f"  right {_v(f @ right * (w / h))}\n}}")
+            f"  location {_ve(f @ cam.eye)}\n"
+            f"  direction {_ve(f @ forward * d)}\n"
+            f"  up {_ve(f @ up)}\n"
+            f"  right {_ve(f @ right * (w / h))}\n}}")
 
 
 def frame_text(realisation, camera, size=DEFAULT_SIZE, background=(1.0, 1.0, 1.0), title: str = "",
                size_hint: float | None = None) -> str:
     """The POV-Ray scene of one realisation."""
-    out = [f"// {title}".rstrip(), "// written by Charli (POV-Ray 3.7)", "#version 3.7;"]
+    out = [f"// {title}".rstrip(), "// written by Charli (POV-Ray 3.7): colours in linear light (assumed_gamma 1.0); "
+           "render with File_Gamma=sRGB for the sRGB picture charli render writes", "#version 3.7;"]
     lights = scene_lights(realisation, camera)
     ambient = np.zeros(3)
     for light in lights:
         if light.kind == "ambient":
-            ambient += light.colour
+            ambient += linear_light(light.colour)
     out.append(f"global_settings {{ assumed_gamma 1.0 ambient_light rgb {_v(ambient)} }}")
-    out.append(f"background {{ color rgb {_v(background)} }}")
+    out.append(f"background {{ color rgb {_v(srgb_to_linear(np.asarray(background, dtype=np.float64)))} }}")
     out.append(_camera(camera, size))
     bounds = world_bounds(realisation)
     size_ = size_hint if size_hint is not None else scene_size(realisation)
     centre = (bounds[0] + bounds[1]) / 2 if bounds is not None else np.zeros(3)
     for light in lights:
-        c = _v(light.colour)
+        c = _v(linear_light(light.colour))
         if light.kind == "point":
             out.append(f"light_source {{ {_pov_point(light.position)} color rgb {c} }}")
         elif light.kind == "dir":

@@ -17,6 +17,11 @@ Blobs are polygonised together into one blended mesh, as the renderers draw
 them; that mesh stands in world space, so it is placed with
 `TransformBegin` `CoordSysTransform "world"` `ConcatTransform` … `TransformEnd`.
 
+**Colour.** RenderMan's colours are linear: every `Color` and light colour is
+the script's sRGB colour in linear light (`charli.colour`); lines and
+polylines are drawn with `Surface "constant"` (unshaded, as Charli's
+renderers draw them).
+
 **Conventions.** RenderMan multiplies row vectors (p' = p·M), so each matrix
 is written transposed: `ConcatTransform` takes Charli's column-vector
 matrix M as Mᵀ in row-major order (the translation in the last row), and as
@@ -48,8 +53,9 @@ import os
 import numpy as np
 
 from ..fileio import write_atomic
-from .sampling import (realise, DEFAULT_LINE, DEFAULT_SIZE, camera_for, edges, fmt, held_camera, pixel_size,
-                       scale_factor, scene_lights, world_bounds)
+from ..colour import srgb_to_linear
+from .sampling import (realise, DEFAULT_LINE, DEFAULT_SIZE, DEFAULT_SURFACE, camera_for, edges, fmt, held_camera,
+                       linear_light, pixel_size, scale_factor, scene_lights, world_bounds)
 
 LINE_PIXELS = 1.0  # the width of lines, in pixels at the centre of the scene
 SPECULAR = 0.5
@@ -110,7 +116,7 @@ def frame_text(realisation, frame: int, camera, size=DEFAULT_SIZE, display: str 
     bounds = world_bounds(realisation)
     centre = (bounds[0] + bounds[1]) / 2 if bounds is not None else np.zeros(3)
     for n, light in enumerate(scene_lights(realisation, camera), start=1):
-        c = _nums(light.colour)
+        c = _nums(linear_light(light.colour))
         if light.kind == "point":
             d2 = float(np.sum((np.asarray(light.position) - centre) ** 2))
             out.append(f'{ind}LightSource "pointlight" {n} "from" {_nums(light.position)} '
@@ -121,7 +127,7 @@ def frame_text(realisation, frame: int, camera, size=DEFAULT_SIZE, display: str 
                        f'"to" {_nums(p + np.asarray(light.direction))} "intensity" [1] "lightcolor" {c}')
         else:
             out.append(f'{ind}LightSource "ambientlight" {n} "intensity" [1] "lightcolor" {c}')
-    out += [f"{ind}Color [0.8 0.8 0.8]", f"{ind}Opacity [1 1 1]", f"{ind}{_surface(None)}"]
+    out += [f"{ind}Color {_nums(srgb_to_linear(DEFAULT_SURFACE))}", f"{ind}Opacity [1 1 1]", f"{ind}{_surface(None)}"]
     # geometry drawn more than once: objects
     attrs = realisation.attributes()
     uses: dict[int, int] = {}
@@ -159,7 +165,7 @@ def frame_text(realisation, frame: int, camera, size=DEFAULT_SIZE, display: str 
         elif k == "attribute":
             key = rec.key
             if key == "colour":
-                out.append(f"{pad}Color {_nums(rec.value)}")
+                out.append(f"{pad}Color {_nums(srgb_to_linear(np.asarray(rec.value, dtype=np.float64)))}")
             elif key == "opacity":
                 a = fmt(rec.value)
                 out.append(f"{pad}Opacity [{a} {a} {a}]")
@@ -195,10 +201,9 @@ def _primitive(rec, g, a, world, width: float, objects: dict, pad: str) -> list[
         text = _curves(g.vertices, lines, width / sf if sf > 0 else width)
         if text is None:
             return []
-        if "colour" not in a:
-            return [pad + "AttributeBegin", f"{pad}  Color {_nums(DEFAULT_LINE)}", f"{pad}  {text}",
-                    pad + "AttributeEnd"]
-        return [pad + text]
+        # lines are drawn unshaded, as Charli's renderers draw them: a constant surface
+        colour = [] if "colour" in a else [f"{pad}  Color {_nums(srgb_to_linear(DEFAULT_LINE))}"]
+        return [pad + "AttributeBegin", *colour, f'{pad}  Surface "constant"', f"{pad}  {text}", pad + "AttributeEnd"]
     if not g.face_count:
         return []
     if id(g) in objects:

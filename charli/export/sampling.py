@@ -60,7 +60,7 @@ from typing import Any
 
 import numpy as np
 
-from ..colour import srgb_to_linear_rgb
+from ..colour import srgb_to_linear, srgb_to_linear_rgb
 from ..lang.resolve import walk_expr
 from ..lang.syntax import Pseudo
 from ..motion.track import InterpolatorTrack, Track
@@ -583,6 +583,17 @@ frame (`light_distance`): as bright as Charli's there, brighter nearer, dimmer f
 """
 
 
+def linear_light(colour) -> np.ndarray:
+    """A light's colour (its tint, sRGB as written, times its intensity) in linear light: the tint
+    converted, the intensity kept as the multiplier it is (the tint being taken as the colour
+    divided by its largest component)."""
+    c = np.asarray(colour, dtype=np.float64)
+    m = float(c.max()) if c.size else 0.0
+    if not m > 0.0:
+        return np.zeros(3)
+    return np.asarray(srgb_to_linear(np.clip(c / m, 0.0, 1.0)), dtype=np.float64) * m
+
+
 def world_at(samples: "Samples", node: "Node", frame: int | None = None) -> np.ndarray:
     """A node's world matrix at a frame (its first present frame by default): its locals composed."""
     i = node.first() if frame is None else frame
@@ -696,6 +707,15 @@ SceneLight = Light  # a light in world space: charli.render.lights
 def scene_lights(realisation, camera) -> list[SceneLight]:
     """The realisation's lights, or, when it has none, the gl renderer's default rig placed for `camera`."""
     return placed_lights(realisation) or without_hemisphere(default_rig(*camera.basis()))
+
+
+def exact(x: float) -> str:
+    """A number with every digit a float has (17 significant), no `-0`: for vectors whose
+    relations must survive the text (a camera's orthogonal axes)."""
+    x = float(x)
+    if x == 0 or not math.isfinite(x):
+        return "0"
+    return repr(x)
 
 
 def fmt(x: float) -> str:

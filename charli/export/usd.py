@@ -19,7 +19,9 @@ made valid USD identifiers (`arm#2` → `arm_2`; a clash gets a further
 **Transforms** are one `xformOp:transform` matrix per prim (USD's row-vector
 `GfMatrix4d` is the transpose of Charli's column-vector matrix), so shears are
 kept exactly; looks are `primvars:displayColor` and `primvars:displayOpacity`
-(constant), with the gl renderer's defaults.
+(constant), with the gl renderer's defaults; `displayColor` is in linear
+light, as USD's colours are (the script's are sRGB, `charli.colour`), and
+a mesh file's vertex colours are a `vertex` displayColor.
 
 **Time samples.** Everything that changes between the exported frames —
 transforms, points and topology, colours and opacities, widths, a camera's
@@ -35,8 +37,18 @@ the vertical field of view is Charli's; `horizontalAperture` is that times
 the aspect ratio (`aspect`, default 16:9); `clippingRange` (0.01, 10000);
 both look down local −Z with +Y up. **Lights**: `pointlight` → a
 `SphereLight` with `treatAsPoint`, `dirlight` → a `DistantLight` (USD's shine
-along local −Z too), `ambient` → a `DomeLight`; `intensity` is Charli's,
-unconverted, and `color` the light's colour attribute.
+along local −Z too), `ambient` → a `DomeLight`; `color` is the light's colour
+attribute in linear light. Intensities are UsdLux's (emitted luminance, in
+nits, times 2^`exposure`; `normalize` on for the sphere and distant lights,
+so that their size does not change their power), chosen so that a renderer
+of physical units lights a diffuse surface as Charli does (ρ·intensity·cos θ,
+no fall-off): a dome of luminance I reflects ρ·I, so an `ambient` is its
+intensity; a normalized distant light's intensity is the illuminance E,
+which a diffuse surface reflects as ρE/π, so a `dirlight` is π·I; a
+normalized sphere light of intensity L lights a surface d away to L/(4d²),
+so a `pointlight` is 4π·I·d², d its distance from the middle of the scene at
+the first frame (as the glTF export's candela). `exposure` holds the power
+of two of the largest value, `intensity` the rest.
 """
 
 from __future__ import annotations
@@ -49,7 +61,8 @@ import numpy as np
 
 from ..fileio import atomic_path
 from ..errors import CharliError, CharliFileError
-from .sampling import DEFAULT_SIZE, edges, look, sample, scale_factor
+from ..colour import srgb_to_linear
+from .sampling import DEFAULT_SIZE, edges, light_distance, look, sample, scale_factor
 
 FOCAL = 50.0
 LINE_WIDTH = 0.003  # of the scene's size
@@ -169,9 +182,16 @@ class _Writer:
     def looks(self, node, gprim, looks) -> None:
         if all(lk == looks[0] for lk in looks):
             looks = looks[:1]
-        colour = gprim.CreateDisplayColorPrimvar(self.UsdGeom.Tokens.constant)
-        self.timed(colour.GetAttr(), [lk.colour for lk in looks],
-                   lambda c: self.Vt.Vec3fArray([self.Gf.Vec3f(*c)]))
+        geometry = node.record[node.first()].geometry if node.kind == "surface" else None
+        own = getattr(geometry, "colours", None)
+        if own is not None and len(looks) == 1 and not looks[0].coloured and len(own) == len(geometry.vertices):
+            # a mesh file's vertex colours (linear), when no colour attribute overrides them
+            colour = gprim.CreateDisplayColorPrimvar(self.UsdGeom.Tokens.vertex)
+            colour.GetAttr().Set(self.vec3f_array(srgb_to_linear(np.asarray(own, dtype=np.float64)[:, :3])))
+        else:
+            colour = gprim.CreateDisplayColorPrimvar(self.UsdGeom.Tokens.constant)
+            self.timed(colour.GetAttr(), [lk.linear for lk in looks],
+                       lambda c: self.Vt.Vec3fArray([self.Gf.Vec3f(*c)]))
         if any(lk.opacity < 1.0 for lk in looks):
             op = gprim.CreateDisplayOpacityPrimvar(self.UsdGeom.Tokens.constant)
             self.timed(op.GetAttr(), [lk.opacity for lk in looks], lambda a: self.Vt.FloatArray([a]))
@@ -260,9 +280,23 @@ class _Writer:
         records = node.held(node.record)
         attrs = node.held(node.attrs)
         intensity = [float(r.params[0]) if r.params else 1.0 for r in records]
-        colour = [tuple(float(c) for c in (a or {}).get("colour", (1.0, 1.0, 1.0))) for a in attrs]
-        self.timed(light.CreateIntensityAttr(), intensity, float)
+        colour = [tuple(float(c) for c in srgb_to_linear(np.clip((a or {}).get("colour", (1.0, 1.0, 1.0)), 0, None)))
+                  for a in attrs]
+        # UsdLux units (module docstring): luminance, times 2 ** exposure
+        if isinstance(light, self.UsdLux.SphereLight):
+            scale = 4.0 * math.pi * light_distance(self.s, node) ** 2
+        elif isinstance(light, self.UsdLux.DistantLight):
+            scale = math.pi
+        else:
+            scale = 1.0
+        values = [i * scale for i in intensity]
+        top = max(values) if values else 0.0
+        exposure = float(math.floor(math.log2(top))) if top > 2.0 else 0.0
+        light.CreateExposureAttr().Set(exposure)
+        self.timed(light.CreateIntensityAttr(), [v / 2.0 ** exposure for v in values], float)
         self.timed(light.CreateColorAttr(), colour, lambda c: self.Gf.Vec3f(*c))
+        if not isinstance(light, self.UsdLux.DomeLight):
+            light.CreateNormalizeAttr().Set(True)
         if isinstance(light, self.UsdLux.SphereLight):
             light.CreateTreatAsPointAttr().Set(True)
             light.CreateRadiusAttr().Set(0.0)

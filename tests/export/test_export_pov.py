@@ -115,3 +115,23 @@ def test_povray_shows_the_colour_where_the_camera_sees_it(tmp_path):
     assert right[2] > 100 and right[2] > 3 * right[0]
     assert pixels[2, 2].min() > 250  # white background
     assert os.path.exists(tmp_path / "c.png")
+
+
+def test_camera_vectors_are_orthonormal_to_the_last_digit_and_colours_linear(tmp_path):
+    """POV-Ray warns "Camera vectors are not perpendicular" when they are not to about 1e-9: they
+    are made orthonormal and written with every digit. Colours are linear (assumed_gamma 1.0)."""
+    from charli.colour import srgb_to_linear
+
+    k = charli.loads("camera(37) lookat(<3.3, 4.7, 5.1>, <0.2, 0.1, -0.3>); cube(1) colour(0.5, 0.2, 0.9);")
+    export(k, tmp_path / "c.pov", size=(160, 90))
+    text = (tmp_path / "c.pov").read_text()
+    cam = re.search(r"camera \{(.*?)\}", text, re.S).group(1)
+    fields = dict(re.findall(r"(location|direction|up|right) (<[^>]*>)", cam))
+    direction, up, right = (_vec(fields[k]) for k in ("direction", "up", "right"))
+    unit = [v / np.linalg.norm(v) for v in (direction, up, right)]
+    for a in range(3):
+        for b in range(a + 1, 3):
+            assert abs(np.dot(unit[a], unit[b])) < 1e-15
+    assert "assumed_gamma 1.0" in text
+    r, g, b = srgb_to_linear([0.5, 0.2, 0.9])
+    assert re.search(rf"rgbt <{r:.9g}, {g:.9g}, {b:.9g}, 0>", text)

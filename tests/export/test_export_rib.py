@@ -109,3 +109,27 @@ def test_blobs_are_blended_and_placed_where_the_kernel_puts_them(tmp_path):
     export(k, tmp_path / "b.rib", frames=range(0, 3))
     text = (tmp_path / "b.rib").read_text()
     check(text, k, range(0, 3))  # every primitive, the blended blob mesh too, where the kernel puts it
+
+
+def test_colours_are_linear_and_lines_unshaded(tmp_path):
+    """RenderMan's colours are linear (the script's sRGB converted, charli.colour); lines and
+    polylines are drawn with a constant surface, unshaded as Charli's renderers draw them."""
+    from charli.colour import srgb_to_linear
+
+    k = charli.loads("pointlight(1) colour(1, 0.5, 0) translatey(3);\ncube(1) colour(0.5, 0.2, 0.9);\n"
+                     "line(<0,0,0>, <1,0,0>);\npolyline(<0,0,0>, <1,1,0>, <2,0,0>) colour(0, 0, 1);")
+    export(k, tmp_path / "c.rib")
+    requests = rib_requests((tmp_path / "c.rib").read_text())
+    colours = [a[0] for n, a in requests if n == "Color"]
+    assert colours[0] == pytest.approx(srgb_to_linear([0.8] * 3), abs=1e-8)  # the default grey
+    assert any(c == pytest.approx(list(srgb_to_linear([0.5, 0.2, 0.9])), abs=1e-8) for c in colours)
+    light = next(a for n, a in requests if n == "LightSource")
+    assert light[light.index("lightcolor") + 1] == pytest.approx(list(srgb_to_linear([1, 0.5, 0])), abs=1e-8)
+    # every Curves request has a constant surface in force: the nearest Surface before it
+    surfaces = []
+    for n, a in requests:
+        if n == "Surface":
+            surfaces.append(a[0])
+        elif n == "Curves":
+            assert surfaces[-1] == "constant"
+    assert sum(n == "Curves" for n, _ in requests) == 2

@@ -12,6 +12,7 @@ pxr = pytest.importorskip("pxr")
 from pxr import Gf, Usd, UsdGeom, UsdLux  # noqa: E402
 
 import charli  # noqa: E402
+from charli.colour import srgb_to_linear  # noqa: E402
 from charli.export import export  # noqa: E402
 from charli.export.sampling import animation_frames, realise, walk  # noqa: E402
 from charli.export.usd import identifier  # noqa: E402
@@ -85,7 +86,8 @@ def test_stage_settings_and_hierarchy(tmp_path):
     cube = UsdGeom.Mesh(meshes[0])
     assert list(cube.GetFaceVertexCountsAttr().Get()) == [4] * 6
     assert cube.GetSubdivisionSchemeAttr().Get() == UsdGeom.Tokens.none
-    assert list(cube.GetDisplayColorAttr().Get()) == [Gf.Vec3f(0.8, 0.8, 0.8)]
+    # USD's colours are linear: the default 0.8 grey (sRGB) is 0.6038 in linear light
+    assert list(cube.GetDisplayColorAttr().Get()) == [Gf.Vec3f(*srgb_to_linear([0.8] * 3))]
     assert identifier("arm#2") == "arm_2" and identifier("2d") == "_2d"
 
 
@@ -116,7 +118,7 @@ def test_points_and_colours_are_time_sampled(tmp_path):
         r = k.goto_frame(f)
         (rec, _, attrs), = r.primitives()
         np.testing.assert_allclose(np.array(mesh.GetPointsAttr().Get(f)), rec.vertices, atol=1e-6)
-        assert tuple(mesh.GetDisplayColorAttr().Get(f)[0]) == pytest.approx(attrs["colour"], abs=1e-6)
+        assert tuple(mesh.GetDisplayColorAttr().Get(f)[0]) == pytest.approx(srgb_to_linear(attrs["colour"]), abs=1e-6)
     assert list(mesh.GetDisplayOpacityAttr().Get()) == [0.5]
     # between frames USD interpolates the samples linearly: a linear size is exact there too
     r = k.goto_time(0.51)
@@ -144,11 +146,17 @@ def test_cameras_and_lights(tmp_path):
         assert gf.GetFieldOfView(Gf.Camera.FOVVertical) == pytest.approx(fov, abs=1e-4)
         assert gf.aspectRatio == pytest.approx(2.0)
     np.testing.assert_allclose(world(cam.GetPrim(), 0)[:3, 3], [0, 0, 5])
+    # UsdLux units (charli.export.usd): luminance times 2^exposure; a point light 4π·I·d² with d its
+    # distance (3) from the middle of the scene (the cube at the origin), a distant light π·I
+    def emitted(light):
+        return light.GetIntensityAttr().Get() * 2 ** light.GetExposureAttr().Get()
+
     point = UsdLux.SphereLight(stage.GetPrimAtPath("/World/pointlight"))
-    assert point.GetIntensityAttr().Get() == 2 and tuple(point.GetColorAttr().Get()) == (1, 0, 0)
-    assert point.GetTreatAsPointAttr().Get()
-    assert UsdLux.DistantLight(stage.GetPrimAtPath("/World/dirlight")).GetIntensityAttr().Get() == 0.5
-    assert UsdLux.DomeLight(stage.GetPrimAtPath("/World/ambient")).GetIntensityAttr().Get() == pytest.approx(0.3)
+    assert emitted(point) == pytest.approx(4 * math.pi * 2 * 3.0 ** 2, rel=1e-6)
+    assert 1 <= point.GetIntensityAttr().Get() < 2 and point.GetNormalizeAttr().Get()
+    assert tuple(point.GetColorAttr().Get()) == (1, 0, 0) and point.GetTreatAsPointAttr().Get()
+    assert emitted(UsdLux.DistantLight(stage.GetPrimAtPath("/World/dirlight"))) == pytest.approx(math.pi * 0.5)
+    assert emitted(UsdLux.DomeLight(stage.GetPrimAtPath("/World/ambient"))) == pytest.approx(0.3)
 
 
 def test_lines_are_curves_of_a_constant_world_width(tmp_path):
