@@ -6,6 +6,13 @@ for formats whose colours are linear by convention (glTF, USD, RIB), and back.
 
 This is the one place the convention lives (DESIGN.md §8): colours written in a
 script are sRGB; shading happens in linear light; pictures are written as sRGB.
+The exporters follow it (docs/models.md, "Colour"): glTF (baseColorFactor,
+COLOR_0, light colours), USD (displayColor, light colours) and RenderMan RIB
+(Color, lightcolor) carry linear values, as those formats say; POV-Ray files
+carry linear values under `assumed_gamma 1.0`, to be rendered with
+`File_Gamma=sRGB`, so that they shade and write like `charli render`; OBJ's
+MTL, which has no convention, keeps the script's values. A vertex colour read
+from a mesh file is taken as sRGB, as files store display colours.
 The transfer functions are IEC 61966-2-1's piecewise curves, not a 2.2 power.
 Values outside [0, 1] are extended symmetrically (the sign kept), so that an
 overshooting animation stays continuous rather than clamped.
