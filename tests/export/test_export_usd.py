@@ -181,3 +181,18 @@ def test_blobs_are_blended_as_the_renderers_draw_them(tmp_path):
     export(k, tmp_path / "b.usda", frames=range(0, 3))
     stage = Usd.Stage.Open(str(tmp_path / "b.usda"))
     check_frames(stage, k, range(0, 3))
+
+
+def test_a_mesh_files_polygons_and_vertex_colours_reach_usd(tmp_path):
+    """USD keeps the polygons of a mesh file (a quad floor and walls, a roof of triangles) and its
+    vertex colours, in linear light, as a vertex displayColor."""
+    house = Path(__file__).resolve().parents[2] / "examples" / "modelling" / "assets" / "house.obj"
+    k = charli.loads(f'mesh("{house}");')
+    export(k, tmp_path / "h.usda")
+    stage = Usd.Stage.Open(str(tmp_path / "h.usda"))
+    mesh = UsdGeom.Mesh(stage.GetPrimAtPath("/World/mesh"))
+    assert list(mesh.GetFaceVertexCountsAttr().Get()) == [4] * 5 + [3] * 4
+    colour = mesh.GetDisplayColorPrimvar()
+    assert colour.GetInterpolation() == UsdGeom.Tokens.vertex
+    (rec, _, _), = k.realisation.primitives()
+    np.testing.assert_allclose(np.array(colour.Get()), srgb_to_linear(rec.geometry.colours[:, :3]), atol=1e-6)

@@ -7,11 +7,15 @@ from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
+from hypothesis import HealthCheck, given
+from hypothesis import settings as hsettings
+from hypothesis import strategies as st
 
 import charli
 from charli.cli import main
 from charli.lang.include import library_dir
 from charli.lang.load import read_file
+from strategies import scripts
 
 
 def write(folder: Path, name: str, text: str) -> Path:
@@ -204,3 +208,17 @@ def test_the_studio_outline_shows_included_definitions_read_only_or_editable(tmp
     assert far["editable"] is False                            # not beside the script: read-only
     with pytest.raises(charli.CharliError, match="not a file this script includes"):
         view.included(str(script), Session(script))
+
+
+@given(scripts(), st.integers(0, 60))
+@hsettings(max_examples=40, suppress_health_check=[HealthCheck.function_scoped_fixture])
+def test_a_script_included_realises_as_the_script_itself(tmp_path, text, frame):
+    """Any script placed whole in a file and included realises record for record as itself, and
+    the including script is written as its include alone."""
+    folder = tmp_path / f"s{abs(hash(text)) % 10 ** 9}"
+    folder.mkdir(exist_ok=True)
+    (folder / "lib.charli").write_text(text)
+    main_file = write(folder, "main.charli", 'include "lib.charli";\n')
+    alone, included = charli.loads(text), charli.load(main_file)
+    assert included.goto_frame(frame).listing() == alone.goto_frame(frame).listing()
+    assert included.to_script() == 'include "lib.charli";\n'
