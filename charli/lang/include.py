@@ -1,9 +1,12 @@
-"""`include`: a script's `include "path";` statements in, the files they name found, read and parsed.
+"""`include`: a script's `include "path";` statements in, the files they name found, read, parsed
+and placed in the body where they stand.
 
 DESIGN.md §8: `include "path.charli";` stands at the top level or in a
 definition's body, and the file's variables, definitions and statements are
-placed where it stands, with the scoping of text written there. This module
-finds and reads the files; `charli.lang.resolve` places them (`Resolver.expand`).
+placed where it stands, with the scoping of text written there. The resolver
+calls `expand` for a body with includes; `Includer` finds and reads the files;
+`scene_script` reads a glTF file's node hierarchy as Charli; `plan_add_script`
+is `Kernel.add_script`.
 
 - **Where a file is looked for**: a path is taken relative to the folder of
   the file that includes it, then to each folder of `CHARLI_PATH` (separated
@@ -29,7 +32,9 @@ import re
 
 import numpy as np
 
-from ..errors import FILE_SHIFT, CharliFileError, Source
+from ..errors import FILE_SHIFT, CharliFileError, CharliNameError, Source
+from ..scene import description as D
+from . import syntax as S
 from ..types.assets import Assets
 
 LIBRARY = "charli:"
@@ -226,6 +231,101 @@ def main_source(text: str, filename: str) -> Source:
     src = Source.of(text, filename, table=table)
     table.append(src)
     return src
+
+
+# -- placing included files in a body (the resolver calls these) ------------------------------
+def expand(resolver, node: D.Node, body: S.Body) -> S.Body:
+    """The body with the files it includes placed where the `include`s stand (DESIGN.md §8);
+    `resolver` is the `charli.lang.resolve.Resolver` resolving it (its errors and includer).
+
+    An include among the variables (section "head") places the file's variables there, its
+    definitions before the body's own and its statements before the body's own; one among
+    the definitions places its definitions there and its statements first; one among the
+    statements places its statements there. Variables of a later include follow the
+    body's own (a variable is visible from its declaration on, and all come first).
+    """
+    if resolver.includer is None:
+        resolver.includer = Includer(resolver.source)
+    own_file = D.file_index(node.start)
+    bodies = []
+    for inc in body.includes:
+        bodies.append((inc, included_body(resolver, node, inc)))
+        if D.file_index(inc.start) == own_file:  # (not the includes of an included file)
+            got = bodies[-1][1]
+            added = (len(got.vars), len(got.defs), len(got.stmts)) if got is not None else (0, 0, 0)
+            node.includes.append(D.Include(inc.path, resolver.found_files.get(id(inc), inc.path), inc.section,
+                                           inc.position, inc.comments, added, inc.start, inc.end))
+
+    def placed(own: list, section: str, field: str, before: tuple, after: tuple) -> list:
+        out: list = []
+        for inc, got in bodies:
+            if got is not None and inc.section in before:
+                out.extend(getattr(got, field))
+        i = 0
+        for inc, got in bodies:
+            if inc.section == section:
+                out.extend(own[i:inc.position])
+                i = max(i, inc.position)
+                if got is not None:
+                    out.extend(getattr(got, field))
+        out.extend(own[i:])
+        for inc, got in bodies:
+            if got is not None and inc.section in after:
+                out.extend(getattr(got, field))
+        return out
+
+    controls = list(body.controls)
+    for inc, got in bodies:
+        if got is not None and got.controls:
+            if node.parent is not None:
+                c = got.controls[0]
+                resolver.error(CharliNameError, "`control` declarations belong at the top of the script: "
+                           "this file is included inside a definition", c.start, c.end)
+            else:
+                controls.extend(got.controls)
+    return S.Body(vars=placed(body.vars, "head", "vars", (), ("defs", "stmts")),
+                  controls=controls,
+                  defs=placed(body.defs, "defs", "defs", ("head",), ("stmts",)),
+                  stmts=placed(body.stmts, "stmts", "stmts", ("head", "defs"), ()),
+                  end_comments=body.end_comments)
+
+def included_body(resolver, node: D.Node, inc: S.IncludeStmt) -> S.Body | None:
+    """The parsed body of the file an include names, its own includes placed; None (the error
+    recorded) when it cannot be found, read or parsed, or when it adds nothing."""
+    from ..errors import CharliFileError
+    from .parser import parse
+
+    includer = resolver.includer
+    including = resolver.source.at(inc.start)
+    file, looked = includer.find(inc.path, including)
+    if file is None:
+        where = ", ".join(f or "/" for f in dict.fromkeys(looked)) or "nowhere"
+        resolver.error(CharliFileError, f"cannot find the file to include {inc.path!r} (looked in {where})",
+                   inc.start, inc.end, hint="CHARLI_PATH and --include-dir add folders to look in")
+        return None
+    resolver.found_files[id(inc)] = file
+    chain = includer.chain(including)
+    names = [os.path.abspath(f) if not f.startswith("<") and not f.startswith("charli:") else f for f in chain]
+    if includer.key(file) in [includer.key(n) for n in names]:
+        shown = " -> ".join([*reversed(chain), file])
+        resolver.error(CharliFileError, f"include cycle: {shown}", inc.start, inc.end,
+                   hint="a file cannot include itself, directly or through the files it includes")
+        return None
+    if includer.already(node, includer.key(file)):
+        return None
+    try:
+        src = includer.source(file, including, inc.start, inc.end)
+    except CharliError as err:
+        resolver.errors.append(err)
+        return None
+    before = len(resolver.errors)
+    tree = parse(src, resolver.errors)
+    if len(resolver.errors) > before:
+        return None
+    body = tree.body
+    if body.includes:
+        body = expand(resolver, node, body)
+    return body
 
 
 def is_path(source_or_path) -> bool:

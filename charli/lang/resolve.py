@@ -17,8 +17,6 @@ so one run reports them all.
 
 from __future__ import annotations
 
-import os
-
 from ..errors import CharliArityError, CharliError, CharliNameError, Source, did_you_mean
 from ..motion.track import ControllerTrack, InterpFn, InterpolatorTrack
 from ..scene import description as D
@@ -114,7 +112,7 @@ class Resolver:
         self.errors = errors
         self.consume = consume
         self.includer = includer
-        self._found: dict[int, str] = {}  # id of an include statement -> the file it named
+        self.found_files: dict[int, str] = {}  # id of an include statement -> the file it named
         self.model_uses: list[tuple[D.Instance | D.ModelValue, D.Node]] = []
 
     def error(self, cls, message: str, start: int, end: int, hint: str | None = None) -> None:
@@ -166,98 +164,11 @@ class Resolver:
 
     # -------------------------------------------------------------------- include
     def expand(self, node: D.Node, body: S.Body) -> S.Body:
-        """The body with the files it includes placed where the `include`s stand (DESIGN.md §8).
+        """The body with the files it includes placed where the `include`s stand
+        (`charli.lang.include.expand`)."""
+        from .include import expand
 
-        An include among the variables (section "head") places the file's variables there, its
-        definitions before the body's own and its statements before the body's own; one among
-        the definitions places its definitions there and its statements first; one among the
-        statements places its statements there. Variables of a later include follow the
-        body's own (a variable is visible from its declaration on, and all come first).
-        """
-        if self.includer is None:
-            from .include import Includer
-
-            self.includer = Includer(self.source)
-        own_file = D.file_index(node.start)
-        bodies = []
-        for inc in body.includes:
-            bodies.append((inc, self.included_body(node, inc)))
-            if D.file_index(inc.start) == own_file:  # (not the includes of an included file)
-                got = bodies[-1][1]
-                added = (len(got.vars), len(got.defs), len(got.stmts)) if got is not None else (0, 0, 0)
-                node.includes.append(D.Include(inc.path, self._found.get(id(inc), inc.path), inc.section,
-                                               inc.position, inc.comments, added, inc.start, inc.end))
-
-        def placed(own: list, section: str, field: str, before: tuple, after: tuple) -> list:
-            out: list = []
-            for inc, got in bodies:
-                if got is not None and inc.section in before:
-                    out.extend(getattr(got, field))
-            i = 0
-            for inc, got in bodies:
-                if inc.section == section:
-                    out.extend(own[i:inc.position])
-                    i = max(i, inc.position)
-                    if got is not None:
-                        out.extend(getattr(got, field))
-            out.extend(own[i:])
-            for inc, got in bodies:
-                if got is not None and inc.section in after:
-                    out.extend(getattr(got, field))
-            return out
-
-        controls = list(body.controls)
-        for inc, got in bodies:
-            if got is not None and got.controls:
-                if node.parent is not None:
-                    c = got.controls[0]
-                    self.error(CharliNameError, "`control` declarations belong at the top of the script: "
-                               "this file is included inside a definition", c.start, c.end)
-                else:
-                    controls.extend(got.controls)
-        return S.Body(vars=placed(body.vars, "head", "vars", (), ("defs", "stmts")),
-                      controls=controls,
-                      defs=placed(body.defs, "defs", "defs", ("head",), ("stmts",)),
-                      stmts=placed(body.stmts, "stmts", "stmts", ("head", "defs"), ()),
-                      end_comments=body.end_comments)
-
-    def included_body(self, node: D.Node, inc: S.IncludeStmt) -> S.Body | None:
-        """The parsed body of the file an include names, its own includes placed; None (the error
-        recorded) when it cannot be found, read or parsed, or when it adds nothing."""
-        from ..errors import CharliFileError
-        from .parser import parse
-
-        includer = self.includer
-        including = self.source.at(inc.start)
-        file, looked = includer.find(inc.path, including)
-        if file is None:
-            where = ", ".join(f or "/" for f in dict.fromkeys(looked)) or "nowhere"
-            self.error(CharliFileError, f"cannot find the file to include {inc.path!r} (looked in {where})",
-                       inc.start, inc.end, hint="CHARLI_PATH and --include-dir add folders to look in")
-            return None
-        self._found[id(inc)] = file
-        chain = includer.chain(including)
-        names = [os.path.abspath(f) if not f.startswith("<") and not f.startswith("charli:") else f for f in chain]
-        if includer.key(file) in [includer.key(n) for n in names]:
-            shown = " -> ".join([*reversed(chain), file])
-            self.error(CharliFileError, f"include cycle: {shown}", inc.start, inc.end,
-                       hint="a file cannot include itself, directly or through the files it includes")
-            return None
-        if includer.already(node, includer.key(file)):
-            return None
-        try:
-            src = includer.source(file, including, inc.start, inc.end)
-        except CharliError as err:
-            self.errors.append(err)
-            return None
-        before = len(self.errors)
-        tree = parse(src, self.errors)
-        if len(self.errors) > before:
-            return None
-        body = tree.body
-        if body.includes:
-            body = self.expand(node, body)
-        return body
+        return expand(self, node, body)
 
     def declare(self, scope: Scope, name: str, binding, start: int, end: int) -> bool:
         if name in scope.names:
