@@ -190,9 +190,9 @@ class SceneView:
 
     # ---------------------------------------------------------------- outline and framing
     def outline(self) -> list[dict]:
-        """The definitions, nested: name, parameters and the span of the `def` line; a definition
-        read from an included file also has `file` (its name, for the "include" message) and the
-        span is in that file's text."""
+        """The definitions, nested: name, parameters and the span of the `def` line; for a
+        definition read from an included file the span is the `include` that brought it in, and
+        `file` (its name, for the "include" message), `fileFrom` and `fileTo` (its span there)."""
         description = self.kernel.description
 
         def entry(node: D.Node) -> dict:
@@ -201,8 +201,13 @@ class SceneView:
             if description.from_include(node):
                 src = description.source.at(node.start)
                 offsets = Offsets(src.text)
-                out.update({"file": src.filename, "from": offsets.to_utf16(node.start - src.base),
-                            "to": offsets.to_utf16(node.end - src.base)})
+                # in the editor's text: the include that brought the file in (a click goes there)
+                by, start, end = src.included_from
+                while by.included_from is not None and by.base != 0:
+                    by, start, end = by.included_from
+                out.update({"file": src.filename, "fileFrom": offsets.to_utf16(node.start - src.base),
+                            "fileTo": offsets.to_utf16(node.end - src.base),
+                            "from": self.offsets.to_utf16(max(start, 0)), "to": self.offsets.to_utf16(max(end, 0))})
             else:
                 out.update({"from": self.offsets.to_utf16(max(node.start, 0)),
                             "to": self.offsets.to_utf16(max(node.end, 0))})

@@ -200,7 +200,9 @@ def test_the_studio_outline_shows_included_definitions_read_only_or_editable(tmp
     assert "file" not in outline["own"]
     post = outline["post"]
     assert post["file"] == str(tmp_path / "lib.charli")
-    assert LIB[post["from"]:].startswith("def post")   # the span is in the included file's text
+    assert LIB[post["fileFrom"]:].startswith("def post")   # its span in the included file's text
+    text = script.read_text()
+    assert text[post["from"]:post["to"]] == 'include "lib.charli"'  # in the editor: the include
     shown = view.included(post["file"], Session(script))
     assert shown["text"] == LIB and shown["editable"] is False   # read-only without --allow-dir
     assert view.included(post["file"], Session(script, allow_dir=True))["editable"] is True
