@@ -466,7 +466,8 @@ def test_mesh_reads_an_obj_relative_to_base_dir(tmp_path):
     (tmp_path / "models").mkdir()
     (tmp_path / "models" / "box.obj").write_text(CUBE_OBJ)
     g = build("mesh", "models/box.obj", base_dir=str(tmp_path))
-    assert g.vertices.shape == (8, 3) and len(g.faces) == 12  # quads come in as triangles
+    assert g.vertices.shape == (8, 3) and len(g.faces) == 6  # the file's quads stay quads
+    assert all(len(f) == 4 for f in g.faces) and len(g.triangles) == 12
     assert np.allclose(g.vertices[1], (0.5, -0.5, -0.5))  # the file's vertex order
     assert_closed_outward(g, 1.0, rel=1e-12)
     absolute = build("mesh", str(tmp_path / "models" / "box.obj"), base_dir="/nonexistent")
