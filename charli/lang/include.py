@@ -244,7 +244,9 @@ def expand(resolver, node: D.Node, body: S.Body) -> S.Body:
     statements places its statements there. Variables of a later include follow the
     body's own (a variable is visible from its declaration on, and all come first).
     """
-    if resolver.includer is None:
+    if resolver.includer is None:  # (resolved without `read_description`: the script made file 0)
+        if resolver.source.table is None:
+            resolver.source = main_source(resolver.source.text, resolver.source.filename)
         resolver.includer = Includer(resolver.source)
     own_file = D.file_index(node.start)
     bodies = []

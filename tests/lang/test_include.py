@@ -224,3 +224,18 @@ def test_a_script_included_realises_as_the_script_itself(tmp_path, text, frame):
     alone, included = charli.loads(text), charli.load(main_file)
     assert included.goto_frame(frame).listing() == alone.goto_frame(frame).listing()
     assert included.to_script() == 'include "lib.charli";\n'
+
+
+def test_resolving_a_tree_alone_places_errors_in_the_included_file(tmp_path):
+    """A caller that parses and resolves itself (the language server's checker) gets included files'
+    errors at their own file, line and column too."""
+    from charli.errors import Source
+    from charli.kernel.registry import Registry
+    from charli.lang.parser import parse
+    from charli.lang.resolve import resolve
+
+    write(tmp_path, "bad.charli", "def q\n    cube(1) rotatq(3);\nend;\n")
+    source = Source.of('include "bad.charli";\nq;\n', str(tmp_path / "main.charli"))
+    errors: list = []
+    resolve(parse(source, errors), source, Registry.default(), errors)
+    assert [(e.file, e.line, e.column) for e in errors] == [(str(tmp_path / "bad.charli"), 2, 13)]
