@@ -47,6 +47,7 @@ nav:
       - Pseudo-variables: reference/pseudo-variables.md
   - Guides:
       - Motion control: motion.md
+      - Models in, models out: models.md
       - The studio: studio.md
       - Editors and the language server: editors.md
       - Jupyter: jupyter.md
