@@ -24,7 +24,9 @@ import numpy as np
 
 # IEC 61966-2-1: the linear toe below these thresholds, a 2.4 power with an offset above
 _ENCODED_TOE = 0.04045
-_LINEAR_TOE = 0.0031308
+_LINEAR_TOE = _ENCODED_TOE / 12.92  # 0.0031308049...: the toe's end in linear light, exactly where the
+# encoded one maps to (the standard's rounded 0.0031308 would send 0.04045 up the other branch and back
+# to 0.04044997)
 
 
 def srgb_to_linear(c):
