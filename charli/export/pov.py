@@ -54,7 +54,7 @@ import numpy as np
 
 from ..colour import srgb_to_linear
 from ..fileio import write_atomic
-from .sampling import (realise, DEFAULT_SIZE, camera_for, edges, exact, fmt, frame_name, held_camera, linear_light,
+from .sampling import (realise, DEFAULT_SIZE, camera_for, edges, exact, fmt, frame_name, held_camera,
                        look, pixel_size, scene_lights, scene_size, walk, world_bounds)
 
 MIRROR = np.diag([1.0, 1.0, -1.0, 1.0])
@@ -150,7 +150,7 @@ def frame_text(realisation, camera, size=DEFAULT_SIZE, background=(1.0, 1.0, 1.0
     ambient = np.zeros(3)
     for light in lights:
         if light.kind == "ambient":
-            ambient += linear_light(light.colour)
+            ambient += np.asarray(light.colour, dtype=np.float64)
     out.append(f"global_settings {{ assumed_gamma 1.0 ambient_light rgb {_v(ambient)} }}")
     out.append(f"background {{ color rgb {_v(srgb_to_linear(np.asarray(background, dtype=np.float64)))} }}")
     out.append(_camera(camera, size))
@@ -158,7 +158,7 @@ def frame_text(realisation, camera, size=DEFAULT_SIZE, background=(1.0, 1.0, 1.0
     size_ = size_hint if size_hint is not None else scene_size(realisation)
     centre = (bounds[0] + bounds[1]) / 2 if bounds is not None else np.zeros(3)
     for light in lights:
-        c = _v(linear_light(light.colour))
+        c = _v(np.asarray(light.colour, dtype=np.float64))
         if light.kind == "point":
             out.append(f"light_source {{ {_pov_point(light.position)} color rgb {c} }}")
         elif light.kind == "dir":

@@ -55,7 +55,7 @@ import numpy as np
 from ..fileio import write_atomic
 from ..colour import srgb_to_linear
 from .sampling import (realise, DEFAULT_LINE, DEFAULT_SIZE, DEFAULT_SURFACE, camera_for, edges, fmt, held_camera,
-                       linear_light, pixel_size, scale_factor, scene_lights, world_bounds)
+                       pixel_size, scale_factor, scene_lights, world_bounds)
 
 LINE_PIXELS = 1.0  # the width of lines, in pixels at the centre of the scene
 SPECULAR = 0.5
@@ -116,7 +116,7 @@ def frame_text(realisation, frame: int, camera, size=DEFAULT_SIZE, display: str 
     bounds = world_bounds(realisation)
     centre = (bounds[0] + bounds[1]) / 2 if bounds is not None else np.zeros(3)
     for n, light in enumerate(scene_lights(realisation, camera), start=1):
-        c = _nums(linear_light(light.colour))
+        c = _nums(np.asarray(light.colour, dtype=np.float64))
         if light.kind == "point":
             d2 = float(np.sum((np.asarray(light.position) - centre) ** 2))
             out.append(f'{ind}LightSource "pointlight" {n} "from" {_nums(light.position)} '

@@ -583,17 +583,6 @@ frame (`light_distance`): as bright as Charli's there, brighter nearer, dimmer f
 """
 
 
-def linear_light(colour) -> np.ndarray:
-    """A light's colour (its tint, sRGB as written, times its intensity) in linear light: the tint
-    converted, the intensity kept as the multiplier it is (the tint being taken as the colour
-    divided by its largest component)."""
-    c = np.asarray(colour, dtype=np.float64)
-    m = float(c.max()) if c.size else 0.0
-    if not m > 0.0:
-        return np.zeros(3)
-    return np.asarray(srgb_to_linear(np.clip(c / m, 0.0, 1.0)), dtype=np.float64) * m
-
-
 def world_at(samples: "Samples", node: "Node", frame: int | None = None) -> np.ndarray:
     """A node's world matrix at a frame (its first present frame by default): its locals composed."""
     i = node.first() if frame is None else frame

@@ -135,3 +135,17 @@ def test_camera_vectors_are_orthonormal_to_the_last_digit_and_colours_linear(tmp
     assert "assumed_gamma 1.0" in text
     r, g, b = srgb_to_linear([0.5, 0.2, 0.9])
     assert re.search(rf"rgbt <{r:.9g}, {g:.9g}, {b:.9g}, 0>", text)
+
+
+def test_a_lights_colour_is_converted_to_linear_light_once(tmp_path):
+    """A light's sRGB colour reaches POV-Ray in linear light, converted once (not twice, as a
+    light already linear from `charli.render.lights` was before)."""
+    from charli.colour import srgb_to_linear
+
+    k = charli.loads("pointlight(1) colour(1, 0.5, 0) translatey(3);\ncube(1);")
+    export(k, tmp_path / "l.pov")
+    text = (tmp_path / "l.pov").read_text()
+    m = re.search(r"light_source \{[^}]*?color rgb <([^>]*)>", text)
+    assert m, text
+    got = [float(x) for x in m.group(1).split(",")]
+    assert got == pytest.approx(list(srgb_to_linear([1.0, 0.5, 0.0])), abs=1e-6)
