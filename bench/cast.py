@@ -27,6 +27,7 @@ import statistics
 import time
 
 import charli
+from charli.kernel.fragments import Instant
 from charli.kernel.traverse import Traversal
 
 
@@ -77,7 +78,7 @@ def main() -> None:
         static.append(time.perf_counter() - t)
         assert k.stats["casts_performed"] == 0
         t = time.perf_counter()
-        Traversal(program, settings).run(f / settings.fps, float(f))
+        Traversal(program, settings).run(Instant.at_frame(f, settings.fps))
         recast.append(time.perf_counter() - t)
         for cache in fresh._traversal.cast_caches:
             cache.clear()

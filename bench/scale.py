@@ -54,6 +54,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 import charli  # noqa: E402
+from charli.kernel.fragments import Instant  # noqa: E402
 from charli.kernel.traverse import Traversal  # noqa: E402
 
 from update import grid_script  # noqa: E402  (the W2 field of bench/update.py)
@@ -150,7 +151,7 @@ def child_scene(name: str, args) -> dict:
         fresh = Traversal(program, settings)
         gc.collect()
         t, c = time.perf_counter(), time.process_time()
-        fresh.run(0.0, 0.0)
+        fresh.run(Instant(0.0, 0))
         fulls.append(time.perf_counter() - t)
         fulls_cpu.append(time.process_time() - c)
         del fresh

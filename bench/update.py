@@ -28,6 +28,7 @@ import statistics
 import time
 
 import charli
+from charli.kernel.fragments import Instant
 from charli.kernel.traverse import Traversal
 
 SPIN = "rotatey({0 at 0 sec linear 360 at 100/24 sec})"
@@ -63,7 +64,7 @@ def run(name: str, text: str, frames: int, animated: int) -> None:
         for f in range(1, frames + 1, max(1, frames // 20)):
             fresh = Traversal(program, settings)
             t = time.perf_counter()
-            fresh.run(f / settings.fps, float(f))
+            fresh.run(Instant.at_frame(f, settings.fps))
             fulls.append(time.perf_counter() - t)
     finally:
         gc.unfreeze()

@@ -29,7 +29,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .pieces import PLACEMENT, PrimPiece, then
+from .fragments import PLACEMENT, Site, then
+from .statements import PrimPiece
 from .realisation import TRANSFORM, made_record
 
 # a batch keeps the records of at most this many parameter values (as a maker does), and at
@@ -77,7 +78,7 @@ class Batch:
         key = tuple(recs[0].params for recs in records)
         self.current = self.cache[key] = (records, [recs[0].matrix for recs in records])
 
-    def patch(self, T, F, R, W, rbase: int, pbase: int, dirty: dict) -> None:
+    def patch(self, T, F: list, at: Site) -> None:
         values = []
         for s in self.slots:
             params = s.fn(F, T)
@@ -93,6 +94,8 @@ class Batch:
         if hit is self.current:
             return
         self.current = hit
+        out, rbase, pbase = at.patch, at.rbase, at.pbase
+        R, W = out.records, out.world
         records, matrices = hit
         for s, recs in zip(self.slots, records):
             for i, rec in zip(s.positions, recs):
@@ -103,13 +106,13 @@ class Batch:
             rows = np.matmul(rows, m) if rows is not None else np.broadcast_to(m, (self.size, 4, 4))
         if self.prefix is not None:
             rows = np.matmul(self.prefix, rows)
-        at = self.prims + pbase if pbase else self.prims
-        changed = (W[at] != rows).any(axis=(1, 2))
+        where = self.prims + pbase if pbase else self.prims
+        changed = (W[where] != rows).any(axis=(1, 2))
         if not changed.all():
-            at, rows = at[changed], rows[changed]
-        W[at] = rows
-        for i in at.tolist():
-            dirty.setdefault(i, set()).add(PLACEMENT)
+            where, rows = where[changed], rows[changed]
+        W[where] = rows
+        for i in where.tolist():
+            out.mark(i, PLACEMENT)
 
     def make(self, values: list, T) -> tuple:
         """The records of every statement for these parameters (checked once, by the first)."""

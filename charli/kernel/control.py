@@ -29,6 +29,7 @@ from ..motion.controller import Controller, snapshot
 from ..motion.events import CONTROLLER, FRAME, EventList
 from ..scene import description as D
 from .codegen import ExprCompiler, Runtime
+from .fragments import Instant
 
 
 class CaptureStale(UserWarning):
@@ -52,7 +53,7 @@ class _Context:
     def args(self) -> tuple:
         """The declaration's arguments evaluated now, with the defaults of those left out."""
         t = self.time
-        given = self._args_fn(None, _Instant(t, math.floor(t * self.fps + 1e-9)))
+        given = self._args_fn(None, _ArgsContext(t, math.floor(t * self.fps + 1e-9)))
         params = self.motion.controls[self.name].kind.params
         if len(given) < len(params) and not params[-1].variadic:
             given += tuple(float(p.default) if isinstance(p.default, (int, float)) else p.default
@@ -106,16 +107,15 @@ class _Context:
         return self.world_matrix(path, at)[:3, 3].copy()
 
 
-class _Instant:
-    """The traversal context a controller's arguments are evaluated in: a time and a frame."""
+class _ArgsContext:
+    """The context a controller's arguments are evaluated in, as compiled code reads it: a time and a frame."""
 
-    __slots__ = ("time", "frame", "channels", "channel_gen")
+    __slots__ = ("time", "frame", "channels")
 
     def __init__(self, time: float, frame: int) -> None:
         self.time = time
         self.frame = float(frame)
         self.channels = {}
-        self.channel_gen = 0
 
 
 class MotionControl:
@@ -226,14 +226,19 @@ class MotionControl:
 
     # -------------------------------------------------------------------- reading the scene
     def realisation_now(self, t: float | None = None):
-        """The realisation at the event list's current time (or at `t`), with the controllers' live values."""
+        """The realisation at the event list's current time (or at `t`), with the controllers' live values.
+
+        It is realised for its own instant, passed to the kernel: the kernel's
+        instant (`time`, `frame`) is the one asked for, and stays so.
+        """
         k = self.kernel
         t = self.events.now if t is None else t
-        if k._realisation is None or k._time != t or k._channel_key != ("live", self.generation, self._live_gen):
-            k._time = t
-            k._frame = math.floor(t * k.fps + 1e-9)
-            k._update()
-        return k._realisation
+        instant = Instant.at_time(t, k.fps, ("live", self.generation, self._live_gen))
+        r = k._realisation
+        if r is None or r.instant != instant:
+            k._prepare()
+            r = k._realise(instant, self.live())
+        return r
 
     def instance(self, path: str, t: float) -> tuple[np.ndarray, set]:
         """(world matrix, definitions its placement depends on) of the instance at `path` at time t."""

@@ -21,6 +21,7 @@ from ..lang.writer import write
 from ..scene.description import Description
 from ..types.assets import Assets
 from .control import MotionControl
+from .fragments import Instant
 from .editing import EditingMixin
 from .program import Program
 from .collector import paused_collector
@@ -49,8 +50,7 @@ class Kernel(EditingMixin):
         self._edited_items: set = set()  # items changed by those edits (compiled afresh)
         self._realisation: Realisation | None = None
         self._motion: MotionControl | None = None  # the script's controllers, when it declares any
-        self._channel_key = None                    # which controller values the realisation shows
-        self._time = 0.0
+        self._time = 0.0                            # the instant asked for (goto_time, goto_frame)
         self._frame = 0
         self.stats: dict[str, int] = {}
 
@@ -127,6 +127,21 @@ class Kernel(EditingMixin):
         return self._update()
 
     def _update(self) -> Realisation:
+        """Realise the kernel's current instant (`time`, `frame`), with its controllers' values."""
+        self._prepare()
+        channels, key, wakes = {}, None, 0
+        if self.description.root.controls:
+            if self._motion is None:
+                self._motion = MotionControl(self, self.description.root.controls)
+            before = self._motion.wakes
+            channels, key = self._motion.channels_for(self._frame)  # may run the event list (and traverse)
+            wakes = self._motion.wakes - before
+        realisation = self._realise(Instant(self._time, self._frame, key), channels)
+        self.stats["controller_wakes"] = wakes
+        return realisation
+
+    def _prepare(self) -> None:
+        """Bring the compiled program up to date with the registry and the edits made since the last update."""
         if self._program is not None and self.registry.version != self._registry_version:
             # names are bound to registered types at load: bind them again (a type may have been
             # replaced or removed; an unknown name is reported as at load)
@@ -146,46 +161,39 @@ class Kernel(EditingMixin):
                 self._traversal.invalidate(affected)
         self._edited.clear()
         self._edited_items.clear()
-        if self._program is None:
-            self._program = Program(self.description, self.registry, self.settings)
-            self._traversal = Traversal(self._program, self.settings)
-            self._registry_version = self.registry.version
-        wakes = 0
-        if self.description.root.controls:
-            if self._motion is None:
-                self._motion = MotionControl(self, self.description.root.controls)
-            time, frame = self._time, self._frame
-            before = self._motion.wakes
-            channels, key = self._motion.channels_for(frame)  # may run the event list (and traverse)
-            wakes = self._motion.wakes - before
-            self._time, self._frame = time, frame
-            self._traversal.channels = channels
-            self._traversal.channel_gen = self._channel_key = key
+        self.compile()
+
+    def _realise(self, instant: Instant, channels: dict) -> Realisation:
+        """Make the realisation of `instant` the kernel's: replayed when it was realised from the same
+        capture before, else patched or rebuilt. The kernel's own instant (`time`, `frame`) is not touched:
+        controllers realise other instants through here while the kernel moves to its own."""
+        traversal = self._traversal
         previous = self._realisation
-        replay = self._traversal.frames.get((self._channel_key, self._time)) if self._motion else None
+        replay = traversal.frames.get(instant) if instant.key is not None else None
         if replay is not None:
             records, prims, world = replay
             patched = False
-            self._traversal.live = None  # what is shown is no longer the live realisation: rebuild next
-            self._traversal.stats = {"records_evaluated": 0, "records_rebuilt": 0, "subtrees_skipped": 0,
-                                     "instances": 0, "casts_performed": 0, "patched": 0, "frames_replayed": 1}
+            traversal.live = None  # what is shown is no longer the live realisation: rebuild next
+            traversal.stats = {"records_evaluated": 0, "records_rebuilt": 0, "subtrees_skipped": 0,
+                               "instances": 0, "casts_performed": 0, "patched": 0, "frames_replayed": 1}
         else:
-            records, prims, world, patched = self._traversal.run(self._time, float(self._frame))
-            if self._motion is not None and self._channel_key[0] == "capture":
-                self._traversal.remember(self._channel_key, self._time, records, prims, world)
+            records, prims, world, patched = traversal.run(instant, channels)
+            if instant.key is not None and instant.key[0] == "capture":
+                traversal.remember(instant, records, prims, world)
         if patched:
-            self._realisation = Realisation(records, prims, world, previous=previous, dirty=self._traversal.dirty)
+            realisation = Realisation(records, prims, world, previous=previous, dirty=traversal.dirty)
         else:
             if previous is not None and replay is None:
                 # a rebuild may reuse arrays the previous one reads: keep what a diff against it needs
                 # (after a replay nothing writes into them any more: the next update rebuilds)
                 previous.attributes()
-            self._realisation = Realisation(records, prims, world, previous=previous)
+            realisation = Realisation(records, prims, world, previous=previous)
         self._updates += 1
-        self._realisation.update = self._updates  # `changes` tells what changed since update - 1
-        self.stats = dict(self._traversal.stats)
-        self.stats["controller_wakes"] = wakes
-        return self._realisation
+        realisation.update = self._updates  # `changes` tells what changed since update - 1
+        realisation.instant = instant
+        self._realisation = realisation
+        self.stats = dict(traversal.stats)
+        return realisation
 
     def realisation_for(self, accepts) -> Realisation:
         """The current realisation with every primitive a renderer does not accept cast into one it
@@ -248,9 +256,9 @@ class Kernel(EditingMixin):
         """Drop every capture and run the controllers again, up to the current frame."""
         m = self._motion_control()
         if m is not None:
-            m.reset()
             self._traversal = Traversal(self._program, self.settings)  # cached fragments held old values
             self._realisation = None
+            m.reset()
         return self._update()
 
     def _motion_control(self) -> "MotionControl | None":

@@ -2,7 +2,7 @@
 
 Every definition becomes a `CNode` (its activation-record layout, compiled
 variable initialisers, recursion limit and body) and every item a `Piece`
-(`charli.kernel.traverse`). Expressions are compiled to Python functions;
+(`charli.kernel.statements`, `.instances`, `.casts`). Expressions are compiled to Python functions;
 parameters that are constant are evaluated once, here, and their records
 built once. Consecutive items that cannot change with time and write no
 variables are grouped into runs, realised once per distinct input.
@@ -19,9 +19,12 @@ from ..types.base import REQUIRED
 from .analysis import Analysis, analyse, item_exprs
 from .codegen import ExprCompiler, ModelRef, Runtime
 from .realisation import ATTRIBUTE, PRIMITIVE, TRANSFORM
-from .pieces import (AssignPiece, AttributePiece, CastStage, ConsumerPiece, ForPiece, IfPiece, InstancePiece,
-                     Modified, PrimPiece, RecordMaker, RunPiece, TransformPiece)
-from .traverse import Builder, realise_body
+from .casts import CastStage, ConsumerPiece
+from .fragments import Builder, InstanceKey
+from .instances import InstancePiece
+from .records import Modified, RecordMaker
+from .statements import (AssignPiece, AttributePiece, ForPiece, IfPiece, PrimPiece, RunPiece, TransformPiece,
+                         realise_body)
 
 
 class CNode:
@@ -70,12 +73,9 @@ class CNode:
             if type(v) is ModelRef:
                 return None
         c = T.counters
-        key = (self.index, args, tuple([c[i] for i in self.reach_idx]), free)
-        if self.reads_time:
-            key += (T.time, T.frame, T.channel_gen)
-        if self.valuators:
-            key += tuple([v.value for v in self.valuators])
-        return key
+        return InstanceKey(self.index, args, tuple([c[i] for i in self.reach_idx]), free,
+                           T.instant if self.reads_time else None,
+                           tuple([v.value for v in self.valuators]) if self.valuators else ())
 
     def activation(self, static, args: tuple, T) -> list:
         """A new activation record: static link, arguments, then the variables initialised in order."""

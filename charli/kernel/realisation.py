@@ -335,6 +335,7 @@ class Realisation:
         self._lights: list | None = None
         self._changes: Changes | None = None
         self.update: int | None = None  # the kernel's count of updates when this one was made
+        self.instant = None             # the `Instant` it realises (set by the kernel)
         if dirty is not None:
             self._changes = Changes(False, {i: frozenset(a) for i, a in dirty.items()})
             if previous is not None and previous.records is records and previous.prims is prims:

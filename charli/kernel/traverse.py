@@ -24,6 +24,11 @@ Two ways to update:
   matrices of those patched one by one are computed together after the patch
   (`place_moved`): a million-record field updates in milliseconds.
 
+The instant is an argument: `run(instant, channels)` realises the `Instant`
+it is given (the kernel's, or one a controller reads), and nothing is
+restored afterwards. A patch writes through a `Patch` (the live arrays and
+the change report) at each body's `Site` (`charli.kernel.fragments`).
+
 Nesting is driven by an explicit stack of generators, never by the Python
 call stack, so `max_depth` is a budget and never a RecursionError.
 """
@@ -35,142 +40,7 @@ import numpy as np
 from ..errors import CharliBudgetError, CharliError
 from .batch import Batch, make_plan
 from .collector import paused_collector
-from .pieces import IDENTITY, PLACEMENT, budget_error
-from .realisation import Record
-
-_NO_REL = np.zeros((0, 4, 4))
-_NO_REL.setflags(write=False)
-
-
-class Fragment:
-    __slots__ = ("records", "prims", "rel", "end", "entries", "passed")
-
-    def __init__(self, records: list, prims: list, rel: np.ndarray, end, entries, passed: int = 0) -> None:
-        self.records = records
-        self.prims = prims
-        self.rel = rel          # (len(prims), 4, 4): world matrices relative to the fragment's start
-        self.end = end          # the current matrix it leaves behind (None: identity)
-        self.entries = entries  # the pieces to re-evaluate when patching (bodies only), or None
-        self.passed = passed    # pieces of the body that a patch passes over (they cannot change)
-
-
-class Entry:
-    """Where one re-evaluated piece of a body stands in the body's fragment, and what it made."""
-
-    __slots__ = ("piece", "rec_off", "rec_len", "prim_off", "prim_len", "ctm", "ctm_after", "chain",
-                 "child", "child_key", "patched", "live")
-
-    def __init__(self, piece, rec_off: int, prim_off: int, ctm) -> None:
-        self.piece = piece
-        self.rec_off = rec_off
-        self.prim_off = prim_off
-        self.ctm = ctm
-        self.rec_len = self.prim_len = 0
-        self.ctm_after = self.chain = self.child = self.child_key = self.live = None
-        self.patched = False
-
-    def copy(self) -> "Entry":
-        e = Entry(self.piece, self.rec_off, self.prim_off, self.ctm)
-        e.rec_len, e.prim_len, e.ctm_after = self.rec_len, self.prim_len, self.ctm_after
-        e.chain, e.child, e.child_key = self.chain, self.child, self.child_key
-        return e
-
-    def child_live(self) -> "Live":
-        """The live copy of the child's entries (patching changes the copy, never the cached child)."""
-        if self.live is None:
-            self.live = Live(e.copy() for e in self.child.entries)
-        return self.live
-
-
-class Live(list):
-    """The live entries of one body, with the plan a patch follows (`charli.kernel.batch`)."""
-
-    __slots__ = ("plan",)
-
-    def __init__(self, entries=()) -> None:
-        super().__init__(entries)
-        self.plan = None
-
-
-class Builder:
-    """Collects one fragment: records, primitives and their relative world matrices."""
-
-    __slots__ = ("records", "prims", "parts", "singles", "ctm", "limit", "source", "entries", "chain",
-                 "child", "child_key", "passed", "placed")
-
-    def __init__(self, limit: int, source, entries: list | None = None) -> None:
-        self.records: list = []
-        self.prims: list = []
-        self.parts: list = []       # arrays of relative matrices, in order
-        self.singles: list = []     # pending single matrices (flushed into parts)
-        self.ctm = None             # current matrix relative to the fragment's start (None: identity)
-        self.limit = limit
-        self.source = source
-        self.entries = entries      # recording the entries of a body, or None
-        self.chain = self.child = self.child_key = None  # what the last piece made (for its entry)
-        self.passed = 0
-        self.placed: list = []      # (part index, fragment) of the fragments placed as they are
-
-    def prim(self, rec: Record, m) -> None:
-        self.records.append(rec)
-        self.prims.append(rec)
-        self.singles.append(IDENTITY if m is None else m)
-
-    def fragment(self, frag: Fragment, m, item) -> None:
-        if len(self.records) + len(frag.records) > self.limit:
-            raise budget_error(self.limit, item, self.source)
-        self.records += frag.records
-        if frag.prims:
-            self.prims += frag.prims
-            if self.singles:
-                self.parts.append(np.array(self.singles))
-                self.singles = []
-            if m is None:
-                self.placed.append((len(self.parts), frag))
-                self.parts.append(frag.rel)
-            else:
-                self.parts.append(np.matmul(m, frag.rel))
-
-    def finish(self) -> Fragment:
-        parts = self.parts
-        if self.singles:
-            parts.append(np.array(self.singles))
-        if not parts:
-            rel = _NO_REL
-        elif len(parts) == 1:
-            rel = parts[0]
-        else:
-            rel = np.concatenate(parts)
-            if self.placed:
-                # the fragments placed as they are read their matrices from this one's from now on
-                # (the same rows; every fragment's `rel` is only read): one copy of them, not two
-                offsets = np.cumsum([0] + [len(p) for p in parts])
-                for i, frag in self.placed:
-                    frag.rel = rel[offsets[i]:offsets[i + 1]]
-        return Fragment(self.records, self.prims, rel, self.ctm, self.entries, self.passed)
-
-
-def realise_body(T, pieces: list, F, b: Builder):
-    """Realise a body's pieces, noting an entry for each piece that a patch must re-evaluate."""
-    entries = b.entries
-    for p in pieces:
-        if p.entry:
-            e = Entry(p, len(b.records), len(b.prims), b.ctm)
-            b.chain = b.child = b.child_key = None
-            if p.descends:
-                yield from p.realise(T, F, b)
-            else:
-                p.realise(T, F, b)
-            e.rec_len = len(b.records) - e.rec_off
-            e.prim_len = len(b.prims) - e.prim_off
-            e.ctm_after, e.chain, e.child, e.child_key = b.ctm, b.chain, b.child, b.child_key
-            entries.append(e)
-        else:
-            b.passed += 1
-            if p.descends:
-                yield from p.realise(T, F, b)
-            else:
-                p.realise(T, F, b)
+from .fragments import PLACEMENT, Fragment, Instant, Live, Patch, RunKey, Site
 
 
 class Traversal:
@@ -180,10 +50,12 @@ class Traversal:
         self.program = program
         self.settings = settings
         self.cnodes = program.cnodes
+        # the instant being realised, as compiled code reads it (`C.time`, `C.frame`, `C.channels`):
+        # set from the `Instant` a run is given, for that run
+        self.instant = Instant(0.0, 0)
         self.time = 0.0
         self.frame = 0.0
         self.channels: dict = {}    # controller name -> channel -> value, for the instant realised
-        self.channel_gen = 0        # changes whenever `channels` hold other values (part of time keys)
         self.counters: list[int] = [0] * len(program.cnodes)
         self.cache: dict = {}       # fragments used since the last rebuild
         self.previous: dict = {}    # fragments of the rebuild before: reused, or dropped after this one
@@ -194,15 +66,14 @@ class Traversal:
         self.cast_caches = [{} for _ in range(program.casts)]
         self.stats: dict[str, int] = {}
         self.patch_depth = 0
-        self.live: list[Entry] | None = None  # entries of the root body, as realised now
+        self.live: list | None = None         # entries of the root body, as realised now
         self.live_counters: list[int] | None = None
         self.arrays = None                    # (records, prims, world) of the live realisation
         self.dirty: dict | None = None        # what the last update changed, when it was a patch
-        self.frames: dict = {}                # (capture key, time) -> realised arrays, for replay
+        self.frames: dict = {}                # instant -> realised arrays, for replay
         self.kept = 0                         # records held by `cache`
         self.largest = 0                      # records of the largest fragment made
         self.frames_held = 0                  # records held by `frames`
-        self.moved: list = []                 # primitives a patch moved: (index, prefix, transforms)
 
     # -------------------------------------------------------------------- caches
     def invalidate(self, nodes: set[int]) -> None:
@@ -210,10 +81,10 @@ class Traversal:
         info = self.program.run_info
 
         def stale(key) -> bool:
-            if key[0] == "run":
-                where, reach = info.get(key[1], (None, ()))
+            if type(key) is RunKey:
+                where, reach = info.get(key.run, (None, ()))
                 return where is None or where in nodes or any(i in nodes for i in reach)
-            return key[0] in nodes
+            return key.node in nodes
 
         for table in (self.cache, self.previous):
             for key in [k for k in table if stale(k)]:
@@ -230,21 +101,20 @@ class Traversal:
     FRAMES_BUDGET = 4_000_000
     """How many records the replay memo may hold (references to shared records, plus world matrices)."""
 
-    def remember(self, capture_key, time: float, records: list, prims: list, world) -> None:
+    def remember(self, instant: Instant, records: list, prims: list, world) -> None:
         """Keep a frame realised from a capture, so showing it again replays it without a traversal.
 
         The realisation of a captured frame depends only on the description,
-        the settings and the capture, and an edit or a new capture drops the
-        memo (`invalidate`, a new `Traversal`). Oldest frames go first beyond
-        `FRAMES_BUDGET` records.
+        the settings and the capture (which the instant's key names), and an
+        edit or a new capture drops the memo (`invalidate`, a new `Traversal`).
+        Oldest frames go first beyond `FRAMES_BUDGET` records.
         """
-        key = (capture_key, time)
-        if key in self.frames or len(records) > self.FRAMES_BUDGET:
+        if instant in self.frames or len(records) > self.FRAMES_BUDGET:
             return
         while self.frames and self.frames_held + len(records) > self.FRAMES_BUDGET:
             old = self.frames.pop(next(iter(self.frames)))
             self.frames_held -= len(old[0])
-        self.frames[key] = (list(records), list(prims), np.array(world))  # copies: patches write in place
+        self.frames[instant] = (list(records), list(prims), np.array(world))  # copies: patches write in place
         self.frames_held += len(records)
 
     KEEP_SLACK = 100_000
@@ -283,18 +153,20 @@ class Traversal:
         return frag
 
     # -------------------------------------------------------------------- updates
-    def run(self, time: float, frame: float):
+    def run(self, instant: Instant, channels: dict | None = None):
         """Bring the realisation to an instant: patch it in place if possible, else rebuild it.
 
-        Returns (records, prims, world, patched). The cyclic garbage collector is paused meanwhile
+        `channels`: the controllers' values for the instant (controller name ->
+        channel -> value), which `instant.key` names. Returns (records, prims,
+        world, patched). The cyclic garbage collector is paused meanwhile
         (`paused_collector`).
         """
         with paused_collector():
-            return self._run(time, frame)
+            return self._run(instant, channels if channels is not None else {})
 
-    def _run(self, time: float, frame: float):
-        self.time = time
-        self.frame = frame
+    def _run(self, instant: Instant, channels: dict):
+        self.instant = instant
+        self.time, self.frame, self.channels = instant.time, float(instant.frame), channels
         self.stats = {"records_evaluated": 0, "records_rebuilt": 0, "subtrees_skipped": 0,
                       "instances": 0, "casts_performed": 0, "patched": 0,
                       "statements_batched": 0}
@@ -304,13 +176,12 @@ class Traversal:
                 counters[cn.index] = cn.initial_counter(self)
             if self.live is not None and counters == self.live_counters:
                 records, prims, world = self.arrays
-                dirty: dict = {}
+                out = Patch(records, prims, world)
                 self.stats["subtrees_skipped"] += self.live_passed
-                self.moved = []
-                ok = self.patch_body(self.live, self.root_activation(), records, prims, world, 0, 0, None, dirty)
+                ok = self.patch_body(self.live, self.root_activation(), Site(out, 0, 0))
                 if ok:
-                    self.place_moved(world, dirty)
-                    self.dirty = dirty
+                    self.place_moved(out)
+                    self.dirty = out.dirty
                     self.stats["patched"] = 1
                     if len(self.cache) > 4 * self.cache_floor:
                         self.rotate()
@@ -322,7 +193,7 @@ class Traversal:
         except CharliError as err:
             self.live = None  # a patch that failed half way leaves nothing to patch from
             if err.frame is None:
-                err.frame = int(frame)
+                err.frame = instant.frame
             raise
         self.rotate()
         world = np.array(frag.rel)  # owned and writable: patches write into it
@@ -348,30 +219,31 @@ class Traversal:
             F[slot] = fn(F, self)
         return F
 
-    def patch_body(self, entries: "Live", F, R, P, W, rbase: int, pbase: int, M, dirty: dict) -> bool:
+    def patch_body(self, entries: Live, F: list, at: Site) -> bool:
         """Re-evaluate a body's entries in place, following its plan (the animated primitive
         statements in batches); False when the body has to be rebuilt."""
         plan = entries.plan
-        if plan is None or not plan.fits(entries, M):
-            plan = entries.plan = make_plan(entries, R, rbase, M)
+        if plan is None or not plan.fits(entries, at.placement):
+            plan = entries.plan = make_plan(entries, at.patch.records, at.rbase, at.placement)
         for step in plan.steps:
             if type(step) is Batch:
-                step.patch(self, F, R, W, rbase, pbase, dirty)
+                step.patch(self, F, at)
                 self.stats["statements_batched"] += step.size
-            elif not step.piece.patch(self, step, F, R, P, W, rbase, pbase, M, dirty):
+            elif not step.piece.patch(self, step, F, at):
                 return False
         return True
 
-    def place_moved(self, W: np.ndarray, dirty: dict) -> None:
+    def place_moved(self, out: Patch) -> None:
         """The world matrices of the primitives a patch moved, in a few batched products.
 
         Each queued primitive is (index, prefix, transform records in emission
         order): its world matrix is prefix·t1·t2·…, as a fresh traversal
         composes it. Only rows that differ are written and reported.
         """
-        moved, self.moved = self.moved, []
+        moved, out.moved = out.moved, []
         if not moved:
             return
+        W = out.world
         groups: dict = {}
         for q in moved:
             groups.setdefault((len(q[2]), q[1] is None), []).append(q)
@@ -389,7 +261,7 @@ class Traversal:
                 at, rows = at[changed], rows[changed]
                 W[at] = rows
             for i in at.tolist():
-                dirty.setdefault(i, set()).add(PLACEMENT)
+                out.mark(i, PLACEMENT)
 
     def drive(self, gen) -> Fragment:
         """Run body generators on an explicit stack; each yield asks for a model instance's body."""

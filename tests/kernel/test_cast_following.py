@@ -8,7 +8,7 @@ import random
 import numpy as np
 
 import charli
-from charli.kernel.pieces import CAST_CACHE_LIMIT
+from charli.kernel.casts import CAST_CACHE_LIMIT
 from charli.types.softobjects import BlobSurfaces
 
 

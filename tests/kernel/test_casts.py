@@ -171,11 +171,11 @@ def test_the_log_of_operations_appends_to_the_cast_and_to_the_script():
 def test_a_frame_in_which_nothing_feeding_a_cast_changed_does_not_walk_its_input(monkeypatch):
     # a cast model's primitives are grouped by type only when its realisation is new to the cast:
     # the frame that finds the same realisation again reuses the cast without reading them
-    import charli.kernel.pieces as pieces
+    import charli.kernel.instances as instances
 
     grouped = []
-    real = pieces.cast_pieces
-    monkeypatch.setattr(pieces, "cast_pieces", lambda frag: grouped.append(frag) or real(frag))
+    real = instances.cast_pieces
+    monkeypatch.setattr(instances, "cast_pieces", lambda frag: grouped.append(frag) or real(frag))
     k = charli.loads("def two\n  cube(1);\n  cube(1) translatex({ 0 at 0 sec linear 2 at 1 sec });\nend;\n"
                      "two cast to mesh;\n")
     k.goto_frame(0)

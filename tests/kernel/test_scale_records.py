@@ -12,6 +12,7 @@ import pytest
 import charli
 from charli.kernel.realisation import ATTRIBUTE, POP, PRIMITIVE, PUSH, TRANSFORM, Record
 from charli.kernel.registry import Builtin
+from charli.kernel.fragments import Instant, RunKey
 from charli.kernel.traverse import Traversal
 
 
@@ -85,7 +86,7 @@ def test_constant_parameters_are_checked_once_and_every_traversal_builds_its_rec
     k = charli.loads(f"def f\n{cubes}\nend;\nf;\n")
     r = k.goto_frame(0)
     fresh = Traversal(k._program, k.settings)
-    records, _, world, _ = fresh.run(0.0, 0.0)
+    records, _, world, _ = fresh.run(Instant(0.0, 0))
     assert fresh.stats["records_rebuilt"] == 20     # ten cubes and ten translates, built again
     assert [x.params for x in records] == [x.params for x in r]
     assert all(np.copysign(1.0, x.params[1]) > 0 for x in records if x.name == "translate")
@@ -150,11 +151,11 @@ def test_fragments_placed_as_they_are_share_the_matrices_of_the_body_that_holds_
     r = k.goto_frame(0)
     T = k._traversal
     frags = [f for table in (T.cache, T.previous) for f in table.values() if len(f.prims)]
-    assert sum(key[0] == "run" for table in (T.cache, T.previous) for key in table) == 10  # of nine cubes
+    assert sum(type(key) is RunKey for table in (T.cache, T.previous) for key in table) == 10  # of nine cubes
     owners = {id(f.rel if f.rel.base is None else f.rel.base): f.rel if f.rel.base is None else f.rel.base
               for f in frags}
     assert sum(a.nbytes for a in owners.values()) == 100 * 16 * 8   # one copy of the field's matrices
     assert not np.shares_memory(r.world, next(iter(owners.values())))  # the live one apart
     fresh = Traversal(k._program, k.settings)
     k.goto_frame(5)
-    assert np.array_equal(fresh.run(5 / 24, 5.0)[2], k.realisation.world)
+    assert np.array_equal(fresh.run(Instant.at_frame(5, 24))[2], k.realisation.world)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -271,3 +272,18 @@ def test_a_controller_attaches_through_the_api_to_an_item_parameter(registry):
     assert "dog translate(2, f.y, 0);" in k.to_script()
     k.goto_frame(24)
     assert positions(k.realisation)[0][1] == k.captured("f")[24]["y"]
+
+
+def test_rerun_runs_the_controllers_again_to_the_current_frame():
+    # the springs read the hand's position when they start: realising that instant for them must not
+    # move the kernel to it (rerun used to leave the kernel at frame 0, with only frame 0 captured)
+    whip = (Path(__file__).resolve().parents[2] / "examples" / "motion" / "whip.charli").read_text()
+    k = charli.loads(whip)
+    k.goto_frame(12)
+    before = k.realisation.listing()
+    r = k.rerun()
+    assert (k.frame, k.time) == (12, 0.5)
+    assert sorted(k.captured("whip")) == list(range(13))
+    assert r is k.realisation and r.listing() == before
+    fresh = charli.loads(whip)
+    assert fresh.goto_frame(12).listing() == r.listing()

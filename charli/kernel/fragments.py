@@ -1,0 +1,251 @@
+"""Fragments and the named values of a patch: what a traversal makes, and where it stands.
+
+In: the records and world matrices a traversal makes, piece by piece. Out:
+- `Fragment`: the realisation of a stretch of a body (a run of items, a model
+  instance, a block) as its records, its primitives and their world matrices
+  relative to the stretch's start, plus the `entries` a patch re-evaluates;
+- `Builder`: collects one fragment;
+- `Entry` / `Live`: where one re-evaluated piece stands in its body's
+  fragment, and the live entries of one body;
+- `Instant`: the instant being realised (time, frame, and the key of the
+  controllers' channels), one frozen value passed down a traversal;
+- `Site` and `Patch`: where a body stands in the live realisation, and the
+  live realisation being patched with the change report it collects;
+- `InstanceKey` / `RunKey`: the cache keys of a model instance's body and of a
+  run of items, by name.
+
+Every piece module imports this one; it imports none of them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from ..errors import CharliBudgetError
+
+GEOMETRY, PLACEMENT, LOOK = "geometry", "transform", "attributes"
+"""The aspects of a primitive a change report names."""
+
+IDENTITY = np.eye(4)
+IDENTITY.setflags(write=False)
+_NO_REL = np.zeros((0, 4, 4))
+_NO_REL.setflags(write=False)
+
+
+def then(ctm, m):
+    """The current matrix after concatenating `m` (None stands for the identity)."""
+    if ctm is None:
+        return m
+    if m is None:
+        return ctm
+    return ctm @ m
+
+
+def budget_error(limit: int, item, source) -> CharliBudgetError:
+    start, end = (item.start, item.end) if item is not None else (None, None)
+    return CharliBudgetError(f"the realisation would exceed max_records ({limit:,} records) here",
+                             source if item is not None else None, start, end,
+                             hint="raise the kernel's max_records, or lower a recursion's limit")
+
+
+# ---------------------------------------------------------------------------- instants and keys
+
+
+@dataclass(frozen=True, slots=True)
+class Instant:
+    """The instant a realisation is computed for: time (seconds), frame, and which controller
+    values it shows (`key`: None without controllers, else the capture's or the live values' key)."""
+
+    time: float
+    frame: int
+    key: Any = None
+
+    @staticmethod
+    def at_time(t: float, fps: float, key: Any = None) -> "Instant":
+        """The instant at time t: its frame is the one under way at t."""
+        return Instant(t, math.floor(t * fps + 1e-9), key)
+
+    @staticmethod
+    def at_frame(n: int, fps: float, key: Any = None) -> "Instant":
+        """The instant of frame n (time n / fps)."""
+        return Instant(n / fps, int(n), key)
+
+
+class InstanceKey(NamedTuple):
+    """What a model instance's body depends on (a tuple: hashed and compared in C, millions a run)."""
+
+    node: int               # the compiled node's index
+    args: tuple             # its evaluated arguments
+    counters: tuple         # the recursion counters of every model it can enter
+    free: tuple             # the values of the enclosing bindings it reads
+    instant: Any = None     # the instant, when its body reads time
+    valuators: tuple = ()   # the values of the valuators it reads
+
+    def same_instance(self, other: "InstanceKey") -> bool:
+        """Whether `other` is the same instance at another instant (only time and valuators differ)."""
+        return (self.node == other.node and self.args == other.args and self.counters == other.counters
+                and self.free == other.free)
+
+
+class RunKey(NamedTuple):
+    """What a run of items' realisation depends on."""
+
+    run: int                # the run's ident (`Program.run_info`)
+    reads: tuple            # the values of the bindings it reads
+    counters: tuple         # the recursion counters of the models it can enter
+
+
+# ---------------------------------------------------------------------------- fragments
+
+
+class Fragment:
+    __slots__ = ("records", "prims", "rel", "end", "entries", "passed")
+
+    def __init__(self, records: list, prims: list, rel: np.ndarray, end, entries, passed: int = 0) -> None:
+        self.records = records
+        self.prims = prims
+        self.rel = rel          # (len(prims), 4, 4): world matrices relative to the fragment's start
+        self.end = end          # the current matrix it leaves behind (None: identity)
+        self.entries = entries  # the pieces to re-evaluate when patching (bodies only), or None
+        self.passed = passed    # pieces of the body that a patch passes over (they cannot change)
+
+
+class Entry:
+    """Where one re-evaluated piece of a body stands in the body's fragment, and what it made."""
+
+    __slots__ = ("piece", "rec_off", "rec_len", "prim_off", "prim_len", "ctm", "ctm_after", "chain",
+                 "child", "child_key", "patched", "live")
+
+    def __init__(self, piece, rec_off: int, prim_off: int, ctm) -> None:
+        self.piece = piece
+        self.rec_off = rec_off
+        self.prim_off = prim_off
+        self.ctm = ctm
+        self.rec_len = self.prim_len = 0
+        self.ctm_after = self.chain = self.child = self.child_key = self.live = None
+        self.patched = False
+
+    def copy(self) -> "Entry":
+        e = Entry(self.piece, self.rec_off, self.prim_off, self.ctm)
+        e.rec_len, e.prim_len, e.ctm_after = self.rec_len, self.prim_len, self.ctm_after
+        e.chain, e.child, e.child_key = self.chain, self.child, self.child_key
+        return e
+
+    def child_live(self) -> "Live":
+        """The live copy of the child's entries (patching changes the copy, never the cached child)."""
+        if self.live is None:
+            self.live = Live(e.copy() for e in self.child.entries)
+        return self.live
+
+
+class Live(list):
+    """The live entries of one body, with the plan a patch follows (`charli.kernel.batch`)."""
+
+    __slots__ = ("plan",)
+
+    def __init__(self, entries=()) -> None:
+        super().__init__(entries)
+        self.plan = None
+
+
+class Builder:
+    """Collects one fragment: records, primitives and their relative world matrices."""
+
+    __slots__ = ("records", "prims", "parts", "singles", "ctm", "limit", "source", "entries", "chain",
+                 "child", "child_key", "passed", "placed")
+
+    def __init__(self, limit: int, source, entries: list | None = None) -> None:
+        self.records: list = []
+        self.prims: list = []
+        self.parts: list = []       # arrays of relative matrices, in order
+        self.singles: list = []     # pending single matrices (flushed into parts)
+        self.ctm = None             # current matrix relative to the fragment's start (None: identity)
+        self.limit = limit
+        self.source = source
+        self.entries = entries      # recording the entries of a body, or None
+        self.chain = self.child = self.child_key = None  # what the last piece made (for its entry)
+        self.passed = 0
+        self.placed: list = []      # (part index, fragment) of the fragments placed as they are
+
+    def prim(self, rec, m) -> None:
+        self.records.append(rec)
+        self.prims.append(rec)
+        self.singles.append(IDENTITY if m is None else m)
+
+    def fragment(self, frag: Fragment, m, item) -> None:
+        if len(self.records) + len(frag.records) > self.limit:
+            raise budget_error(self.limit, item, self.source)
+        self.records += frag.records
+        if frag.prims:
+            self.prims += frag.prims
+            if self.singles:
+                self.parts.append(np.array(self.singles))
+                self.singles = []
+            if m is None:
+                self.placed.append((len(self.parts), frag))
+                self.parts.append(frag.rel)
+            else:
+                self.parts.append(np.matmul(m, frag.rel))
+
+    def finish(self) -> Fragment:
+        parts = self.parts
+        if self.singles:
+            parts.append(np.array(self.singles))
+        if not parts:
+            rel = _NO_REL
+        elif len(parts) == 1:
+            rel = parts[0]
+        else:
+            rel = np.concatenate(parts)
+            if self.placed:
+                # the fragments placed as they are read their matrices from this one's from now on
+                # (the same rows; every fragment's `rel` is only read): one copy of them, not two
+                offsets = np.cumsum([0] + [len(p) for p in parts])
+                for i, frag in self.placed:
+                    frag.rel = rel[offsets[i]:offsets[i + 1]]
+        return Fragment(self.records, self.prims, rel, self.ctm, self.entries, self.passed)
+
+
+# ---------------------------------------------------------------------------- patching
+
+
+class Patch:
+    """The live realisation being patched in place, and what the patch changed.
+
+    records, prims, world: the realisation's lists and world array, written in
+    place. dirty: primitive index -> the aspects that changed. moved: the
+    primitives whose transforms changed, queued as (index, prefix, transform
+    records) so that their world matrices are computed together at the end
+    (`Traversal.place_moved`).
+    """
+
+    __slots__ = ("records", "prims", "world", "dirty", "moved")
+
+    def __init__(self, records: list, prims: list, world: np.ndarray) -> None:
+        self.records = records
+        self.prims = prims
+        self.world = world
+        self.dirty: dict[int, set] = {}
+        self.moved: list = []
+
+    def mark(self, i: int, aspect: str) -> None:
+        """Report that primitive i changed in this aspect."""
+        self.dirty.setdefault(i, set()).add(aspect)
+
+
+@dataclass(frozen=True, slots=True)
+class Site:
+    """Where one body's fragment stands in the live realisation being patched."""
+
+    patch: Patch
+    rbase: int                          # the index of its first record in `patch.records`
+    pbase: int                          # the index of its first primitive in `patch.prims`
+    placement: np.ndarray | None = None  # its world matrix (None: the identity)
+
+    def inside(self, rec_off: int, prim_off: int, placement) -> "Site":
+        """The site of a child body that starts at these offsets of this one, placed there."""
+        return Site(self.patch, self.rbase + rec_off, self.pbase + prim_off, placement)

@@ -1,0 +1,191 @@
+"""Model instances: a reference to a model in, the model's body realised under the instance out.
+
+`InstancePiece` realises a model instance (by name, or through a parameter
+holding a model) as a fragment cached under its `InstanceKey`, and patches
+it in place: an instance whose inputs are unchanged is passed over (moved, if
+its own transforms changed), the same instance at another instant is patched
+inside, and a different one is realised and written in place when it has the
+same shape.
+"""
+
+from __future__ import annotations
+
+from ..errors import CharliEvaluationError
+from .casts import cast_pieces
+from .codegen import ModelRef
+from .fragments import GEOMETRY, LOOK, PLACEMENT, Entry, Site, then
+from .realisation import ATTRIBUTE, POP, PUSH, mark
+from .records import value_kind
+from .statements import Piece
+
+
+class InstancePiece(Piece):
+    """A reference to a model (by name, or through a parameter holding a model)."""
+
+    descends = True
+    __slots__ = ("cnode", "param", "args", "const_args", "mods", "static_up", "push", "pop", "item",
+                 "span", "source", "entry", "cast")
+
+    def __init__(self, cnode, param, args, const_args, mods, static_up, item, source, cast=None) -> None:
+        self.cast = cast              # `model cast to ...`: the model's realisation is converted
+        self.cnode = cnode            # the model, or None when it comes through a parameter
+        self.param = param            # f(F) -> ModelRef, for a parameter holding a model
+        self.args = args              # f(F, T) -> args tuple
+        self.const_args = const_args
+        self.mods = mods
+        self.static_up = static_up
+        self.push = mark(PUSH, item)
+        self.pop = mark(POP, item)
+        self.item = item
+        self.span = (item.start, item.end)
+        self.source = source
+        self.entry = False
+
+    def target(self, F, T):
+        """(compiled node, evaluated arguments, static link) of this instance."""
+        if self.cnode is not None:
+            args = self.const_args if self.const_args is not None else self.args(F, T)
+            static = F
+            for _ in range(self.static_up):
+                static = static[0]
+            return self.cnode, args, static
+        ref = self.param(F)
+        if type(ref) is not ModelRef:
+            raise CharliEvaluationError(f"`{self.item.name}` must hold a model to be instanced, not "
+                                        f"{value_kind(ref)}", self.source, *self.span)
+        return T.cnodes[ref.node], ref.args, ref.static
+
+    def realise(self, T, F, b):
+        cn, args, static = self.target(F, T)
+        counters = T.counters
+        index = cn.index
+        if counters[index] <= 0:
+            b.child = None
+            b.chain = None
+            return  # the recursion limit refuses this instance
+        if self.mods is not None:
+            recs, m = self.mods.evaluate(F, T)
+        else:
+            recs, m = (), None
+        key = cn.key(args, static, T)
+        frag = T.cached(key) if key is not None else None
+        if frag is None:
+            counters[index] -= 1
+            try:
+                frame_record = cn.activation(static, args, T)
+                T.stats["instances"] += 1
+                frag = yield cn, frame_record, self.item
+            finally:
+                counters[index] += 1
+            if key is not None:
+                T.keep(key, frag)
+        else:
+            T.stats["subtrees_skipped"] += 1
+        out = b.records
+        out.append(self.push)
+        out += recs
+        if self.cast is not None:
+            place = then(b.ctm, m)
+            made = self.cast.run(T, F, lambda: cast_pieces(frag), frag)  # (grouped only when new)
+            for r in made:
+                b.prim(r, place)
+            T.stats["records_evaluated"] += len(made)
+        else:
+            b.fragment(frag, then(b.ctm, m), self.item)
+        out.append(self.pop)
+        b.child, b.child_key, b.chain = frag, key, m
+        T.stats["records_evaluated"] += len(recs) + 2
+
+    def patch(self, T, e: Entry, F: list, at: Site) -> bool:
+        if self.cast is not None:
+            return False  # the model's cast may make other primitives: rebuild
+        cn, args, static = self.target(F, T)
+        counters = T.counters
+        index = cn.index
+        if counters[index] <= 0:
+            return e.child is None  # refused then and now
+        if e.child is None:
+            return False
+        out = at.patch
+        R = out.records
+        look = False
+        if self.mods is not None:
+            recs, m = self.mods.evaluate(F, T)
+            pos = at.rbase + e.rec_off + 1
+            for i, r in enumerate(recs, pos):
+                if R[i] is not r:
+                    R[i] = r
+                    look = look or r.kind is ATTRIBUTE
+        else:
+            recs, m = (), None
+        T.stats["records_evaluated"] += len(recs) + 2
+        key = cn.key(args, static, T)
+        moved = m is not e.chain
+        placement = then(then(at.placement, e.ctm), m)
+        child = at.inside(e.rec_off + 1 + len(recs), e.prim_off, placement)
+        if look:  # an attribute written after the instance changed: every primitive in it looks different
+            for i in range(child.pbase, child.pbase + e.prim_len):
+                out.mark(i, LOOK)
+        if key is not None and key == e.child_key and not e.patched:
+            T.stats["subtrees_skipped"] += 1
+            if moved:
+                e.chain = m
+                place(e.child, child)
+            return True
+        if (key is not None and e.child_key is not None and not moved and e.child.entries is not None
+                and key.same_instance(e.child_key) and T.patch_depth < 64):
+            # the same instance at another time: patch inside it
+            counters[index] -= 1
+            T.patch_depth += 1
+            T.stats["subtrees_skipped"] += e.child.passed
+            try:
+                Fc = cn.activation(static, args, T)
+                ok = T.patch_body(e.child_live(), Fc, child)
+            finally:
+                counters[index] += 1
+                T.patch_depth -= 1
+            if ok:
+                e.child_key = key
+                e.patched = True
+            return ok
+        # a different instance: realise it, and write it in place if it has the same shape
+        frag = T.cached(key) if key is not None else None
+        if frag is None:
+            counters[index] -= 1
+            try:
+                frag = T.drive(cn.body_generator(T, cn.activation(static, args, T)))
+            finally:
+                counters[index] += 1
+            T.stats["instances"] += 1
+            if key is not None:
+                T.keep(key, frag)
+        n_rec, n_prim = len(frag.records), len(frag.prims)
+        if n_rec != len(e.child.records) or n_prim != len(e.child.prims):
+            return False
+        r0, p0 = child.rbase, child.pbase
+        look = any(rec.kind is ATTRIBUTE and R[i] is not rec for i, rec in enumerate(frag.records, r0))
+        R[r0:r0 + n_rec] = frag.records
+        P = out.prims
+        for i, rec in enumerate(frag.prims, p0):
+            if P[i] is not rec:
+                P[i] = rec
+                out.mark(i, GEOMETRY)
+            if look:
+                out.mark(i, LOOK)
+        e.child, e.child_key, e.chain, e.patched, e.live = frag, key, m, False, None
+        place(frag, child)
+        return True
+
+
+def place(frag, at: Site) -> None:
+    """Write the world matrices of a child's primitives at its site; mark those that moved."""
+    n = len(frag.prims)
+    if not n:
+        return
+    out, p0 = at.patch, at.pbase
+    W = out.world
+    rows = frag.rel if at.placement is None else at.placement @ frag.rel
+    moved = (W[p0:p0 + n] != rows).any(axis=(1, 2))
+    W[p0:p0 + n] = rows
+    for i in moved.nonzero()[0]:
+        out.mark(p0 + int(i), PLACEMENT)

@@ -1,0 +1,240 @@
+"""Records: the evaluated parameters of one type at one place in, the realisation's record out.
+
+`RecordMaker` builds the record of a primitive, transform or attribute from
+its compiled arguments (checked against the type's signature, -0.0
+normalised, its matrix, attribute value or geometry built or shared), cached
+in the traversal by evaluated parameters, so a fresh traversal really builds
+its records. `Modified` evaluates the transforms and attributes written
+after a statement together, with the product of their matrices.
+"""
+
+from __future__ import annotations
+
+import math
+
+from ..errors import CharliError, CharliEvaluationError
+from .codegen import ModelRef
+from .realisation import ATTRIBUTE, TRANSFORM, Record, made_record, transform_matrix
+
+RECORD_CACHE_LIMIT = 256
+# products of a statement's transforms, kept so that an unchanged chain is the same matrix object
+# (how an instance's entry sees that it did not move); few are needed, and a scene has many
+CHAIN_CACHE_LIMIT = 8
+
+
+def _article(kind: str) -> str:
+    return {"number": "a number", "point": "a point", "string": "a string", "model": "a model"}[kind]
+
+
+def value_kind(v) -> str:
+    """What an evaluated value is, as messages say it ("a number", "a point", ...)."""
+    return {float: "a number", tuple: "a point", str: "a string", ModelRef: "a model"}.get(type(v), type(v).__name__)
+
+
+# ---------------------------------------------------------------------------- records
+
+
+class RecordMaker:
+    """Builds the record of one type at one place, cached (in the traversal) by evaluated parameters."""
+
+    __slots__ = ("kind", "type", "name", "item", "fn", "const", "defaults", "at", "source", "settings",
+                 "index", "volatile", "numbers", "checked")
+
+    def __init__(self, kind, stype, name, item, fn, defaults, at, source, settings, index: int) -> None:
+        self.kind = kind
+        self.type = stype
+        self.name = name
+        self.item = item
+        self.fn = fn              # f(F, T) -> args tuple (None when constant)
+        self.const = None         # the parameters, evaluated at load, when they are constant
+        self.defaults = defaults  # tuple appended to the given arguments
+        self.at = at              # what the record is made for (the item or modifier): its span
+        self.source = source
+        self.settings = settings
+        self.index = index        # of this maker's record caches in the traversal
+        self.volatile = bool(getattr(stype, "volatile", False))
+        # every parameter a plain number (rotatey, translate, colour): checked by a fast path
+        self.numbers = settings.plain_numbers(stype)
+        self.checked = None       # the constant parameters once checked (and -0.0 normalised)
+
+    @property
+    def span(self) -> tuple[int, int]:
+        """Where the record's statement or modifier is written (read from it when an error needs it:
+        a tuple a maker would weigh on a field of half a million statements)."""
+        return self.at.start, self.at.end
+
+    def record(self, F, T) -> Record:
+        params = self.const
+        if params is not None:
+            # constant parameters: the record is built by the first traversal that needs it
+            rec = T.const_records[self.index]
+            if rec is None or self.volatile:
+                if params is self.checked:  # checked by an earlier traversal: only the record is made
+                    rec = self.made(params, T, lazy=True)
+                else:
+                    rec = self.build(params, T, False)  # (a transform's matrix computed: a bad one fails here)
+                    self.const = self.checked = rec.params
+                T.const_records[self.index] = rec
+            return rec
+        params = self.fn(F, T)
+        if self.defaults:
+            params = params + self.defaults
+        cache = T.record_caches.get(self.index)
+        if cache is None:  # (made when first needed: most makers of a large scene are constant)
+            cache = T.record_caches[self.index] = {}
+        rec = cache.get(params)
+        if rec is None or self.volatile:
+            rec = self.build(params, T)
+            if len(cache) >= RECORD_CACHE_LIMIT:
+                cache.clear()
+            cache[params] = rec
+        return rec
+
+    def build(self, params: tuple, T, share: bool = True) -> Record:
+        """Check the evaluated parameters against the signature and make the record.
+
+        -0.0 becomes 0.0: the two compare equal, so they share a cache entry,
+        and a record must not depend on which of them came first. Parameters
+        without a -0.0 are kept as they are (one tuple, not a copy).
+        """
+        if (0.0 in params or any(type(v) is tuple and 0.0 in v for v in params)) and _negative_zero(params):
+            params = tuple(v + 0.0 if type(v) is float else tuple(x + 0.0 for x in v) if type(v) is tuple
+                           else v for v in params)
+        if self.numbers:  # the loop below, for a signature of plain numbers
+            for v in params:
+                if type(v) is not float or v - v != 0.0:  # (not a number, or inf or nan)
+                    break
+            else:
+                return self.made(params, T, share=share)
+        sig = self.type.params
+        last = len(sig) - 1
+        for i, v in enumerate(params):
+            if last < 0:
+                break
+            p = sig[i] if i < last else sig[last]
+            t = type(v)
+            kind = p.kind
+            if kind == "number":
+                ok = t is float and math.isfinite(v)
+            elif kind == "point":
+                ok = t is tuple and all(math.isfinite(x) for x in v)
+            else:
+                ok = t is str if kind == "string" else True
+            if not ok:
+                if (t is float and kind == "number") or (t is tuple and kind == "point"):
+                    msg = f"argument {i + 1} of `{self.name}` ({p.name}) is not finite: {v!r}"
+                else:
+                    msg = f"argument {i + 1} of `{self.name}` ({p.name}) must be {_article(kind)}, not {value_kind(v)}"
+                raise CharliEvaluationError(msg, self.source, *self.span)
+            if p.choices and v not in p.choices:
+                raise CharliEvaluationError(f"argument {i + 1} of `{self.name}` must be one of "
+                                            + ", ".join(repr(c) for c in p.choices), self.source, *self.span)
+        return self.made(params, T, share=share)
+
+    def made(self, params: tuple, T, lazy: bool = False, share: bool = True) -> Record:
+        """The record for checked parameters (its matrix, attribute value or geometry built or shared;
+        `lazy`: a transform's matrix left to be computed when needed; `share`: a transform's matrix
+        shared with other statements through the settings, else its own — a constant statement's,
+        which its record drops once its product is made)."""
+        if T is not None:
+            T.stats["records_rebuilt"] += 1
+        kind, stype = self.kind, self.type
+        try:
+            if kind is TRANSFORM:
+                if lazy:
+                    data = None
+                elif share:
+                    data = self.settings.matrix(stype, params)
+                else:
+                    data = stype.matrix(params)
+                    data.setflags(write=False)
+            elif kind is ATTRIBUTE:
+                data = (stype.key, stype.value(params))
+            else:
+                data = self.settings.geometry(stype, params)
+        except CharliError as err:
+            if err.source is None:
+                raise err.located(self.source, *self.span) from None
+            raise
+        return made_record(kind, self.name, params, self.item, stype, data)
+
+
+def _negative_zero(params: tuple) -> bool:
+    """Whether a -0.0 is among evaluated parameters (numbers, or the parts of points)."""
+    for v in params:
+        t = type(v)
+        if t is float:
+            if v == 0.0 and math.copysign(1.0, v) < 0.0:
+                return True
+        elif t is tuple:
+            for x in v:
+                if type(x) is float and x == 0.0 and math.copysign(1.0, x) < 0.0:
+                    return True
+    return False
+
+
+class Modified:
+    """The transforms and attributes written after a statement, evaluated together.
+
+    `varying` lists the makers a patch re-evaluates, with their offsets among
+    the records (transforms first, in emission order, then attributes): the
+    others are constant, and their records already stand in the realisation.
+    """
+
+    __slots__ = ("transforms", "attributes", "constant", "index", "count", "ntr", "varying", "keep")
+
+    def __init__(self, transforms: list[RecordMaker], attributes: list[RecordMaker], index: int) -> None:
+        self.transforms = tuple(transforms[::-1])   # emitted outermost first (DESIGN.md §2)
+        self.attributes = tuple(attributes)
+        self.count = len(transforms) + len(attributes)
+        self.ntr = len(transforms)
+        self.index = index                   # of this statement's caches in the traversal
+        self.varying = tuple((off, m) for off, m in enumerate((*self.transforms, *attributes))
+                             if m.const is None or m.volatile)
+        self.constant = not self.varying
+        # whether the product of a single constant transform is kept (the same matrix object each
+        # time: how an instance sees that it did not move); a primitive statement needs no such
+        # identity, and a field's cubes would each keep a matrix
+        self.keep = True
+
+    def evaluate(self, F, T) -> tuple[list, object]:
+        """(records of the modifiers in emission order, the product of their matrices or None)."""
+        if self.constant:
+            done = T.const_mods[self.index]
+            if done is None:
+                # the records, then their product: one tuple a statement (a field has half a million)
+                trs = [m.record(F, T) for m in self.transforms]
+                product = chain(trs)
+                for r in trs:
+                    r.data = None  # the records' matrices: computed again if asked for (`Record.matrix`)
+                done = T.const_mods[self.index] = (*trs, *[m.record(F, T) for m in self.attributes],
+                                                   product if self.keep or self.ntr != 1 else None)
+                return done[:-1], product
+            product = done[-1]
+            if product is None and self.ntr:  # one transform, not kept: its matrix again
+                product = transform_matrix(done[0])
+            return done[:-1], product
+        trs = [m.record(F, T) for m in self.transforms]
+        recs = trs + [m.record(F, T) for m in self.attributes] if self.attributes else trs
+        cache = T.chain_caches.get(self.index)
+        if cache is None:
+            cache = T.chain_caches[self.index] = {}
+        key = tuple(map(id, trs))
+        hit = cache.get(key)
+        if hit is not None and hit[0] == trs:
+            return recs, hit[1]
+        m = chain(trs)
+        if len(cache) >= CHAIN_CACHE_LIMIT:
+            cache.clear()
+        cache[key] = (trs, m)
+        return recs, m
+
+
+def chain(trs: list[Record]):
+    """The product of transform matrices in emission order (None when there are none)."""
+    m = None
+    for r in trs:
+        m = transform_matrix(r) if m is None else m @ transform_matrix(r)
+    if m is not None and m.flags.writeable:
+        m.setflags(write=False)
+    return m
