@@ -243,3 +243,135 @@ class Gen:
 def scripts(draw, animated: bool = True) -> str:
     """A random valid Charli script (animated: with interpolations and `time`)."""
     return Gen(draw, animated).script()
+
+
+# ---------------------------------------------------------------------------- loops
+
+
+class LoopGen(Gen):
+    """Draws a script whose work is in `for` loops: nested loops, `if`s on the loop variables or on
+    time, loop variables in animated expressions (`rotatey(time * 30 * (i % 2 = 1))`), bounds that
+    vary, accumulator variables, loops inside recursion, and models called with loop variables."""
+
+    def lane_expr(self, lanes: list[str], names: list[str]) -> str:
+        """An expression of the loop variables, animated or not."""
+        d = self.draw
+        i = d(st.sampled_from(lanes))
+        kind = d(st.sampled_from(["cond", "cond", "scaled", "plain", "track", "mixed"]))
+        if kind == "cond":
+            j = d(st.sampled_from(lanes))
+            return (f"time * {d(st.integers(10, 90))} * ({i} % {d(st.integers(2, 3))} = {d(st.integers(0, 1))}"
+                    f" {d(st.sampled_from(['&', '|']))} {j} > {d(st.integers(0, 2))})")
+        if kind == "scaled":
+            return f"time * {d(st.integers(5, 60))} * {i}"
+        if kind == "plain":
+            return f"{i} * {d(st.integers(1, 4))} - {d(st.integers(0, 3))}"
+        if kind == "track":
+            return f"{{ 0 at 0 sec linear {i} * 20 at {d(st.integers(1, 4))} sec }}"
+        return f"floor({i} / 2) + {self.expr(names, 1)}"
+
+    def cube(self, lanes: list[str], names: list[str], indent: str) -> str:
+        d = self.draw
+        prim = d(st.sampled_from(["cube(0.5)", "sphere(0.3)", "cube(0.2)", f"cube(0.1 + abs({lanes[0]}) / 10)"]))
+        mods = []
+        for _ in range(d(st.integers(1, 3))):
+            t = d(st.sampled_from(["rotatey", "rotatex", "translatex", "translatey", "scalexyz", "translate",
+                                   "colour"]))
+            if t == "translate":
+                mods.append(f"translate({self.lane_expr(lanes, names)}, {d(st.sampled_from(lanes))}, 0)")
+            elif t == "scalexyz":
+                mods.append(f"scalexyz(1 + abs({self.lane_expr(lanes, names)}) / 100)")
+            elif t == "colour":
+                mods.append(f"colour({d(st.sampled_from(lanes))} % 2, 0.5, {self.expr(names, 1)} % 1)")
+            else:
+                mods.append(f"{t}({self.lane_expr(lanes, names)})")
+        return f"{indent}{prim} {' '.join(mods)};\n"
+
+    def body(self, lanes: list[str], names: list[str], models: list, indent: str, depth: int, acc: list) -> str:
+        d = self.draw
+        out = ""
+        for _ in range(d(st.integers(1, 3))):
+            kinds = ["cube", "cube"]
+            if models:
+                kinds += ["call", "call"]
+            if acc:
+                kinds.append("acc")
+            if depth < 2:
+                kinds += ["for", "if", "if_time"]
+            kinds.append("bare")
+            kind = d(st.sampled_from(kinds))
+            inner = indent + "    "
+            if kind == "cube":
+                out += self.cube(lanes, names, indent)
+            elif kind == "bare":
+                out += f"{indent}{d(st.sampled_from(['translatex', 'rotatez']))}({d(st.sampled_from(lanes))} * 0.1);\n"
+            elif kind == "acc":
+                v = d(st.sampled_from(acc))
+                value = d(st.sampled_from([f"{v} + {d(st.sampled_from(lanes))}", f"{v} + 1",
+                                           f"{v} + time", f"{d(st.sampled_from(lanes))} * 2"]))
+                out += f"{indent}{v} = {value};\n"
+                out += f"{indent}cube(0.1) translatey({v}) rotatey(time * {d(st.integers(1, 9))});\n"
+            elif kind == "call":
+                name, arity = d(st.sampled_from(models))
+                args = []
+                for _ in range(arity):
+                    args.append(d(st.sampled_from([d(st.sampled_from(lanes)), "0", self.lane_expr(lanes, names),
+                                                   "{ 0 at 0 sec linear 90 at 2 sec }"])))
+                mods = d(st.sampled_from(["", f" translatex({d(st.sampled_from(lanes))})",
+                                          " rotatey(time * 20)"]))
+                out += f"{indent}{name}({', '.join(args)}){mods};\n"
+            elif kind == "for":
+                var = self.fresh("j")
+                first = d(st.integers(-1, 1))
+                last = d(st.sampled_from([str(d(st.integers(0, 3))), d(st.sampled_from(lanes)),
+                                          "{ 0 at 0 sec step 3 at 1 sec }", "floor(time * 2) % 4",
+                                          f"{d(st.sampled_from(lanes))} + floor(time)"]))
+                out += f"{indent}for {var} = {first} to clamp({last}, -1, 4)\n"
+                out += self.body([*lanes, var], [*names, var], models, inner, depth + 1, acc)
+                out += f"{indent}end;\n"
+            else:
+                i = d(st.sampled_from(lanes))
+                if kind == "if":
+                    cond = f"{i} % {d(st.integers(2, 3))} = {d(st.integers(0, 1))}"
+                else:
+                    cond = d(st.sampled_from([f"time > {i} * 0.3", f"frame % 3 = {i} % 3", f"time * {i} > 1"]))
+                out += f"{indent}if ({cond})\n" + self.body(lanes, names, models, inner, depth + 1, acc)
+                if d(st.booleans()):
+                    out += f"{indent}else\n" + self.body(lanes, names, models, inner, depth + 1, acc)
+                out += f"{indent}end;\n"
+        return out
+
+    def loop_script(self) -> str:
+        d = self.draw
+        text = ""
+        models: list = []
+        if d(st.booleans()):  # a model called with loop variables
+            text += ("def tile(a, b, s)\n    cube(0.3) rotatey(s) translate(a, 0, b);\n"
+                     + ("    for k = 0 to 1\n        sphere(0.1) translatey(k + a) rotatez(s * k);\n    end;\n"
+                        if d(st.booleans()) else "")
+                     + "end;\n")
+            models.append(("tile", 3))
+        if d(st.booleans()):  # a loop inside recursion
+            text += ("def branch(n)\n    cube(0.2) translatey(n);\n    for k = 1 to 2\n"
+                     f"        branch(n + k) rotatey(k * 120 + time * {d(st.integers(0, 40))}) scalexyz(0.5);\n"
+                     "    end;\n    limit 2;\nend;\n")
+            models.append(("branch", 1))
+        acc = [self.fresh("acc") for _ in range(d(st.integers(0, 1)))]
+        text += "def field\n" + "".join(f"    var {v} = 0;\n" for v in acc)
+        i = self.fresh("i")
+        last = d(st.sampled_from(["3", "5", "{ 1 at 0 sec step 4 at 1 sec }", "2 + floor(time * 3) % 3"]))
+        text += f"    for {i} = 0 to {last}\n"
+        text += self.body([i], [i], models, "        ", 0, acc)
+        text += "    end;\n"
+        if acc:
+            text += f"    cube(0.4) translatex({acc[0]}) rotatey(time * 10);\n"
+        text += "end;\nfield;\n"
+        if d(st.booleans()):
+            text += "field translatez(-3) rotatey(time * 15);\n"
+        return text
+
+
+@st.composite
+def loop_scripts(draw) -> str:
+    """A random valid script whose animation is inside `for` loops (see `LoopGen`)."""
+    return LoopGen(draw, True).loop_script()

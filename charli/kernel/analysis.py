@@ -6,7 +6,10 @@ For every definition (node) it works out
 - which bindings, items and expressions are *varying* — depend on `time`,
   `frame`, a track, or a binding assigned or passed something varying,
   followed through assignments, parameters, `for` bounds and `if`
-  conditions, across references and recursion (a fixpoint);
+  conditions, across references and recursion (a fixpoint). A loop variable
+  is never varying: within one realisation of its `for` it is a known
+  constant of each iteration, and a `for` whose bounds vary checks them
+  whenever it is patched;
 - what a node's realisation can depend on: the nodes it may instance
   (`reach`), the bindings of enclosing nodes it reads (`free`), whether it
   writes a binding of an enclosing node (then it cannot be memoised), and
@@ -37,14 +40,21 @@ class NodeFacts:
     direct_writes: set = field(default_factory=set)    # bindings assigned in this node's own code
     direct_calls: set = field(default_factory=set)     # nodes instanced or passed as models here
     direct_time: bool = False                          # reads time, frame or a track itself
+    direct_volatile: bool = False                      # holds a volatile primitive itself
     reach: frozenset = frozenset()                     # nodes this node's realisation may enter
     free: tuple = ()                                    # (binding, owner) read from enclosing nodes
     writes_outer: bool = False                          # assigns a binding of an enclosing node
     reads_time: bool = False                            # its closure reads time directly
+    volatile: bool = False                              # its closure holds a volatile primitive
     varying: bool = False                               # its realisation can change with time
     takes_models: bool = False                          # a parameter is instanced as a model
     direct_valuators: set = field(default_factory=set)  # valuator tracks in this node's own code
     valuators: frozenset = frozenset()                  # ... and in every node it may enter
+    loop_vars: list = field(default_factory=list)       # the loop variables its `for`s declare
+    # the bindings of its activation record whose values differ from one place in its body to
+    # another without varying with time: its loop variables, and its variables assigned only values
+    # that do not vary (in slot order); a patch restores them for each entry (`Entry.env`)
+    env: tuple = ()
 
 
 class Analysis:
@@ -58,8 +68,7 @@ class Analysis:
         self.varying: set = set()                # varying bindings
         self.varying_limits: set = set()         # nodes whose `limit` expression varies
         self._calls: list[tuple] = []            # (callee node, arg exprs, caller node)
-        self._assigns: list[tuple] = []          # (variable, value expr, in varying control?)
-        self._loops: list[tuple] = []            # (loop var, first, last, control exprs)
+        self._assigns: list[tuple] = []          # (variable, value expr, control exprs)
 
     # -------------------------------------------------------------------- queries
     def expr_varying(self, e) -> bool:
@@ -97,8 +106,7 @@ class Analysis:
         if t is D.Instance:
             m = item.model
             if type(m) is D.Node:
-                f = self.facts[m]
-                return f.varying or any(self.limit_varies(n) for n in f.reach | {m})
+                return self.instance_varies(m)
             return m in self.varying
         if t is D.If:
             return any(self.item_varying(i, node) for i in (*item.then, *(item.orelse or ())))
@@ -107,6 +115,24 @@ class Analysis:
         if t is D.Prototype:
             return self.item_varying(item.item, node)
         return False
+
+
+    def instance_varies(self, m: D.Node) -> bool:
+        """True when an instance of `m` given arguments that do not vary can change with time.
+
+        Its body depends on its arguments, the enclosing bindings it reads,
+        the recursion counters of what it enters, and time (read directly by
+        its closure, or through a volatile primitive): a model whose parameter
+        is passed an animated value at one call site (`tile(i, j, {...})`) is
+        constant at another (`tile(i, j, 0)`).
+        """
+        f = self.facts[m]
+        return (f.reads_time or f.volatile or any(self.limit_varies(n) for n in f.reach | {m})
+                or any(b in self.varying for b, _ in f.free))
+
+    def control_varies(self, item: D.Item) -> bool:
+        """True when an `if`'s condition or a `for`'s bounds can change with time."""
+        return any(self.expr_varying(e) for e in item_exprs(item))
 
 
 def item_exprs(item: D.Item):
@@ -139,6 +165,9 @@ def analyse(description: D.Description) -> Analysis:
     _collect(a, description.root, None, 0)
     _fixpoint(a)
     _closures(a)
+    for f in a.facts.values():
+        written = [b for b in f.direct_writes if a.owner.get(b) is f.node and b not in a.varying]
+        f.env = tuple(sorted([*f.loop_vars, *written], key=lambda b: a.slot[b]))
     return a
 
 
@@ -196,6 +225,8 @@ def _items(a: Analysis, facts: NodeFacts, items: list[D.Item], control: tuple) -
         for e in item_exprs(item):
             _reads(a, facts, e)
         t = type(item)
+        if t is D.PrimitiveItem and getattr(item.type, "volatile", False):
+            facts.direct_volatile = True
         if t is D.Instance:
             if type(item.model) is D.Node:
                 facts.direct_calls.add(item.model)
@@ -211,7 +242,7 @@ def _items(a: Analysis, facts: NodeFacts, items: list[D.Item], control: tuple) -
             _items(a, facts, item.orelse or [], inner)
         elif t is D.For:
             _bind(a, facts, item.var)
-            a._loops.append((item.var, item.first, item.last, control))
+            facts.loop_vars.append(item.var)
             _items(a, facts, item.body, (*control, item.first, item.last))
         elif t is D.Prototype:
             pass
@@ -233,11 +264,6 @@ def _fixpoint(a: Analysis) -> None:
             if var not in a.varying and (a.expr_varying(value) or any(a.expr_varying(c) for c in control)):
                 a.varying.add(var)
                 changed = True
-        for var, first, last, control in a._loops:
-            if var not in a.varying and (a.expr_varying(first) or a.expr_varying(last)
-                                         or any(a.expr_varying(c) for c in control)):
-                a.varying.add(var)
-                changed = True
         for callee, args, _caller in a._calls:
             for p, arg in zip(callee.params, args):
                 if p not in a.varying and a.expr_varying(arg):
@@ -250,7 +276,7 @@ def _fixpoint(a: Analysis) -> None:
 
 
 def _node_varying(a: Analysis, node: D.Node, f: NodeFacts) -> bool:
-    if f.direct_time:
+    if f.direct_time or f.direct_volatile:
         return True
     if any(b in a.varying for b in f.direct_reads):
         return True
@@ -282,7 +308,7 @@ def _closures(a: Analysis) -> None:
             p = p.parent
         free = {}
         writes_outer = False
-        reads_time = False
+        reads_time = volatile = False
         for g in closure:
             for b in g.direct_reads:
                 owner = a.owner.get(b)
@@ -292,9 +318,11 @@ def _closures(a: Analysis) -> None:
                 if a.owner.get(b) in ancestors:
                     writes_outer = True
             reads_time = reads_time or g.direct_time
+            volatile = volatile or g.direct_volatile
         f.free = tuple(sorted(free.items(), key=lambda kv: (a.facts[kv[1]].depth, a.slot[kv[0]])))
         f.writes_outer = writes_outer
         f.reads_time = reads_time
+        f.volatile = volatile
         # a valuator changes while time stands still: the cache keys of a node's body hold the values
         # of every valuator its realisation reads
         f.valuators = frozenset().union(*(g.direct_valuators for g in closure))

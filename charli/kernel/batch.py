@@ -29,8 +29,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import CharliError
 from .fragments import PLACEMENT, Site, then
+from .records import RECORD_CACHE_LIMIT
+from .instances import InstancePiece
 from .statements import PrimPiece
+from .vector import Unvectorised
 from .realisation import TRANSFORM, made_record
 
 # a batch keeps the records of at most this many parameter values (as a maker does), and at
@@ -121,8 +125,13 @@ class Batch:
             first = s.first.build(params, T)
             params, m, stype, name = first.params, first.matrix, s.type, s.name
             recs = [first]
-            recs += [made_record(TRANSFORM, name, params, item, stype, m) for item in s.items[1:]]
-            T.stats["records_rebuilt"] += len(recs) - 1
+            made = {id(first.item): first}  # (the statement of one item in many iterations: one record)
+            for item in s.items[1:]:
+                rec = made.get(id(item))
+                if rec is None:
+                    rec = made[id(item)] = made_record(TRANSFORM, name, params, item, stype, m)
+                recs.append(rec)
+            T.stats["records_rebuilt"] += len(made) - 1
             records.append(recs)
             matrices.append(m)
         return records, matrices
@@ -149,23 +158,29 @@ class Plan:
         return bool((prefix == self.prefix).all())
 
 
-def batchable(e) -> tuple | None:
-    """The key of a statement's batch, or None when its entry must be patched by itself."""
+def batchable(e):
+    """The key of a statement's batch, or None when its entry must be patched by itself: the
+    expressions of its varying transforms (a `Batch`), or, when they read a loop variable, the
+    statement itself (a `VectorBatch` of its iterations)."""
     p = e.piece
     if type(p) is not PrimPiece or p.cast is not None or p.mods is None:
         return None
     maker, mods = p.maker, p.mods
-    if maker.const is None or maker.volatile or not mods.varying:
+    if maker.varies or maker.volatile or not mods.varying:
         return None
     key = []
+    lanes = False
     for off, m in mods.varying:
         if off >= mods.ntr or m.volatile or m.fn is None:
             return None  # a varying attribute: its look changes, which a batch does not report
         key.append((off, m.fn, m.type, m.defaults))
+        lanes = lanes or bool(m.lanes)
+    if lanes:
+        return p if e.env is not None else None
     return tuple(key), mods.ntr
 
 
-def make_plan(entries: list, R: list, rbase: int, prefix) -> Plan:
+def make_plan(entries, R: list, rbase: int, prefix) -> Plan:
     """Group each stretch of batchable statements by key (batches in order of their first member)."""
     steps: list = []
     stretch: dict = {}
@@ -173,16 +188,27 @@ def make_plan(entries: list, R: list, rbase: int, prefix) -> Plan:
 
     def flush() -> None:
         nonlocal batched
-        for members in stretch.values():
+        for key, members in stretch.items():
             if len(members) == 1:
                 steps.append(members[0])  # alone: patched by itself, as cheaply
                 continue
-            steps.append(_batch(members, R, rbase, prefix))
+            if type(key) is PrimPiece:  # one statement in many iterations of its loops
+                steps.append(VectorBatch(key, members, entries.slots, R, rbase))
+            elif type(key) is InstancePiece:  # instances of one statement in many iterations
+                batch = instance_batch(key, members, R, rbase, prefix)
+                if batch is None:
+                    steps.extend(members)
+                    continue
+                steps.append(batch)
+            else:
+                steps.append(_batch(members, R, rbase, prefix))
             batched += len(members)
         stretch.clear()
 
     for e in entries:
         key = batchable(e)
+        if key is None:
+            key = instance_batchable(e)
         if key is None:
             flush()
             steps.append(e)
@@ -225,3 +251,222 @@ def _stack(matrices: list):
     if all(m is None for m in matrices):
         return None
     return np.array([_IDENTITY if m is None else m for m in matrices])
+
+
+class VectorBatch:
+    """One primitive statement in many iterations of its loops, whose varying transforms read the
+    loop variables (`rotatey(time * 90 * (i % 10 = 5))`): each transform's parameters evaluated for
+    every iteration at once (`charli.kernel.vector`) or, where NumPy cannot give the scalar code's
+    values to the bit, iteration by iteration; only the iterations whose parameters changed get a
+    new record (shared by those that agree), and only their world matrices are computed again
+    (`Traversal.place_moved`). A patch that would fail here returns False: the rebuild that
+    follows reports the error a fresh traversal reports.
+    """
+
+    __slots__ = ("piece", "members", "size", "slots", "current", "ntr")
+
+    def __init__(self, piece, members: list, env_slots: tuple, R: list, rbase: int) -> None:
+        self.piece = piece
+        self.members = members
+        self.size = len(members)
+        self.ntr = piece.mods.ntr
+        self.slots = []     # (offset among the modifiers, maker, lane arrays or lane positions)
+        self.current = []   # for each slot: the parameters standing in the realisation
+        for off, m in piece.mods.varying:
+            where = tuple(env_slots.index(s) for s in m.lanes)
+            params = [R[rbase + e.rec_off + 1 + off].params for e in members]
+            n = len(m.defaults)
+            given = [p[:len(p) - n] if n else p for p in params]
+            columns = _columns(given) if m.vector is not None else None
+            if columns is not None:
+                lanes = tuple(np.array([e.env[k] for e in members]) for k in where)
+                self.slots.append((off, m, lanes))
+                self.current.append(columns)
+            else:
+                self.slots.append((off, m, where))
+                self.current.append(given)
+
+    def patch(self, T, F: list, at: Site) -> bool:
+        out = at.patch
+        R = out.records
+        rbase = at.rbase
+        members = self.members
+        moved: set = set()
+        try:
+            for j, (off, maker, lanes) in enumerate(self.slots):
+                if type(lanes[0] if lanes else None) is np.ndarray:
+                    changed, params_of = self.vector(j, maker, lanes, F, T)
+                else:
+                    changed, params_of = self.scalar(j, maker, lanes, F, T)
+                if not changed:
+                    continue
+                cache = T.record_caches.get(maker.index)
+                if cache is None:
+                    cache = T.record_caches[maker.index] = {}
+                for i in changed:
+                    params = params_of(i)
+                    rec = cache.get(params)
+                    if rec is None or maker.volatile:
+                        rec = maker.build(params, T)
+                        if len(cache) >= RECORD_CACHE_LIMIT:
+                            cache.clear()
+                        cache[params] = rec
+                    pos = rbase + members[i].rec_off + 1 + off
+                    if R[pos] is not rec:
+                        R[pos] = rec
+                        moved.add(i)
+        except (CharliError, Unvectorised):
+            return False
+        T.stats["records_evaluated"] += self.size * len(self.slots)
+        ntr, M, pbase = self.ntr, at.placement, at.pbase
+        for i in sorted(moved):
+            e = members[i]
+            base = rbase + e.rec_off + 1
+            out.moved.append((pbase + e.prim_off, then(M, e.ctm), R[base:base + ntr]))
+        return True
+
+    def vector(self, j: int, maker, lanes: tuple, F, T):
+        """(iterations whose parameters changed, their parameters by iteration) from one evaluation."""
+        with np.errstate(all="ignore"):
+            values = maker.vector(F, T, *lanes)
+        old = self.current[j]
+        mask = None
+        for v, o in zip(values, old):
+            if type(v) is np.ndarray or type(o) is np.ndarray:
+                d = v != o
+            elif type(v) is not type(o) or v != o:
+                d = True
+            else:
+                continue
+            mask = d if mask is None else mask | d
+        if mask is None:
+            return (), None
+        self.current[j] = [v if type(v) is not np.float64 else float(v) for v in values]
+        changed = range(self.size) if mask is True else np.flatnonzero(mask).tolist()
+        defaults = maker.defaults
+
+        def params_of(i: int) -> tuple:
+            return tuple(float(v[i]) if type(v) is np.ndarray else v for v in values) + defaults
+        return changed, params_of
+
+    def scalar(self, j: int, maker, where: tuple, F, T):
+        """(iterations whose parameters changed, their parameters by iteration), one after another."""
+        fn, old = maker.fn, self.current[j]
+        slots = [maker.lanes[k] for k in range(len(where))]
+        if not where:  # reads no loop variable: one value for every iteration
+            value = fn(F, T)
+            changed = [i for i, o in enumerate(old) if o != value]
+            self.current[j] = [value] * self.size
+            defaults = maker.defaults
+            return changed, lambda i: value + defaults
+        new = []
+        for e in self.members:
+            env = e.env
+            for s, k in zip(slots, where):
+                F[s] = env[k]
+            new.append(fn(F, T))
+        changed = [i for i, (v, o) in enumerate(zip(new, old)) if v != o]
+        self.current[j] = new
+        defaults = maker.defaults
+        return changed, lambda i: new[i] + defaults
+
+
+def _columns(params: list) -> list | None:
+    """The parameters of many iterations as columns: an array where they are numbers, the value
+    where all iterations agree on one; None when a column is neither."""
+    out = []
+    for k in range(len(params[0])):
+        col = [p[k] for p in params]
+        if all(type(x) is float for x in col):
+            out.append(np.array(col))
+        elif all(x == col[0] for x in col):
+            out.append(col[0])
+        else:
+            return None
+    return out
+
+
+class InstanceBatch:
+    """Instances of one model statement in many iterations of its loops (`tile(i, j, {...})`) that
+    get the same arguments for the model's parameters that vary: those arguments are evaluated
+    once, and the animated primitive statements of every instance's body are patched as `Batch`es
+    (evaluated once, in one activation record made with them: the statements read no other slot).
+    Nothing is done in a frame that gives the same arguments again.
+    """
+
+    __slots__ = ("piece", "members", "size", "vals", "args", "batches", "passed")
+
+    def __init__(self, piece, members: list, batches: list, vals: tuple, args: tuple, passed: int) -> None:
+        self.piece = piece
+        self.members = members
+        self.size = sum(b.size for b in batches)
+        self.vals = vals          # the varying arguments the realisation shows
+        self.args = args          # the first instance's arguments (its others are for its own slots)
+        self.batches = batches
+        self.passed = passed      # the pieces of the bodies a patch passes over
+
+    def patch(self, T, F: list, at: Site) -> None:
+        piece = self.piece
+        positions, fn, _ = piece.vary
+        vals = fn(F, T)
+        T.stats["records_evaluated"] += 2 * len(self.members)
+        T.stats["subtrees_skipped"] += self.passed
+        if vals == self.vals:
+            return
+        self.vals = vals
+        args = list(self.args)
+        for i, v in zip(positions, vals):
+            args[i] = v
+        cn = piece.cnode
+        Fc = cn.activation(piece.static(F), tuple(args), T)
+        counters = T.counters
+        counters[cn.index] -= 1
+        try:
+            for b in self.batches:
+                b.patch(T, Fc, at)
+        finally:
+            counters[cn.index] += 1
+        for e in self.members:
+            e.patched = True  # the live realisation is no longer the cached child's
+
+
+def instance_batchable(e):
+    """The key of an instance's batch (its statement), or None when it is patched by itself."""
+    p = e.piece
+    if type(p) is not InstancePiece or p.vary is None or p.vary[2] or p.cast is not None:
+        return None
+    if p.mods is not None and p.mods.varying:
+        return None  # it moves as a whole
+    if not p.cnode.memo or e.child is None or e.child.entries is None or e.child_key is None:
+        return None
+    return p
+
+
+def instance_batch(piece, members: list, R: list, rbase: int, prefix) -> InstanceBatch | None:
+    """The batch of instances of `piece`, or None when a statement of their bodies that a patch
+    evaluates is not one a `Batch` can take with the arguments they share."""
+    shared = {i + 1 for i in piece.vary[0]}  # the slots of the parameters that vary
+    nrec = piece.mods.count if piece.mods is not None else 0
+    inside: dict = {}
+    passed = 0
+    for e in members:
+        passed += e.child.passed
+        lead = then(e.ctm, e.chain)
+        for c in e.child_live():
+            key = batchable(c)
+            if type(key) is not tuple:
+                return None
+            mods = c.piece.mods
+            if any(not (m.reads <= shared) for _, m in mods.varying):
+                return None  # it reads a slot of its own instance
+            v = c.copy()  # the statement where it stands in this body
+            v.rec_off = e.rec_off + 1 + nrec + c.rec_off
+            v.prim_off = e.prim_off + c.prim_off
+            v.ctm = then(lead, c.ctm)
+            inside.setdefault(key, []).append(v)
+    if not inside:
+        return None
+    batches = [_batch(vs, R, rbase, prefix) for vs in inside.values()]
+    args = members[0].child_key.args
+    vals = tuple(args[i] for i in piece.vary[0])
+    return InstanceBatch(piece, members, batches, vals, args, passed)

@@ -85,10 +85,14 @@ class InstanceKey(NamedTuple):
     instant: Any = None     # the instant, when its body reads time
     valuators: tuple = ()   # the values of the valuators it reads
 
-    def same_instance(self, other: "InstanceKey") -> bool:
-        """Whether `other` is the same instance at another instant (only time and valuators differ)."""
-        return (self.node == other.node and self.args == other.args and self.counters == other.counters
-                and self.free == other.free)
+    def same_shape(self, other: "InstanceKey", fixed: tuple) -> bool:
+        """Whether `other` is the same instance at another instant, or with other values for the
+        parameters that vary (all but those at the `fixed` positions): its body's pieces that do not
+        vary are then the same, and a patch re-evaluates the others."""
+        if self.node != other.node or self.counters != other.counters or self.free != other.free:
+            return False
+        a, b = self.args, other.args
+        return a == b or all(a[i] == b[i] for i in fixed)
 
 
 class RunKey(NamedTuple):
@@ -103,62 +107,76 @@ class RunKey(NamedTuple):
 
 
 class Fragment:
-    __slots__ = ("records", "prims", "rel", "end", "entries", "passed")
+    __slots__ = ("records", "prims", "rel", "end", "entries", "passed", "env_slots")
 
-    def __init__(self, records: list, prims: list, rel: np.ndarray, end, entries, passed: int = 0) -> None:
+    def __init__(self, records: list, prims: list, rel: np.ndarray, end, entries, passed: int = 0,
+                 env_slots: tuple = ()) -> None:
         self.records = records
         self.prims = prims
         self.rel = rel          # (len(prims), 4, 4): world matrices relative to the fragment's start
         self.end = end          # the current matrix it leaves behind (None: identity)
         self.entries = entries  # the pieces to re-evaluate when patching (bodies only), or None
         self.passed = passed    # pieces of the body that a patch passes over (they cannot change)
+        self.env_slots = env_slots  # the activation's slots each entry's `env` holds the values of
 
 
 class Entry:
-    """Where one re-evaluated piece of a body stands in the body's fragment, and what it made."""
+    """Where one re-evaluated piece of a body stands in the body's fragment, and what it made.
+
+    `env`: the values the body's loop variables (and the variables it assigns
+    constant values) had when the piece was realised, in the order of the
+    fragment's `env_slots`; a patch writes them back before it patches the
+    piece, so that the piece of every iteration of a `for` is patched with its
+    own. `choice`: the branch an `if` whose condition varies took, or the
+    bounds a `for` whose bounds vary ran over; `child` is then what it made.
+    """
 
     __slots__ = ("piece", "rec_off", "rec_len", "prim_off", "prim_len", "ctm", "ctm_after", "chain",
-                 "child", "child_key", "patched", "live")
+                 "child", "child_key", "patched", "live", "env", "choice")
 
-    def __init__(self, piece, rec_off: int, prim_off: int, ctm) -> None:
+    def __init__(self, piece, rec_off: int, prim_off: int, ctm, env: tuple | None = None) -> None:
         self.piece = piece
         self.rec_off = rec_off
         self.prim_off = prim_off
         self.ctm = ctm
+        self.env = env
         self.rec_len = self.prim_len = 0
-        self.ctm_after = self.chain = self.child = self.child_key = self.live = None
+        self.ctm_after = self.chain = self.child = self.child_key = self.live = self.choice = None
         self.patched = False
 
     def copy(self) -> "Entry":
-        e = Entry(self.piece, self.rec_off, self.prim_off, self.ctm)
+        e = Entry(self.piece, self.rec_off, self.prim_off, self.ctm, self.env)
         e.rec_len, e.prim_len, e.ctm_after = self.rec_len, self.prim_len, self.ctm_after
-        e.chain, e.child, e.child_key = self.chain, self.child, self.child_key
+        e.chain, e.child, e.child_key, e.choice = self.chain, self.child, self.child_key, self.choice
         return e
 
     def child_live(self) -> "Live":
         """The live copy of the child's entries (patching changes the copy, never the cached child)."""
         if self.live is None:
-            self.live = Live(e.copy() for e in self.child.entries)
+            child = self.child
+            self.live = Live((e.copy() for e in child.entries), child.env_slots)
         return self.live
 
 
 class Live(list):
-    """The live entries of one body, with the plan a patch follows (`charli.kernel.batch`)."""
+    """The live entries of one body, with the plan a patch follows (`charli.kernel.batch`) and the
+    slots of the activation record their `env` values go to."""
 
-    __slots__ = ("plan",)
+    __slots__ = ("plan", "slots")
 
-    def __init__(self, entries=()) -> None:
+    def __init__(self, entries=(), slots: tuple = ()) -> None:
         super().__init__(entries)
         self.plan = None
+        self.slots = slots
 
 
 class Builder:
     """Collects one fragment: records, primitives and their relative world matrices."""
 
     __slots__ = ("records", "prims", "parts", "singles", "ctm", "limit", "source", "entries", "chain",
-                 "child", "child_key", "passed", "placed")
+                 "child", "child_key", "choice", "passed", "placed", "env", "env_slots")
 
-    def __init__(self, limit: int, source, entries: list | None = None) -> None:
+    def __init__(self, limit: int, source, entries: list | None = None, env=None, env_slots: tuple = ()) -> None:
         self.records: list = []
         self.prims: list = []
         self.parts: list = []       # arrays of relative matrices, in order
@@ -167,7 +185,9 @@ class Builder:
         self.limit = limit
         self.source = source
         self.entries = entries      # recording the entries of a body, or None
-        self.chain = self.child = self.child_key = None  # what the last piece made (for its entry)
+        self.chain = self.child = self.child_key = self.choice = None  # what the last piece made (its entry's)
+        self.env = env              # f(F) -> the values of `env_slots`, noted in each entry (None: no slots)
+        self.env_slots = env_slots
         self.passed = 0
         self.placed: list = []      # (part index, fragment) of the fragments placed as they are
 
@@ -207,7 +227,13 @@ class Builder:
                 offsets = np.cumsum([0] + [len(p) for p in parts])
                 for i, frag in self.placed:
                     frag.rel = rel[offsets[i]:offsets[i + 1]]
-        return Fragment(self.records, self.prims, rel, self.ctm, self.entries, self.passed)
+        return Fragment(self.records, self.prims, rel, self.ctm, self.entries, self.passed, self.env_slots)
+
+    def block(self) -> "Builder":
+        """A builder for a block of this body kept as a fragment of its own (an `if` or `for` whose
+        condition or bounds vary): the same activation record, its own entries."""
+        return Builder(self.limit - len(self.records), self.source, [] if self.entries is not None else None,
+                       self.env, self.env_slots)
 
 
 # ---------------------------------------------------------------------------- patching

@@ -24,7 +24,7 @@ class InstancePiece(Piece):
 
     descends = True
     __slots__ = ("cnode", "param", "args", "const_args", "mods", "static_up", "push", "pop", "item",
-                 "span", "source", "entry", "cast")
+                 "span", "source", "entry", "cast", "vary")
 
     def __init__(self, cnode, param, args, const_args, mods, static_up, item, source, cast=None) -> None:
         self.cast = cast              # `model cast to ...`: the model's realisation is converted
@@ -40,6 +40,15 @@ class InstancePiece(Piece):
         self.span = (item.start, item.end)
         self.source = source
         self.entry = False
+        # (positions of the model's parameters that vary, f(F, T) -> the arguments there, the loop
+        # variables' slots it reads), or None (`charli.kernel.batch.InstanceBatch`)
+        self.vary = None
+
+    def static(self, F) -> list:
+        """The static link of an instance of a named model: the activation record it is defined in."""
+        for _ in range(self.static_up):
+            F = F[0]
+        return F
 
     def target(self, F, T):
         """(compiled node, evaluated arguments, static link) of this instance."""
@@ -133,8 +142,9 @@ class InstancePiece(Piece):
                 place(e.child, child)
             return True
         if (key is not None and e.child_key is not None and not moved and e.child.entries is not None
-                and key.same_instance(e.child_key) and T.patch_depth < 64):
-            # the same instance at another time: patch inside it
+                and key.same_shape(e.child_key, cn.fixed) and T.patch_depth < 64):
+            # the same instance at another time, or with other values for the parameters that vary:
+            # patch inside it
             counters[index] -= 1
             T.patch_depth += 1
             T.stats["subtrees_skipped"] += e.child.passed

@@ -11,6 +11,7 @@ variables are grouped into runs, realised once per distinct input.
 from __future__ import annotations
 
 import math
+from operator import itemgetter
 
 from ..errors import CharliEvaluationError
 from ..lang.syntax import Number, Point, Pseudo, String
@@ -23,6 +24,7 @@ from .casts import CastStage, ConsumerPiece
 from .fragments import Builder, InstanceKey
 from .instances import InstancePiece
 from .records import Modified, RecordMaker
+from .vector import vectorise
 from .statements import (AssignPiece, AttributePiece, ForPiece, IfPiece, PrimPiece, RunPiece, TransformPiece,
                          realise_body)
 
@@ -45,8 +47,13 @@ class CNode:
         self.reach_idx: tuple = ()
         self.free_fn = None
         self.memo = not facts.writes_outer and not facts.takes_models
-        self.reads_time = facts.reads_time
+        self.reads_time = facts.reads_time or facts.volatile
         self.valuators = tuple(facts.valuators)  # their values key the body's cache, as time does
+        # the slots each entry of the body notes the values of (`Entry.env`), and a getter for them
+        self.env_slots: tuple = ()
+        self.env_get = None
+        # the positions of the parameters that do not vary (`InstanceKey.same_shape`)
+        self.fixed: tuple = ()
 
     def __repr__(self) -> str:
         return f"<CNode {self.node.path or '<script>'}>"
@@ -90,7 +97,7 @@ class CNode:
             b = Builder(T.settings.max_records, self.source)
             self.proto.realise(T, F, b)
         else:
-            b = Builder(T.settings.max_records, self.source, [])
+            b = Builder(T.settings.max_records, self.source, [], self.env_get, self.env_slots)
             yield from realise_body(T, self.pieces, F, b)
         return b.finish()
 
@@ -138,16 +145,9 @@ class Program:
         if set(new.facts) != set(old.facts) or any(new.facts[n].index != f.index for n, f in old.facts.items()):
             return None
         changed = set(edited)
-        flipped = new.varying ^ old.varying
-        for node, f in new.facts.items():
-            g = old.facts[node]
-            if ((f.varying, f.reach, f.free, f.writes_outer, f.reads_time, f.nslots, f.takes_models)
-                    != (g.varying, g.reach, g.free, g.writes_outer, g.reads_time, g.nslots, g.takes_models)
-                    or (node in new.varying_limits) != (node in old.varying_limits)
-                    or f.direct_reads & flipped):
-                changed.add(node)
         flipped_nodes = {n for n in new.facts if self.facts_changed(n, old, new)
                          or (n in new.varying_limits) != (n in old.varying_limits)}
+        changed |= flipped_nodes
         for node, f in new.facts.items():  # how an item instancing a changed model is grouped may change
             if f.direct_calls & flipped_nodes:
                 changed.add(node)
@@ -188,6 +188,13 @@ class Program:
             cn.limit_fn = ec.scalar(node.limit, node)
             cn.limit_span = (node.limit.start, node.limit.end)
         cn.reach_idx = tuple(sorted({self.node_index[n] for n in facts.reach} | {cn.index}))
+        cn.fixed = tuple(i for i, p in enumerate(node.params) if p not in a.varying)
+        cn.env_slots = tuple(a.slot[b] for b in facts.env)
+        if len(cn.env_slots) == 1:
+            only = cn.env_slots[0]
+            cn.env_get = lambda F: (F[only],)
+        elif cn.env_slots:
+            cn.env_get = itemgetter(*cn.env_slots)
         if facts.free:
             parent_depth = cn.depth - 1
             parts = []
@@ -203,13 +210,20 @@ class Program:
     @staticmethod
     def facts_changed(node, old, new) -> bool:
         f, g = new.facts[node], old.facts[node]
-        return ((f.varying, f.reach, f.free, f.writes_outer, f.reads_time, f.nslots, f.takes_models)
-                != (g.varying, g.reach, g.free, g.writes_outer, g.reads_time, g.nslots, g.takes_models)
+        return ((f.varying, f.reach, f.free, f.writes_outer, f.reads_time, f.volatile, f.nslots,
+                 f.takes_models, f.env)
+                != (g.varying, g.reach, g.free, g.writes_outer, g.reads_time, g.volatile, g.nslots,
+                    g.takes_models, g.env)
                 or bool(f.direct_reads & (new.varying ^ old.varying)))
 
     # -------------------------------------------------------------------- bodies
-    def compile_body(self, items: list[D.Item], node: D.Node) -> list:
-        """Compile items, grouping stretches that cannot change with time into runs."""
+    def compile_body(self, items: list[D.Item], node: D.Node, loops: frozenset = frozenset()) -> list:
+        """Compile items, grouping stretches that cannot change with time into runs.
+
+        `loops`: the variables of the `for`s the items are in. A stretch that
+        reads one is not made a run (cached once per iteration, a run would
+        only cost): its pieces are realised once each, with the iteration.
+        """
         out: list = []
         group: list[tuple[D.Item, object]] = []
 
@@ -217,32 +231,49 @@ class Program:
             if not group:
                 return
             pieces = [p for _, p in group]
-            if len(group) == 1 and not pieces[0].descends:
-                out.append(pieces[0])
+            run = None
+            if len(group) > 1 or pieces[0].descends:
+                run = self.make_run([it for it, _ in group], pieces, node, loops)
+            if run is not None:
+                out.append(run)
             else:
-                out.append(self.make_run([it for it, _ in group], pieces, node))
+                for p in pieces:
+                    p.entry = False
+                    out.append(p)
             group.clear()
 
         compiled = self.compiled.get(node)
         if compiled is None:
             compiled = self.compiled[node] = ([], [])
         items_done, pieces_done = compiled
+        a = self.analysis
+        env = a.facts[node].env
         for item in items:
             if type(item) is D.Prototype:
                 continue  # a stand-in: drawn instead of the model only when prototypes are on
             piece = self.reusable.get(id(item))
             if piece is None:
-                piece = self.compile_item(item, node)
+                piece = self.compile_item(item, node, loops)
             items_done.append(item)
             pieces_done.append(piece)
-            varying = self.analysis.item_varying(item, node)
+            varying = a.item_varying(item, node)
             pure = self.is_pure(item)
             if not varying and pure:
                 group.append((item, piece))
+                continue
+            flush()
+            t = type(item)
+            if t is D.If or t is D.For:
+                # re-evaluated whenever its body is patched when its condition or bounds vary; else
+                # transparent: the entries of what it realises are the body's
+                piece.entry = piece.varies
+            elif t is D.Assign:
+                # a variable of this body assigned only values that do not vary is restored from each
+                # entry's `env`; any other assignment is repeated whenever the body is patched
+                piece.entry = item.target not in env
             else:
-                flush()
                 piece.entry = True  # re-evaluated whenever its body is patched
-                out.append(piece)
+            out.append(piece)
         flush()
         return out
 
@@ -269,7 +300,7 @@ class Program:
                     return False
         return True
 
-    def make_run(self, items: list[D.Item], pieces: list, node: D.Node) -> RunPiece:
+    def make_run(self, items: list[D.Item], pieces: list, node: D.Node, loops: frozenset) -> RunPiece | None:
         a = self.analysis
         reads: dict = {}
         reach: set = set()
@@ -311,6 +342,8 @@ class Program:
                 if owner in ancestors:
                     reads[binding] = True
         wanted = [b for b in reads if b not in internal and a.owner.get(b) in ancestors]
+        if loops and any(b in loops for b in wanted):
+            return None  # it reads a loop variable: a run per iteration would only cost
         reads_fn = None
         if wanted:
             body = "".join(self.ec.access(b, node) + ", " for b in wanted)
@@ -321,7 +354,7 @@ class Program:
         return RunPiece(pieces, reads_fn, reach_idx, self.runs)
 
     # -------------------------------------------------------------------- items
-    def compile_item(self, item: D.Item, node: D.Node):
+    def compile_item(self, item: D.Item, node: D.Node, loops: frozenset = frozenset()):
         t = type(item)
         ec, a = self.ec, self.analysis
         if t is D.PrimitiveItem and getattr(item.type, "consumes_models", False):
@@ -343,12 +376,16 @@ class Program:
             up = a.facts[node].depth - a.facts[owner].depth
             return AssignPiece(ec.scalar(item.value, node), up, a.slot[item.target])
         if t is D.If:
-            return IfPiece(ec.scalar(item.condition, node), self.compile_body(item.then, node),
-                           self.compile_body(item.orelse or [], node), (item.condition.start, item.condition.end),
-                           self.source)
+            cn = self.by_node[node]
+            return IfPiece(ec.scalar(item.condition, node), self.compile_body(item.then, node, loops),
+                           self.compile_body(item.orelse or [], node, loops),
+                           (item.condition.start, item.condition.end), self.source, a.control_varies(item), item,
+                           (cn.env_get, cn.env_slots))
         if t is D.For:
+            cn = self.by_node[node]
             return ForPiece(ec.scalar(item.first, node), ec.scalar(item.last, node), a.slot[item.var],
-                            self.compile_body(item.body, node), (item.start, item.end), self.source)
+                            self.compile_body(item.body, node, loops | {item.var}), (item.start, item.end),
+                            self.source, a.control_varies(item), item, (cn.env_get, cn.env_slots))
         if t is D.Instance:
             mods = self.modified(item, node)
             cast = self.cast_stage(item, node)
@@ -360,7 +397,14 @@ class Program:
                     const_args = self.constant(ec.function(args, node), item)
                 fn = ec.function(args, node) if const_args is None else None
                 static_up = a.facts[node].depth - a.facts[item.model.parent].depth
-                return InstancePiece(callee, None, fn, const_args, mods, static_up, item, self.source, cast)
+                piece = InstancePiece(callee, None, fn, const_args, mods, static_up, item, self.source, cast)
+                varying = [i for i, p in enumerate(item.model.params) if p in a.varying and i < len(args)]
+                if varying and fn is not None:
+                    # the arguments for the parameters that vary, apart: instances of one statement in
+                    # many iterations are patched together when they get the same values
+                    picked = [args[i] for i in varying]
+                    piece.vary = (tuple(varying), ec.function(picked, node), self.lanes(picked, node))
+                return piece
             param_fn = eval(f"lambda F: {ec.access(item.model, node)}", {})  # noqa: S307
             return InstancePiece(None, param_fn, None, None, mods, 0, item, self.source, cast)
         raise TypeError(f"cannot compile {t.__name__}")
@@ -428,7 +472,47 @@ class Program:
         self.makers += 1
         if values is not None:
             maker.const = values + defaults
+        else:
+            a = self.analysis
+            maker.varies = any(a.expr_varying(x) for x in args)
+            maker.lanes = self.lanes(args, node)
+            maker.reads = self.reads(args, node)
+            if maker.varies and maker.lanes:
+                maker.vector = vectorise(self.ec, args, node, maker.lanes)
         return maker
+
+    def reads(self, exprs, node: D.Node) -> frozenset:
+        """The slots of the node's own activation record that expressions read."""
+        from ..lang.resolve import is_literal, walk_expr
+
+        a = self.analysis
+        found = set()
+        for e in exprs:
+            if is_literal(e):
+                continue
+            for sub in walk_expr(e):
+                if type(sub) is D.VarRef and a.owner.get(sub.binding) is node:
+                    found.add(a.slot[sub.binding])
+                elif type(sub) is D.ModelValue and type(sub.model) is D.Parameter:
+                    found.add(a.slot[sub.model])
+        return frozenset(found)
+
+    def lanes(self, exprs, node: D.Node) -> tuple:
+        """The slots of the body's `env` bindings (its loop variables, ...) that expressions read:
+        what differs between the iterations of a `for` that the expressions are evaluated in."""
+        env = self.analysis.facts[node].env
+        if not env:
+            return ()
+        from ..lang.resolve import is_literal, walk_expr
+
+        found = set()
+        for e in exprs:
+            if is_literal(e):
+                continue
+            for sub in walk_expr(e):
+                if type(sub) is D.VarRef and sub.binding in env:
+                    found.add(self.analysis.slot[sub.binding])
+        return tuple(sorted(found))
 
     def constant(self, fn, at) -> tuple:
         try:

@@ -38,7 +38,7 @@ class RecordMaker:
     """Builds the record of one type at one place, cached (in the traversal) by evaluated parameters."""
 
     __slots__ = ("kind", "type", "name", "item", "fn", "const", "defaults", "at", "source", "settings",
-                 "index", "volatile", "numbers", "checked")
+                 "index", "volatile", "numbers", "checked", "varies", "lanes", "vector", "reads")
 
     def __init__(self, kind, stype, name, item, fn, defaults, at, source, settings, index: int) -> None:
         self.kind = kind
@@ -56,6 +56,10 @@ class RecordMaker:
         # every parameter a plain number (rotatey, translate, colour): checked by a fast path
         self.numbers = settings.plain_numbers(stype)
         self.checked = None       # the constant parameters once checked (and -0.0 normalised)
+        self.varies = False       # its parameters can change with time (then a patch evaluates them again)
+        self.lanes: tuple = ()    # the loop variables' slots (`Entry.env`) its parameters read
+        self.vector = None        # f(F, T, *lane arrays): its parameters in many iterations at once
+        self.reads = frozenset()  # the slots of its activation record its parameters read
 
     @property
     def span(self) -> tuple[int, int]:
@@ -190,8 +194,8 @@ class Modified:
         self.ntr = len(transforms)
         self.index = index                   # of this statement's caches in the traversal
         self.varying = tuple((off, m) for off, m in enumerate((*self.transforms, *attributes))
-                             if m.const is None or m.volatile)
-        self.constant = not self.varying
+                             if m.varies or m.volatile)
+        self.constant = all(m.const is not None for m in (*self.transforms, *self.attributes)) and not self.varying
         # whether the product of a single constant transform is kept (the same matrix object each
         # time: how an instance sees that it did not move); a primitive statement needs no such
         # identity, and a field's cubes would each keep a matrix

@@ -38,7 +38,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import CharliBudgetError, CharliError
-from .batch import Batch, make_plan
+from .batch import Batch, InstanceBatch, VectorBatch, make_plan
 from .collector import paused_collector
 from .fragments import PLACEMENT, Fragment, Instant, Live, Patch, RunKey, Site
 
@@ -198,7 +198,7 @@ class Traversal:
         self.rotate()
         world = np.array(frag.rel)  # owned and writable: patches write into it
         self.arrays = (frag.records, frag.prims, world)
-        self.live = Live(e.copy() for e in frag.entries)
+        self.live = Live((e.copy() for e in frag.entries), frag.env_slots)
         self.live_passed = frag.passed
         self.live_counters = list(counters)
         self.dirty = None
@@ -225,11 +225,23 @@ class Traversal:
         plan = entries.plan
         if plan is None or not plan.fits(entries, at.placement):
             plan = entries.plan = make_plan(entries, at.patch.records, at.rbase, at.placement)
+        slots = entries.slots
         for step in plan.steps:
-            if type(step) is Batch:
+            t = type(step)
+            if t is Batch or t is InstanceBatch:
                 step.patch(self, F, at)
                 self.stats["statements_batched"] += step.size
-            elif not step.piece.patch(self, step, F, at):
+                continue
+            if t is VectorBatch:
+                if not step.patch(self, F, at):
+                    return False
+                self.stats["statements_batched"] += step.size
+                continue
+            env = step.env
+            if env is not None:  # the loop variables' values (and ...) when it was realised
+                for s, v in zip(slots, env):
+                    F[s] = v
+            if not step.piece.patch(self, step, F, at):
                 return False
         return True
 

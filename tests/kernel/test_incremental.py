@@ -17,7 +17,7 @@ import charli
 from charli.errors import CharliError
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from strategies import scripts  # noqa: E402
+from strategies import loop_scripts, scripts  # noqa: E402
 
 REGISTRY = charli.Registry.default()
 INSTANTS = st.lists(st.one_of(st.tuples(st.just("frame"), st.integers(-5, 120)),
@@ -26,11 +26,29 @@ INSTANTS = st.lists(st.one_of(st.tuples(st.just("frame"), st.integers(-5, 120)),
                     min_size=1, max_size=6)
 
 
+class World:
+    """World matrices, equal when they agree to rounding: a patch multiplies a primitive's placement
+    and its transforms in another order than a fresh traversal does (the records themselves, and
+    their matrices, are compared exactly)."""
+
+    def __init__(self, world) -> None:
+        self.world = np.asarray(world)
+
+    def __eq__(self, other) -> bool:
+        if not isinstance(other, World):
+            return NotImplemented
+        a, b = self.world, other.world
+        return a.shape == b.shape and bool(np.allclose(a, b, rtol=1e-9, atol=1e-12))
+
+    def __repr__(self) -> str:
+        return f"World({self.world.shape})"
+
+
 def snapshot(k: charli.Kernel):
     r = k.realisation
     records = [(x.kind, x.name, x.params, None if x.matrix is None else x.matrix.tobytes()) for x in r]
     attrs = [dict(a) for a in r.attributes()]
-    return records, np.asarray(r.world).round(12).tobytes(), attrs, r.instance_paths()
+    return records, World(r.world), attrs, r.instance_paths()
 
 
 def go(k: charli.Kernel, how: str, when) -> object:
@@ -114,3 +132,17 @@ def test_a_run_reading_limit_is_keyed_by_the_counter():
     assert snapshot(warm) == snapshot(fresh)
     ys = [r.params[1] for r in warm.realisation if r.name == "translate"]
     assert ys == [2.0, 1.0, 0.0]
+
+
+@settings(max_examples=80, deadline=None)
+@given(loop_scripts(), INSTANTS)
+def test_incremental_updates_of_loops_equal_a_fresh_traversal(text, instants):
+    # nested loops, `if`s on loop variables and on time, loops inside recursion, bounds that vary,
+    # accumulators, and models called with loop variables: patched, batched over the iterations
+    warm = charli.loads(text, "loops.charli", registry=REGISTRY, max_records=200_000)
+    for how, when in instants:
+        got = go(warm, how, when)
+        fresh = charli.loads(text, "loops.charli", registry=REGISTRY, max_records=200_000,
+                             use_prototypes=warm.use_prototypes)
+        want = go(fresh, "frame", warm.frame) if how == "prototypes" else go(fresh, how, when)
+        assert got == want
