@@ -15,6 +15,7 @@ number belongs, a builtin outside its domain) call helpers that raise a
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 from typing import Any, Callable
 
 from ..errors import CharliEvaluationError, Source
@@ -104,6 +105,22 @@ class Runtime:
         if ta is float and tb is tuple and op == "*":
             return tuple(a * y for y in b)
         self.fail(f"cannot compute {_kind_name(a)} {op} {_kind_name(b)}", start, end)
+
+    def add(self, a, b, start, end):
+        """`a + b` where the kinds are not known when compiling (a parameter): numbers first."""
+        if type(a) is float and type(b) is float:
+            return a + b
+        return self.arith("+", a, b, start, end)
+
+    def sub(self, a, b, start, end):
+        if type(a) is float and type(b) is float:
+            return a - b
+        return self.arith("-", a, b, start, end)
+
+    def mul(self, a, b, start, end):
+        if type(a) is float and type(b) is float:
+            return a * b
+        return self.arith("*", a, b, start, end)
 
     def compare(self, op: str, a, b, start, end) -> float:
         if op in ("=", "neq"):
@@ -210,6 +227,15 @@ class _Lazy:
 
 
 _INLINE_ARITH = {"+", "-", "*"}
+_ARITH_NAMES = {"+": "add", "-": "sub", "*": "mul"}
+
+
+@lru_cache(maxsize=1)
+def _total_builtins() -> frozenset:
+    """The shipped builtins that take any numbers and never fail: `floor(i / 100)` calls them as they are."""
+    from ..types.builtins import SHIPPED
+
+    return frozenset(b.fn for b in SHIPPED if b.name in ("floor", "ceil", "abs", "min", "max", "mix", "round"))
 _COMPARE = {"<": "<", ">": ">", "leq": "<=", "geq": ">="}
 
 
@@ -222,7 +248,7 @@ class ExprCompiler:
         self.fps = fps
         self.node_index = node_index
         self.ns: dict[str, Any] = {"_rt": runtime, "_ModelRef": ModelRef, "_trk": runtime.track,
-                                   "_interp": interpolate}
+                                   "_interp": interpolate, "_fmod": math.fmod}
         self.counter = 0
         self.names: dict = {}
         self.functions: dict[str, Callable] = {}
@@ -320,8 +346,12 @@ class ExprCompiler:
             thunks = self.const(tuple(self.scalar(a, node) for a in e.args[1:]))
             return f"{fn}({first}, {thunks}, F, C)", "number"
         if t is D.BuiltinCall:
+            parts = [self.src(a, node) for a in e.args]
+            args = ", ".join(s for s, _ in parts)
+            if e.builtin.fn in _total_builtins() and all(k == "number" for _, k in parts):
+                # numbers in, and no error out for any number: called as it is (a loop calls it often)
+                return f"{self.const(e.builtin.fn)}({args})", "number"
             fn = self.const(self.rt.builtin(e.builtin.fn, e.name, e.start, e.end))
-            args = ", ".join(self.src(a, node)[0] for a in e.args)
             return f"{fn}({args})", "number"
         if t is D.ModelValue:
             return self.model_value(e, node), "model"
@@ -360,7 +390,12 @@ class ExprCompiler:
             return f"_rt.compare({op!r}, {ls}, {rs}, {e.start}, {e.end})", "number"
         if op in _INLINE_ARITH and both_numbers:
             return f"({ls} {op} {rs})", "number"
+        if (op == "/" or op == "%") and both_numbers and type(e.right) is Number and float(e.right.value) != 0.0:
+            # by a constant that is not zero: nothing to check (`i % 10`, `i / 100` in a loop)
+            return (f"({ls} / {rs})" if op == "/" else f"_fmod({ls}, {rs})"), "number"
         kind = "number" if both_numbers else ("point" if "point" in (lk, rk) else None)
+        if op in _INLINE_ARITH:
+            return f"_rt.{_ARITH_NAMES[op]}({ls}, {rs}, {e.start}, {e.end})", kind
         return f"_rt.arith({op!r}, {ls}, {rs}, {e.start}, {e.end})", kind
 
     def model_value(self, e: D.ModelValue, node: D.Node) -> str:

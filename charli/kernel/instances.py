@@ -22,9 +22,8 @@ from .statements import Piece
 class InstancePiece(Piece):
     """A reference to a model (by name, or through a parameter holding a model)."""
 
-    descends = True
     __slots__ = ("cnode", "param", "args", "const_args", "mods", "static_up", "push", "pop", "item",
-                 "span", "source", "entry", "cast", "vary")
+                 "span", "source", "entry", "cast", "vary", "descends", "realise", "inline")
 
     def __init__(self, cnode, param, args, const_args, mods, static_up, item, source, cast=None) -> None:
         self.cast = cast              # `model cast to ...`: the model's realisation is converted
@@ -43,6 +42,13 @@ class InstancePiece(Piece):
         # (positions of the model's parameters that vary, f(F, T) -> the arguments there, the loop
         # variables' slots it reads), or None (`charli.kernel.batch.InstanceBatch`)
         self.vary = None
+        # an instance of a model that instances nothing is realised by a plain call (a loop of ten
+        # thousand tiles makes no generators); any other is a generator the traversal drives
+        self.descends = cnode is None or not cnode.leaf
+        self.realise = self.realise_nested if self.descends else self.realise_leaf
+        # realised into the body instancing it when a patch never re-evaluates it (`inline`): set for a
+        # small model that instances nothing, instanced in a loop (a tile of a field)
+        self.inline = False
 
     def static(self, F) -> list:
         """The static link of an instance of a named model: the activation record it is defined in."""
@@ -64,7 +70,7 @@ class InstancePiece(Piece):
                                         f"{value_kind(ref)}", self.source, *self.span)
         return T.cnodes[ref.node], ref.args, ref.static
 
-    def realise(self, T, F, b):
+    def realise_nested(self, T, F, b):
         cn, args, static = self.target(F, T)
         counters = T.counters
         index = cn.index
@@ -90,6 +96,73 @@ class InstancePiece(Piece):
                 T.keep(key, frag)
         else:
             T.stats["subtrees_skipped"] += 1
+        self.emit(T, F, b, frag, key, recs, m)
+
+    def realise_leaf(self, T, F, b) -> None:
+        """`realise_nested` for a model that instances nothing: its body realised by a plain call."""
+        cn = self.cnode
+        counters = T.counters
+        index = cn.index
+        if counters[index] <= 0:
+            b.child = None
+            b.chain = None
+            return
+        args = self.const_args if self.const_args is not None else self.args(F, T)
+        static = F
+        for _ in range(self.static_up):
+            static = static[0]
+        if self.mods is not None:
+            recs, m = self.mods.evaluate(F, T)
+        else:
+            recs, m = (), None
+        if self.inline and not self.entry:
+            self.realise_inline(T, b, cn, cn.activation(static, args, T), recs, m)
+            return
+        key = cn.key(args, static, T)
+        frag = T.cached(key) if key is not None else None
+        if frag is None:
+            counters[index] -= 1
+            try:
+                T.stats["instances"] += 1
+                frag = cn.realise_leaf(T, cn.activation(static, args, T))
+            finally:
+                counters[index] += 1
+            if key is not None:
+                T.keep(key, frag)
+        else:
+            T.stats["subtrees_skipped"] += 1
+        self.emit(T, F, b, frag, key, recs, m)
+
+    def realise_inline(self, T, b, cn, Fc: list, recs, m) -> None:
+        """Realise the body of a small model that instances nothing straight into the body instancing
+        it: an instance a patch never re-evaluates needs no fragment of its own (a loop of ten thousand
+        tiles is realised as fast as ten thousand statements). A large model keeps its fragment, which
+        a rebuild takes from the cache."""
+        counters = T.counters
+        index = cn.index
+        out = b.records
+        out.append(self.push)
+        out += recs
+        ctm, entries = b.ctm, b.entries
+        b.ctm, b.entries = then(ctm, m), None  # (what it realises is not the body's to patch)
+        counters[index] -= 1
+        try:
+            T.stats["instances"] += 1
+            if cn.proto is not None and T.settings.use_prototypes:
+                cn.proto.realise(T, Fc, b)
+            else:
+                for p in cn.pieces:
+                    p.realise(T, Fc, b)
+        finally:
+            counters[index] += 1
+            b.ctm, b.entries = ctm, entries
+        out.append(self.pop)
+        b.child = b.child_key = None
+        b.chain = m
+        T.stats["records_evaluated"] += len(recs) + 2
+
+    def emit(self, T, F, b, frag, key, recs, m) -> None:
+        """push, the instance's own records, its body's fragment (or what its cast made), pop."""
         out = b.records
         out.append(self.push)
         out += recs

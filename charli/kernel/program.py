@@ -21,12 +21,17 @@ from .analysis import Analysis, analyse, item_exprs
 from .codegen import ExprCompiler, ModelRef, Runtime
 from .realisation import ATTRIBUTE, PRIMITIVE, TRANSFORM
 from .casts import CastStage, ConsumerPiece
-from .fragments import Builder, InstanceKey
+from .fragments import Builder, Fragment, InstanceKey
 from .instances import InstancePiece
 from .records import Modified, RecordMaker
 from .vector import vectorise
 from .statements import (AssignPiece, AttributePiece, ForPiece, IfPiece, PrimPiece, RunPiece, TransformPiece,
-                         realise_body)
+                         note_body, realise_body)
+
+
+INLINE_ITEMS = 16
+"""A model of at most this many statements, with no `for`, that instances nothing is realised into the
+loop that instances it (`InstancePiece.inline`)."""
 
 
 class CNode:
@@ -52,6 +57,8 @@ class CNode:
         # the slots each entry of the body notes the values of (`Entry.env`), and a getter for them
         self.env_slots: tuple = ()
         self.env_get = None
+        # it instances no model: its body is realised by a plain call, not a generator
+        self.leaf = not facts.direct_calls and not facts.takes_models
         # the positions of the parameters that do not vary (`InstanceKey.same_shape`)
         self.fixed: tuple = ()
 
@@ -91,6 +98,16 @@ class CNode:
         for slot, fn in self.var_inits:
             F[slot] = fn(F, T)
         return F
+
+    def realise_leaf(self, T, F) -> "Fragment":
+        """`body_generator` for a model that instances nothing (`leaf`): no piece of its body descends."""
+        if self.proto is not None and T.settings.use_prototypes:
+            b = Builder(T.settings.max_records, self.source)
+            self.proto.realise(T, F, b)
+        else:
+            b = Builder(T.settings.max_records, self.source, [], self.env_get, self.env_slots)
+            note_body(T, self.pieces, F, b)
+        return b.finish()
 
     def body_generator(self, T, F):
         if self.proto is not None and T.settings.use_prototypes:
@@ -398,6 +415,9 @@ class Program:
                 fn = ec.function(args, node) if const_args is None else None
                 static_up = a.facts[node].depth - a.facts[item.model.parent].depth
                 piece = InstancePiece(callee, None, fn, const_args, mods, static_up, item, self.source, cast)
+                callee_facts = a.facts[item.model]
+                piece.inline = bool(loops and piece.cast is None and not piece.descends
+                                    and not callee_facts.loop_vars and len(item.model.items) <= INLINE_ITEMS)
                 varying = [i for i, p in enumerate(item.model.params) if p in a.varying and i < len(args)]
                 if varying and fn is not None:
                     # the arguments for the parameters that vary, apart: instances of one statement in

@@ -11,10 +11,12 @@ after a statement together, with the product of their matrices.
 from __future__ import annotations
 
 import math
+from math import copysign
 
 from ..errors import CharliError, CharliEvaluationError
 from .codegen import ModelRef
 from .realisation import ATTRIBUTE, TRANSFORM, Record, made_record, transform_matrix
+from .settings import IDENTITY
 
 RECORD_CACHE_LIMIT = 256
 # products of a statement's transforms, kept so that an unchanged chain is the same matrix object
@@ -88,7 +90,9 @@ class RecordMaker:
             cache = T.record_caches[self.index] = {}
         rec = cache.get(params)
         if rec is None or self.volatile:
-            rec = self.build(params, T)
+            # a varying transform's matrix is shared through the settings (a hundred statements turning
+            # by one track share one matrix a frame); one that reads only loop variables has its own
+            rec = self.build(params, T, self.varies)
             if len(cache) >= RECORD_CACHE_LIMIT:
                 cache.clear()
             cache[params] = rec
@@ -101,15 +105,20 @@ class RecordMaker:
         and a record must not depend on which of them came first. Parameters
         without a -0.0 are kept as they are (one tuple, not a copy).
         """
-        if (0.0 in params or any(type(v) is tuple and 0.0 in v for v in params)) and _negative_zero(params):
-            params = tuple(v + 0.0 if type(v) is float else tuple(x + 0.0 for x in v) if type(v) is tuple
-                           else v for v in params)
-        if self.numbers:  # the loop below, for a signature of plain numbers
+        if self.numbers:  # a signature of plain numbers (rotatey, translate, colour): the checks below, fast
+            zero = False
             for v in params:
                 if type(v) is not float or v - v != 0.0:  # (not a number, or inf or nan)
                     break
+                if v == 0.0 and copysign(1.0, v) < 0.0:
+                    zero = True
             else:
+                if zero:
+                    params = tuple([v + 0.0 for v in params])
                 return self.made(params, T, share=share)
+        if (0.0 in params or any(type(v) is tuple and 0.0 in v for v in params)) and _negative_zero(params):
+            params = tuple(v + 0.0 if type(v) is float else tuple(x + 0.0 for x in v) if type(v) is tuple
+                           else v for v in params)
         sig = self.type.params
         last = len(sig) - 1
         for i, v in enumerate(params):
@@ -220,6 +229,12 @@ class Modified:
             return done[:-1], product
         trs = [m.record(F, T) for m in self.transforms]
         recs = trs + [m.record(F, T) for m in self.attributes] if self.attributes else trs
+        if not self.keep:  # (a primitive statement is patched by its records: no chain identity needed)
+            product = chain(trs)
+            for r, m in zip(trs, self.transforms):
+                if not (m.varies or m.volatile):
+                    r.data = None  # computed again if asked for: a loop of a million holds no matrices
+            return recs, product
         cache = T.chain_caches.get(self.index)
         if cache is None:
             cache = T.chain_caches[self.index] = {}
@@ -235,10 +250,14 @@ class Modified:
 
 
 def chain(trs: list[Record]):
-    """The product of transform matrices in emission order (None when there are none)."""
+    """The product of transform matrices in emission order (None when there are none, or when all are
+    the identity: a `rotatey(0)` is passed over, as many of a loop's are)."""
     m = None
     for r in trs:
-        m = transform_matrix(r) if m is None else m @ transform_matrix(r)
+        t = transform_matrix(r)
+        if t is IDENTITY:
+            continue
+        m = t if m is None else m.dot(t)  # (`dot`: the same product as `@`, a quarter of its cost)
     if m is not None and m.flags.writeable:
         m.setflags(write=False)
     return m

@@ -7,8 +7,14 @@ the kernel drop its compiled program and caches, so the next update is exact.
 
 from __future__ import annotations
 
+import numpy as np
+
 from ..errors import CharliEvaluationError
 from ..types.base import BuildSettings
+
+IDENTITY = np.eye(4)
+IDENTITY.setflags(write=False)
+"""The one identity matrix: a transform that is the identity (`rotatey(0)`) has it as its matrix."""
 
 GEOMETRY_CACHE_LIMIT = 4096
 
@@ -45,7 +51,10 @@ class Settings:
         if hit is not None and hit[0] is stype:  # (a re-registered type of the same name is not it)
             return hit[1]
         m = stype.matrix(params)
-        m.setflags(write=False)
+        if (m == IDENTITY).all():
+            m = IDENTITY  # (`rotatey(0)`: products pass over it, `charli.kernel.records.chain`)
+        else:
+            m.setflags(write=False)
         if len(self._matrices) >= GEOMETRY_CACHE_LIMIT:
             self._matrices.clear()
         self._matrices[key] = (stype, m)

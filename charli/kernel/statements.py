@@ -430,19 +430,23 @@ class ForPiece(BlockPiece):
 class RunPiece(Piece):
     """A run of items whose realisation cannot change with time: realised once per distinct input."""
 
-    descends = True
-    __slots__ = ("pieces", "reads", "reach", "ident")
+    __slots__ = ("pieces", "reads", "reach", "ident", "descends", "realise")
 
     def __init__(self, pieces: list, reads, reach: tuple, ident: int) -> None:
         self.pieces = pieces
         self.reads = reads      # f(F) -> tuple of the values the run reads, or None
         self.reach = reach      # node indices whose counters the run depends on
         self.ident = ident
+        self.descends = any(p.descends for p in pieces)
+        self.realise = self.realise_nested if self.descends else self.realise_flat
 
-    def realise(self, T, F, b: Builder):
+    def key(self, T, F) -> RunKey:
         counters = T.counters
-        key = RunKey(self.ident, self.reads(F) if self.reads is not None else (),
-                     tuple([counters[i] for i in self.reach]))
+        return RunKey(self.ident, self.reads(F) if self.reads is not None else (),
+                      tuple([counters[i] for i in self.reach]))
+
+    def realise_nested(self, T, F, b: Builder):
+        key = self.key(T, F)
         frag = T.cached(key)
         if frag is None:
             sub = Builder(b.limit, b.source)
@@ -451,6 +455,23 @@ class RunPiece(Piece):
             T.keep(key, frag)
         else:
             T.stats["subtrees_skipped"] += 1
+        self.place(b, frag)
+
+    def realise_flat(self, T, F, b: Builder) -> None:
+        key = self.key(T, F)
+        frag = T.cached(key)
+        if frag is None:
+            sub = Builder(b.limit, b.source)
+            for p in self.pieces:
+                p.realise(T, F, sub)
+            frag = sub.finish()
+            T.keep(key, frag)
+        else:
+            T.stats["subtrees_skipped"] += 1
+        self.place(b, frag)
+
+    @staticmethod
+    def place(b: Builder, frag) -> None:
         b.fragment(frag, b.ctm, None)
         if frag.end is not None:
             b.ctm = then(b.ctm, frag.end)

@@ -62,9 +62,10 @@ _COMPARE = {"<": "<", ">": ">", "leq": "<=", "geq": ">=", "=": "==", "neq": "!="
 
 
 def _shipped_builtins() -> dict:
-    from ..types import builtins as B
+    from ..types.builtins import SHIPPED
 
-    return {B.floor: "_v_floor", B.ceil: "_v_ceil", B._abs: "_v_abs"}
+    names = {"floor": "_v_floor", "ceil": "_v_ceil", "abs": "_v_abs"}
+    return {b.fn: names[b.name] for b in SHIPPED if b.name in names}
 
 
 class _Compiler:
