@@ -245,13 +245,17 @@ class Patch:
     """The live realisation being patched in place, and what the patch changed.
 
     records, prims, world: the realisation's lists and world array, written in
-    place. dirty: primitive index -> the aspects that changed. moved: the
-    primitives whose transforms changed, queued as (index, prefix, transform
-    records) so that their world matrices are computed together at the end
-    (`Traversal.place_moved`).
+    place (a splice gives another world array). dirty: primitive index -> the
+    aspects that changed. moved: the primitives whose transforms changed,
+    queued as (index, prefix, transform records) so that their world matrices
+    are computed together at the end (`Traversal.place_moved`). After a
+    splice (`splice`), `added` and `removed` say which primitives came and
+    went (new and old indices), `resized` the change of size the body being
+    patched has to pass on, and the report is one of a realisation whose
+    indices moved (`Changes.rebuilt`).
     """
 
-    __slots__ = ("records", "prims", "world", "dirty", "moved")
+    __slots__ = ("records", "prims", "world", "dirty", "moved", "added", "removed", "shift", "resized")
 
     def __init__(self, records: list, prims: list, world: np.ndarray) -> None:
         self.records = records
@@ -259,10 +263,51 @@ class Patch:
         self.world = world
         self.dirty: dict[int, set] = {}
         self.moved: list = []
+        self.added: list[int] | None = None   # set by the first splice
+        self.removed: list[int] = []
+        self.shift = 0            # primitives added less removed by the splices so far
+        self.resized: tuple[int, int] | None = None  # (records, primitives) a splice added, to pass on
 
     def mark(self, i: int, aspect: str) -> None:
         """Report that primitive i changed in this aspect."""
         self.dirty.setdefault(i, set()).add(aspect)
+
+    def splice(self, r0: int, n_rec: int, p0: int, n_prim: int, records: list, prims: list, rows: np.ndarray,
+               attributes) -> None:
+        """Put a block's new realisation (`records`, `prims` with their world matrices `rows`) in place
+        of the `n_rec` records from `r0` and the `n_prim` primitives from `p0`, and report it.
+
+        The primitives the old and new blocks begin and end with (the same records) are matched, and
+        reported only where their world matrix or their attributes (`attributes(records)`, within the
+        block) changed; the others are removed and added. A patch goes from first primitive to last,
+        so what it reported before is at indices a splice does not move.
+        """
+        R, P, W = self.records, self.prims, self.world
+        old_prims, old_rows, old_records = P[p0:p0 + n_prim], W[p0:p0 + n_prim], R[r0:r0 + n_rec]
+        R[r0:r0 + n_rec] = records
+        P[p0:p0 + n_prim] = prims
+        self.world = np.concatenate((W[:p0], rows, W[p0 + n_prim:]))
+        n, m = len(old_prims), len(prims)
+        head = 0
+        while head < min(n, m) and old_prims[head] is prims[head]:
+            head += 1
+        tail = 0
+        while tail < min(n, m) - head and old_prims[n - 1 - tail] is prims[m - 1 - tail]:
+            tail += 1
+        pairs = [*((k, k) for k in range(head)), *((n - tail + k, m - tail + k) for k in range(tail))]
+        if pairs:
+            old_look, new_look = attributes(old_records), attributes(records)
+            for i, j in pairs:
+                if (old_rows[i] != rows[j]).any():
+                    self.mark(p0 + j, PLACEMENT)
+                if old_look[i] != new_look[j]:
+                    self.mark(p0 + j, LOOK)
+        if self.added is None:
+            self.added = []
+        self.removed += [p0 + i - self.shift for i in range(head, n - tail)]
+        self.added += [p0 + j for j in range(head, m - tail)]
+        self.shift += m - n
+        self.resized = (len(records) - n_rec, m - n)
 
 
 @dataclass(frozen=True, slots=True)

@@ -14,7 +14,7 @@ from ..errors import CharliEvaluationError
 from .casts import cast_pieces
 from .codegen import ModelRef
 from .fragments import GEOMETRY, LOOK, PLACEMENT, Entry, Site, then
-from .realisation import ATTRIBUTE, POP, PUSH, mark
+from .realisation import ATTRIBUTE, POP, PUSH, attributes_of, mark
 from .records import value_kind
 from .statements import Piece
 
@@ -205,9 +205,19 @@ class InstancePiece(Piece):
         moved = m is not e.chain
         placement = then(then(at.placement, e.ctm), m)
         child = at.inside(e.rec_off + 1 + len(recs), e.prim_off, placement)
-        if look:  # an attribute written after the instance changed: every primitive in it looks different
+        ok = self.patch_child(T, e, cn, args, static, key, m, moved, child, len(recs))
+        if ok and look:  # an attribute written after the instance changed: all in it looks different
             for i in range(child.pbase, child.pbase + e.prim_len):
                 out.mark(i, LOOK)
+        return ok
+
+    def patch_child(self, T, e: Entry, cn, args: tuple, static, key, m, moved: bool, child: Site,
+                    nrec: int) -> bool:
+        """Bring the instance's body up to date at its site: passed over, patched inside, or realised
+        again and written in place (spliced in when it has another size)."""
+        out = child.patch
+        counters = T.counters
+        index = cn.index
         if key is not None and key == e.child_key and not e.patched:
             T.stats["subtrees_skipped"] += 1
             if moved:
@@ -230,8 +240,11 @@ class InstancePiece(Piece):
             if ok:
                 e.child_key = key
                 e.patched = True
+                if out.resized is not None:  # a block inside was spliced: the instance is another size
+                    e.rec_len += out.resized[0]
+                    e.prim_len += out.resized[1]
             return ok
-        # a different instance: realise it, and write it in place if it has the same shape
+        # a different instance: realise it, and write it in place
         frag = T.cached(key) if key is not None else None
         if frag is None:
             counters[index] -= 1
@@ -243,9 +256,17 @@ class InstancePiece(Piece):
             if key is not None:
                 T.keep(key, frag)
         n_rec, n_prim = len(frag.records), len(frag.prims)
-        if n_rec != len(e.child.records) or n_prim != len(e.child.prims):
-            return False
         r0, p0 = child.rbase, child.pbase
+        live_rec = e.rec_len - 2 - nrec  # (its push, its own records and its pop around the body)
+        if n_rec != live_rec or n_prim != e.prim_len:
+            # another size: spliced in (what the body's attributes set ends with its pop)
+            rows = frag.rel if child.placement is None else child.placement @ frag.rel
+            out.splice(r0, live_rec, p0, e.prim_len, frag.records, frag.prims, rows, attributes_of)
+            e.rec_len += n_rec - live_rec
+            e.prim_len = n_prim
+            e.child, e.child_key, e.chain, e.patched, e.live = frag, key, m, False, None
+            return True
+        R = out.records
         look = any(rec.kind is ATTRIBUTE and R[i] is not rec for i, rec in enumerate(frag.records, r0))
         R[r0:r0 + n_rec] = frag.records
         P = out.prims

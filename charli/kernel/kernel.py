@@ -181,7 +181,8 @@ class Kernel(EditingMixin):
             if instant.key is not None and instant.key[0] == "capture":
                 traversal.remember(instant, records, prims, world)
         if patched:
-            realisation = Realisation(records, prims, world, previous=previous, dirty=traversal.dirty)
+            realisation = Realisation(records, prims, world, previous=previous, dirty=traversal.dirty,
+                                      changes=traversal.spliced)
         else:
             if previous is not None and replay is None:
                 # a rebuild may reuse arrays the previous one reads: keep what a diff against it needs

@@ -25,7 +25,8 @@ from .fragments import Builder, Fragment, InstanceKey
 from .instances import InstancePiece
 from .records import Modified, RecordMaker
 from .vector import vectorise
-from .statements import (AssignPiece, AttributePiece, ForPiece, IfPiece, PrimPiece, RunPiece, TransformPiece,
+from .blocks import ForPiece, IfPiece
+from .statements import (AssignPiece, AttributePiece, PrimPiece, RunPiece, TransformPiece,
                          note_body, realise_body)
 
 
@@ -402,7 +403,8 @@ class Program:
             cn = self.by_node[node]
             return ForPiece(ec.scalar(item.first, node), ec.scalar(item.last, node), a.slot[item.var],
                             self.compile_body(item.body, node, loops | {item.var}), (item.start, item.end),
-                            self.source, a.control_varies(item), item, (cn.env_get, cn.env_slots))
+                            self.source, a.control_varies(item), item, (cn.env_get, cn.env_slots),
+                            self.is_pure(item) and _leaves_nothing(item.body))
         if t is D.Instance:
             mods = self.modified(item, node)
             cast = self.cast_stage(item, node)
@@ -539,6 +541,20 @@ class Program:
             return fn(None, None)
         except CharliEvaluationError as err:
             raise err if err.source is not None else err.located(self.source, at.start, at.end) from None
+
+
+def _leaves_nothing(items: list) -> bool:
+    """True when realising the items changes nothing for what follows them: no bare transform or
+    attribute, in them or in the `if`s and `for`s among them."""
+    for item in items:
+        t = type(item)
+        if t is D.TransformItem or t is D.AttributeItem:
+            return False
+        if t is D.If and not _leaves_nothing([*item.then, *(item.orelse or ())]):
+            return False
+        if t is D.For and not _leaves_nothing(item.body):
+            return False
+    return True
 
 
 def _zero(F, T) -> float:

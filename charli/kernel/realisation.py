@@ -277,7 +277,7 @@ def diff(old: "Realisation | None", new: "Realisation") -> Changes:
     return Changes(True, dirtied, tuple(added), tuple(removed))
 
 
-def _attributes(records: list) -> list:
+def attributes_of(records: list) -> list:
     """The attributes in force at each primitive record: a walk keeping a stack across push and pop.
 
     The same attribute set on the same attributes gives the same mapping (a field of cubes in
@@ -325,7 +325,8 @@ class Realisation:
     """
 
     def __init__(self, records: list[Record], prims: list[Record], world: np.ndarray,
-                 previous: "Realisation | None" = None, dirty: dict | None = None) -> None:
+                 previous: "Realisation | None" = None, dirty: dict | None = None,
+                 changes: "Changes | None" = None) -> None:
         self.records = records
         self.prims = prims          # every primitive record, in order
         self.world = world          # (len(prims), 4, 4): the world matrix of each
@@ -336,7 +337,10 @@ class Realisation:
         self._changes: Changes | None = None
         self.update: int | None = None  # the kernel's count of updates when this one was made
         self.instant = None             # the `Instant` it realises (set by the kernel)
-        if dirty is not None:
+        if changes is not None:  # known without a diff (a patch that spliced blocks in and out)
+            self._changes = changes
+            previous = None
+        elif dirty is not None:
             self._changes = Changes(False, {i: frozenset(a) for i, a in dirty.items()})
             if previous is not None and previous.records is records and previous.prims is prims:
                 self._carry(previous, dirty)
@@ -385,7 +389,7 @@ class Realisation:
                 self._attrs = [_EMPTY_ATTRS] * len(self.prims)
             else:
                 with paused_collector():
-                    self._attrs = _attributes(self.records)
+                    self._attrs = attributes_of(self.records)
         return self._attrs
 
     def primitives(self, roles=("surface", "line")) -> Iterator[tuple[Record, np.ndarray, Any]]:

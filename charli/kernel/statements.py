@@ -10,17 +10,14 @@ activation record and the `Site` of the body; it returns False when the piece
 can no longer be patched (its record count changed, or a bare transform moved
 everything after it), and the traversal then rebuilds.
 
-Model instances are in `charli.kernel.instances`, casts and model consumers in
-`charli.kernel.casts`.
+Blocks (`if`, `for`) are in `charli.kernel.blocks`, model instances in
+`charli.kernel.instances`, casts and model consumers in `charli.kernel.casts`.
 """
 
 from __future__ import annotations
 
-import math
-
-from ..errors import CharliBudgetError, CharliEvaluationError
-from .fragments import GEOMETRY, LOOK, PLACEMENT, Builder, Entry, RunKey, Site, budget_error, then
-from .realisation import ATTRIBUTE, POP, PUSH, Record, mark
+from .fragments import GEOMETRY, LOOK, Builder, Entry, RunKey, Site, budget_error, then
+from .realisation import POP, PUSH, Record, mark
 from .records import Modified, RecordMaker
 
 
@@ -241,190 +238,6 @@ class AssignPiece(Piece):
     def patch(self, T, e: Entry, F: list, at: Site) -> bool:
         self.realise(T, F, None)
         return True
-
-
-class BlockPiece(Piece):
-    """Shared by `if` and `for`: a block of a body, realised in line (its bare transforms and
-    attributes carry on after it).
-
-    When its condition or bounds cannot change with time (`varies` False) the
-    block is transparent: the entries of the pieces realised in it are noted
-    among the body's own (each with the loop variables' values, `Entry.env`),
-    so a patch re-evaluates only those, batched with the body's others, and
-    never the condition or the bounds. When they can, the block is an entry
-    of its own, kept as a fragment of its own (`Entry.child`, with `choice`):
-    a patch evaluates the condition or bounds again, patches inside the kept
-    fragment when they are the same, and realises the block again when not.
-    """
-
-    __slots__ = ("varies", "descends", "realise", "item", "span", "source", "entry", "env")
-
-    def setup(self, pieces: list, varies: bool, item, span, source, env: tuple) -> None:
-        self.varies = varies
-        self.env = env  # (f(F) -> the values of the slots, the slots) of the body's `Entry.env`
-        self.descends = any(p.descends for p in pieces)
-        self.realise = self.realise_nested if self.descends else self.realise_flat
-        self.item = item
-        self.span = span
-        self.source = source
-        self.entry = False
-
-    def realise_flat(self, T, F, b: Builder) -> None:
-        choice = self.choose(F, T)
-        if self.varies:
-            sub = b.block()
-            self.fill_flat(T, F, sub, choice)
-            self.keep(b, sub, choice)
-        else:
-            self.fill_flat(T, F, b, choice)
-
-    def realise_nested(self, T, F, b: Builder):
-        choice = self.choose(F, T)
-        if self.varies:
-            sub = b.block()
-            yield from self.fill(T, F, sub, choice)
-            self.keep(b, sub, choice)
-        else:
-            yield from self.fill(T, F, b, choice)
-
-    def keep(self, b: Builder, sub: Builder, choice) -> None:
-        """Place the block's own fragment in the body, and note it for the block's entry."""
-        frag = sub.finish()
-        b.fragment(frag, b.ctm, self.item)
-        if frag.end is not None:
-            b.ctm = then(b.ctm, frag.end)
-        b.child, b.choice = frag, choice
-
-    def patch(self, T, e: Entry, F: list, at: Site) -> bool:
-        choice = self.choose(F, T)
-        if choice == e.choice:
-            frag = e.child
-            if not frag.entries:
-                T.stats["subtrees_skipped"] += 1
-                return True
-            T.stats["subtrees_skipped"] += frag.passed
-            return T.patch_body(e.child_live(), F, at.inside(e.rec_off, e.prim_off, then(at.placement, e.ctm)))
-        # another branch, or other bounds: realise the block again, and write it in place when it
-        # has the same shape and leaves the same current matrix and attributes behind
-        b = Builder(T.settings.max_records, T.program.source, [], *self.env)
-        if self.descends:
-            T.drive(self.fill(T, F, b, choice))
-        else:
-            self.fill_flat(T, F, b, choice)
-        frag = b.finish()
-        if len(frag.records) != e.rec_len or len(frag.prims) != e.prim_len or not same_matrix(frag.end, e.child.end):
-            return False
-        out = at.patch
-        R, P, W = out.records, out.prims, out.world
-        r0, p0 = at.rbase + e.rec_off, at.pbase + e.prim_off
-        for i, rec in enumerate(frag.records, r0):
-            if (rec.kind is ATTRIBUTE or R[i].kind is ATTRIBUTE) and R[i] is not rec:
-                return False  # a bare attribute in the block reaches past it: rebuild
-        R[r0:r0 + e.rec_len] = frag.records
-        for i, rec in enumerate(frag.prims, p0):
-            if P[i] is not rec:
-                P[i] = rec
-                out.mark(i, GEOMETRY)
-        if e.prim_len:
-            M = then(at.placement, e.ctm)
-            rows = frag.rel if M is None else M @ frag.rel
-            changed = (W[p0:p0 + e.prim_len] != rows).any(axis=(1, 2))
-            W[p0:p0 + e.prim_len] = rows
-            for i in changed.nonzero()[0]:
-                out.mark(p0 + int(i), PLACEMENT)
-        e.child, e.choice, e.live = frag, choice, None
-        return True
-
-
-def same_matrix(a, b) -> bool:
-    """Whether two current matrices (None: the identity) are the same."""
-    if a is b:
-        return True
-    if a is None or b is None:
-        return False
-    return bool((a == b).all())
-
-
-class IfPiece(BlockPiece):
-    """`if`: the chosen branch is realised in line."""
-
-    __slots__ = ("cond", "then", "orelse")
-
-    def __init__(self, cond, then: list, orelse: list, span, source, varies: bool, item, env: tuple) -> None:
-        self.cond = cond
-        self.then = then
-        self.orelse = orelse
-        self.setup([*then, *orelse], varies, item, span, source, env)
-
-    def choose(self, F, T) -> bool:
-        v = self.cond(F, T)
-        if type(v) is not float:
-            raise CharliEvaluationError("an `if` condition must be a number", self.source, *self.span)
-        return v != 0.0
-
-    def fill(self, T, F, b: Builder, choice: bool):
-        branch = self.then if choice else self.orelse
-        if b.entries is not None:
-            yield from realise_body(T, branch, F, b)
-        else:
-            yield from realise_pieces(T, branch, F, b)
-
-    def fill_flat(self, T, F, b: Builder, choice: bool) -> None:
-        branch = self.then if choice else self.orelse
-        if b.entries is not None:
-            note_body(T, branch, F, b)
-        else:
-            for p in branch:
-                p.realise(T, F, b)
-
-
-class ForPiece(BlockPiece):
-    """`for i = a to b ... end`: the body once for each whole number from a to b."""
-
-    __slots__ = ("first", "last", "slot", "body")
-
-    def __init__(self, first, last, slot: int, body: list, span, source, varies: bool, item, env: tuple) -> None:
-        self.first = first
-        self.last = last
-        self.slot = slot
-        self.body = body
-        self.setup(body, varies, item, span, source, env)
-
-    def choose(self, F, T) -> tuple[int, int]:
-        """The whole numbers the loop runs over, (first, last)."""
-        a, z = self.first(F, T), self.last(F, T)
-        if type(a) is not float or type(z) is not float or not (math.isfinite(a) and math.isfinite(z)):
-            raise CharliEvaluationError("the bounds of a `for` must be finite numbers", self.source, *self.span)
-        lo, hi = math.ceil(a - 1e-9), math.floor(z + 1e-9)
-        if hi - lo + 1 > T.settings.max_records:
-            raise CharliBudgetError(f"this loop would run {hi - lo + 1:,} times, more than max_records "
-                                    f"({T.settings.max_records:,})", self.source, *self.span)
-        return lo, hi
-
-    def fill(self, T, F, b: Builder, choice: tuple[int, int]):
-        body, slot = self.body, self.slot
-        lo, hi = choice
-        if b.entries is not None:
-            for i in range(lo, hi + 1):
-                F[slot] = float(i)
-                yield from realise_body(T, body, F, b)
-        else:
-            for i in range(lo, hi + 1):
-                F[slot] = float(i)
-                yield from realise_pieces(T, body, F, b)
-
-    def fill_flat(self, T, F, b: Builder, choice: tuple[int, int]) -> None:
-        body, slot = self.body, self.slot
-        lo, hi = choice
-        if b.entries is not None:
-            for i in range(lo, hi + 1):
-                F[slot] = float(i)
-                note_body(T, body, F, b)
-        else:
-            for i in range(lo, hi + 1):
-                F[slot] = float(i)
-                for p in body:
-                    p.realise(T, F, b)
 
 
 class RunPiece(Piece):

@@ -41,6 +41,7 @@ from ..errors import CharliBudgetError, CharliError
 from .batch import Batch, InstanceBatch, VectorBatch, make_plan
 from .collector import paused_collector
 from .fragments import PLACEMENT, Fragment, Instant, Live, Patch, RunKey, Site
+from .realisation import Changes
 
 
 class Traversal:
@@ -70,6 +71,7 @@ class Traversal:
         self.live_counters: list[int] | None = None
         self.arrays = None                    # (records, prims, world) of the live realisation
         self.dirty: dict | None = None        # what the last update changed, when it was a patch
+        self.spliced = None                   # its change report, when that patch spliced blocks
         self.frames: dict = {}                # instant -> realised arrays, for replay
         self.kept = 0                         # records held by `cache`
         self.largest = 0                      # records of the largest fragment made
@@ -169,7 +171,7 @@ class Traversal:
         self.time, self.frame, self.channels = instant.time, float(instant.frame), channels
         self.stats = {"records_evaluated": 0, "records_rebuilt": 0, "subtrees_skipped": 0,
                       "instances": 0, "casts_performed": 0, "patched": 0,
-                      "statements_batched": 0}
+                      "statements_batched": 0, "spliced": 0}
         counters = self.counters
         try:
             for cn in self.program.cnodes:
@@ -178,10 +180,19 @@ class Traversal:
                 records, prims, world = self.arrays
                 out = Patch(records, prims, world)
                 self.stats["subtrees_skipped"] += self.live_passed
-                ok = self.patch_body(self.live, self.root_activation(), Site(out, 0, 0))
+                ok = (self.patch_body(self.live, self.root_activation(), Site(out, 0, 0))
+                      and len(records) <= self.settings.max_records)  # (a splice may have grown it)
                 if ok:
                     self.place_moved(out)
                     self.dirty = out.dirty
+                    self.spliced = None
+                    if out.added is not None:  # blocks were spliced in and out: indices moved
+                        world = out.world
+                        self.arrays = (records, prims, world)
+                        added = set(out.added)
+                        self.spliced = Changes(True, {i: frozenset(a) for i, a in out.dirty.items()
+                                                      if i not in added}, tuple(out.added), tuple(out.removed))
+                        self.stats["spliced"] = 1
                     self.stats["patched"] = 1
                     if len(self.cache) > 4 * self.cache_floor:
                         self.rotate()
@@ -201,7 +212,7 @@ class Traversal:
         self.live = Live((e.copy() for e in frag.entries), frag.env_slots)
         self.live_passed = frag.passed
         self.live_counters = list(counters)
-        self.dirty = None
+        self.dirty = self.spliced = None
         return frag.records, frag.prims, world, False
 
     def rotate(self) -> None:
@@ -243,6 +254,33 @@ class Traversal:
                     F[s] = v
             if not step.piece.patch(self, step, F, at):
                 return False
+            if at.patch.resized is not None:
+                return self.patch_after_splice(entries, entries.index(step), F, at)
+        return True
+
+    def patch_after_splice(self, entries: Live, k: int, F: list, at: Site) -> bool:
+        """Entry k of a body was spliced to another size: move the entries after it, and patch them
+        one by one (the plan's batches hold their old positions; the next patch makes a new plan).
+        The body's change of size is left in `Patch.resized` for the entry that holds it."""
+        entries.plan = None
+        out = at.patch
+        dr, dp = out.resized
+        out.resized = None
+        slots = entries.slots
+        for j in range(k + 1, len(entries)):
+            e = entries[j]
+            e.rec_off += dr
+            e.prim_off += dp
+            env = e.env
+            if env is not None:
+                for s, v in zip(slots, env):
+                    F[s] = v
+            if not e.piece.patch(self, e, F, at):
+                return False
+            if out.resized is not None:
+                dr, dp = dr + out.resized[0], dp + out.resized[1]
+                out.resized = None
+        out.resized = (dr, dp)
         return True
 
     def place_moved(self, out: Patch) -> None:
