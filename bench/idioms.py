@@ -13,7 +13,8 @@ rotatey({0 at 0 sec linear 360 at 100/24 sec}) except in W2-expr.
              varies, but only 100 values change
 
 and idiomatic variants beyond the five (reported, without goals):
-  W2-rec     a loop inside a recursive model: each level one row of 100 cubes (limit 100)
+  W2-rec     a loop inside a recursive model: the rows split in halves down to one row (a loop of
+             100 cubes), seven levels deep
   W2-acc     one loop with `var` accumulators for the grid position (x = x + 1; if (x = 50) ...)
   W2-bound   the nested loops with an animated bound: a row of cubes appears every frame
   W2-cond    the nested loops with an `if` on time: 100 cubes appear over the run
@@ -28,7 +29,7 @@ records rebuilt per turning cube; W2-expr updates in <= 10 ms a frame, its
 change report naming only the 100 cubes that changed; every one of the five
 traverses in full in <= 1.2x W2's full traversal.
 
-    python bench/idioms.py [--frames 100] [--fulls 9] [--only W2,W2-expr]
+    python bench/idioms.py [--frames 100] [--fulls 9] [--only W2,W2-expr] [--clock wall|cpu]
 
 The workloads are timed in turns — frame f of each, then frame f + 1 of
 each; a full traversal of each, then another — so that the load of a shared
@@ -118,18 +119,22 @@ end;
 field;
 """
 
-REC = f"""def rows(j)
-    for i = 0 to 99
-        if (i % 10 = 5 & j % 10 = 5)
-            cube(0.8) rotatey({SPIN}) translate(i - 50, 0, j - 50);
-        else
-            cube(0.8) translate(i - 50, 0, j - 50);
+REC = f"""def rows(j0, n)
+    if (n = 1)
+        for i = 0 to 99
+            if (i % 10 = 5 & j0 % 10 = 5)
+                cube(0.8) rotatey({SPIN}) translate(i - 50, 0, j0 - 50);
+            else
+                cube(0.8) translate(i - 50, 0, j0 - 50);
+            end;
         end;
+    else
+        rows(j0, floor(n / 2));
+        rows(j0 + floor(n / 2), n - floor(n / 2));
     end;
-    rows(j + 1);
-    limit 100;
+    limit 8;
 end;
-rows(0);
+rows(0, 100);
 """
 
 ACC = f"""def field
@@ -164,7 +169,7 @@ WORKLOADS = [("W2", w2()), ("W2-nested", NESTED), ("W2-flat", FLAT), ("W2-model"
 GOALS = {"W2-nested", "W2-flat", "W2-model", "W2-expr"}
 
 
-def measure(workloads: list, frames: int, fulls: int) -> list[dict]:
+def measure(workloads: list, frames: int, fulls: int, clock=time.perf_counter) -> list[dict]:
     """Update and full-traversal figures of each workload, timed in turns (frame by frame, traversal
     by traversal) so that the load of the machine weighs on all of them alike."""
     kernels = []
@@ -179,9 +184,9 @@ def measure(workloads: list, frames: int, fulls: int) -> list[dict]:
     try:
         for f in range(1, frames + 1):
             for k, row in zip(kernels, rows):
-                t = time.perf_counter()
+                t = clock()
                 r = k.goto_frame(f)
-                row["updates"].append(time.perf_counter() - t)
+                row["updates"].append(clock() - t)
                 row["rebuilt"].append(k.stats["records_rebuilt"])
                 row["patched"] += k.stats["patched"]
                 changes = r.changes
@@ -190,9 +195,9 @@ def measure(workloads: list, frames: int, fulls: int) -> list[dict]:
             f = 1 + (n * frames) // max(1, fulls)
             for k, row in zip(kernels, rows):
                 fresh = Traversal(k._program, k.settings)
-                t = time.perf_counter()
+                t = clock()
                 fresh.run(Instant.at_frame(f, k.settings.fps))
-                row["fulls"].append(time.perf_counter() - t)
+                row["fulls"].append(clock() - t)
                 del fresh
     finally:
         gc.unfreeze()
@@ -209,10 +214,14 @@ def main() -> None:
     ap.add_argument("--frames", type=int, default=100)
     ap.add_argument("--fulls", type=int, default=9, help="full traversals timed per workload (median)")
     ap.add_argument("--only", default="", help="comma-separated workload names (W2 always runs)")
+    ap.add_argument("--clock", choices=("wall", "cpu"), default="wall",
+                    help="wall-clock time, or the process's CPU time (what other sessions' load does not inflate)")
     args = ap.parse_args()
+    clock = time.perf_counter if args.clock == "wall" else time.process_time
     only = {"W2", *filter(None, args.only.split(","))} if args.only else None
     rows = measure([(name, text) for name, text in WORKLOADS if only is None or name in only],
-                   args.frames, args.fulls)
+                   args.frames, args.fulls, clock)
+    print(f"{args.clock} clock, {args.frames} frames, {args.fulls} full traversals each")
     base = rows[0]
     print(f"{'workload':10s} {'records':>8s} | {'full ms':>8s} {'/W2':>5s} | {'update ms':>9s} {'/W2':>6s} "
           f"{'max ms':>7s} {'patched':>7s} | {'rebuilt':>7s} {'/turning':>8s} {'named':>6s} | goals")

@@ -50,6 +50,11 @@ class InstancePiece(Piece):
         # small model that instances nothing, instanced in a loop (a tile of a field)
         self.inline = False
 
+    def make_inline(self) -> None:
+        """Realise the instances of this statement in line (`realise_inline`)."""
+        self.inline = True
+        self.realise = self.realise_inline
+
     def static(self, F) -> list:
         """The static link of an instance of a named model: the activation record it is defined in."""
         for _ in range(self.static_up):
@@ -115,9 +120,6 @@ class InstancePiece(Piece):
             recs, m = self.mods.evaluate(F, T)
         else:
             recs, m = (), None
-        if self.inline and not self.entry:
-            self.realise_inline(T, b, cn, cn.activation(static, args, T), recs, m)
-            return
         key = cn.key(args, static, T)
         frag = T.cached(key) if key is not None else None
         if frag is None:
@@ -133,21 +135,40 @@ class InstancePiece(Piece):
             T.stats["subtrees_skipped"] += 1
         self.emit(T, F, b, frag, key, recs, m)
 
-    def realise_inline(self, T, b, cn, Fc: list, recs, m) -> None:
+    def realise_inline(self, T, F, b) -> None:
         """Realise the body of a small model that instances nothing straight into the body instancing
         it: an instance a patch never re-evaluates needs no fragment of its own (a loop of ten thousand
         tiles is realised as fast as ten thousand statements). A large model keeps its fragment, which
-        a rebuild takes from the cache."""
+        a rebuild takes from the cache; an instance that is an entry keeps it to be patched."""
+        if self.entry:
+            self.realise_leaf(T, F, b)
+            return
+        cn = self.cnode
         counters = T.counters
         index = cn.index
+        if counters[index] <= 0:
+            b.child = b.chain = None
+            return
+        args = self.const_args if self.const_args is not None else self.args(F, T)
+        static = F
+        for _ in range(self.static_up):
+            static = static[0]
+        Fc = [static, *args]
+        if cn.pad:
+            Fc += [0.0] * cn.pad
+        for slot, fn in cn.var_inits:
+            Fc[slot] = fn(Fc, T)
         out = b.records
         out.append(self.push)
-        out += recs
         ctm, entries = b.ctm, b.entries
-        b.ctm, b.entries = then(ctm, m), None  # (what it realises is not the body's to patch)
+        m = None
+        if self.mods is not None:
+            recs, m = self.mods.evaluate(F, T)
+            out += recs
+            b.ctm = then(ctm, m)
+        b.entries = None  # (what it realises is not the body's to patch)
         counters[index] -= 1
         try:
-            T.stats["instances"] += 1
             if cn.proto is not None and T.settings.use_prototypes:
                 cn.proto.realise(T, Fc, b)
             else:
@@ -159,7 +180,9 @@ class InstancePiece(Piece):
         out.append(self.pop)
         b.child = b.child_key = None
         b.chain = m
-        T.stats["records_evaluated"] += len(recs) + 2
+        stats = T.stats
+        stats["instances"] += 1
+        stats["records_evaluated"] += 2
 
     def emit(self, T, F, b, frag, key, recs, m) -> None:
         """push, the instance's own records, its body's fragment (or what its cast made), pop."""

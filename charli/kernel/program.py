@@ -44,6 +44,7 @@ class CNode:
         self.depth: int = facts.depth
         self.nslots: int = facts.nslots
         self.nparams = len(facts.node.params)
+        self.pad = self.nslots - 1 - self.nparams  # the slots of an activation record after its arguments
         self.source = source
         self.var_inits: list = []
         self.pieces: list = []
@@ -95,7 +96,8 @@ class CNode:
     def activation(self, static, args: tuple, T) -> list:
         """A new activation record: static link, arguments, then the variables initialised in order."""
         F = [static, *args]
-        F += [0.0] * (self.nslots - len(F))
+        if len(F) < self.nslots:
+            F += [0.0] * (self.nslots - len(F))
         for slot, fn in self.var_inits:
             F[slot] = fn(F, T)
         return F
@@ -418,8 +420,9 @@ class Program:
                 static_up = a.facts[node].depth - a.facts[item.model.parent].depth
                 piece = InstancePiece(callee, None, fn, const_args, mods, static_up, item, self.source, cast)
                 callee_facts = a.facts[item.model]
-                piece.inline = bool(loops and piece.cast is None and not piece.descends
-                                    and not callee_facts.loop_vars and len(item.model.items) <= INLINE_ITEMS)
+                if (loops and piece.cast is None and not piece.descends and not callee_facts.loop_vars
+                        and len(item.model.items) <= INLINE_ITEMS):
+                    piece.make_inline()
                 varying = [i for i, p in enumerate(item.model.params) if p in a.varying and i < len(args)]
                 if varying and fn is not None:
                     # the arguments for the parameters that vary, apart: instances of one statement in

@@ -282,7 +282,7 @@ def test_rerun_runs_the_controllers_again_to_the_current_frame():
     k.goto_frame(12)
     before = k.realisation.listing()
     r = k.rerun()
-    assert (k.frame, k.time) == (12, 0.5)
+    assert (k.frame, k.time) == (12, 0.5) and (r.instant.frame, r.instant.time) == (12, 0.5)
     assert sorted(k.captured("whip")) == list(range(13))
     assert r is k.realisation and r.listing() == before
     fresh = charli.loads(whip)
