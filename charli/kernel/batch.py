@@ -1,14 +1,20 @@
 """Batched patching: the animated primitive statements of a body, patched together (thesis §3.4.4).
 
-In: the live entries of one body (`traverse.Entry`), the realisation's lists.
+In: the live entries of one body (`fragments.Entry`), the realisation's lists.
 Out: a `Plan` — the entries in patch order, with the primitive statements
 whose only varying records are transforms grouped into `Batch`es by the
-compiled expressions that make those records.
+compiled expressions that make those records; one statement in many
+iterations of a loop whose expressions read the loop variables into a
+`VectorBatch` (evaluated over all iterations at once); and the instances of
+one model statement in many iterations, which get the same arguments for the
+parameters that vary, into an `InstanceBatch`.
 
 Why it is exact: within one activation of a body, a compiled expression
-gives one value (primitive statements assign no variable, and a stretch of
-them holds nothing else), so the statements of a batch all get the same
-evaluated parameters. A batch evaluates its expressions once, makes the
+that reads no loop variable gives one value (primitive statements assign no
+variable, and a stretch of them holds nothing else; the entries of a loop's
+iterations differ only in the values of the body's `env` bindings, which
+such an expression does not read), so the statements of a batch all get the
+same evaluated parameters. A batch evaluates its expressions once, makes the
 records of every statement in it at once (cached by the parameters, like a
 maker's records), and computes their world matrices in a few batched products
 prefix·(((C·V1)·t)·V2…), where C is the product of each statement's constant
@@ -47,7 +53,7 @@ _IDENTITY = np.eye(4)
 class Slot:
     """One varying transform of the statements of a batch: where it stands in each, what makes it."""
 
-    __slots__ = ("fn", "defaults", "type", "name", "first", "items", "positions")
+    __slots__ = ("fn", "defaults", "type", "name", "first", "items", "positions", "distinct")
 
     def __init__(self, off: int, maker) -> None:
         self.fn = maker.fn
@@ -57,6 +63,7 @@ class Slot:
         self.first = maker        # the first statement's maker: checks the parameters, reports errors
         self.items: list = []     # the item of each statement (records say which item made them)
         self.positions: list[int] = []  # each record's index in the body's records
+        self.distinct = True      # each statement is another item (not one item in many iterations)
 
 
 class Batch:
@@ -115,8 +122,9 @@ class Batch:
         if not changed.all():
             where, rows = where[changed], rows[changed]
         W[where] = rows
+        dirty = out.dirty
         for i in where.tolist():
-            out.mark(i, PLACEMENT)
+            dirty.setdefault(i, set()).add(PLACEMENT)
 
     def make(self, values: list, T) -> tuple:
         """The records of every statement for these parameters (checked once, by the first)."""
@@ -125,13 +133,17 @@ class Batch:
             first = s.first.build(params, T)
             params, m, stype, name = first.params, first.matrix, s.type, s.name
             recs = [first]
-            made = {id(first.item): first}  # (the statement of one item in many iterations: one record)
-            for item in s.items[1:]:
-                rec = made.get(id(item))
-                if rec is None:
-                    rec = made[id(item)] = made_record(TRANSFORM, name, params, item, stype, m)
-                recs.append(rec)
-            T.stats["records_rebuilt"] += len(made) - 1
+            if s.distinct:
+                recs += [made_record(TRANSFORM, name, params, item, stype, m) for item in s.items[1:]]
+                T.stats["records_rebuilt"] += len(recs) - 1
+            else:  # the statement of one item in many iterations of a loop: one record for them all
+                made = {id(first.item): first}
+                for item in s.items[1:]:
+                    rec = made.get(id(item))
+                    if rec is None:
+                        rec = made[id(item)] = made_record(TRANSFORM, name, params, item, stype, m)
+                    recs.append(rec)
+                T.stats["records_rebuilt"] += len(made) - 1
             records.append(recs)
             matrices.append(m)
         return records, matrices
@@ -240,6 +252,8 @@ def _batch(members: list, R: list, rbase: int, prefix) -> Batch:
             stack.append(trs[j].matrix)
         prims.append(e.prim_off)
         prefixes.append(then(prefix, e.ctm))
+    for s in slots:
+        s.distinct = len(set(map(id, s.items))) == len(s.items)
     steps = [slot_at[j] if j in slot_at else np.array(consts[j]) for j in range(first, ntr)]
     batch = Batch(slots, prims, _stack(heads), steps, _stack(prefixes))
     batch.seed(R, rbase)

@@ -20,7 +20,6 @@ Every piece module imports this one; it imports none of them.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -57,10 +56,13 @@ def budget_error(limit: int, item, source) -> CharliBudgetError:
 # ---------------------------------------------------------------------------- instants and keys
 
 
-@dataclass(frozen=True, slots=True)
-class Instant:
+class Instant(NamedTuple):
     """The instant a realisation is computed for: time (seconds), frame, and which controller
-    values it shows (`key`: None without controllers, else the capture's or the live values' key)."""
+    values it shows (`key`: None without controllers, else the capture's or the live values' key).
+
+    A frozen value; a named tuple rather than a dataclass because it is part of the cache key of
+    every model that reads time, compared and hashed in C.
+    """
 
     time: float
     frame: int
@@ -78,7 +80,8 @@ class Instant:
 
 
 class InstanceKey(NamedTuple):
-    """What a model instance's body depends on (a tuple: hashed and compared in C, millions a run)."""
+    """What a model instance's body depends on (a named tuple: hashed and compared in C, millions a
+    run)."""
 
     node: int               # the compiled node's index
     args: tuple             # its evaluated arguments
@@ -91,9 +94,10 @@ class InstanceKey(NamedTuple):
         """Whether `other` is the same instance at another instant, or with other values for the
         parameters that vary (all but those at the `fixed` positions): its body's pieces that do not
         vary are then the same, and a patch re-evaluates the others."""
-        if self.node != other.node or self.counters != other.counters or self.free != other.free:
+        # (by position: the fields' names are properties, slower on this path of every frame)
+        if self[0] != other[0] or self[2] != other[2] or self[3] != other[3]:
             return False
-        a, b = self.args, other.args
+        a, b = self[1], other[1]
         return a == b or all(a[i] == b[i] for i in fixed)
 
 
@@ -310,14 +314,18 @@ class Patch:
         self.resized = (len(records) - n_rec, m - n)
 
 
-@dataclass(frozen=True, slots=True)
 class Site:
-    """Where one body's fragment stands in the live realisation being patched."""
+    """Where one body's fragment stands in the live realisation being patched: a value (a slotted
+    class rather than a frozen dataclass, whose construction costs three times as much: a patch
+    makes one for every body it goes into)."""
 
-    patch: Patch
-    rbase: int                          # the index of its first record in `patch.records`
-    pbase: int                          # the index of its first primitive in `patch.prims`
-    placement: np.ndarray | None = None  # its world matrix (None: the identity)
+    __slots__ = ("patch", "rbase", "pbase", "placement")
+
+    def __init__(self, patch: Patch, rbase: int, pbase: int, placement: np.ndarray | None = None) -> None:
+        self.patch = patch          # the live realisation and the change report
+        self.rbase = rbase          # the index of its first record in `patch.records`
+        self.pbase = pbase          # the index of its first primitive in `patch.prims`
+        self.placement = placement  # its world matrix (None: the identity)
 
     def inside(self, rec_off: int, prim_off: int, placement) -> "Site":
         """The site of a child body that starts at these offsets of this one, placed there."""

@@ -227,7 +227,7 @@ class InstancePiece(Piece):
         key = cn.key(args, static, T)
         moved = m is not e.chain
         placement = then(then(at.placement, e.ctm), m)
-        child = at.inside(e.rec_off + 1 + len(recs), e.prim_off, placement)
+        child = Site(out, at.rbase + e.rec_off + 1 + len(recs), at.pbase + e.prim_off, placement)
         ok = self.patch_child(T, e, cn, args, static, key, m, moved, child, len(recs))
         if ok and look:  # an attribute written after the instance changed: all in it looks different
             for i in range(child.pbase, child.pbase + e.prim_len):

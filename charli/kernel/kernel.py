@@ -128,7 +128,8 @@ class Kernel(EditingMixin):
 
     def _update(self) -> Realisation:
         """Realise the kernel's current instant (`time`, `frame`), with its controllers' values."""
-        self._prepare()
+        if self._program is None or self._edited or self.registry.version != self._registry_version:
+            self._prepare()
         channels, key, wakes = {}, None, 0
         if self.description.root.controls:
             if self._motion is None:

@@ -17,12 +17,20 @@ Two ways to update:
   realisation in step with the description and re-evaluate, in place, only the
   pieces that vary (each body fragment lists them as `entries`, with their
   offsets). This is the thesis's lazy traversal; it also yields an exact
-  change report. Anything a patch cannot express (a record count that changes,
-  a bare transform that moves the rest of its body) falls back to a rebuild.
-  A body's animated primitive statements turned by the same compiled
-  expression are patched together (`charli.kernel.batch`), and the world
-  matrices of those patched one by one are computed together after the patch
-  (`place_moved`): a million-record field updates in milliseconds.
+  change report. The entries of a `for` are the body's own, one for each
+  iteration of each animated piece, noted with the loop variables' values of
+  their iteration (`Entry.env`, written back before the piece is patched);
+  a block whose condition or bounds vary is an entry with a fragment of its
+  own, and one that changes size is spliced into the live realisation
+  (`Patch.splice`, `patch_after_splice`). What a patch cannot express (a bare
+  transform that moves the rest of its body, a bare attribute a splice would
+  carry past its block) falls back to a rebuild. A body's animated primitive
+  statements turned by the same compiled expression are patched together,
+  across the iterations of its loops too, and a statement whose expression
+  reads the loop variables is evaluated over all its iterations at once
+  (`charli.kernel.batch`); the world matrices of those patched one by one are
+  computed together after the patch (`place_moved`): a million-record field
+  updates in milliseconds, written out or as a loop.
 
 The instant is an argument: `run(instant, channels)` realises the `Instant`
 it is given (the kernel's, or one a controller reads), and nothing is
@@ -310,8 +318,9 @@ class Traversal:
             else:
                 at, rows = at[changed], rows[changed]
                 W[at] = rows
+            dirty = out.dirty
             for i in at.tolist():
-                out.mark(i, PLACEMENT)
+                dirty.setdefault(i, set()).add(PLACEMENT)
 
     def drive(self, gen) -> Fragment:
         """Run body generators on an explicit stack; each yield asks for a model instance's body."""
