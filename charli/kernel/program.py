@@ -30,6 +30,8 @@ from .statements import (AssignPiece, AttributePiece, PrimPiece, RunPiece, Trans
                          note_body, realise_body)
 
 
+_new_tuple = tuple.__new__
+
 INLINE_ITEMS = 16
 """A model of at most this many statements, with no `for`, that instances nothing is realised into the
 loop that instances it (`InstancePiece.inline`)."""
@@ -89,9 +91,11 @@ class CNode:
             if type(v) is ModelRef:
                 return None
         c = T.counters
-        return InstanceKey(self.index, args, tuple([c[i] for i in self.reach_idx]), free,
-                           T.instant if self.reads_time else None,
-                           tuple([v.value for v in self.valuators]) if self.valuators else ())
+        # (made as the tuple it is: the named tuple's own constructor is Python code, and the H
+        # fractal makes 65,535 keys a traversal)
+        return _new_tuple(InstanceKey, (self.index, args, tuple([c[i] for i in self.reach_idx]), free,
+                                        T.instant if self.reads_time else None,
+                                        tuple([v.value for v in self.valuators]) if self.valuators else ()))
 
     def activation(self, static, args: tuple, T) -> list:
         """A new activation record: static link, arguments, then the variables initialised in order."""

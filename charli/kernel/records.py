@@ -18,6 +18,7 @@ from .codegen import ModelRef
 from .realisation import ATTRIBUTE, TRANSFORM, Record, made_record, transform_matrix
 from .settings import IDENTITY
 
+_NOTHING: frozenset = frozenset()  # (one empty set for the makers of constants: a field has half a million)
 RECORD_CACHE_LIMIT = 256
 # products of a statement's transforms, kept so that an unchanged chain is the same matrix object
 # (how an instance's entry sees that it did not move); few are needed, and a scene has many
@@ -61,7 +62,7 @@ class RecordMaker:
         self.varies = False       # its parameters can change with time (then a patch evaluates them again)
         self.lanes: tuple = ()    # the loop variables' slots (`Entry.env`) its parameters read
         self.vector = None        # f(F, T, *lane arrays): its parameters in many iterations at once
-        self.reads = frozenset()  # the slots of its activation record its parameters read
+        self.reads = _NOTHING     # the slots of its activation record its parameters read
 
     @property
     def span(self) -> tuple[int, int]:

@@ -21,6 +21,9 @@ from .realisation import POP, PUSH, Record, mark
 from .records import Modified, RecordMaker
 
 
+_new_tuple = tuple.__new__  # (a named tuple made as the tuple it is: its constructor is Python code)
+
+
 class Piece:
     """A compiled item (or run of items) of a body.
 
@@ -255,8 +258,8 @@ class RunPiece(Piece):
 
     def key(self, T, F) -> RunKey:
         counters = T.counters
-        return RunKey(self.ident, self.reads(F) if self.reads is not None else (),
-                      tuple([counters[i] for i in self.reach]))
+        return _new_tuple(RunKey, (self.ident, self.reads(F) if self.reads is not None else (),
+                                   tuple([counters[i] for i in self.reach])))
 
     def realise_nested(self, T, F, b: Builder):
         key = self.key(T, F)
