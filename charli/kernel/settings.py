@@ -15,6 +15,7 @@ from ..types.base import BuildSettings
 IDENTITY = np.eye(4)
 IDENTITY.setflags(write=False)
 """The one identity matrix: a transform that is the identity (`rotatey(0)`) has it as its matrix."""
+_IDENTITY_BYTES = IDENTITY.tobytes()
 
 GEOMETRY_CACHE_LIMIT = 4096
 
@@ -51,7 +52,7 @@ class Settings:
         if hit is not None and hit[0] is stype:  # (a re-registered type of the same name is not it)
             return hit[1]
         m = stype.matrix(params)
-        if (m == IDENTITY).all():
+        if m.tobytes() == _IDENTITY_BYTES:  # (to the bit: a -0.0 is kept)
             m = IDENTITY  # (`rotatey(0)`: products pass over it, `charli.kernel.records.chain`)
         else:
             m.setflags(write=False)
