@@ -47,8 +47,11 @@ nav:
       - Pseudo-variables: reference/pseudo-variables.md
   - Guides:
       - Motion control: motion.md
+      - Models in, models out: models.md
       - The studio: studio.md
       - Editors and the language server: editors.md
       - Jupyter: jupyter.md
       - The frame farm: farm.md
+      - Renderers side by side: compare.md
+      - Path tracers on the W3 frame: pbr.md
   - Gallery: gallery.md

@@ -19,7 +19,9 @@ from ..errors import CharliError, CharliEvaluationError
 from ..lang.load import read_description
 from ..lang.writer import write
 from ..scene.description import Description
+from ..types.assets import Assets
 from .control import MotionControl
+from .fragments import Instant
 from .editing import EditingMixin
 from .program import Program
 from .collector import paused_collector
@@ -38,7 +40,8 @@ class Kernel(EditingMixin):
                  resolution: int = 24, base_dir: str = ".") -> None:
         self.description = description
         self.registry = registry if registry is not None else Registry.default()
-        self.settings = Settings(fps, max_records, max_depth, use_prototypes, resolution, base_dir)
+        self.settings = Settings(fps, max_records, max_depth, use_prototypes, resolution, base_dir,
+                                 description.assets)
         self._program: Program | None = None
         self._traversal: Traversal | None = None
         self._registry_version = -1
@@ -48,8 +51,7 @@ class Kernel(EditingMixin):
         self._edited_items: set = set()  # items changed by those edits (compiled afresh)
         self._realisation: Realisation | None = None
         self._motion: MotionControl | None = None  # the script's controllers, when it declares any
-        self._channel_key = None                    # which controller values the realisation shows
-        self._time = 0.0
+        self._time = 0.0                            # the instant asked for (goto_time, goto_frame)
         self._frame = 0
         self.stats: dict[str, int] = {}
 
@@ -126,54 +128,68 @@ class Kernel(EditingMixin):
         return self._update()
 
     def _update(self) -> Realisation:
+        """Realise the kernel's current instant (`time`, `frame`), with its controllers' values."""
+        if self._program is None or self._edited or self.registry.version != self._registry_version:
+            self._prepare()
+        channels, key, wakes = {}, None, 0
+        if self.description.root.controls:
+            if self._motion is None:
+                self._motion = MotionControl(self, self.description.root.controls)
+            before = self._motion.wakes
+            channels, key = self._motion.channels_for(self._frame)  # may run the event list (and traverse)
+            wakes = self._motion.wakes - before
+        realisation = self._realise(Instant(self._time, self._frame, key), channels)
+        self.stats["controller_wakes"] = wakes
+        return realisation
+
+    def _prepare(self) -> None:
+        """Bring the compiled program up to date with the registry and the edits made since the last update."""
         if self._program is not None and self.registry.version != self._registry_version:
             # names are bound to registered types at load: bind them again (a type may have been
             # replaced or removed; an unknown name is reported as at load)
             source = self.description.source
             self.description = read_description(write(self.description),
                                                 source.filename if source is not None else "<string>",
-                                                self.registry)
+                                                self.registry, include_dirs=self.description.include_dirs,
+                                                assets=self.description.assets)
             self._invalidate()
             self.__dict__["_unsynced"] = UNPLACED  # (the description is the canonical text's now)
         if self._motion is not None and self._edited:
             self._motion.edited(self._edited)
         self._recompile()
-        wakes = 0
-        if self.description.root.controls:
-            if self._motion is None:
-                self._motion = MotionControl(self, self.description.root.controls)
-            time, frame = self._time, self._frame
-            before = self._motion.wakes
-            channels, key = self._motion.channels_for(frame)  # may run the event list (and traverse)
-            wakes = self._motion.wakes - before
-            self._time, self._frame = time, frame
-            self._traversal.channels = channels
-            self._traversal.channel_gen = self._channel_key = key
+
+    def _realise(self, instant: Instant, channels: dict) -> Realisation:
+        """Make the realisation of `instant` the kernel's: replayed when it was realised from the same
+        capture before, else patched or rebuilt. The kernel's own instant (`time`, `frame`) is not touched:
+        controllers realise other instants through here while the kernel moves to its own."""
+        traversal = self._traversal
         previous = self._realisation
-        replay = self._traversal.frames.get((self._channel_key, self._time)) if self._motion else None
+        replay = traversal.frames.get(instant) if instant.key is not None else None
         if replay is not None:
             records, prims, world = replay
             patched = False
-            self._traversal.live = None  # what is shown is no longer the live realisation: rebuild next
-            self._traversal.stats = {"records_evaluated": 0, "records_rebuilt": 0, "subtrees_skipped": 0,
-                                     "instances": 0, "casts_performed": 0, "patched": 0, "frames_replayed": 1}
+            traversal.live = None  # what is shown is no longer the live realisation: rebuild next
+            traversal.stats = {"records_evaluated": 0, "records_rebuilt": 0, "subtrees_skipped": 0,
+                               "instances": 0, "casts_performed": 0, "patched": 0, "frames_replayed": 1}
         else:
-            records, prims, world, patched = self._traversal.run(self._time, float(self._frame))
-            if self._motion is not None and self._channel_key[0] == "capture":
-                self._traversal.remember(self._channel_key, self._time, records, prims, world)
+            records, prims, world, patched = traversal.run(instant, channels)
+            if instant.key is not None and instant.key[0] == "capture":
+                traversal.remember(instant, records, prims, world)
         if patched:
-            self._realisation = Realisation(records, prims, world, previous=previous, dirty=self._traversal.dirty)
+            realisation = Realisation(records, prims, world, previous=previous, dirty=traversal.dirty,
+                                      changes=traversal.spliced)
         else:
             if previous is not None and replay is None:
                 # a rebuild may reuse arrays the previous one reads: keep what a diff against it needs
                 # (after a replay nothing writes into them any more: the next update rebuilds)
                 previous.attributes()
-            self._realisation = Realisation(records, prims, world, previous=previous)
+            realisation = Realisation(records, prims, world, previous=previous)
         self._updates += 1
-        self._realisation.update = self._updates  # `changes` tells what changed since update - 1
-        self.stats = dict(self._traversal.stats)
-        self.stats["controller_wakes"] = wakes
-        return self._realisation
+        realisation.update = self._updates  # `changes` tells what changed since update - 1
+        realisation.instant = instant
+        self._realisation = realisation
+        self.stats = dict(traversal.stats)
+        return realisation
 
     def realisation_for(self, accepts) -> Realisation:
         """The current realisation with every primitive a renderer does not accept cast into one it
@@ -253,9 +269,9 @@ class Kernel(EditingMixin):
         """Drop every capture and run the controllers again, up to the current frame."""
         m = self._motion_control()
         if m is not None:
-            m.reset()
             self._traversal = Traversal(self._program, self.settings)  # cached fragments held old values
             self._realisation = None
+            m.reset()
         return self._update()
 
     def _motion_control(self) -> "MotionControl | None":
@@ -273,15 +289,31 @@ class Kernel(EditingMixin):
         return render(self, output, **options)
 
     def to_script(self) -> str:
-        """The scene description written as canonical Charli source."""
+        """The scene description written as canonical Charli source (`include`s kept as written)."""
         return write(self.description)
 
+    def add_script(self, source_or_path) -> None:
+        """Read a script in and add it to the scene description (thesis §3.5.1), one undoable edit.
 
-def loads(source: str, filename: str = "<string>", *, registry: Registry | None = None, **options) -> Kernel:
-    """A kernel for Charli source text; `options` are the kernel settings (fps, max_records, ...)."""
+        A path (a str ending in `.charli`, or an `os.PathLike`) is added as `include "path";` at
+        the end of the script, so to_script() names the file; Charli source text is added as
+        written: its variables, definitions and statements after the script's own."""
+        from ..lang.include import plan_add_script
+
+        self._planned("add script", plan_add_script, self.registry, source_or_path)
+
+
+def loads(source: str, filename: str = "<string>", *, registry: Registry | None = None, include_dirs=(),
+          files: dict[str, bytes] | None = None, **options) -> Kernel:
+    """A kernel for Charli source text; `options` are the kernel settings (fps, max_records, ...).
+
+    include_dirs: folders `include` looks in after the including file's and `CHARLI_PATH`'s;
+    files: contents of files by absolute path, read instead of the disk (the farm's workers get
+    the scene's included scripts and mesh files so)."""
     registry = registry if registry is not None else Registry.default()
     with paused_collector():  # (millions of objects for a large script: see charli.kernel.collector)
-        description = read_description(source, filename, registry)
+        description = read_description(source, filename, registry, include_dirs=include_dirs,
+                                       assets=Assets(files))
         options.setdefault("base_dir", os.path.dirname(os.path.abspath(filename)) if filename != "<string>" else ".")
         k = Kernel(description, registry, **options)
         k.compile()

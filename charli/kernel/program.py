@@ -2,7 +2,7 @@
 
 Every definition becomes a `CNode` (its activation-record layout, compiled
 variable initialisers, recursion limit and body) and every item a `Piece`
-(`charli.kernel.traverse`). Expressions are compiled to Python functions;
+(`charli.kernel.statements`, `.instances`, `.casts`). Expressions are compiled to Python functions;
 parameters that are constant are evaluated once, here, and their records
 built once. Consecutive items that cannot change with time and write no
 variables are grouped into runs, realised once per distinct input.
@@ -11,6 +11,7 @@ variables are grouped into runs, realised once per distinct input.
 from __future__ import annotations
 
 import math
+from operator import itemgetter
 
 from ..errors import CharliEvaluationError
 from ..lang.syntax import Number, Point, Pseudo, String
@@ -19,9 +20,21 @@ from ..types.base import REQUIRED
 from .analysis import Analysis, analyse, item_exprs, plain_statement
 from .codegen import ExprCompiler, ModelRef, Runtime
 from .realisation import ATTRIBUTE, PRIMITIVE, TRANSFORM
-from .pieces import (AssignPiece, AttributePiece, CastStage, ConsumerPiece, ForPiece, IfPiece, InstancePiece,
-                     Modified, PrimPiece, RecordMaker, RunPiece, TransformPiece)
-from .traverse import Builder, realise_body
+from .casts import CastStage, ConsumerPiece
+from .fragments import Builder, Fragment, InstanceKey
+from .instances import InstancePiece
+from .records import Modified, RecordMaker
+from .vector import vectorise
+from .blocks import ForPiece, IfPiece
+from .statements import (AssignPiece, AttributePiece, PrimPiece, RunPiece, TransformPiece,
+                         note_body, realise_body)
+
+
+_new_tuple = tuple.__new__
+
+INLINE_ITEMS = 16
+"""A model of at most this many statements, with no `for`, that instances nothing is realised into the
+loop that instances it (`InstancePiece.inline`)."""
 
 
 class CNode:
@@ -33,6 +46,7 @@ class CNode:
         self.depth: int = facts.depth
         self.nslots: int = facts.nslots
         self.nparams = len(facts.node.params)
+        self.pad = self.nslots - 1 - self.nparams  # the slots of an activation record after its arguments
         self.source = source
         self.var_inits: list = []
         self.pieces: list = []
@@ -42,8 +56,15 @@ class CNode:
         self.reach_idx: tuple = ()
         self.free_fn = None
         self.memo = not facts.writes_outer and not facts.takes_models
-        self.reads_time = facts.reads_time
+        self.reads_time = facts.reads_time or facts.volatile
         self.valuators = tuple(facts.valuators)  # their values key the body's cache, as time does
+        # the slots each entry of the body notes the values of (`Entry.env`), and a getter for them
+        self.env_slots: tuple = ()
+        self.env_get = None
+        # it instances no model: its body is realised by a plain call, not a generator
+        self.leaf = not facts.direct_calls and not facts.takes_models
+        # the positions of the parameters that do not vary (`InstanceKey.same_shape`)
+        self.fixed: tuple = ()
 
     def __repr__(self) -> str:
         return f"<CNode {self.node.path or '<script>'}>"
@@ -70,27 +91,37 @@ class CNode:
             if type(v) is ModelRef:
                 return None
         c = T.counters
-        key = (self.index, args, tuple([c[i] for i in self.reach_idx]), free)
-        if self.reads_time:
-            key += (T.time, T.frame, T.channel_gen)
-        if self.valuators:
-            key += tuple([v.value for v in self.valuators])
-        return key
+        # (made as the tuple it is: the named tuple's own constructor is Python code, and the H
+        # fractal makes 65,535 keys a traversal)
+        return _new_tuple(InstanceKey, (self.index, args, tuple([c[i] for i in self.reach_idx]), free,
+                                        T.instant if self.reads_time else None,
+                                        tuple([v.value for v in self.valuators]) if self.valuators else ()))
 
     def activation(self, static, args: tuple, T) -> list:
         """A new activation record: static link, arguments, then the variables initialised in order."""
         F = [static, *args]
-        F += [0.0] * (self.nslots - len(F))
+        if len(F) < self.nslots:
+            F += [0.0] * (self.nslots - len(F))
         for slot, fn in self.var_inits:
             F[slot] = fn(F, T)
         return F
+
+    def realise_leaf(self, T, F) -> "Fragment":
+        """`body_generator` for a model that instances nothing (`leaf`): no piece of its body descends."""
+        if self.proto is not None and T.settings.use_prototypes:
+            b = Builder(T.settings.max_records, self.source)
+            self.proto.realise(T, F, b)
+        else:
+            b = Builder(T.settings.max_records, self.source, [], self.env_get, self.env_slots)
+            note_body(T, self.pieces, F, b)
+        return b.finish()
 
     def body_generator(self, T, F):
         if self.proto is not None and T.settings.use_prototypes:
             b = Builder(T.settings.max_records, self.source)
             self.proto.realise(T, F, b)
         else:
-            b = Builder(T.settings.max_records, self.source, [])
+            b = Builder(T.settings.max_records, self.source, [], self.env_get, self.env_slots)
             yield from realise_body(T, self.pieces, F, b)
         return b.finish()
 
@@ -148,16 +179,9 @@ class Program:
         if set(new.facts) != set(old.facts) or any(new.facts[n].index != f.index for n, f in old.facts.items()):
             return None
         changed = set(edited)
-        flipped = new.varying ^ old.varying
-        for node, f in new.facts.items():
-            g = old.facts[node]
-            if ((f.varying, f.reach, f.free, f.writes_outer, f.reads_time, f.nslots, f.takes_models)
-                    != (g.varying, g.reach, g.free, g.writes_outer, g.reads_time, g.nslots, g.takes_models)
-                    or (node in new.varying_limits) != (node in old.varying_limits)
-                    or f.direct_reads & flipped):
-                changed.add(node)
         flipped_nodes = {n for n in new.facts if self.facts_changed(n, old, new)
                          or (n in new.varying_limits) != (n in old.varying_limits)}
+        changed |= flipped_nodes
         for node, f in new.facts.items():  # how an item instancing a changed model is grouped may change
             if f.direct_calls & flipped_nodes:
                 changed.add(node)
@@ -208,6 +232,13 @@ class Program:
             cn.limit_fn = ec.scalar(node.limit, node)
             cn.limit_span = (node.limit.start, node.limit.end)
         cn.reach_idx = tuple(sorted({self.node_index[n] for n in facts.reach} | {cn.index}))
+        cn.fixed = tuple(i for i, p in enumerate(node.params) if p not in a.varying)
+        cn.env_slots = tuple(a.slot[b] for b in facts.env)
+        if len(cn.env_slots) == 1:
+            only = cn.env_slots[0]
+            cn.env_get = lambda F: (F[only],)
+        elif cn.env_slots:
+            cn.env_get = itemgetter(*cn.env_slots)
         if facts.free:
             parent_depth = cn.depth - 1
             parts = []
@@ -225,57 +256,82 @@ class Program:
     @staticmethod
     def facts_changed(node, old, new) -> bool:
         f, g = new.facts[node], old.facts[node]
-        return ((f.varying, f.reach, f.free, f.writes_outer, f.reads_time, f.nslots, f.takes_models)
-                != (g.varying, g.reach, g.free, g.writes_outer, g.reads_time, g.nslots, g.takes_models)
+        return ((f.varying, f.reach, f.free, f.writes_outer, f.reads_time, f.volatile, f.nslots,
+                 f.takes_models, f.env)
+                != (g.varying, g.reach, g.free, g.writes_outer, g.reads_time, g.volatile, g.nslots,
+                    g.takes_models, g.env)
                 or bool(f.direct_reads & (new.varying ^ old.varying)))
 
     # -------------------------------------------------------------------- bodies
-    def compile_body(self, items: list[D.Item], node: D.Node, bounds: list | None = None, base: int = 0) -> list:
-        """Compile items, grouping stretches that cannot change with time into runs. `bounds`, when given,
-        gets the (first, end) indices in `items` (plus `base`) of what each piece returned stands for."""
+    def compile_body(self, items: list[D.Item], node: D.Node, bounds: list | None = None, base: int = 0,
+                     loops: frozenset = frozenset()) -> list:
+        """Compile items, grouping stretches that cannot change with time into runs.
+
+        `bounds`, when given, gets the (first, end) indices in `items` (plus
+        `base`) of what each piece returned stands for. `loops`: the variables
+        of the `for`s the items are in. A stretch that reads one is not made a
+        run (cached once per iteration, a run would only cost): its pieces are
+        realised once each, with the iteration.
+        """
         out: list = []
-        group: list[tuple[D.Item, object]] = []
-        first = 0
+        group: list[tuple[D.Item, object, int]] = []
 
         def flush() -> None:
             if not group:
                 return
-            pieces = [p for _, p in group]
-            if len(group) == 1 and not pieces[0].descends:
-                out.append(pieces[0])
+            pieces = [p for _, p, _ in group]
+            run = None
+            if len(group) > 1 or pieces[0].descends:
+                run = self.make_run([it for it, _, _ in group], pieces, node, loops)
+            if run is not None:
+                out.append(run)
+                if bounds is not None:
+                    bounds.append((base + group[0][2], base + k))
             else:
-                out.append(self.make_run([it for it, _ in group], pieces, node))
-            if bounds is not None:
-                bounds.append((base + first, base + k))
+                for _, p, at in group:
+                    p.entry = False
+                    out.append(p)
+                    if bounds is not None:
+                        bounds.append((base + at, base + at + 1))
             group.clear()
 
         compiled = self.compiled.get(node)
         if compiled is None:
             compiled = self.compiled[node] = ([], [])
         items_done, pieces_done = compiled
+        a = self.analysis
+        env = a.facts[node].env
         k = 0
         for k, item in enumerate(items):
             if type(item) is D.Prototype:
                 continue  # a stand-in: drawn instead of the model only when prototypes are on
             piece = self.reusable.get(id(item))
             if piece is None:
-                piece = self.compile_item(item, node)
+                piece = self.compile_item(item, node, loops)
             items_done.append(item)
             pieces_done.append(piece)
             if plain_statement(item):  # (nothing to walk: it varies only if its type is volatile)
                 varying, pure = type(item) is D.PrimitiveItem and getattr(item.type, "volatile", False), True
             else:
-                varying, pure = self.analysis.item_varying(item, node), self.is_pure(item)
+                varying, pure = a.item_varying(item, node), self.is_pure(item)
             if not varying and pure:
-                if not group:
-                    first = k
-                group.append((item, piece))
+                group.append((item, piece, k))
+                continue
+            flush()
+            t = type(item)
+            if t is D.If or t is D.For:
+                # re-evaluated whenever its body is patched when its condition or bounds vary; else
+                # transparent: the entries of what it realises are the body's
+                piece.entry = piece.varies
+            elif t is D.Assign:
+                # a variable of this body assigned only values that do not vary is restored from each
+                # entry's `env`; any other assignment is repeated whenever the body is patched
+                piece.entry = item.target not in env
             else:
-                flush()
                 piece.entry = True  # re-evaluated whenever its body is patched
-                out.append(piece)
-                if bounds is not None:
-                    bounds.append((base + k, base + k + 1))
+            out.append(piece)
+            if bounds is not None:
+                bounds.append((base + k, base + k + 1))
         k = len(items)
         flush()
         return out
@@ -370,7 +426,9 @@ class Program:
                     return False
         return True
 
-    def make_run(self, items: list[D.Item], pieces: list, node: D.Node) -> RunPiece:
+    def make_run(self, items: list[D.Item], pieces: list, node: D.Node, loops: frozenset) -> RunPiece | None:
+        """The run of these items: the one an edit kept when it holds the same items and pieces, else a
+        new one; None when a run would read a loop variable (`_make_run`)."""
         runs = self.runs_of.setdefault(node, {})
         old = self.reusable_runs.get(id(items[0]))
         if old is not None and len(old[0]) == len(items) and all(a is b for a, b in zip(old[0], items)) \
@@ -378,11 +436,12 @@ class Program:
             runs[id(items[0])] = old
             self.kept_runs.add(old[1].ident)
             return old[1]
-        run = self._make_run(items, pieces, node)
-        runs[id(items[0])] = (list(items), run)
+        run = self._make_run(items, pieces, node, loops)
+        if run is not None:
+            runs[id(items[0])] = (list(items), run)
         return run
 
-    def _make_run(self, items: list[D.Item], pieces: list, node: D.Node) -> RunPiece:
+    def _make_run(self, items: list[D.Item], pieces: list, node: D.Node, loops: frozenset) -> RunPiece | None:
         a = self.analysis
         reads: dict = {}
         reach: set = set()
@@ -426,6 +485,8 @@ class Program:
                 if owner in ancestors:
                     reads[binding] = True
         wanted = [b for b in reads if b not in internal and a.owner.get(b) in ancestors]
+        if loops and any(b in loops for b in wanted):
+            return None  # it reads a loop variable: a run per iteration would only cost
         reads_fn = None
         if wanted:
             body = "".join(self.ec.access(b, node) + ", " for b in wanted)
@@ -436,7 +497,7 @@ class Program:
         return RunPiece(pieces, reads_fn, reach_idx, self.runs)
 
     # -------------------------------------------------------------------- items
-    def compile_item(self, item: D.Item, node: D.Node):
+    def compile_item(self, item: D.Item, node: D.Node, loops: frozenset = frozenset()):
         t = type(item)
         ec, a = self.ec, self.analysis
         if t is D.PrimitiveItem and getattr(item.type, "consumes_models", False):
@@ -458,12 +519,17 @@ class Program:
             up = a.facts[node].depth - a.facts[owner].depth
             return AssignPiece(ec.scalar(item.value, node), up, a.slot[item.target])
         if t is D.If:
-            return IfPiece(ec.scalar(item.condition, node), self.compile_body(item.then, node),
-                           self.compile_body(item.orelse or [], node), (item.condition.start, item.condition.end),
-                           self.source)
+            cn = self.by_node[node]
+            return IfPiece(ec.scalar(item.condition, node), self.compile_body(item.then, node, loops=loops),
+                           self.compile_body(item.orelse or [], node, loops=loops),
+                           (item.condition.start, item.condition.end), self.source, a.control_varies(item), item,
+                           (cn.env_get, cn.env_slots))
         if t is D.For:
+            cn = self.by_node[node]
             return ForPiece(ec.scalar(item.first, node), ec.scalar(item.last, node), a.slot[item.var],
-                            self.compile_body(item.body, node), (item.start, item.end), self.source)
+                            self.compile_body(item.body, node, loops=loops | {item.var}), (item.start, item.end),
+                            self.source, a.control_varies(item), item, (cn.env_get, cn.env_slots),
+                            self.is_pure(item) and _leaves_nothing(item.body))
         if t is D.Instance:
             mods = self.modified(item, node)
             cast = self.cast_stage(item, node)
@@ -475,7 +541,18 @@ class Program:
                     const_args = self.constant(ec.function(args, node), item)
                 fn = ec.function(args, node) if const_args is None else None
                 static_up = a.facts[node].depth - a.facts[item.model.parent].depth
-                return InstancePiece(callee, None, fn, const_args, mods, static_up, item, self.source, cast)
+                piece = InstancePiece(callee, None, fn, const_args, mods, static_up, item, self.source, cast)
+                callee_facts = a.facts[item.model]
+                if (loops and piece.cast is None and not piece.descends and not callee_facts.loop_vars
+                        and len(item.model.items) <= INLINE_ITEMS):
+                    piece.make_inline()
+                varying = [i for i, p in enumerate(item.model.params) if p in a.varying and i < len(args)]
+                if varying and fn is not None:
+                    # the arguments for the parameters that vary, apart: instances of one statement in
+                    # many iterations are patched together when they get the same values
+                    picked = [args[i] for i in varying]
+                    piece.vary = (tuple(varying), ec.function(picked, node), self.lanes(picked, node))
+                return piece
             param_fn = eval(f"lambda F: {ec.access(item.model, node)}", {})  # noqa: S307
             return InstancePiece(None, param_fn, None, None, mods, 0, item, self.source, cast)
         raise TypeError(f"cannot compile {t.__name__}")
@@ -547,7 +624,47 @@ class Program:
         self.makers += 1
         if values is not None:
             maker.const = values + defaults if defaults else values
+        else:
+            a = self.analysis
+            maker.varies = any(a.expr_varying(x) for x in args)
+            maker.lanes = self.lanes(args, node)
+            maker.reads = self.reads(args, node)
+            if maker.varies and maker.lanes:
+                maker.vector = vectorise(self.ec, args, node, maker.lanes)
         return maker
+
+    def reads(self, exprs, node: D.Node) -> frozenset:
+        """The slots of the node's own activation record that expressions read."""
+        from ..lang.resolve import is_literal, walk_expr
+
+        a = self.analysis
+        found = set()
+        for e in exprs:
+            if is_literal(e):
+                continue
+            for sub in walk_expr(e):
+                if type(sub) is D.VarRef and a.owner.get(sub.binding) is node:
+                    found.add(a.slot[sub.binding])
+                elif type(sub) is D.ModelValue and type(sub.model) is D.Parameter:
+                    found.add(a.slot[sub.model])
+        return frozenset(found)
+
+    def lanes(self, exprs, node: D.Node) -> tuple:
+        """The slots of the body's `env` bindings (its loop variables, ...) that expressions read:
+        what differs between the iterations of a `for` that the expressions are evaluated in."""
+        env = self.analysis.facts[node].env
+        if not env:
+            return ()
+        from ..lang.resolve import is_literal, walk_expr
+
+        found = set()
+        for e in exprs:
+            if is_literal(e):
+                continue
+            for sub in walk_expr(e):
+                if type(sub) is D.VarRef and sub.binding in env:
+                    found.add(self.analysis.slot[sub.binding])
+        return tuple(sorted(found))
 
     def constant(self, fn, at) -> tuple:
         try:
@@ -567,6 +684,20 @@ def _common(a: list, b: list, most: int | None = None) -> int:
         else:
             hi = mid - 1
     return lo
+
+
+def _leaves_nothing(items: list) -> bool:
+    """True when realising the items changes nothing for what follows them: no bare transform or
+    attribute, in them or in the `if`s and `for`s among them."""
+    for item in items:
+        t = type(item)
+        if t is D.TransformItem or t is D.AttributeItem:
+            return False
+        if t is D.If and not _leaves_nothing([*item.then, *(item.orelse or ())]):
+            return False
+        if t is D.For and not _leaves_nothing(item.body):
+            return False
+    return True
 
 
 def _zero(F, T) -> float:

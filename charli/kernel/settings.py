@@ -7,8 +7,15 @@ the kernel drop its compiled program and caches, so the next update is exact.
 
 from __future__ import annotations
 
+import numpy as np
+
 from ..errors import CharliEvaluationError
 from ..types.base import BuildSettings
+
+IDENTITY = np.eye(4)
+IDENTITY.setflags(write=False)
+"""The one identity matrix: a transform that is the identity (`rotatey(0)`) has it as its matrix."""
+_IDENTITY_BYTES = IDENTITY.tobytes()
 
 GEOMETRY_CACHE_LIMIT = 4096
 
@@ -17,14 +24,14 @@ class Settings:
     """fps, use_prototypes, budgets, build resolution and the script's folder."""
 
     def __init__(self, fps: float = 24.0, max_records: int = 5_000_000, max_depth: int = 10_000,
-                 use_prototypes: bool = False, resolution: int = 24, base_dir: str = ".") -> None:
+                 use_prototypes: bool = False, resolution: int = 24, base_dir: str = ".", assets=None) -> None:
         if not (fps > 0):
             raise CharliEvaluationError(f"fps must be positive, not {fps!r}")
         self.fps = float(fps)
         self.max_records = int(max_records)
         self.max_depth = int(max_depth)
         self.use_prototypes = bool(use_prototypes)
-        self.build = BuildSettings(resolution=int(resolution), base_dir=str(base_dir))
+        self.build = BuildSettings(resolution=int(resolution), base_dir=str(base_dir), assets=assets)
         self._geometry: dict = {}
         self._matrices: dict = {}
         self._numbers: dict = {}
@@ -45,7 +52,10 @@ class Settings:
         if hit is not None and hit[0] is stype:  # (a re-registered type of the same name is not it)
             return hit[1]
         m = stype.matrix(params)
-        m.setflags(write=False)
+        if m.tobytes() == _IDENTITY_BYTES:  # (to the bit: a -0.0 is kept)
+            m = IDENTITY  # (`rotatey(0)`: products pass over it, `charli.kernel.records.chain`)
+        else:
+            m.setflags(write=False)
         if len(self._matrices) >= GEOMETRY_CACHE_LIMIT:
             self._matrices.clear()
         self._matrices[key] = (stype, m)

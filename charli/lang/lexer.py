@@ -37,7 +37,7 @@ import numpy as np
 from ..errors import CharliSyntaxError, Source
 
 KEYWORDS = frozenset(
-    "def end var control limit if else for to cast prototype at sec frame time eq neq leq geq".split()
+    "def end var control include limit if else for to cast prototype at sec frame time eq neq leq geq".split()
 )
 
 NAME, NUMBER, STRING, EOF, STATEMENT = "NAME", "NUMBER", "STRING", "EOF", "STATEMENT"
@@ -113,7 +113,8 @@ def tokenize(source: Source, errors: list | None = None, start: int = 0, end: in
     texts = list(map(str.lstrip, matches))  # (a token that is not stripped is the same object)
     if "" in texts:  # a bad character that str.lstrip takes for white space (\v, \x1c, ...)
         texts = [m.lstrip(_WHITE) for m in matches]
-    ends = np.cumsum(np.fromiter(map(len, matches), np.int64, len(matches))) + start
+    base = source.base  # an included file's offsets start at its base (`charli.errors.FILE_SHIFT`)
+    ends = np.cumsum(np.fromiter(map(len, matches), np.int64, len(matches))) + (start + base)
     del matches
     starts = array("q")
     starts.frombytes((ends - np.fromiter(map(len, texts), np.int64, len(texts))).tobytes())
@@ -146,7 +147,7 @@ def tokenize(source: Source, errors: list | None = None, start: int = 0, end: in
             starts.frombytes(kept.tobytes())
     kinds.append(EOF)
     texts.append("")
-    starts.append(end)
+    starts.append(end + base)
     return Tokens(source, kinds, texts, starts, comments)
 
 

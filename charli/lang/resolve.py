@@ -110,11 +110,14 @@ def _count(n: int) -> str:
 class Resolver:
     """One resolution of one syntax tree; use `resolve()`."""
 
-    def __init__(self, source: Source, registry, errors: list[CharliError], consume: bool = False) -> None:
+    def __init__(self, source: Source, registry, errors: list[CharliError], consume: bool = False,
+                 includer=None) -> None:
         self.source = source
         self.registry = registry
         self.errors = errors
         self.consume = consume
+        self.includer = includer
+        self.found_files: dict[int, str] = {}  # id of an include statement -> the file it named
         self.model_uses: list[tuple[D.Instance | D.ModelValue, D.Node]] = []
         self.signatures: dict = {}  # type -> (fewest, most, whether any number fits every parameter)
         self.plain_fns: dict[str, InterpFn] = {}  # interpolation functions used without arguments
@@ -131,6 +134,8 @@ class Resolver:
 
     def body(self, node: D.Node, body: S.Body, scope: Scope) -> None:
         node.end_comments = list(body.end_comments)
+        if body.includes:
+            body = self.expand(node, body)
         children: list[tuple[D.Node, S.Definition]] = []
         for d in body.defs:  # every definition of a body is visible throughout it
             child = D.Node(d.name, node, comments=d.comments, start=d.start, end=d.end)
@@ -163,6 +168,14 @@ class Resolver:
         if protos and node.parent is None:
             self.error(CharliNameError, "a prototype stands in for a model: write it inside a definition",
                        protos[0].start, protos[0].end)
+
+    # -------------------------------------------------------------------- include
+    def expand(self, node: D.Node, body: S.Body) -> S.Body:
+        """The body with the files it includes placed where the `include`s stand
+        (`charli.lang.include.expand`)."""
+        from .include import expand
+
+        return expand(self, node, body)
 
     def declare(self, scope: Scope, name: str, binding, start: int, end: int) -> bool:
         if name in scope.names:
@@ -716,7 +729,7 @@ def resolve_expression(text: str, node: D.Node, registry, loop_vars=(), filename
 
 
 def resolve(tree: S.Script, source: Source, registry, errors: list[CharliError],
-            consume: bool = False) -> D.Description:
+            consume: bool = False, includer=None) -> D.Description:
     """Resolve a syntax tree into a scene description; errors are appended to `errors`.
 
     `consume`: the tree is the caller's to drop, and each statement is taken out of it as it is
@@ -724,4 +737,4 @@ def resolve(tree: S.Script, source: Source, registry, errors: list[CharliError],
     and their memory serves the next (freed together at the end, a million of them would leave it
     strewn with the description's nodes, held by the process yet too fragmented to give back).
     """
-    return Resolver(source, registry, errors, consume).resolve(tree)
+    return Resolver(source, registry, errors, consume, includer).resolve(tree)

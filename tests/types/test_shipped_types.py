@@ -42,7 +42,7 @@ SAMPLES: dict[str, tuple] = {
     "scale": (1.0, 2.0, 3.0), "scalexyz": (2.0,),
     "lookat": ((0.0, 2.0, 5.0), (0.0, 0.0, 0.0)),
     "colour": (1.0, 0.5, 0.0), "hsv": (120.0, 1.0, 1.0), "opacity": (0.5,), "shininess": (32.0,),
-    "texture": ("wood.png",), "wireframe": (),
+    "texture": ("wood.png",), "wireframe": (), "linewidth": (3.0,),
     "select": ((0.5, 0.5, 0.5),), "range": (0.5,), "decay": ("linear",), "pull": (0.2,),
     "extrude": (1.0, 0.3), "subdivide": (1.0,), "smooth": (1.0,), "twist": (10.0,),
 }
@@ -137,7 +137,7 @@ def test_documented_and_valid_signature(t: SceneType):
         assert t.role in ("surface", "line", "camera", "light")
         assert not t.volatile
     if isinstance(t, Attribute):
-        assert t.key in ("colour", "opacity", "shininess", "texture", "wireframe")
+        assert t.key in ("colour", "opacity", "shininess", "texture", "wireframe", "linewidth")
 
 
 @pytest.mark.parametrize("t", [t for t in TYPES if SAMPLES[t.name] is not None], ids=lambda t: t.name)
@@ -156,7 +156,7 @@ def test_evaluates_with_sample_arguments(t: SceneType):
         state = MeshState.from_geometry(build("cube"))
         state.selection = 0
         t.apply(state, args)
-        assert np.isfinite(state.vertices).all() and len(state.faces) >= 12
+        assert np.isfinite(state.vertices).all() and len(state.faces) >= 6
     else:
         g = t.build(args, SETTINGS)
         if t.role in ("camera", "light"):
@@ -466,7 +466,8 @@ def test_mesh_reads_an_obj_relative_to_base_dir(tmp_path):
     (tmp_path / "models").mkdir()
     (tmp_path / "models" / "box.obj").write_text(CUBE_OBJ)
     g = build("mesh", "models/box.obj", base_dir=str(tmp_path))
-    assert g.vertices.shape == (8, 3) and len(g.faces) == 12  # quads come in as triangles
+    assert g.vertices.shape == (8, 3) and len(g.faces) == 6  # the file's quads stay quads
+    assert all(len(f) == 4 for f in g.faces) and len(g.triangles) == 12
     assert np.allclose(g.vertices[1], (0.5, -0.5, -0.5))  # the file's vertex order
     assert_closed_outward(g, 1.0, rel=1e-12)
     absolute = build("mesh", str(tmp_path / "models" / "box.obj"), base_dir="/nonexistent")
