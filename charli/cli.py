@@ -49,7 +49,8 @@ def check(files: tuple[str, ...]) -> None:
 @click.option("--write", "write_back", is_flag=True, help="Rewrite files in place (atomically).")
 def fmt(files: tuple[str, ...], check_only: bool, write_back: bool) -> None:
     """Write scripts in canonical form, comments kept (to standard output by default)."""
-    from .lang.load import read_file
+    from .fileio import read_text
+    from .lang.load import read_description
     from .lang.writer import write
 
     if check_only and write_back:
@@ -57,10 +58,8 @@ def fmt(files: tuple[str, ...], check_only: bool, write_back: bool) -> None:
     failed = changed = 0
     for path in files:
         try:
-            description = read_file(path)
-            with open(path, encoding="utf-8") as f:
-                original = f.read()
-            text = write(description)
+            original = read_text(path)
+            text = write(read_description(original, path))
         except CharliError as err:
             _report(err)
             failed += 1

@@ -12,7 +12,18 @@ a caret under the offending span, so a user never sees a Python traceback::
     └── CharliFileError         a file that cannot be read or written
 
 `CharliErrors` carries several diagnostics at once (the parser recovers and
-reports every syntax and name error of a file in one run).
+reports every syntax and name error of a file in one run). A file's
+diagnostics are collected into an `ErrorList`, which stops the run once it
+holds `MAX_ERRORS` of them ("too many errors; stopping"), so the cost of a
+file of junk is bounded by the cap, not by its length. A diagnostic is
+formatted once, when first shown, and quotes at most a window of a long line.
+
+Non-finite values (docs/robustness.md): a transform, geometry or attribute
+value that becomes NaN or infinite is a `CharliEvaluationError` at the
+statement that produced it, raised at the instant it happens and naming the
+frame. Renderers, exporters and JSON output therefore never see one; values
+too large for them (beyond `LARGEST`) are refused there with a positioned
+error, never left to fail inside NumPy.
 """
 
 from __future__ import annotations
@@ -21,17 +32,35 @@ import bisect
 from array import array
 from dataclasses import dataclass, field
 
+MAX_ERRORS = 100
+"""Diagnostics collected from one file before the run stops."""
+
+LARGEST = 1e30
+"""The largest coordinate renderers and exporters take: far beyond any scene's scale, small enough
+that squaring it (lengths, normals, projections) stays finite in float64 and that it fits float32."""
+
+BOM = "\ufeff"
+_WINDOW = 120  # columns of a long source line quoted around the caret
+
 
 @dataclass(frozen=True, slots=True)
 class Source:
-    """A script's text and name, with the line table that turns offsets into positions."""
+    """A script's text and name, with the line table that turns offsets into positions.
+
+    `bom`: the file began with a UTF-8 byte-order mark; it is not part of `text` (so columns
+    count from the first character a reader sees), and writers put it back.
+    """
 
     text: str
     filename: str = "<string>"
     line_starts: array = field(default_factory=lambda: array("q", [0]), compare=False, repr=False)
+    bom: bool = field(default=False, compare=False)
 
     @classmethod
     def of(cls, text: str, filename: str = "<string>") -> "Source":
+        bom = text.startswith(BOM)
+        if bom:
+            text = text[1:]
         # an array of machine ints: a tuple of Python ints would outweigh the text itself
         starts = array("q", [0])
         find = text.find
@@ -39,7 +68,7 @@ class Source:
         while i >= 0:
             starts.append(i + 1)
             i = find("\n", i + 1)
-        return cls(text, filename, starts)
+        return cls(text, filename, starts, bom)
 
     def position(self, offset: int) -> tuple[int, int]:
         """1-based (line, column) of a character offset."""
@@ -47,10 +76,16 @@ class Source:
         line = bisect.bisect_right(self.line_starts, offset) - 1
         return line + 1, offset - self.line_starts[line] + 1
 
+    def line_span(self, line: int) -> tuple[int, int]:
+        """(start, end) offsets of a 1-based line, without its newline."""
+        starts = self.line_starts
+        start = starts[line - 1]
+        end = starts[line] - 1 if line < len(starts) else len(self.text)
+        return start, end
+
     def line_text(self, line: int) -> str:
-        start = self.line_starts[line - 1]
-        end = self.text.find("\n", start)
-        return self.text[start:] if end < 0 else self.text[start:end]
+        start, end = self.line_span(line)
+        return self.text[start:end]
 
 
 class CharliError(Exception):
@@ -76,13 +111,17 @@ class CharliError(Exception):
         self.hint = hint
         self.frame = frame
         self.file = file if file is not None else (source.filename if source else None)
+        self._formatted: tuple | None = None
         if source is not None and start is not None:
             self.line, self.column = source.position(start)
             end_line, end_col = source.position(max(self.end, start + 1))
-            self.end_column = end_col if end_line == self.line else len(source.line_text(self.line)) + 1
+            if end_line != self.line:
+                line_start, line_end = source.line_span(self.line)
+                end_col = line_end - line_start + 1
+            self.end_column = end_col
         else:
             self.line = self.column = self.end_column = None
-        super().__init__(self.format())
+        super().__init__(message)
 
     def located(self, source: Source, start: int, end: int, frame: int | None = None) -> "CharliError":
         """A copy of this error placed at a span (for errors raised below the traversal)."""
@@ -90,23 +129,61 @@ class CharliError(Exception):
                           frame=frame if frame is not None else self.frame)
 
     def format(self) -> str:
-        """`file:line:col: error: message`, the source line, and a caret under the span."""
+        """`file:line:col: error: message`, the source line, and a caret under the span.
+
+        Made once (again only if the frame is set afterwards); a line longer than the window is
+        quoted around the caret, so a diagnostic costs the same on a line of ten million characters.
+        """
+        key = (self.frame, self.file)
+        if self._formatted is not None and self._formatted[0] == key:
+            return self._formatted[1]
+        text = self.headline()
+        if self.source is not None and self.line is not None:
+            quoted, caret = self.quote()
+            text += f"\n    {quoted}\n    {caret}"
+        if self.hint:
+            text += f"\n  hint: {self.hint}"
+        self._formatted = (key, text)
+        return text
+
+    def headline(self) -> str:
+        """The first line of the diagnostic: `file:line:col: error: message (at frame N)`."""
         where = self.file or "<input>"
         if self.line is not None:
             where += f":{self.line}:{self.column}"
         text = f"{where}: error: {self.message}"
         if self.frame is not None:
             text += f" (at frame {self.frame})"
-        if self.source is not None and self.line is not None:
-            line = self.source.line_text(self.line)
-            width = max(1, (self.end_column or self.column + 1) - self.column)
-            text += f"\n    {line}\n    {' ' * (self.column - 1)}{'^' * width}"
-        if self.hint:
-            text += f"\n  hint: {self.hint}"
         return text
+
+    def quote(self) -> tuple[str, str]:
+        """(the source line, or a window of it around the span; the caret line under the span)."""
+        line_start, line_end = self.source.line_span(self.line)
+        col = self.column - 1
+        width = max(1, (self.end_column or self.column + 1) - self.column)
+        lo, hi = 0, line_end - line_start
+        if hi > _WINDOW:
+            lo = max(0, col - _WINDOW // 3)
+            hi = min(hi, lo + _WINDOW)
+            width = max(1, min(width, hi - col))
+        text = self.source.text[line_start + lo:line_start + hi]
+        prefix = "..." if lo > 0 else ""
+        suffix = "..." if line_start + hi < line_end else ""
+        return prefix + text + suffix, " " * (len(prefix) + col - lo) + "^" * width
 
     def __str__(self) -> str:
         return self.format()
+
+    def __reduce__(self):
+        # (pickled whole, position included: the frame farm sends errors between processes)
+        return _rebuild, (type(self), dict(self.__dict__))
+
+
+def _rebuild(cls, state: dict) -> CharliError:
+    err = cls.__new__(cls)
+    Exception.__init__(err, state.get("message"))
+    err.__dict__.update(state)
+    return err
 
 
 class CharliSyntaxError(CharliError):
@@ -134,19 +211,34 @@ class CharliFileError(CharliError):
 
 
 class CharliErrors(CharliError):
-    """Several diagnostics of one file, reported together; `.errors` lists them in order."""
+    """Several diagnostics of one file, reported together; `.errors` lists them in order.
 
-    def __init__(self, errors: list[CharliError]) -> None:
+    `stopped`: the run stopped at `MAX_ERRORS` diagnostics; the text says so on its last line.
+    """
+
+    def __init__(self, errors: list[CharliError], stopped: bool = False) -> None:
         self.errors = sorted(errors, key=lambda e: (e.line or 0, e.column or 0))
+        self.stopped = stopped
         first = self.errors[0]
         self.message = first.message
         self.source, self.start, self.end = first.source, first.start, first.end
         self.hint, self.frame, self.file = first.hint, first.frame, first.file
         self.line, self.column, self.end_column = first.line, first.column, first.end_column
-        Exception.__init__(self, self.format())
+        self._formatted = None
+        Exception.__init__(self, self.message)
 
     def format(self) -> str:
-        return "\n".join(e.format() for e in self.errors)
+        text = "\n".join(e.format() for e in self.errors)
+        return text + "\ntoo many errors; stopping" if self.stopped else text
+
+
+class ErrorList(list):
+    """The diagnostics of one run: one more than `MAX_ERRORS` stops the run with the first ones."""
+
+    def append(self, err: CharliError) -> None:
+        if len(self) >= MAX_ERRORS:
+            raise CharliErrors(list(self), stopped=True)
+        super().append(err)
 
 
 def did_you_mean(name: str, candidates) -> str | None:

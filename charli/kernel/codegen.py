@@ -10,17 +10,25 @@ at load time. Constant subexpressions are folded when they are compiled.
 Operations that can fail at run time (division by zero, a point where a
 number belongs, a builtin outside its domain) call helpers that raise a
 `CharliEvaluationError` at the span of the expression that failed.
+
+An expression nested deeper than `DEEP` (a 100,000-term sum is a left-deep
+chain of that many operators) is compiled without recursion limits: walked
+with an explicit stack and written as a function of assignments, each
+computing a stretch of at most `DEEP` levels into a temporary, in the order
+a shallow expression evaluates its parts (`deep_function`). Python itself
+refuses expressions nested a few hundred deep.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import Any, Callable
 
 from ..errors import CharliEvaluationError, Source
-from ..lang.syntax import Binary, Number, Point, Pseudo, String, Unary
+from ..lang.syntax import Binary, Cue, Number, Point, Pseudo, String, Unary
 from ..motion.interpolation import check_times, interpolate
-from ..motion.track import ControllerTrack, InterpolatorTrack, Track
+from ..motion.track import ControllerTrack, InterpFn, InterpolatorTrack, Track
 from ..motion.track import ValuatorTrack
 from ..scene import description as D
 
@@ -209,6 +217,94 @@ class _Lazy:
         return v
 
 
+DEEP = 24
+"""Expressions nested deeper than this are compiled by `ExprCompiler.deep_function`: at most this
+many levels go into one Python expression (a few Python levels each), far below what Python's
+parser and compiler take."""
+
+
+class Hoisted:
+    """Stands, while a deep expression is compiled, for a part already compiled: its source text
+    (a temporary, or an expression at most `DEEP` levels deep), its kind, how deep it is, and
+    whether evaluating it can neither fail nor depend on when it is done (`pure`: a temporary,
+    a number, a variable)."""
+
+    __slots__ = ("src", "kind", "depth", "pure", "start", "end")
+
+    def __init__(self, src: str, kind: str | None, depth: int, pure: bool, start: int, end: int) -> None:
+        self.src, self.kind, self.depth, self.pure = src, kind, depth, pure
+        self.start, self.end = start, end
+
+
+_PURE = (Number, String, D.VarRef, Pseudo)
+CHUNK = 64
+"""Assignments a generated function holds at most: CPython compiles a long function with many
+jumps in more than linear time, so a deep expression's assignments go into several."""
+
+
+def _parts(e) -> list:
+    """The sub-expressions `src` compiles within `e`'s own source, in the order they are evaluated.
+
+    The right operand of `&` and `|` comes last: it is evaluated only when the left one does not
+    decide (see `ExprCompiler.deep_function`); a lazy builtin's later arguments are compiled as
+    functions of their own, so they are not parts."""
+    t = type(e)
+    if t is Binary:
+        return [e.left, e.right]
+    if t is Unary:
+        return [e.operand]
+    if t is Point:
+        return [e.x, e.y, e.z]
+    if t is D.BuiltinCall:
+        return [e.args[0]] if e.builtin.lazy else list(e.args)
+    if t is D.ModelValue:
+        return list(e.args) if e.args and type(e.model) is not D.Parameter else []
+    if t is ControllerTrack:
+        return [] if e.index is None else [e.index]
+    if isinstance(e, InterpolatorTrack):
+        return [x for c in e.cues for x in (c.time, c.value)] + [a for f in e.fns for a in f.args]
+    return []
+
+
+def _rebuild(e, p: list):
+    """A copy of `e` with its parts (`_parts`) replaced by `p`."""
+    t = type(e)
+    if t is Binary:
+        return Binary(e.op, p[0], p[1], e.start, e.end)
+    if t is Unary:
+        return Unary(e.op, p[0], e.start, e.end)
+    if t is Point:
+        return Point(p[0], p[1], p[2], e.start, e.end)
+    if t is D.BuiltinCall:
+        return replace(e, args=[p[0], *e.args[1:]] if e.builtin.lazy else list(p))
+    if t is D.ModelValue:
+        return replace(e, args=list(p))
+    if t is ControllerTrack:
+        return replace(e, index=p[0])
+    cues = [Cue(p[2 * k + 1], p[2 * k], c.unit, c.start, c.end) for k, c in enumerate(e.cues)]
+    i, fns = 2 * len(e.cues), []
+    for f in e.fns:
+        fns.append(InterpFn(f.name, f.function, tuple(p[i:i + len(f.args)]), f.start, f.end))
+        i += len(f.args)
+    return replace(e, cues=cues, fns=fns)
+
+
+def too_deep(e, limit: int | None = None) -> bool:
+    """Whether an expression is nested more than `limit` (`DEEP`) levels deep (found without recursion)."""
+    limit = DEEP if limit is None else limit
+    t = type(e)
+    if t is Number or t is String or t is D.VarRef:
+        return False
+    stack = [(e, 1)]
+    while stack:
+        x, d = stack.pop()
+        if d > limit:
+            return True
+        for sub in _parts(x):
+            stack.append((sub, d + 1))
+    return False
+
+
 _INLINE_ARITH = {"+", "-", "*"}
 _COMPARE = {"<": "<", ">": ">", "leq": "<=", "geq": ">="}
 
@@ -251,11 +347,15 @@ class ExprCompiler:
     # ------------------------------------------------------------------ public
     def function(self, exprs: list, node: D.Node) -> Callable:
         """A function `f(F, C)` returning the tuple of the values of `exprs`."""
+        if any(too_deep(e) for e in exprs):
+            return self.deep_function(exprs, node, True)
         parts = [self.src(e, node)[0] for e in exprs]
         body = "(" + "".join(p + ", " for p in parts) + ")"
         return self.compiled(f"lambda F, C: {body}")
 
     def scalar(self, e, node: D.Node) -> Callable:
+        if too_deep(e):
+            return self.deep_function([e], node, False)
         return self.compiled(f"lambda F, C: {self.src(e, node)[0]}")
 
     @staticmethod
@@ -266,10 +366,134 @@ class ExprCompiler:
             return True
         for sub in walk_expr(e):
             t = type(sub)
-            if t is D.VarRef or t is Pseudo or t is D.ModelValue or isinstance(sub, Track):
+            if t is D.VarRef or t is Pseudo or t is D.ModelValue or t is Hoisted or isinstance(sub, Track):
                 return False
         return True
 
+    # ------------------------------------------------------------------ deep expressions
+    def deep_function(self, exprs: list, node: D.Node, as_tuple: bool) -> Callable:
+        """`function` (or `scalar`) for expressions nested deeper than `DEEP`: a function whose
+        assignments compute the expression a stretch at a time, from the innermost out, into the
+        temporaries `T[i]` (in functions of `CHUNK` assignments at most).
+
+        Parts are evaluated in the order a shallow expression evaluates them: an
+        inline part whose later sibling needs assignments of its own is assigned
+        first; a deep right operand of `&` or `|` becomes a function of its own,
+        called only when the left operand does not decide.
+        """
+        lines: list[str] = []
+        results = []
+        for e in exprs:
+            h = self.hoist(e, node, lines)
+            if len(exprs) > 1 and not h.pure:
+                h = self.temp(h, lines)
+            results.append(h.src)
+        value = "(" + "".join(r + ", " for r in results) + ")" if as_tuple else results[0]
+        calls = []
+        for i in range(0, len(lines), CHUNK):
+            body = "".join(f"    {line}\n" for line in lines[i:i + CHUNK])
+            calls.append(f"    {self.const(self.define(f'def _deep(F, C, T):{chr(10)}{body}'))}(F, C, T)\n")
+        return self.define(f"def _deep(F, C):\n    T = [None] * {len(lines)}\n{''.join(calls)}"
+                           f"    return {value}\n")
+
+    def define(self, src: str) -> Callable:
+        """The function `_deep` that `src` defines, compiled once."""
+        fn = self.functions.get(src)
+        if fn is None:
+            scope: dict = {}
+            exec(src, self.ns, scope)  # noqa: S102 - compiled from our own tree
+            fn = self.functions[src] = scope["_deep"]
+        return fn
+
+    @staticmethod
+    def temp(h: Hoisted, lines: list[str], at: int | None = None) -> Hoisted:
+        """A temporary assigned `h` (at the end of `lines`, or at `at`)."""
+        name = f"T[{len(lines)}]"
+        line = f"{name} = {h.src}"
+        if at is None:
+            lines.append(line)
+        else:
+            lines.insert(at, line)
+        return Hoisted(name, h.kind, 1, True, h.start, h.end)
+
+    def hoist(self, e, node: D.Node, lines: list[str]) -> Hoisted:
+        """`e` as a deep function computes it, its assignments added to `lines`."""
+        heights: dict[int, int] = {}  # id -> how many levels deep, for every node
+        order = [e]                    # every node, parents before children
+        parts = {}
+        i = 0
+        while i < len(order):
+            x = order[i]
+            if type(x) is Binary:
+                order.append(x.left)
+                order.append(x.right)
+            else:
+                sub = _parts(x)
+                if sub:
+                    parts[id(x)] = sub
+                    order.extend(sub)
+            i += 1
+        get = heights.get
+        for x in reversed(order):
+            if type(x) is Binary:
+                a, b = get(id(x.left), 1), get(id(x.right), 1)
+                heights[id(x)] = 1 + (a if a > b else b)
+            else:
+                sub = parts.get(id(x))
+                if sub:
+                    heights[id(x)] = 1 + max(get(id(y), 1) for y in sub)
+        del order
+
+        def inline(x) -> Hoisted:
+            src, kind = self.src(x, node)
+            return Hoisted(src, kind, get(id(x), 1), type(x) in _PURE, x.start, x.end)
+
+        if get(id(e), 1) <= DEEP:
+            return inline(e)
+        # an explicit stack of [node, its parts, results so far, where each part's lines began]
+        stack = [[e, _parts(e), [], []]]
+        done: Hoisted | None = None
+        while stack:
+            x, subs, got, marks = stack[-1]
+            if done is not None:
+                got.append(done)
+                done = None
+            k = len(got)
+            if k < len(subs):
+                sub = subs[k]
+                marks.append(len(lines))
+                if get(id(sub), 1) <= DEEP:
+                    got.append(inline(sub))
+                elif k == 1 and type(x) is Binary and x.op in ("&", "|"):
+                    # evaluated only when the left operand does not decide: a function of its own
+                    fn = self.const(self.scalar(sub, node))
+                    got.append(Hoisted(f"{fn}(F, C)", None, 1, False, sub.start, sub.end))
+                else:
+                    stack.append([sub, _parts(sub), [], []])
+                continue
+            stack.pop()
+            if len(got) > 1:
+                self.order_parts(got, marks, lines)
+            src, kind = self.src(_rebuild(x, got), node)
+            done = Hoisted(src, kind, 1 + max(g.depth for g in got), False, x.start, x.end)
+            if done.depth >= DEEP:
+                done = self.temp(done, lines)
+        return done
+
+    def order_parts(self, got: list, marks: list, lines: list[str]) -> None:
+        """The parts before one that needed assignments of its own are computed before those:
+        each becomes a temporary assigned where that part's assignments begin."""
+        for j in range(1, len(got)):
+            at = marks[j]
+            own_end = marks[j + 1] if j + 1 < len(marks) else len(lines)
+            if own_end == at:
+                continue
+            for n in range(j):
+                if not got[n].pure:
+                    got[n] = self.temp(got[n], lines, at)
+                    at += 1
+                    for m in range(j, len(marks)):  # (the later parts' lines moved down by one)
+                        marks[m] += 1
     # ------------------------------------------------------------------ source
     def access(self, binding, node: D.Node) -> str:
         a = self.analysis
@@ -335,6 +559,8 @@ class ExprCompiler:
             return self.track(e, node)
         if t is ValuatorTrack:  # read the valuator's current value at every evaluation
             return f"{self.const(e)}.value", "number"
+        if t is Hoisted:  # a part of a deep expression, compiled already
+            return e.src, e.kind
         raise TypeError(f"cannot compile {t.__name__}")
 
     def limit_owner(self, node: D.Node) -> D.Node:

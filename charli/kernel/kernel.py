@@ -282,15 +282,10 @@ def loads(source: str, filename: str = "<string>", *, registry: Registry | None 
 
 def load(path: str | os.PathLike, **options) -> Kernel:
     """A kernel for a Charli script file."""
-    path = os.fspath(path)
-    try:
-        with open(path, encoding="utf-8") as f:
-            text = f.read()
-    except (OSError, UnicodeDecodeError) as exc:
-        from ..errors import CharliFileError
+    from ..fileio import read_text
 
-        raise CharliFileError(f"cannot read {path}: {exc}", file=path) from None
-    return loads(text, path, **options)
+    path = os.fspath(path)
+    return loads(read_text(path), path, **options)
 
 
 __all__ = ["Kernel", "load", "loads", "CharliError"]

@@ -87,6 +87,13 @@ class RecordMaker:
         a tuple a maker would weigh on a field of half a million statements)."""
         return self.at.start, self.at.end
 
+    def arg_span(self, i: int) -> tuple[int, int]:
+        """Where argument i is written (the statement or modifier when it is a default)."""
+        args = getattr(self.at, "args", None)
+        if args and i < len(args) and getattr(args[i], "start", -1) >= 0:
+            return args[i].start, args[i].end
+        return self.span
+
     def record(self, F, T) -> Record:
         params = self.const
         if params is not None:
@@ -149,10 +156,11 @@ class RecordMaker:
                     msg = f"argument {i + 1} of `{self.name}` ({p.name}) is not finite: {v!r}"
                 else:
                     msg = f"argument {i + 1} of `{self.name}` ({p.name}) must be {_article(kind)}, not {_what(v)}"
-                raise CharliEvaluationError(msg, self.source, *self.span)
+                raise CharliEvaluationError(msg, self.source, *self.arg_span(i))
             if p.choices and v not in p.choices:
                 raise CharliEvaluationError(f"argument {i + 1} of `{self.name}` must be one of "
-                                            + ", ".join(repr(c) for c in p.choices), self.source, *self.span)
+                                            + ", ".join(repr(c) for c in p.choices), self.source,
+                                            *self.arg_span(i))
         return self.made(params, T, share=share)
 
     def made(self, params: tuple, T, lazy: bool = False, share: bool = True) -> Record:

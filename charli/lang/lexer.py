@@ -20,7 +20,7 @@ import re
 from array import array
 from dataclasses import dataclass
 
-from ..errors import CharliSyntaxError, Source
+from ..errors import CharliSyntaxError, ErrorList, Source
 
 KEYWORDS = frozenset(
     "def end var control limit if else for to cast prototype at sec frame time eq neq leq geq".split()
@@ -67,7 +67,11 @@ class Tokens:
 
 
 def tokenize(source: Source, errors: list | None = None) -> Tokens:
-    """Scan `source`; bad characters are reported into `errors` (or raised) and skipped."""
+    """Scan `source`; bad characters are reported into `errors` (or raised) and skipped.
+
+    `errors` should be an `ErrorList`, which stops the scan at its cap: a line of junk costs the
+    cap's worth of diagnostics, not one a character.
+    """
     text = source.text
     kinds: list[str] = []
     texts: list[str] = []

@@ -6,7 +6,7 @@ of the file is collected and raised together.
 
 from __future__ import annotations
 
-from ..errors import CharliError, CharliErrors, CharliFileError, Source
+from ..errors import CharliErrors, ErrorList, Source
 from ..scene.description import Description
 from .parser import parse
 from .resolve import resolve
@@ -19,7 +19,7 @@ def read_description(text: str, filename: str = "<string>", registry=None) -> De
 
         registry = Registry.default()
     source = Source.of(text, filename)
-    errors: list[CharliError] = []
+    errors = ErrorList()  # (stops the run at its cap)
     tree = parse(source, errors)
     description = resolve(tree, source, registry, errors, consume=True)
     if errors:
@@ -28,10 +28,7 @@ def read_description(text: str, filename: str = "<string>", registry=None) -> De
 
 
 def read_file(path: str, registry=None) -> Description:
-    """`read_description` of a file's contents (UTF-8)."""
-    try:
-        with open(path, encoding="utf-8") as f:
-            text = f.read()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise CharliFileError(f"cannot read {path}: {exc}", file=path) from None
-    return read_description(text, path, registry)
+    """`read_description` of a file's contents (UTF-8, a byte-order mark kept)."""
+    from ..fileio import read_text
+
+    return read_description(read_text(path), path, registry)

@@ -26,12 +26,11 @@ Grammar decisions where DESIGN.md §2 is silent:
 
 from __future__ import annotations
 
-from ..errors import CharliErrors, CharliSyntaxError, Source
+from ..errors import CharliErrors, CharliSyntaxError, ErrorList, Source
 from . import syntax as S
 from .lexer import EOF, NAME, NUMBER, STRING, Tokens, tokenize, unquote
 
 MAX_NESTING = 100  # deeper nesting of expressions or blocks is refused, never a RecursionError
-MAX_ERRORS = 100
 _INF = float("inf")
 
 _BINARY_PREC = {
@@ -80,9 +79,7 @@ class Parser:
         i = self.i if i is None else i
         start = self.starts[i]
         end = start + max(1, len(self.texts[i]))
-        self.errors.append(CharliSyntaxError(message, self.source, start, end, hint=hint))
-        if len(self.errors) >= MAX_ERRORS:
-            raise CharliErrors(self.errors)
+        self.errors.append(CharliSyntaxError(message, self.source, start, end, hint=hint))  # (capped)
         return _Bail()
 
     def expect(self, kind: str, what: str) -> int:
@@ -581,8 +578,9 @@ class Parser:
 
 
 def parse(source: Source, errors: list | None = None) -> S.Script:
-    """Parse a whole script. Errors go into `errors` when given; else they are raised together."""
-    collect = [] if errors is None else errors
+    """Parse a whole script. Errors go into `errors` (an `ErrorList`, which stops the parse at its
+    cap) when given; else they are raised together."""
+    collect = ErrorList() if errors is None else errors
     tokens = tokenize(source, collect)
     tree = Parser(tokens, collect).script()
     if errors is None and collect:

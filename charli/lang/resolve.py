@@ -69,14 +69,19 @@ def kind_of(expr: S.Expr) -> str | None:
     if t is D.ModelValue:
         return "model"
     if t is S.Binary:
-        if expr.op in ("+", "-", "*", "/"):
-            kinds = {kind_of(expr.left), kind_of(expr.right)}
-            if "point" in kinds:
-                return "point"
-            if kinds == {"number"}:
-                return "number"
-            return None
-        return "number"
+        # arithmetic: the kinds of the operands, from the innermost left one out (no recursion
+        # down a 100,000-term sum)
+        spine = []
+        while type(expr) is S.Binary and expr.op in ("+", "-", "*", "/"):
+            spine.append(expr)
+            expr = expr.left
+        if not spine:
+            return "number"
+        kind = kind_of(expr)
+        for b in reversed(spine):
+            kinds = {kind, kind_of(b.right)}
+            kind = "point" if "point" in kinds else "number" if kinds == {"number"} else None
+        return kind
     if t is InterpolatorTrack:
         kinds = {kind_of(c.value) for c in expr.cues}
         return kinds.pop() if len(kinds) == 1 else None
@@ -380,11 +385,7 @@ class Resolver:
         if t is S.Name:
             return self.name(e, scope)
         if t is S.Binary:
-            left = self.expr(e.left, scope)
-            right = self.expr(e.right, scope)
-            if left is e.left and right is e.right:
-                return e
-            return S.Binary(e.op, left, right, e.start, e.end)
+            return self.binary(e, scope)
         if t is S.Unary:
             operand = self.expr(e.operand, scope)
             return e if operand is e.operand else S.Unary(e.op, operand, e.start, e.end)
@@ -405,6 +406,19 @@ class Resolver:
         if t is S.Interp:
             return self.interp(e, scope)
         raise TypeError(f"unknown expression {e!r}")  # a bug in the parser, not user input
+
+    def binary(self, e: S.Binary, scope: Scope) -> S.Expr:
+        """`a op b`, a left-deep chain (`1 + 2 + ... + n`) walked down its left operands and
+        resolved from the innermost out, so that a 100,000-term sum needs no deep recursion."""
+        spine = []
+        while type(e) is S.Binary:
+            spine.append(e)
+            e = e.left
+        left = self.expr(e, scope)
+        for b in reversed(spine):
+            right = self.expr(b.right, scope)
+            left = b if left is b.left and right is b.right else S.Binary(b.op, left, right, b.start, b.end)
+        return left
 
     def name(self, e: S.Name, scope: Scope) -> S.Expr:
         binding = scope.lookup(e.id)
@@ -625,12 +639,12 @@ def scope_for(node: D.Node, loop_vars=()) -> Scope:
 def _resolve_snippet(text: str, filename: str, registry, read, leftover: str, resolve_it):
     """Parse a piece of Charli with `read(parser)`, insist that nothing follows it, and resolve it
     with `resolve_it(resolver, tree)`; every error is raised together."""
-    from ..errors import CharliErrors
+    from ..errors import CharliErrors, ErrorList
     from .lexer import tokenize
     from .parser import Parser, _Bail
 
     source = Source.of(text, filename)
-    errors: list[CharliError] = []
+    errors = ErrorList()
     parser = Parser(tokenize(source, errors), errors)
     tree = result = None
     if not errors:

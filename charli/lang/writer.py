@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 
+from ..errors import BOM
 from ..motion.track import ControllerTrack, InterpFn, InterpolatorTrack
 from ..scene import description as D
 from . import syntax as S
@@ -69,12 +70,7 @@ def write_expr(e: S.Expr, indent: str = "") -> str:
     if t is S.Point:
         return f"<{_part(e.x, 5, indent)}, {_part(e.y, 5, indent)}, {_part(e.z, 5, indent)}>"
     if t is S.Binary:
-        p = _PREC[e.op]
-        if e.op == "^":  # right-associative
-            left, right = _part(e.left, p + 1, indent), _part(e.right, p, indent)
-        else:
-            left, right = _part(e.left, p, indent), _part(e.right, p + 1, indent)
-        return f"{left} {e.op} {right}"
+        return _binary(e, indent)
     if t is S.Unary:
         operand = e.operand
         if e.op == "-" and type(operand) is S.Number:
@@ -95,6 +91,21 @@ def write_expr(e: S.Expr, indent: str = "") -> str:
     if hasattr(e, "as_charli"):  # a track written as what it stands for (a valuator: its number)
         return write_expr(e.as_charli(), indent)
     raise TypeError(f"cannot write {type(e).__name__}")
+
+
+def _binary(e: S.Binary, indent: str) -> str:
+    """`left op right`; a left-deep chain that needs no parentheses (`1 + 2 + ... + n`) written
+    from its innermost left operand out, without recursion down it."""
+    chain = [e]
+    while e.op != "^" and type(e.left) is S.Binary and _PREC[e.left.op] >= _PREC[e.op]:
+        e = e.left
+        chain.append(e)
+    p = _PREC[e.op]
+    parts = [_part(e.left, p + 1 if e.op == "^" else p, indent)]  # (`^` is right-associative)
+    for b in reversed(chain):
+        p = _PREC[b.op]
+        parts.append(f" {b.op} {_part(b.right, p if b.op == '^' else p + 1, indent)}")
+    return "".join(parts)
 
 
 def _part(e: S.Expr, min_prec: int, indent: str) -> str:
@@ -259,10 +270,13 @@ def _definition(node: D.Node, out: _Out, indent: str) -> None:
 
 
 def write(description: D.Description | D.Node) -> str:
-    """The whole description as canonical Charli source, ending with a newline."""
+    """The whole description as canonical Charli source, ending with a newline (and beginning with
+    a byte-order mark when the description was read from text that had one)."""
     root = description.root if isinstance(description, D.Description) else description
     out = _Out()
     _node_body(root, out, "")
     while out.lines and out.lines[-1] == "":
         out.lines.pop()
-    return "\n".join(out.lines) + "\n" if out.lines else ""
+    text = "\n".join(out.lines) + "\n" if out.lines else ""
+    source = getattr(description, "source", None)
+    return BOM + text if getattr(source, "bom", False) else text

@@ -35,7 +35,8 @@ from .video import output_kind, sink_for
 
 # ------------------------------------------------------------------ the animation's length
 def _constant(e) -> float | None:
-    """The value of an expression of numbers and arithmetic, or None when it is not constant."""
+    """The value of an expression of numbers and arithmetic, or None when it is not constant
+    (a left-deep chain such as a 100,000-term sum is walked down its left operands, not recursed)."""
     from ..lang import syntax as S
 
     t = type(e)
@@ -44,25 +45,28 @@ def _constant(e) -> float | None:
     if t is S.Unary and e.op == "-":
         v = _constant(e.operand)
         return None if v is None else -v
-    if t is S.Binary and e.op in ("+", "-", "*", "/", "^", "%"):
-        a, b = _constant(e.left), _constant(e.right)
-        if a is None or b is None:
+    if t is not S.Binary or e.op not in _ARITH:
+        return None
+    spine = []
+    while type(e) is S.Binary and e.op in _ARITH:
+        spine.append(e)
+        e = e.left
+    a = _constant(e)
+    for b in reversed(spine):
+        r = _constant(b.right)
+        if a is None or r is None:
             return None
         try:
-            if e.op == "+":
-                return a + b
-            if e.op == "-":
-                return a - b
-            if e.op == "*":
-                return a * b
-            if e.op == "/":
-                return a / b
-            if e.op == "%":
-                return math.fmod(a, b)
-            return a ** b
+            a = _ARITH[b.op](a, r)
         except (ZeroDivisionError, OverflowError, ValueError):
             return None
-    return None
+        if type(a) is not float:  # (a negative number to a fractional power)
+            return None
+    return a
+
+
+_ARITH = {"+": lambda a, b: a + b, "-": lambda a, b: a - b, "*": lambda a, b: a * b,
+          "/": lambda a, b: a / b, "%": math.fmod, "^": lambda a, b: a ** b}
 
 
 def last_cue_time(description, fps: float) -> float | None:
@@ -117,7 +121,10 @@ def animation_frames(kernel) -> range:
         last = CONTROLLED_SECONDS
     if last is None or last <= 0:
         return range(0, 1)
-    return range(0, math.ceil(last * kernel.fps - 1e-6) + 1)
+    frames = last * kernel.fps
+    if not math.isfinite(frames):
+        raise CharliError(f"the animation is too long to count its frames: its last cue is at {last:g} s")
+    return range(0, math.ceil(frames - 1e-6) + 1)
 
 
 def parse_frames(text: str, default: range) -> range:

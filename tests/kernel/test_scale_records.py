@@ -128,12 +128,13 @@ def test_loading_pauses_the_collector_and_restores_it():
 
 
 @pytest.mark.parametrize("text, at", [
-    ("var p = <1, 2, 3>;\ncube(1) translatex(p) rotatey(p);", (2, 23, 33)),   # a modifier's
+    ("var p = <1, 2, 3>;\ncube(1) translatex(p) rotatey(p);", (2, 31, 32)),   # a modifier's argument
     ("cube(1)  rotate(45, <0, 0, 0>);", (1, 10, 31)),                         # a constant one's
-    ("var p = <1, 2, 3>;\ncube(p) translatex(1);", (2, 1, 22)),                # the statement's
+    ("var p = <1, 2, 3>;\ncube(p) translatex(1);", (2, 6, 7)),                 # the statement's argument
 ])
 def test_a_record_makers_errors_point_at_what_it_makes_the_record_for(text, at):
-    # (a maker reads its span from its statement or modifier: it keeps no span of its own)
+    # (a maker reads its span from its statement or modifier, an argument's from its argument: it
+    # keeps no span of its own)
     with pytest.raises(charli.CharliError) as info:
         charli.loads(text).goto_frame(0)
     assert (info.value.line, info.value.column, info.value.end_column) == at
