@@ -11,7 +11,11 @@ records rebuilt per frame. Goals: W2 update >= 50x faster than its full
 traversal and <= 1 ms a frame, <= 3 records rebuilt per animated cube;
 W2-all update no slower than 1.2x its full traversal.
 
-    python bench/update.py [--frames 100]
+    python bench/update.py [--frames 100] [--finite-checks ROUNDS]
+
+`--finite-checks` also times each workload's update with the checks of
+DESIGN.md §8 (nothing non-finite in a realisation) and with them replaced by
+no-ops, in alternating rounds in this process, and prints the ratio.
 
 As an application would after loading a scene, the benchmark moves the
 objects that exist after the first frame out of the garbage collector's
@@ -26,6 +30,7 @@ import argparse
 import gc
 import statistics
 import time
+from contextlib import contextmanager
 
 import charli
 from charli.kernel.traverse import Traversal
@@ -75,12 +80,63 @@ def run(name: str, text: str, frames: int, animated: int) -> None:
           f"({statistics.median(rebuilt) / animated:.2f} per animated cube)")
 
 
+def update_median(text: str, frames: int) -> float:
+    """The median per-frame update of a freshly loaded kernel over `frames` frames."""
+    k = charli.loads(text, "w.charli")
+    k.goto_frame(0)
+    times = []
+    gc.collect()
+    gc.freeze()
+    try:
+        for f in range(1, frames + 1):
+            t = time.perf_counter()
+            k.goto_frame(f)
+            times.append(time.perf_counter() - t)
+    finally:
+        gc.unfreeze()
+    return statistics.median(times)
+
+
+@contextmanager
+def finite_checks_off():
+    """The checks of DESIGN.md §8 replaced by no-ops (what the update cost before them)."""
+    import charli.kernel.pieces as pieces
+    import charli.kernel.settings as settings
+    import charli.kernel.traverse as traverse
+
+    saved = traverse.first_not_finite, pieces.check_geometry, pieces.check_value, settings.check_geometry
+    traverse.first_not_finite = lambda rows: -1
+    pieces.check_geometry = pieces.check_value = settings.check_geometry = lambda v: v
+    try:
+        yield
+    finally:
+        traverse.first_not_finite, pieces.check_geometry, pieces.check_value, settings.check_geometry = saved
+
+
+def compare_finite_checks(frames: int, rounds: int) -> None:
+    """W2 and W2-all updated with the non-finite checks and without, in alternating rounds."""
+    for name, text in (("W2", grid_script(100)), ("W2-all", grid_script(1))):
+        on, off = [], []
+        for _ in range(rounds):
+            on.append(update_median(text, frames))
+            with finite_checks_off():
+                off.append(update_median(text, frames))
+        a, b = statistics.median(on), statistics.median(off)
+        print(f"{name:7s} update median with the non-finite checks {a * 1e3:7.3f} ms, without "
+              f"{b * 1e3:7.3f} ms: {a / b:5.3f}x (median of {rounds} alternating rounds of {frames} frames)")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=100)
+    ap.add_argument("--finite-checks", type=int, default=0, metavar="ROUNDS",
+                    help="also time the updates with the non-finite checks and without them, "
+                         "in this many alternating rounds")
     args = ap.parse_args()
     run("W2", grid_script(100), args.frames, 100)
     run("W2-all", grid_script(1), args.frames, 10_000)
+    if args.finite_checks:
+        compare_finite_checks(args.frames, args.finite_checks)
 
 
 if __name__ == "__main__":

@@ -10,6 +10,7 @@ import sys
 
 import click
 
+from .clitypes import FPS, FRAME, TIME
 from .errors import CharliError
 from .fileio import write_atomic
 
@@ -98,14 +99,12 @@ def _json_value(v):
 
 @main.command()
 @click.argument("file", type=click.Path(dir_okay=False))
-@click.option("--frame", "frame", type=int, default=None, help="Realise this frame.")
-@click.option("--time", "time_", type=float, default=None, help="Realise this time, in seconds.")
-@click.option("--fps", type=float, default=None, help="Frames per second (default 24).")
+@click.option("--frame", "frame", type=FRAME, default=None, help="Realise this frame.")
+@click.option("--time", "time_", type=TIME, default=None, help="Realise this time, in seconds.")
+@click.option("--fps", type=FPS, default=None, help="Frames per second (default 24).")
 @click.option("--json", "as_json", is_flag=True, help="Print a JSON document instead of the listing.")
 def realise(file: str, frame: int | None, time_: float | None, fps: float | None, as_json: bool) -> None:
     """Print the scene realisation of FILE at one instant (frame 0 by default)."""
-    import json
-
     if frame is not None and time_ is not None:
         raise click.UsageError("give --frame or --time, not both")
     try:
@@ -117,6 +116,18 @@ def realise(file: str, frame: int | None, time_: float | None, fps: float | None
     if not as_json:
         click.echo(r.listing(), nl=False)
         return
+    try:
+        click.echo(_realisation_json(file, k, r))
+    except CharliError as err:
+        _report(err)
+        sys.exit(1)
+
+
+def _realisation_json(file: str, k, r) -> str:
+    """`realise --json`: the records, world matrices, cameras, lights and stats (never a NaN or an
+    infinity: JSON has none, DESIGN.md §8)."""
+    import json
+
     attrs = r.attributes()
     world = r.world
     out, p = [], 0
@@ -126,7 +137,7 @@ def realise(file: str, frame: int | None, time_: float | None, fps: float | None
             entry["name"] = rec.name
             entry["params"] = [_json_value(x) for x in rec.params]
         if rec.kind == "transform":
-            entry["matrix"] = rec.matrix.tolist()
+            entry["matrix"] = _finite(rec.matrix, rec, k)
         elif rec.kind == "attribute":
             entry["value"] = _json_value(rec.value)
         elif rec.kind == "primitive":
@@ -139,7 +150,21 @@ def realise(file: str, frame: int | None, time_: float | None, fps: float | None
                           "world_matrix": x.world_matrix.tolist()} for x in xs]
     doc = {"file": file, "time": k.time, "frame": k.frame, "fps": k.fps, "records": out,
            "cameras": placed(r.cameras), "lights": placed(r.lights), "stats": k.stats}
-    click.echo(json.dumps(doc, indent=1))
+    return json.dumps(doc, indent=1, allow_nan=False)
+
+
+def _finite(matrix, rec, k) -> list:
+    """A transform record's matrix as lists, refused at its statement when it is not finite (a
+    type registered by a plug-in may make one; the shipped ones are refused where they are made)."""
+    import numpy as np
+
+    from .errors import CharliEvaluationError
+
+    if not np.isfinite(matrix).all():
+        item = rec.item
+        raise CharliEvaluationError(f"the matrix of `{rec.name}` is not finite", k.description.source,
+                                    item.start, item.end, frame=k.frame)
+    return matrix.tolist()
 
 
 @main.command()
@@ -150,7 +175,7 @@ def realise(file: str, frame: int | None, time_: float | None, fps: float | None
 @click.option("--frames", "frames_text", default=None, metavar="A:B",
               help="Frames A to B, both included; also A, A: or :B. Default: the whole animation, "
                    "frame 0 to its last cue (frame 0 alone for a static scene).")
-@click.option("--fps", type=float, default=None, help="Frames per second of the kernel and the output (default 24).")
+@click.option("--fps", type=FPS, default=None, help="Frames per second of the kernel and the output (default 24).")
 @click.option("--size", "size_text", default="1280x720", show_default=True, metavar="WxH",
               help="Picture size in pixels.")
 @click.option("--renderer", type=click.Choice(["gl", "svg", "pov", "mitsuba"]), default=None,

@@ -39,6 +39,13 @@ LARGEST = 1e30
 """The largest coordinate renderers and exporters take: far beyond any scene's scale, small enough
 that squaring it (lengths, normals, projections) stays finite in float64 and that it fits float32."""
 
+MAX_TIME = 1e12
+"""The farthest instant a kernel realises, in seconds either way (thirty thousand years): its frame
+number is finite at any frame rate a kernel takes, and exact at up to a thousand frames a second."""
+
+MAX_FPS = 1e6
+"""The highest frame rate a kernel takes."""
+
 BOM = "\ufeff"
 _WINDOW = 120  # columns of a long source line quoted around the caret
 

@@ -80,8 +80,8 @@ def atomic_path(path: str | os.PathLike, suffix: str = ".tmp"):
 def write_atomic(path: str | os.PathLike, data: str | bytes) -> None:
     """Replace `path` with `data` (text is written as UTF-8), all or nothing.
 
-    Text that UTF-8 cannot hold (a lone surrogate) is a `CharliFileError` naming its line and
-    column, and nothing is written.
+    Text that UTF-8 cannot hold (a lone surrogate) is a `CharliFileError` naming the character, its
+    line and its column, and nothing is written.
     """
     if isinstance(data, str):
         data = encode_text(data, os.fspath(path))
@@ -93,11 +93,13 @@ def write_atomic(path: str | os.PathLike, data: str | bytes) -> None:
 
 
 def encode_text(text: str, filename: str = "<string>") -> bytes:
-    """`text` as UTF-8; a character UTF-8 cannot hold is a `CharliFileError` at its line and column."""
+    """`text` as UTF-8; a character UTF-8 cannot hold is a `CharliFileError` whose one line names it,
+    its line and its column (the studio shows it as it is)."""
     try:
         return text.encode("utf-8")
     except UnicodeEncodeError as exc:
         source = Source.of(text, filename)
-        offset = exc.start - (1 if source.bom else 0)
-        raise CharliFileError(f"cannot save: U+{ord(text[exc.start]):04X} (a lone surrogate) cannot be "
-                              "written as UTF-8", source, offset, offset + 1) from None
+        line, column = source.position(exc.start - (1 if source.bom else 0))
+        raise CharliFileError(f"cannot write: the character U+{ord(text[exc.start]):04X} at line {line}, "
+                              f"column {column} (a lone surrogate) cannot be written as UTF-8",
+                              file=filename) from None

@@ -11,6 +11,7 @@ import sys
 
 import click
 
+from ..clitypes import FPS
 from ..errors import CharliError
 
 _FORMATS = "; ".join(f"{s} {d}" for s, d in (
@@ -24,7 +25,7 @@ _FORMATS = "; ".join(f"{s} {d}" for s, d in (
 @click.option("--frames", "frames_text", default=None, metavar="A:B",
               help="Frames A to B, both included; also A, A: or :B. Default: the whole animation, "
                    "frame 0 to its last cue (frame 0 alone for a static scene).")
-@click.option("--fps", type=float, default=None, help="Frames per second of the kernel (default 24).")
+@click.option("--fps", type=FPS, default=None, help="Frames per second of the kernel (default 24).")
 @click.option("--size", "size_text", default=None, metavar="WxH",
               help="Picture size for the RIB and POV-Ray cameras and line widths (default 1280x720); "
                    "the aspect ratio of USD cameras.")

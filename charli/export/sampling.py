@@ -60,6 +60,7 @@ from typing import Any
 
 import numpy as np
 
+from ..kernel.extent import check_extent
 from ..lang.resolve import walk_expr
 from ..lang.syntax import Pseudo
 from ..motion.track import InterpolatorTrack, Track
@@ -140,6 +141,7 @@ def realise(kernel, frame: int):
     blobs polygonised together into one blended mesh (`Kernel.realisation_for`); every other primitive
     as it is (they all carry their built geometry)."""
     r = kernel.goto_frame(frame)
+    check_extent(r, kernel.description.source)  # (what exporters take: charli.kernel.extent)
     blobs = [p for p in r.prims if isinstance(p.geometry, _lazy_geometry())]
     if not blobs or not hasattr(kernel, "realisation_for"):
         return r

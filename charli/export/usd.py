@@ -338,5 +338,5 @@ def write(kernel, path, frames: range | None = None, aspect: float | None = None
     args = {"format": "usdc"} if ext.lower() == ".usd" else {}
     with atomic_path(path, suffix=ext) as tmp:  # usd-core writes the file itself; the suffix picks its format
         if not stage.GetRootLayer().Export(tmp, "written by Charli", args):
-            raise CharliFileError(f"cannot write {path}", file=path)
+            raise CharliFileError("cannot write it", file=path)
     return [path]

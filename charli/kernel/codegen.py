@@ -158,6 +158,19 @@ class Runtime:
                 raise err.located(self.source, start, end) from None
         return call
 
+    def complete(self, fn, args: tuple, start: int, end: int) -> tuple:
+        """An interpolation function's evaluated arguments, defaults added and checked; an error
+        placed at the function as written."""
+        for a in args:
+            if type(a) is not float:
+                self.fail(f"`{fn.name}` takes numbers, not {_kind_name(a)}", start, end)
+            if a - a != 0.0:
+                self.fail(f"an argument of `{fn.name}` is not finite: {a!r}", start, end)
+        try:
+            return fn.complete(args)
+        except CharliEvaluationError as err:
+            raise err.located(self.source, start, end) from None
+
     def channel(self, channels, name: str, channel: str, start: int, end: int) -> float:
         """The value a controller wrote into a channel, for the instant being realised."""
         try:
@@ -612,8 +625,8 @@ class ExprCompiler:
         fns = []
         for f in e.fns:
             args = "(" + "".join(self.src(a, node)[0] + ", " for a in f.args) + ")"
-            complete = self.const(f.function.complete)
-            fns.append(f"({self.const(f.function)}, {complete}({args}))")
+            fns.append(f"({self.const(f.function)}, _rt.complete({self.const(f.function)}, {args}, "
+                       f"{f.start}, {f.end}))")
         tuple_src = lambda xs: "(" + "".join(x + ", " for x in xs) + ")"  # noqa: E731
         t_src, v_src, f_src = tuple_src(times), tuple_src(values), tuple_src(fns)
         kind = kinds.pop() if len(kinds) == 1 else None

@@ -25,7 +25,7 @@ from typing import Any, Callable
 import numpy as np
 
 from ..errors import CharliError, CharliEvaluationError
-from ..motion.controller import Controller, snapshot
+from ..motion.controller import Controller, check_arguments, snapshot
 from ..motion.events import CONTROLLER, FRAME, EventList
 from ..scene import description as D
 from .codegen import ExprCompiler, Runtime
@@ -57,7 +57,7 @@ class _Context:
         if len(given) < len(params) and not params[-1].variadic:
             given += tuple(float(p.default) if isinstance(p.default, (int, float)) else p.default
                            for p in params[len(given):])
-        return given
+        return check_arguments(self.motion.controls[self.name].kind, given)
 
     def schedule(self, time: float, action: Callable[[], Any], priority: int = CONTROLLER,
                  label: str = "") -> None:
@@ -160,17 +160,20 @@ class MotionControl:
                 self.contexts[name] = ctx
                 try:
                     ctl.prepare(ctx.args())
-                except CharliError as err:
+                except (CharliError, ArithmeticError) as err:
                     raise self._placed(err, c) from None
             for name, c in self.controls.items():
                 try:
                     self.controllers[name].start(self.contexts[name])
-                except CharliError as err:
+                except (CharliError, ArithmeticError) as err:
                     raise self._placed(err, c) from None
         finally:
             self.running = False
 
-    def _placed(self, err: CharliError, c: D.Control) -> CharliError:
+    def _placed(self, err: BaseException, c: D.Control) -> CharliError:
+        if isinstance(err, ArithmeticError):  # (numbers a simulation cannot take: an error of the script)
+            err = CharliEvaluationError(f"`{c.kind_name}` cannot go on with these numbers "
+                                        f"({type(err).__name__}: {err})")
         if err.source is None:
             return err.located(self.kernel.description.source, c.start, c.end)
         return err
@@ -181,7 +184,7 @@ class MotionControl:
             self._live_gen += 1
             try:
                 action()
-            except CharliError as err:
+            except (CharliError, ArithmeticError) as err:
                 raise self._placed(err, self.controls[name]) from None
         return run
 
@@ -192,7 +195,7 @@ class MotionControl:
         for name, ctl in self.controllers.items():
             try:
                 out[name] = snapshot(ctl.values())
-            except CharliError as err:
+            except (CharliError, ArithmeticError) as err:
                 raise self._placed(err, self.controls[name]) from None
         return out
 

@@ -15,17 +15,18 @@ from __future__ import annotations
 import math
 import os
 
-from ..errors import CharliError, CharliEvaluationError
+from ..errors import MAX_TIME, CharliError, CharliEvaluationError
 from ..lang.load import read_description
 from ..lang.writer import write
 from ..scene.description import Description
 from .control import MotionControl
 from .editing import EditingMixin
+from .extent import check_extent
 from .program import Program
 from .collector import paused_collector
 from .realisation import Realisation
 from .registry import Registry
-from .settings import Settings
+from .settings import Settings, check_fps
 from .traverse import Traversal
 
 
@@ -59,9 +60,7 @@ class Kernel(EditingMixin):
 
     @fps.setter
     def fps(self, value: float) -> None:
-        if not (isinstance(value, (int, float)) and value > 0 and math.isfinite(value)):
-            raise CharliEvaluationError(f"fps must be a positive number, not {value!r}")
-        self.settings.fps = float(value)
+        self.settings.fps = check_fps(value)
         self._invalidate()
 
     @property
@@ -109,9 +108,13 @@ class Kernel(EditingMixin):
 
     def goto_time(self, t: float) -> Realisation:
         """Update the realisation for time t (seconds); the frame is the one under way at t."""
-        t = float(t)
-        if not math.isfinite(t):
-            raise CharliEvaluationError(f"time must be a finite number, not {t!r}")
+        try:
+            t = float(t)
+        except OverflowError:
+            t = math.inf
+        if not math.isfinite(t) or abs(t) > MAX_TIME:
+            raise CharliEvaluationError(f"time must be a finite number of seconds of at most {MAX_TIME:g} "
+                                        f"in size, not {t!r}")
         self._time = t
         self._frame = math.floor(t * self.settings.fps + 1e-9)
         return self._update()
@@ -120,7 +123,11 @@ class Kernel(EditingMixin):
         """Update the realisation for frame n (time n / fps)."""
         if isinstance(n, float) and not n.is_integer():
             raise CharliEvaluationError(f"a frame is a whole number, not {n!r}")
-        self._frame = int(n)
+        n = int(n)
+        if abs(n) > MAX_TIME * self.settings.fps:
+            raise CharliEvaluationError(f"frame {n:.6g} is too far: a frame's time is at most {MAX_TIME:g} s "
+                                        "in size")
+        self._frame = n
         self._time = self._frame / self.settings.fps
         return self._update()
 
@@ -186,12 +193,15 @@ class Kernel(EditingMixin):
 
     def realisation_for(self, accepts) -> Realisation:
         """The current realisation with every primitive a renderer does not accept cast into one it
-        does (cached; blobs are polygonised together, so they blend)."""
+        does (cached; blobs are polygonised together, so they blend). A primitive beyond what renderers
+        take (`charli.kernel.extent`) is an error at its statement."""
         if self._autocaster is None:
             from .autocast import AutoCaster
 
             self._autocaster = AutoCaster(self.registry, self.settings)
-        return self._autocaster.realisation_for(self.realisation, frozenset(accepts))
+        r = self._autocaster.realisation_for(self.realisation, frozenset(accepts))
+        check_extent(r, self.description.source)  # (what renderers take: charli.kernel.extent)
+        return r
 
     @property
     def realisation(self) -> Realisation:

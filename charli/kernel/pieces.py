@@ -21,6 +21,7 @@ import numpy as np
 from ..errors import CharliBudgetError, CharliError, CharliEvaluationError
 from .codegen import ModelRef
 from .realisation import ATTRIBUTE, POP, PRIMITIVE, PUSH, TRANSFORM, Record, made_record, mark, transform_matrix
+from .settings import check_geometry, check_value
 
 RECORD_CACHE_LIMIT = 256
 # products of a statement's transforms, kept so that an unchanged chain is the same matrix object
@@ -107,7 +108,12 @@ class RecordMaker:
                     self.const = self.checked = rec.params
                 T.const_records[self.index] = rec
             return rec
-        params = self.fn(F, T)
+        try:
+            params = self.fn(F, T)
+        except CharliError as err:  # (compiled code places its errors; one from a plug-in may not be)
+            if err.source is None:
+                raise err.located(self.source, *self.span) from None
+            raise
         if self.defaults:
             params = params + self.defaults
         cache = T.record_caches.get(self.index)
@@ -181,9 +187,9 @@ class RecordMaker:
                     data = stype.matrix(params)
                     data.setflags(write=False)
             elif kind is ATTRIBUTE:
-                data = (stype.key, stype.value(params))
+                data = (stype.key, check_value(stype.value(params)))
             else:
-                data = self.settings.geometry(stype, params)
+                data = self.settings.geometry(stype, params)  # (checked to be finite when built)
         except CharliError as err:
             if err.source is None:
                 raise err.located(self.source, *self.span) from None
@@ -830,7 +836,7 @@ class CastStage:
             chain = self.chain_from(source_type)
             placed = [(g, IDENTITY if m is None else m) for g, m in group]
             try:
-                results += apply_chain(chain, placed, self.settings.build, memo)
+                results += [check_geometry(g) for g in apply_chain(chain, placed, self.settings.build, memo)]
             except CharliError as err:
                 raise err if err.source is not None else err.located(self.source, *self.span) from None
         T.stats["casts_performed"] += 1
@@ -851,7 +857,10 @@ class CastStage:
                     op.apply(state, params)
                 except CharliError as err:
                     raise err if err.source is not None else err.located(self.source, *span) from None
-            out.append(state.to_geometry())
+            try:
+                out.append(check_geometry(state.to_geometry()))
+            except CharliError as err:
+                raise err.located(self.source, *self.ops[-1][4]) from None
         return out
 
 
@@ -946,7 +955,7 @@ class ConsumerPiece(Piece):
             models = [[(r.geometry, f.rel[i]) for i, r in enumerate(f.prims) if r.geometry is not None]
                       for f in frags]
             try:
-                geometry = self.type.build_from(models, args, self.settings.build)
+                geometry = check_geometry(self.type.build_from(models, args, self.settings.build))
             except CharliError as err:
                 raise err if err.source is not None else err.located(self.source, *self.span) from None
             T.stats["records_rebuilt"] += 1

@@ -7,10 +7,39 @@ the kernel drop its compiled program and caches, so the next update is exact.
 
 from __future__ import annotations
 
-from ..errors import CharliEvaluationError
+import math
+
+import numpy as np
+
+from ..errors import MAX_FPS, CharliEvaluationError
 from ..types.base import BuildSettings
 
 GEOMETRY_CACHE_LIMIT = 4096
+
+
+def check_fps(fps) -> float:
+    """A frame rate as a float: a positive finite number of at most `MAX_FPS`, else an error."""
+    if isinstance(fps, bool) or not isinstance(fps, (int, float)) or not 0 < fps <= MAX_FPS:
+        raise CharliEvaluationError(f"fps must be a positive number of at most {MAX_FPS:g}, not {fps!r}")
+    return float(fps)
+
+
+def check_geometry(g):
+    """`g` when its vertices are finite; else an error (DESIGN.md §8), placed by the caller at the
+    statement that made it. One sum over the vertices when they are (see `first_not_finite`)."""
+    v = getattr(g, "vertices", None)
+    if v is not None and len(v) and not math.isfinite(np.sum(v)) and not np.isfinite(v).all():
+        raise CharliEvaluationError("this makes vertices that are not finite: its numbers overflow")
+    return g
+
+
+def check_value(v):
+    """An attribute's value when every number in it is finite, else an error (DESIGN.md §8)."""
+    t = type(v)
+    if (t is float and not math.isfinite(v)) or (t is tuple and not all(
+            math.isfinite(x) for x in v if type(x) is float)):
+        raise CharliEvaluationError(f"this attribute's value is not finite: {v!r}")
+    return v
 
 
 class Settings:
@@ -18,9 +47,7 @@ class Settings:
 
     def __init__(self, fps: float = 24.0, max_records: int = 5_000_000, max_depth: int = 10_000,
                  use_prototypes: bool = False, resolution: int = 24, base_dir: str = ".") -> None:
-        if not (fps > 0):
-            raise CharliEvaluationError(f"fps must be positive, not {fps!r}")
-        self.fps = float(fps)
+        self.fps = check_fps(fps)
         self.max_records = int(max_records)
         self.max_depth = int(max_depth)
         self.use_prototypes = bool(use_prototypes)
@@ -57,7 +84,7 @@ class Settings:
         hit = self._geometry.get(key)
         if hit is not None and hit[0] is stype:  # (a re-registered type of the same name is not it)
             return hit[1]
-        g = stype.build(params, self.build)
+        g = check_geometry(stype.build(params, self.build))
         if len(self._geometry) >= GEOMETRY_CACHE_LIMIT:
             self._geometry.clear()
         self._geometry[key] = (stype, g)

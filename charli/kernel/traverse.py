@@ -30,9 +30,11 @@ call stack, so `max_depth` is a budget and never a RecursionError.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-from ..errors import CharliBudgetError, CharliError
+from ..errors import CharliBudgetError, CharliError, CharliEvaluationError
 from .batch import Batch, make_plan
 from .collector import paused_collector
 from .pieces import IDENTITY, PLACEMENT, budget_error
@@ -92,6 +94,27 @@ class Live(list):
         self.plan = None
 
 
+def first_not_finite(rows: np.ndarray) -> int:
+    """The index of the first matrix in `rows` (n, 4, 4) with a NaN or infinite entry, or -1.
+
+    One sum over the rows first (a NaN or an infinity makes it one; without a temporary array):
+    only when it is not finite are the rows looked at one by one (finite rows may overflow it).
+    """
+    if math.isfinite(rows.sum()):
+        return -1
+    bad = ~np.isfinite(rows).all(axis=(1, 2))
+    return int(bad.argmax()) if bad.any() else -1
+
+
+def not_finite(item, source) -> CharliEvaluationError:
+    """DESIGN.md §8: a world matrix that is not finite is an error at the statement that made it."""
+    span = (item.start, item.end) if item is not None else (None, None)
+    return CharliEvaluationError("the transforms here make a world matrix that is not finite: its "
+                                 "numbers overflow", source if item is not None else None, *span,
+                                 hint="scale and translate by less (a coordinate beyond about 1e300 "
+                                      "cannot be computed with)")
+
+
 class Builder:
     """Collects one fragment: records, primitives and their relative world matrices."""
 
@@ -116,25 +139,40 @@ class Builder:
         self.prims.append(rec)
         self.singles.append(IDENTITY if m is None else m)
 
+    def flush(self) -> None:
+        """The pending single matrices as one array of the fragment's, checked to be finite (they are
+        the primitives' placements: a statement's transforms multiplied, or the current matrix)."""
+        rows = np.array(self.singles)
+        bad = first_not_finite(rows)
+        if bad >= 0:
+            raise not_finite(self.prims[len(self.prims) - len(rows) + bad].item, self.source)
+        self.parts.append(rows)
+        self.singles = []
+
     def fragment(self, frag: Fragment, m, item) -> None:
         if len(self.records) + len(frag.records) > self.limit:
+            if item is None:  # (a run of statements: the one that made the record beyond the budget)
+                item = frag.records[max(0, self.limit - len(self.records))].item
             raise budget_error(self.limit, item, self.source)
-        self.records += frag.records
         if frag.prims:
-            self.prims += frag.prims
             if self.singles:
-                self.parts.append(np.array(self.singles))
-                self.singles = []
+                self.flush()
             if m is None:
                 self.placed.append((len(self.parts), frag))
                 self.parts.append(frag.rel)
             else:
-                self.parts.append(np.matmul(m, frag.rel))
+                rows = np.matmul(m, frag.rel)
+                bad = first_not_finite(rows)
+                if bad >= 0:  # the placement of a model's instance (or of a run) overflowed
+                    raise not_finite(item if item is not None else frag.prims[bad].item, self.source)
+                self.parts.append(rows)
+            self.prims += frag.prims
+        self.records += frag.records
 
     def finish(self) -> Fragment:
         parts = self.parts
         if self.singles:
-            parts.append(np.array(self.singles))
+            self.flush()
         if not parts:
             rel = _NO_REL
         elif len(parts) == 1:
@@ -287,9 +325,10 @@ class Traversal:
         """Bring the realisation to an instant: patch it in place if possible, else rebuild it.
 
         Returns (records, prims, world, patched). The cyclic garbage collector is paused meanwhile
-        (`paused_collector`).
+        (`paused_collector`), and NumPy's warnings of overflow are silenced: a matrix that overflows
+        is found where it is made and is an error of the statement (DESIGN.md §8), not a warning.
         """
-        with paused_collector():
+        with paused_collector(), np.errstate(over="ignore", invalid="ignore"):
             return self._run(time, frame)
 
     def _run(self, time: float, frame: float):
@@ -310,6 +349,9 @@ class Traversal:
                 ok = self.patch_body(self.live, self.root_activation(), records, prims, world, 0, 0, None, dirty)
                 if ok:
                     self.place_moved(world, dirty)
+                    # a placement the patch made that is not finite: the rebuild finds where
+                    ok = not dirty or first_not_finite(world[np.fromiter(dirty, np.intp, len(dirty))]) < 0
+                if ok:
                     self.dirty = dirty
                     self.stats["patched"] = 1
                     if len(self.cache) > 4 * self.cache_floor:

@@ -6,6 +6,7 @@ import sys
 
 import click
 
+from ..clitypes import FPS, NON_NEGATIVE
 from ..errors import CharliError
 from ..fileio import write_atomic
 
@@ -16,8 +17,8 @@ from ..fileio import write_atomic
               help="The baked script to write (atomically); may be FILE itself.")
 @click.option("--frames", "frames_text", default=None, metavar="A:B",
               help="Frames to bake, both included (default: the animation's frames, as `render` takes them).")
-@click.option("--fps", type=float, default=None, help="Frames per second (default 24).")
-@click.option("--tolerance", type=float, default=None,
+@click.option("--fps", type=FPS, default=None, help="Frames per second (default 24).")
+@click.option("--tolerance", type=NON_NEGATIVE, default=None,
               help="Largest difference from a captured value, in the channel's units (default 1e-4; "
                    "0 keeps every frame where the motion bends).")
 @click.option("--exact", is_flag=True,

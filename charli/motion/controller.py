@@ -33,11 +33,13 @@ it makes the capture *stale* (the kernel says so and re-runs on request).
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from typing import Any, Callable, ClassVar, Protocol, Sequence
 
 import numpy as np
 
+from ..errors import CharliEvaluationError
 from ..types.base import Param
 
 
@@ -92,14 +94,52 @@ class Controller(ABC):
         """The current value of every channel."""
 
 
+MAX_SUBSTEPS = 1000
+"""The most steps a controller takes between two frames."""
+
+
+def check_arguments(kind: type[Controller], args: tuple) -> tuple:
+    """A declaration's evaluated arguments, refused unless every number is finite and within its
+    parameter's `low` and `high` (for a controller they bind: they keep its arithmetic in range)."""
+    params = kind.params
+    for i, v in enumerate(args):
+        if not params:
+            break
+        p = params[min(i, len(params) - 1)]
+        values = v if type(v) is tuple else (v,) if type(v) is float else ()
+        for x in values:
+            if not math.isfinite(x):
+                raise CharliEvaluationError(f"argument {i + 1} of `{kind.name}` ({p.name}) is not finite: {x!r}")
+        if type(v) is float:
+            if p.low is not None and v < p.low:
+                raise CharliEvaluationError(f"argument {i + 1} of `{kind.name}` ({p.name}) must be at least "
+                                            f"{p.low:g}, not {v:g}")
+            if p.high is not None and v > p.high:
+                raise CharliEvaluationError(f"argument {i + 1} of `{kind.name}` ({p.name}) must be at most "
+                                            f"{p.high:g}, not {v:g}")
+    return args
+
+
 def snapshot(values: dict) -> dict[str, float | list[float]]:
-    """A capture of channel values: floats, and lists of floats for indexed channels (owned copies)."""
+    """A capture of channel values: floats, and lists of floats for indexed channels (owned copies).
+
+    A value that is not finite is refused (DESIGN.md §8): it would reach the realisation."""
     out: dict[str, float | list[float]] = {}
     for k, v in values.items():
         if isinstance(v, np.ndarray):
-            out[k] = v.astype(float).ravel().tolist()
+            a = v.astype(float).ravel()
+            if not np.isfinite(a).all():
+                bad = int(np.argmin(np.isfinite(a)))
+                raise CharliEvaluationError(f"the controller wrote a value that is not finite to `{k}[{bad + 1}]`: "
+                                            f"{a[bad]!r} (its numbers overflowed)")
+            out[k] = a.tolist()
         elif isinstance(v, (list, tuple)):
             out[k] = [float(x) for x in v]
+            if not all(map(math.isfinite, out[k])):
+                raise CharliEvaluationError(f"the controller wrote a value that is not finite to `{k}`")
         else:
             out[k] = float(v)
+            if not math.isfinite(out[k]):
+                raise CharliEvaluationError(f"the controller wrote a value that is not finite to `{k}`: "
+                                            f"{out[k]!r} (its numbers overflowed)")
     return out

@@ -57,12 +57,19 @@ class Interpolation(ABC):
 
     @classmethod
     def complete(cls, args: tuple = ()) -> tuple:
-        """`args` with the defaults of the parameters not given appended (as floats)."""
+        """`args` with the defaults of the parameters not given appended (as floats), checked."""
         missing = cls.params[len(args):]
         if any(p.default is REQUIRED for p in missing):
             names = ", ".join(p.name for p in cls.params)
             raise CharliEvaluationError(f"`{cls.name}` needs its arguments ({names})")
-        return tuple(args) + tuple(float(p.default) for p in missing)
+        full = tuple(args) + tuple(float(p.default) for p in missing)
+        cls.check(full)
+        return full
+
+    @classmethod
+    def check(cls, args: tuple) -> None:
+        """Raise a `CharliEvaluationError` for arguments the function cannot work with (when they are
+        made: at load for constant ones, so the error is found before any frame needs it)."""
 
     def __repr__(self) -> str:
         return f"<interpolation {self.name}>"
@@ -317,10 +324,15 @@ class Bezier(Interpolation):
     params = (Param("x1", default=0.25, low=0.0, high=1.0), Param("y1", default=0.1),
               Param("x2", default=0.25, low=0.0, high=1.0), Param("y2", default=1.0))
 
-    def segment(self, times, values, i, t, args):
-        x1, y1, x2, y2 = args
+    @classmethod
+    def check(cls, args: tuple) -> None:
+        x1, _, x2, _ = args
         if not (0.0 <= x1 <= 1.0 and 0.0 <= x2 <= 1.0):
             raise CharliEvaluationError(f"bezier: x1 and x2 must be in [0, 1] (got {x1:g} and {x2:g})")
+
+    def segment(self, times, values, i, t, args):
+        x1, y1, x2, y2 = args
+        self.check(args)
         return _blend(times, values, i, bezier_timing(_u(times, i, t), x1, y1, x2, y2))
 
 

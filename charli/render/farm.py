@@ -71,7 +71,7 @@ from typing import Any, Callable
 import numpy as np
 
 from ..errors import CharliError, CharliFileError
-from ..fileio import atomic_path, write_atomic
+from ..fileio import atomic_path, read_text, write_atomic
 from .base import DEFAULT_BACKGROUND, DEFAULT_SIZE, check_size
 from .video import output_kind, png_bytes, sink_for
 
@@ -104,11 +104,7 @@ def farm_source(scene, frames: range | None = None) -> str:
         kernel, text = scene, None
     else:
         path = os.fspath(scene)
-        try:
-            with open(path, encoding="utf-8") as f:
-                text = f.read()
-        except (OSError, UnicodeDecodeError) as exc:
-            raise CharliFileError(f"cannot read {path}: {exc}", file=path) from None
+        text = read_text(path)
         if "control" not in text:  # no controller can be declared: the file as written
             return text
         kernel = load(path)
@@ -551,7 +547,7 @@ def _read_frame(path: str, size) -> np.ndarray:
             time.sleep(0.05)
             waited += 0.05
         except (OSError, ValueError) as exc:
-            raise CharliFileError(f"cannot read the rendered frame {path}: {exc}", file=path) from None
+            raise CharliFileError(f"cannot read the rendered frame: {getattr(exc, 'strerror', None) or exc}", file=path) from None
     try:
         os.unlink(path)
     except OSError:

@@ -38,6 +38,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from ..kernel.extent import check_extent
+
 # ------------------------------------------------------------------ the rig
 
 
@@ -163,6 +165,7 @@ def animation_points(kernel, frames) -> np.ndarray | None:
     seen = False
     for f in (frames if len(frames) else [0]):
         r = kernel.goto_frame(f)
+        check_extent(r, kernel.description.source)  # (before fitting a camera to it)
         if r.cameras:
             return None
         known = r.known_changes()

@@ -79,7 +79,7 @@ def _temp_beside(target: Path) -> str:
         directory.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".part", dir=directory)
     except OSError as exc:
-        raise CharliFileError(f"cannot write {target}: {exc.strerror or exc}", file=str(target)) from None
+        raise CharliFileError(f"cannot write: {exc.strerror or exc}", file=str(target)) from None
     os.close(fd)
     return tmp
 
@@ -92,7 +92,7 @@ def _commit(tmp: str, target: Path) -> None:
         os.replace(tmp, target)
     except OSError as exc:
         _remove(tmp)
-        raise CharliFileError(f"cannot write {target}: {exc.strerror or exc}", file=str(target)) from None
+        raise CharliFileError(f"cannot write: {exc.strerror or exc}", file=str(target)) from None
 
 
 def _remove(tmp: str | None) -> None:
@@ -183,7 +183,7 @@ class VideoSink(FrameSink):
             self._stream = stream
         except Exception as exc:  # PyAV's errors are FFmpeg's, all of them about this output
             self.abort()
-            raise CharliFileError(f"cannot write {self.path}: {exc}", file=str(self.path)) from None
+            raise CharliFileError(f"cannot write: {getattr(exc, 'strerror', None) or exc}", file=str(self.path)) from None
         self._queue: queue.Queue = queue.Queue(maxsize=2)
         self._error: BaseException | None = None
         self._stopping = False
@@ -225,7 +225,7 @@ class VideoSink(FrameSink):
             for packet in self._stream.encode(vf):
                 self._container.mux(packet)
         except self._av.FFmpegError as exc:
-            raise CharliFileError(f"cannot write {self.path}: {exc}", file=str(self.path)) from None
+            raise CharliFileError(f"cannot write: {getattr(exc, 'strerror', None) or exc}", file=str(self.path)) from None
 
     def close(self) -> None:
         if self._container is None:
@@ -286,7 +286,7 @@ class GifSink(FrameSink):
         except BaseException as exc:
             _remove(tmp)
             if isinstance(exc, OSError):
-                raise CharliFileError(f"cannot write {self.path}: {exc}", file=str(self.path)) from None
+                raise CharliFileError(f"cannot write: {getattr(exc, 'strerror', None) or exc}", file=str(self.path)) from None
             raise
         _commit(tmp, self.path)
         self._images = []

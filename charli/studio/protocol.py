@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import bisect
 import json
+import math
 import struct
 from dataclasses import dataclass, field
 from typing import Any
@@ -70,14 +71,31 @@ def parse_client(raw: str) -> dict:
         value = msg.get(name)
         if not isinstance(value, kind) or isinstance(value, bool):
             raise ProtocolError(f"a {msg['type']} message needs `{name}`")
+        if isinstance(value, (int, float)) and not _sensible(value):
+            raise ProtocolError(f"a {msg['type']} message's `{name}` is out of range: {_short(value)}")
     for name in ("origin", "direction"):
         if name in fields:
             v = msg[name]
-            if len(v) != 3 or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
-                raise ProtocolError(f"`{name}` is three numbers")
+            if len(v) != 3 or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and _sensible(x)
+                                      for x in v):
+                raise ProtocolError(f"`{name}` is three finite numbers")
     if msg["type"] == "resolve" and msg["action"] not in RESOLUTIONS:
         raise ProtocolError(f"`action` is one of {', '.join(RESOLUTIONS)}")
     return msg
+
+
+MAX_INT = 2 ** 53
+"""The largest whole number a client may send (a JavaScript number holds whole numbers exactly to it)."""
+
+
+def _sensible(v: int | float) -> bool:
+    """A number a client can mean: a finite float, or an int JavaScript holds exactly."""
+    return -MAX_INT <= v <= MAX_INT if isinstance(v, int) else math.isfinite(v)
+
+
+def _short(v) -> str:
+    text = repr(v)
+    return text if len(text) <= 24 else f"a number of {len(text)} digits"
 
 
 def encode_json(msg: dict) -> str:

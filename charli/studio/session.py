@@ -25,7 +25,7 @@ import threading
 from dataclasses import dataclass
 
 from ..errors import CharliFileError
-from ..fileio import write_atomic
+from ..fileio import encode_text, write_atomic
 
 SUFFIX = ".charli"
 MAX_SCRIPT = 16 * 1024 * 1024
@@ -66,7 +66,7 @@ def _decode(data: bytes | None, path: str) -> DiskState:
     try:
         raw = data[3:].decode("utf-8") if bom else data.decode("utf-8")
     except UnicodeDecodeError as exc:
-        raise CharliFileError(f"cannot read {path}: it is not UTF-8 text ({exc.reason} at byte {exc.start})",
+        raise CharliFileError(f"cannot read: it is not UTF-8 text ({exc.reason} at byte {exc.start})",
                               file=path) from None
     newline = "\r\n" if "\r\n" in raw else "\n"
     return DiskState(_digest(data), raw.replace("\r\n", "\n").replace("\r", "\n"), newline, bom)
@@ -143,16 +143,20 @@ class Session:
         path = path or self.path
         try:
             if os.path.getsize(path) > MAX_SCRIPT:
-                raise CharliFileError(f"cannot read {path}: larger than {MAX_SCRIPT // (1024 * 1024)} MB", file=path)
+                raise CharliFileError(f"cannot read: larger than {MAX_SCRIPT // (1024 * 1024)} MB", file=path)
             with open(path, "rb") as f:
                 return f.read()
         except FileNotFoundError:
             return None
         except OSError as exc:
-            raise CharliFileError(f"cannot read {path}: {exc.strerror or exc}", file=path) from None
+            raise CharliFileError(f"cannot read: {exc.strerror or exc}", file=path) from None
 
     def _encoded(self, text: str, like: DiskState) -> bytes:
-        body = (text.replace("\n", like.newline) if like.newline != "\n" else text).encode("utf-8")
+        """The buffer as the file's bytes (its newlines, its byte-order mark); a character UTF-8 cannot
+        hold (a lone surrogate) is an error naming its line and column, and nothing is written."""
+        body = encode_text(text, self.path)
+        if like.newline != "\n":
+            body = body.replace(b"\n", like.newline.encode("ascii"))
         return b"\xef\xbb\xbf" + body if like.bom else body
 
     @property
@@ -186,12 +190,12 @@ class Session:
             return self._write(data)
 
     def _write(self, previous: bytes | None) -> Outcome:
+        like = self.base if self.base.digest is not None else DiskState(None, "")
+        data = self._encoded(self.text, like)  # (a buffer that cannot be written touches no file)
         backup = None
         if previous is not None:
             write_atomic(self.backup_path, previous)
             backup = self.backup_path
-        like = self.base if self.base.digest is not None else DiskState(None, "")
-        data = self._encoded(self.text, like)
         write_atomic(self.path, data)
         self.base = DiskState(_digest(data), self.text, like.newline, like.bom)
         return Outcome("saved", backup=backup)

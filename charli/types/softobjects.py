@@ -105,7 +105,7 @@ import math
 
 import numpy as np
 
-from ..errors import CharliEvaluationError
+from ..errors import LARGEST, CharliEvaluationError
 from .base import BuildSettings, Geometry, Param, Primitive
 from .polygonise import LatticeSurface
 
@@ -697,6 +697,9 @@ pair cast to mesh;
             raise CharliEvaluationError("blob: the centre, radius and strength must be finite numbers")
         if radius < 0.0:
             raise CharliEvaluationError(f"blob: the radius cannot be negative, not {radius:g}")
+        if max(radius, float(np.abs(c).max())) > LARGEST:  # (its lattice's extent would overflow)
+            raise CharliEvaluationError(f"blob: the centre and radius must be at most {LARGEST:g} in size, "
+                                        f"not {max(radius, float(np.abs(c).max())):g}")
         resolution, threshold = blob_settings(settings)
         return BlobGeometry(c, radius, strength, resolution, threshold)
 

@@ -41,7 +41,7 @@ from .base import Param, Transform
 _IDENTITY = np.eye(4)
 _IDENTITY.flags.writeable = False  # copied, never handed out
 _array = np.array
-_radians, _cos, _sin, _sqrt = math.radians, math.cos, math.sin, math.sqrt
+_radians, _cos, _sin, _sqrt, _isfinite = math.radians, math.cos, math.sin, math.sqrt, math.isfinite
 
 # cos and sin of whole quarter turns, exactly: a `rotatey(90)` then maps the
 # axes onto each other without 6e-17 residues, so the corners of a model built
@@ -59,6 +59,17 @@ def cos_sin(deg: float) -> tuple[float, float]:
         return _cos(a), _sin(a)
     except (ValueError, OverflowError):  # inf or nan: math refuses
         raise CharliEvaluationError(f"an angle must be a finite number, not {deg!r}") from None
+
+
+def _unit(x: float, y: float, z: float, zero: str) -> tuple[float, float, float]:
+    """(x, y, z) made a unit vector, scaled first so that squaring neither overflows nor underflows
+    (an axis of <1e200, 0, 0> or <1e-200, 0, 0> is the X axis); the zero vector is an error."""
+    m = max(abs(x), abs(y), abs(z))
+    if not m > 0.0:  # also refuses nan
+        raise CharliEvaluationError(zero)
+    x, y, z = x / m, y / m, z / m
+    n = _sqrt(x * x + y * y + z * z)
+    return x / n, y / n, z / n
 
 
 class Translate(Transform):
@@ -216,10 +227,7 @@ class Rotate(Transform):
 
     def matrix(self, args: tuple) -> np.ndarray:
         deg, (x, y, z) = args
-        n = _sqrt(x * x + y * y + z * z)
-        if not n > 0.0:  # also refuses nan
-            raise CharliEvaluationError("rotate needs a non-zero axis")
-        x, y, z = x / n, y / n, z / n
+        x, y, z = _unit(x, y, z, "rotate needs a non-zero axis")
         c, s = cos_sin(deg)
         t = 1.0 - c
         # Rodrigues' formula: c·I + s·[axis]x + t·axis·axisᵀ
@@ -293,10 +301,10 @@ cube(1);
         (ex, ey, ez), (tx, ty, tz) = args
         # local +Z points from the target back to the eye
         zx, zy, zz = ex - tx, ey - ty, ez - tz
-        n = _sqrt(zx * zx + zy * zy + zz * zz)
-        if not n > 0.0:
-            raise CharliEvaluationError("lookat needs an eye point different from its target")
-        zx, zy, zz = zx / n, zy / n, zz / n
+        if not _isfinite(zx + zy + zz):
+            raise CharliEvaluationError("lookat: the eye and the target are too far apart to tell the "
+                                        "direction between them")
+        zx, zy, zz = _unit(zx, zy, zz, "lookat needs an eye point different from its target")
         # local +X = world up × local +Z, normalised
         h = _sqrt(zx * zx + zz * zz)
         if h > 1e-12:

@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...types.base import Param
-from ..controller import Controller
+from ..controller import MAX_SUBSTEPS, Controller
 from ..physics.flocking import Flock, FlockParameters
 
 
@@ -47,7 +47,7 @@ end;
     params = (Param("goal", "string", ""), Param("count", default=40), Param("radius", default=2.0, unit="scene units"),
               Param("separation", default=1.5), Param("alignment", default=1.0), Param("cohesion", default=1.0),
               Param("max_speed", default=2.5, unit="scene units per second"), Param("goal_weight", default=1.0), Param("spread", default=2.0, unit="scene units"),
-              Param("seed", default=1), Param("substeps", default=2, unit="per frame"))
+              Param("seed", default=1), Param("substeps", default=2, low=1, high=MAX_SUBSTEPS, unit="per frame"))
     channels = {"x": True, "y": True, "z": True, "yaw": True, "pitch": True}
     item_noun = "boid"
 

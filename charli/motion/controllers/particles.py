@@ -22,7 +22,8 @@ from __future__ import annotations
 import numpy as np
 
 from ...types.base import Param
-from ..controller import Controller
+from ..controller import MAX_SUBSTEPS, Controller
+from ..physics._common import real
 from ..physics.particles import ParticleParameters, ParticleSystem
 
 
@@ -53,7 +54,7 @@ end;
     params = (Param("emitter", "string", ""), Param("capacity", default=200, low=1),
               Param("rate", default=100, low=0, unit="per second"), Param("lifetime", default=1.0, unit="seconds"), Param("speed", default=3.0, unit="scene units per second"),
               Param("cone", default=25.0, unit="degrees"), Param("spread", default=0.3), Param("gravity", default=9.81, unit="scene units per second²"),
-              Param("ground", default=0.0, unit="scene units"), Param("substeps", default=2, low=1, unit="per frame"), Param("seed", default=1))
+              Param("ground", default=0.0, unit="scene units"), Param("substeps", default=2, low=1, high=MAX_SUBSTEPS, unit="per frame"), Param("seed", default=1))
     channels = {ch: True for ch in ("x", "y", "z", "alive", "age", "size", "opacity", "r", "g", "b")}
     item_noun = "particle"
 
@@ -64,6 +65,7 @@ end;
 
     def parameters(self, args: tuple) -> ParticleParameters:
         _, capacity, rate, lifetime, speed, cone, spread, gravity, ground, _, seed = args
+        lifetime = real("particles", "lifetime", lifetime, minimum=0.0, strict=True)  # (divided by below)
         return ParticleParameters(
             capacity=int(capacity), rate=rate, rate_variance=spread * rate, lifetime=lifetime,
             lifetime_variance=spread * lifetime, speed=speed, speed_variance=spread * speed, cone_angle=cone,

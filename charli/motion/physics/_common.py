@@ -2,7 +2,8 @@
 
 In: a parameter's owner (for the message), name and value. Out: the value
 normalised (a float, an int, a tuple of floats) or a `CharliEvaluationError`
-that names the parameter, says what it must be and what it was. States are
+that names the parameter, says what it must be and what it was. Every number
+is finite and at most `LARGEST` in size. States are
 dataclasses of NumPy arrays and plain values; `copy_state` deep-copies one so
 that a snapshot never aliases the arrays the simulation goes on mutating.
 """
@@ -20,6 +21,11 @@ from ...errors import CharliEvaluationError
 
 S = TypeVar("S")
 
+LARGEST = 1e12
+"""The largest size of a simulation's parameter (a length, a speed, a coordinate, a weight): beyond
+it squares and products of a step's quantities would leave float64's range, so larger values are
+refused with a message rather than left to overflow inside the step."""
+
 
 def fail(owner: str, message: str) -> CharliEvaluationError:
     return CharliEvaluationError(f"{owner}: {message}")
@@ -33,6 +39,8 @@ def real(owner: str, name: str, value: Any, *, minimum: float | None = None,
     value = float(value)
     if not math.isfinite(value):
         raise fail(owner, f"`{name}` must be finite, not {value}")
+    if abs(value) > LARGEST:
+        raise fail(owner, f"`{name}` must be at most {LARGEST:g} in size, not {value:g}")
     if minimum is not None and (value <= minimum if strict else value < minimum):
         bound = f"greater than {minimum:g}" if strict else f"at least {minimum:g}"
         raise fail(owner, f"`{name}` must be {bound}, not {value:g}")
@@ -67,6 +75,8 @@ def vector(owner: str, name: str, value: Any, size: int = 3, *, nonzero: bool = 
         raise fail(owner, f"`{name}` must be {size} numbers, not {value!r}")
     if not np.all(np.isfinite(arr)):
         raise fail(owner, f"`{name}` must be finite, not {tuple(arr.tolist())}")
+    if np.any(np.abs(arr) > LARGEST):
+        raise fail(owner, f"each part of `{name}` must be at most {LARGEST:g} in size, not {tuple(arr.tolist())}")
     if nonzero and not np.any(arr):
         raise fail(owner, f"`{name}` must not be the zero vector")
     if minimum is not None and np.any(arr < minimum):
@@ -88,6 +98,9 @@ def points(owner: str, name: str, value: Any, *, minimum_count: int = 1) -> np.n
         raise fail(owner, f"`{name}` needs at least {minimum_count} points, not {len(arr)}")
     if not np.all(np.isfinite(arr)):
         raise fail(owner, f"`{name}` must hold finite numbers")
+    if np.any(np.abs(arr) > LARGEST):
+        raise fail(owner, f"`{name}`: each coordinate must be at most {LARGEST:g} in size, "
+                          f"not {float(np.abs(arr).max()):g}")
     return arr
 
 

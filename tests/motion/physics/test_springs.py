@@ -186,4 +186,6 @@ def test_a_chain_too_stiff_to_step_is_refused_when_made():
     from charli.motion.physics.springs import SpringParameters
 
     with pytest.raises(CharliError, match="need steps shorter than"):
+        SpringParameters(stiffness=1e12, mass=1e-9)
+    with pytest.raises(CharliError, match="must be at most 1e\\+12 in size"):  # (beyond any step's range)
         SpringParameters(stiffness=8.98846567431158e+305)
