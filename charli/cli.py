@@ -27,14 +27,24 @@ def main() -> None:
 
 @main.command()
 @click.argument("files", nargs=-1, required=True, type=click.Path(dir_okay=False))
-def check(files: tuple[str, ...]) -> None:
-    """Check scripts; print every diagnostic. Exit 0 when all are clean, 1 otherwise."""
+@click.option("--shallow", is_flag=True,
+              help="Only read each script (its syntax and names). By default each is also compiled and "
+                   "realised at frame 0, within the kernel's budgets, as `charli realise` does.")
+def check(files: tuple[str, ...], shallow: bool) -> None:
+    """Check scripts; print every diagnostic. Exit 0 when all are clean, 1 otherwise.
+
+    A script `check` passes loads and realises: the check compiles it and realises frame 0 (errors
+    of evaluation, budgets and controllers at that instant included), unless --shallow.
+    """
     from .lang.load import read_file
 
     bad = 0
     for path in files:
         try:
-            read_file(path)
+            if shallow:
+                read_file(path)
+            else:
+                _kernel(path).goto_frame(0)
         except CharliError as err:
             _report(err)
             bad += 1

@@ -43,8 +43,8 @@ def read_text(path: str | os.PathLike) -> str:
                               shown, offset, offset + 1) from None
 
 
-def _target(path: str | os.PathLike) -> Path:
-    """The file a write replaces: the end of a chain of symlinks (the link itself stays)."""
+def write_target(path: str | os.PathLike) -> Path:
+    """The file a write of `path` replaces: the end of a chain of symlinks (the link itself stays)."""
     p = Path(path)
     return Path(os.path.realpath(p)) if p.is_symlink() else p
 
@@ -55,7 +55,7 @@ def atomic_path(path: str | os.PathLike, suffix: str = ".tmp"):
     it replaces `path` (a symlink's target) when the block ends normally and is removed when
     anything fails, Ctrl-C included."""
     shown = os.fspath(path)
-    target = _target(path)
+    target = write_target(path)
     directory = target.parent if str(target.parent) else Path(".")
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=suffix, dir=directory)

@@ -174,6 +174,8 @@ class MotionControl:
         if isinstance(err, ArithmeticError):  # (numbers a simulation cannot take: an error of the script)
             err = CharliEvaluationError(f"`{c.kind_name}` cannot go on with these numbers "
                                         f"({type(err).__name__}: {err})")
+        if err.frame is None:  # (the instant the event list had reached)
+            err.frame = math.floor(self.events.now * self.kernel.fps + 1e-9)
         if err.source is None:
             return err.located(self.kernel.description.source, c.start, c.end)
         return err

@@ -43,7 +43,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import CharliError, CharliFileError
-from ..fileio import write_atomic
+from ..fileio import write_atomic, write_target
 
 VIDEO_FORMATS = {".mp4": ("mp4", "libx264"), ".webm": ("webm", "libvpx-vp9")}
 OUTPUTS = ".mp4, .webm, .gif, .png, .svg, or a PNG sequence pattern such as frames/%04d.png"
@@ -74,6 +74,7 @@ def output_kind(path) -> str:
 
 
 def _temp_beside(target: Path) -> str:
+    target = write_target(target)  # (a symlink's target is written; the link stays)
     directory = target.parent if str(target.parent) else Path(".")
     try:
         directory.mkdir(parents=True, exist_ok=True)
@@ -85,6 +86,7 @@ def _temp_beside(target: Path) -> str:
 
 
 def _commit(tmp: str, target: Path) -> None:
+    shown, target = target, write_target(target)
     try:
         with open(tmp, "rb+") as f:
             os.fsync(f.fileno())
@@ -92,7 +94,7 @@ def _commit(tmp: str, target: Path) -> None:
         os.replace(tmp, target)
     except OSError as exc:
         _remove(tmp)
-        raise CharliFileError(f"cannot write: {exc.strerror or exc}", file=str(target)) from None
+        raise CharliFileError(f"cannot write: {exc.strerror or exc}", file=str(shown)) from None
 
 
 def _remove(tmp: str | None) -> None:

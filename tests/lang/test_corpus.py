@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+import charli
 from charli.errors import CharliError, CharliErrors
 from charli.lang.load import read_description
 from charli.lang.writer import write
@@ -40,15 +41,29 @@ def test_valid_script_round_trips(path):
 
 @pytest.mark.parametrize("path", INVALID, ids=lambda p: p.stem)
 def test_invalid_script_reports_exactly_the_expected_diagnostics(path):
+    """Load-time diagnostics; for a script that reads without one (`runtime_*.charli`), the error of
+    compiling it and realising frame 0, as `charli check` and `charli realise` report it."""
     text = path.read_text()
     expected = [(int(l), int(c), m) for l, c, m in EXPECT.findall(text)]
     assert expected, f"{path.name} states no `// error: L:C message` line"
     with pytest.raises(CharliError) as info:
         read_description(text, path.name)
+        charli.loads(text, path.name).goto_frame(0)
     err = info.value
+    assert (err.source is not None and err.frame is not None) or not path.stem.startswith("runtime_") \
+        or "compiled" in text  # (a runtime error names its frame; one found compiling names none)
+    assert _reads(text) == path.stem.startswith("runtime_"), "runtime_*.charli: exactly those read clean"
     errors = err.errors if isinstance(err, CharliErrors) else [err]
     found = [(e.line, e.column, e.message) for e in errors]
     assert found == expected
+
+
+def _reads(text: str) -> bool:
+    try:
+        read_description(text)
+    except CharliError:
+        return False
+    return True
 
 
 def test_every_diagnostic_shows_file_line_caret():
