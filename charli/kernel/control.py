@@ -167,6 +167,9 @@ class MotionControl:
                     self.controllers[name].start(self.contexts[name])
                 except (CharliError, ArithmeticError) as err:
                     raise self._placed(err, c) from None
+        except BaseException:
+            self.started = False  # (half started: the next update starts them again, and fails alike)
+            raise
         finally:
             self.running = False
 
@@ -223,6 +226,9 @@ class MotionControl:
                 self.events.schedule(n / fps, lambda n=n: self._capture(n), FRAME, label=f"frame {n}")
                 self.next_frame += 1
                 self.events.run_until(n / fps, FRAME)
+        except BaseException:
+            self.started = False  # (a controller failed mid-step: the next update starts them again)
+            raise
         finally:
             self.running = False
 

@@ -34,11 +34,11 @@ _WORD_OPS = {"neq", "leq", "geq"}
 
 
 def fmt_number(v: float) -> str:
-    """Shortest form: 12, 0.5, -0.25, 1e-07."""
+    """Shortest form: 12, 0.5, -0.25, 1e-07, -0."""
     if not math.isfinite(v):
         raise ValueError(f"cannot write the non-finite number {v!r} as Charli")
     if v == int(v) and abs(v) < 1e16:
-        return str(int(v))
+        return "-0" if v == 0 and math.copysign(1.0, v) < 0 else str(int(v))  # (-0 keeps its sign)
     text = repr(v)
     return text.replace("e+", "e")
 
