@@ -53,4 +53,5 @@ nav:
       - The frame farm: farm.md
       - Renderers side by side: compare.md
       - Path tracers on the W3 frame: pbr.md
+      - Bad input, limits and the fuzzer: robustness.md
   - Gallery: gallery.md

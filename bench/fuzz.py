@@ -41,6 +41,10 @@ def main() -> None:
     seconds = time.monotonic() - start
     print(f"\n{report.summary()}\n{report.cases / seconds:.1f} cases/s over {seconds:.0f} s "
           f"with {args.workers} workers (seed {args.seed})")
+    if args.out is not None:
+        args.out.mkdir(parents=True, exist_ok=True)
+        for name, text in (("slowest", report.slowest_case), ("largest", report.largest_case)):
+            (args.out / f"{name}.charli").write_text(text, encoding="utf-8", errors="surrogatepass")
     seen: dict[str, int] = {}
     for index, text, result in report.failures:
         sig = signature(result)

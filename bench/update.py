@@ -80,11 +80,12 @@ def run(name: str, text: str, frames: int, animated: int) -> None:
           f"({statistics.median(rebuilt) / animated:.2f} per animated cube)")
 
 
-def update_median(text: str, frames: int) -> float:
-    """The median per-frame update of a freshly loaded kernel over `frames` frames."""
+def update_median(text: str, frames: int) -> tuple[float, float]:
+    """The median per-frame update of a freshly loaded kernel over `frames` frames, and the median
+    full traversal of a few of them."""
     k = charli.loads(text, "w.charli")
     k.goto_frame(0)
-    times = []
+    times, fulls = [], []
     gc.collect()
     gc.freeze()
     try:
@@ -92,9 +93,14 @@ def update_median(text: str, frames: int) -> float:
             t = time.perf_counter()
             k.goto_frame(f)
             times.append(time.perf_counter() - t)
+        for f in range(1, frames + 1, max(1, frames // 5)):
+            fresh = Traversal(k._program, k.settings)
+            t = time.perf_counter()
+            fresh.run(f / k.settings.fps, float(f))
+            fulls.append(time.perf_counter() - t)
     finally:
         gc.unfreeze()
-    return statistics.median(times)
+    return statistics.median(times), statistics.median(fulls)
 
 
 @contextmanager
@@ -121,9 +127,10 @@ def compare_finite_checks(frames: int, rounds: int) -> None:
             on.append(update_median(text, frames))
             with finite_checks_off():
                 off.append(update_median(text, frames))
-        a, b = statistics.median(on), statistics.median(off)
-        print(f"{name:7s} update median with the non-finite checks {a * 1e3:7.3f} ms, without "
-              f"{b * 1e3:7.3f} ms: {a / b:5.3f}x (median of {rounds} alternating rounds of {frames} frames)")
+        for i, what in ((0, "update"), (1, "full traversal")):
+            a, b = statistics.median(r[i] for r in on), statistics.median(r[i] for r in off)
+            print(f"{name:7s} {what} median with the non-finite checks {a * 1e3:8.3f} ms, without "
+                  f"{b * 1e3:8.3f} ms: {a / b:5.3f}x (median of {rounds} alternating rounds)")
 
 
 def main() -> None:

@@ -94,6 +94,8 @@ class Runtime:
             if op == "%":
                 if b == 0.0:
                     self.fail("remainder of division by zero", start, end)
+                if a - a != 0.0:  # (math.fmod refuses an infinite dividend; NaN propagates)
+                    self.fail(f"the remainder of {a:g} cannot be computed", start, end)
                 return math.fmod(a, b)
             if op == "^":
                 try:

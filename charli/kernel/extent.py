@@ -27,23 +27,29 @@ def check_extent(realisation, source=None) -> None:
         return
     prims, world = realisation.prims, realisation.world
     if len(prims):
-        scale = np.abs(world).max(axis=(1, 2))          # the largest entry of each world matrix
-        reach = {}
-        for g in set(map(_data, prims)):
-            v = getattr(g, "vertices", None)
-            reach[id(g)] = float(np.abs(v).max()) if v is not None and len(v) else 0.0
-        # a vertex lands at most 3·scale·|v| + scale from the origin (a NaN, which nothing should
-        # bring here, fails every comparison: it is refused too)
-        most = 3.0 * max(reach.values()) + 1.0
-        if not float(scale.max()) * most <= LARGEST:
-            for i in np.nonzero(~(scale * most <= LARGEST))[0].tolist():
-                far = float(scale[i]) * (3.0 * reach[id(prims[i].data)] + 1.0)
-                if not (float(scale[i]) <= LARGEST and far <= LARGEST):
-                    raise _too_far(prims[i], far, source)
+        with np.errstate(over="ignore", invalid="ignore"):  # (an overflow here is what is refused)
+            _check(prims, world, source)
     try:
         realisation.extent_checked = True
     except AttributeError:  # (a realisation type of its own, with slots: checked again next time)
         pass
+
+
+def _check(prims, world, source) -> None:
+    scale = np.abs(world).max(axis=(1, 2))          # the largest entry of each world matrix
+    reach = {}
+    for g in set(map(_data, prims)):
+        v = getattr(g, "vertices", None)
+        reach[id(g)] = float(np.abs(v).max()) if v is not None and len(v) else 0.0
+    # a vertex lands at most 3·scale·|v| + scale from the origin (a NaN, which nothing should bring
+    # here, fails every comparison: it is refused too)
+    most = 3.0 * max(reach.values()) + 1.0
+    if float(scale.max()) * most <= LARGEST:
+        return
+    for i in np.nonzero(~(scale * most <= LARGEST))[0].tolist():
+        far = float(scale[i]) * (3.0 * reach[id(prims[i].data)] + 1.0)
+        if not (float(scale[i]) <= LARGEST and far <= LARGEST):
+            raise _too_far(prims[i], far, source)
 
 
 def _too_far(rec, far: float, source) -> CharliEvaluationError:

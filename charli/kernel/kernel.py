@@ -199,7 +199,11 @@ class Kernel(EditingMixin):
             from .autocast import AutoCaster
 
             self._autocaster = AutoCaster(self.registry, self.settings)
-        r = self._autocaster.realisation_for(self.realisation, frozenset(accepts))
+        import numpy as np
+
+        realisation = self.realisation
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # (what overflows is refused:)
+            r = self._autocaster.realisation_for(realisation, frozenset(accepts))
         check_extent(r, self.description.source)  # (what renderers take: charli.kernel.extent)
         return r
 

@@ -87,6 +87,8 @@ def _finite(name: str, x: float) -> float:
     x = float(x)
     if math.isinf(x):
         raise CharliEvaluationError(f"{name} of an infinite number ({x})")
+    if x != x:
+        raise CharliEvaluationError(f"{name} of NaN (what an undefined operation gives)")
     return x
 
 

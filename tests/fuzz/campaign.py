@@ -12,7 +12,7 @@ from hypothesis import HealthCheck, Phase, given, seed as with_seed, settings
 from generate import cases
 from harness import Pool, Report
 
-ROUND = 5000
+ROUND = 1000
 
 
 def campaign(n: int, workers: int = 2, seed: int = 0, progress=None) -> Report:

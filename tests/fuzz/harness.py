@@ -1,7 +1,7 @@
 """Running fuzz cases: Charli source in, an outcome out, each case in a child process with limits.
 
-`run_case` is what one case does: load the script (with `MAX_RECORDS` as the
-budget), realise a few frames and come back to one (the incremental update must
+`run_case` is what one case does: load the script (with `MAX_RECORDS` and
+`MAX_DEPTH` as the budgets), realise a few frames and come back to one (the incremental update must
 equal the first realisation), write it with `to_script()` and load that again:
 it must load, write the same text again, and realise the same frames alike.
 Every `CharliError` on the way is an answer (formatted, which must not fail
@@ -33,7 +33,8 @@ import traceback
 from dataclasses import dataclass, field
 from multiprocessing.connection import wait
 
-MAX_RECORDS = 100_000
+MAX_RECORDS = 20_000             # a case's budgets: the fuzzer looks for what escapes them, not for
+MAX_DEPTH = 1_000                # the kernel's speed on large realisations (that is bench/traverse.py's)
 FRAMES = (0, 7, 30, 7)
 TIME_LIMIT = 5.0                 # seconds of CPU a case may take
 MEMORY_LIMIT = 1 << 30           # bytes resident at peak a case may reach
@@ -65,7 +66,7 @@ def run_case(text: str) -> dict:
 
     try:
         try:
-            k = charli.loads(text, "fuzz.charli", max_records=MAX_RECORDS)
+            k = charli.loads(text, "fuzz.charli", max_records=MAX_RECORDS, max_depth=MAX_DEPTH)
         except charli.CharliError as err:
             err.format()
             return {"outcome": "rejected"}
@@ -74,7 +75,7 @@ def run_case(text: str) -> dict:
             return {"outcome": "incremental", "detail": f"frame {FRAMES[1]} realised twice differently"}
         script = k.to_script()
         try:
-            again = charli.loads(script, "fuzz.charli", max_records=MAX_RECORDS)
+            again = charli.loads(script, "fuzz.charli", max_records=MAX_RECORDS, max_depth=MAX_DEPTH)
         except charli.CharliError as err:
             return {"outcome": "roundtrip", "detail": "the written script does not load: "
                     + err.format().splitlines()[0], "script": script}
@@ -165,12 +166,16 @@ class Report:
     slowest: float = 0.0
     largest: int = 0
     cases: int = 0
+    slowest_case: str = ""
+    largest_case: str = ""
 
     def add(self, index: int, text: str, result: dict) -> None:
         self.cases += 1
         self.counts[result["outcome"]] = self.counts.get(result["outcome"], 0) + 1
-        self.slowest = max(self.slowest, result.get("cpu", 0.0))
-        self.largest = max(self.largest, result.get("peak", 0))
+        if result.get("cpu", 0.0) > self.slowest:
+            self.slowest, self.slowest_case = result["cpu"], text
+        if result.get("peak", 0) > self.largest:
+            self.largest, self.largest_case = result["peak"], text
         if result["outcome"] in FAILURES:
             self.failures.append((index, text, result))
 

@@ -96,10 +96,11 @@ def test_long_chains_of_every_operator_in_the_command_line(tmp_path):
     f.write_text(f"var a = {chain('1', '+', 20_000)};\nif {chain('1', '&', 20_000)}\n"
                  f"    cube(a) translatex({chain('2', '*', 20_000)} - 1e300);\nend;\n")
     run = CliRunner().invoke
-    assert run(main, ["check", str(f)], catch_exceptions=False).exit_code == 0
-    result = run(main, ["realise", str(f)], catch_exceptions=False)
-    assert result.exit_code == 1
-    assert f"{f}:3:24: error: argument 1 of `translatex` (d) is not finite: inf (at frame 0)" in result.output
+    assert run(main, ["check", "--shallow", str(f)], catch_exceptions=False).exit_code == 0
+    for command in ("check", "realise"):
+        result = run(main, [command, str(f)], catch_exceptions=False)
+        assert result.exit_code == 1
+        assert f"{f}:3:24: error: argument 1 of `translatex` (d) is not finite: inf (at frame 0)" in result.output
 
 
 def realised(text: str, frames=(0, 7, 30)):
