@@ -22,10 +22,10 @@ from __future__ import annotations
 import bisect
 from dataclasses import dataclass
 
-from ..errors import CharliError, CharliErrors, CharliNameError, Source
+from ..errors import MAX_ERRORS, CharliError, CharliErrors, CharliNameError, ErrorList, Source
 from ..lang import syntax as S
 from ..lang.lexer import tokenize
-from ..lang.parser import MAX_ERRORS, Parser
+from ..lang.parser import Parser
 from ..lang.resolve import Resolver, resolve, scope_for
 from ..scene import description as D
 
@@ -47,9 +47,12 @@ class Diagnostic:
         return cls(start + shift, max(end, start) + shift, err.message, err.hint, type(err).__name__)
 
 
-def _parse(source: Source, errors: list) -> tuple[S.Script | None, object]:
-    """The syntax tree and tokens; no tree when the parser gave up (too many errors)."""
-    tokens = tokenize(source, errors)
+def _parse(source: Source, errors: ErrorList) -> tuple[S.Script | None, object]:
+    """The syntax tree and tokens; no tree (or no tokens) when the run gave up (too many errors)."""
+    try:
+        tokens = tokenize(source, errors)
+    except CharliErrors:
+        return None, None
     try:
         return Parser(tokens, errors).script(), tokens
     except CharliErrors:
@@ -113,9 +116,12 @@ class IncrementalChecker:
         self.full_checks += 1
         self.text = text
         source = Source.of(text, self.filename)
-        errors: list[CharliError] = []
+        errors = ErrorList()  # (as `charli check`: the first MAX_ERRORS, then it stops)
         tree, tokens = _parse(source, errors)
-        self.description = resolve(tree, source, self.registry, errors) if tree is not None else None
+        try:
+            self.description = resolve(tree, source, self.registry, errors) if tree is not None else None
+        except CharliErrors:
+            tree = self.description = None
         diagnostics = sorted((Diagnostic.of(e) for e in errors), key=lambda d: (d.start, d.end))
         cuts = _cuts(tree, tokens) if tree is not None else None
         if cuts is None:  # no slicing: every update is a full check
@@ -172,7 +178,7 @@ class IncrementalChecker:
         slice does not stand alone (a declaration in it, or its last statement runs past its end)."""
         piece = text[lo:hi]
         source = Source.of(piece, self.filename)
-        errors: list[CharliError] = []
+        errors = ErrorList()
         tree, tokens = _parse(source, errors)
         if tree is None:
             return None
@@ -183,12 +189,15 @@ class IncrementalChecker:
         if not tail and not (stmts and _ends_at(tokens, stmts[-1], len(piece))):
             return None
         resolver = Resolver(source, self.registry, errors)
-        items = resolver.stmts(stmts, self.scope, top=True)
-        resolver.check_model_arguments()
-        for item in items:
-            if isinstance(item, D.Prototype):
-                resolver.error(CharliNameError, "a prototype stands in for a model: write it inside a "
-                               "definition", item.start, item.end)
+        try:
+            items = resolver.stmts(stmts, self.scope, top=True)
+            resolver.check_model_arguments()
+            for item in items:
+                if isinstance(item, D.Prototype):
+                    resolver.error(CharliNameError, "a prototype stands in for a model: write it inside a "
+                                   "definition", item.start, item.end)
+        except CharliErrors:  # (more than the cap in the slice alone: a full check says which)
+            return None
         cuts = []
         for st in stmts:
             j = bisect.bisect_left(tokens.starts, st.end)
