@@ -10,6 +10,7 @@ import sys
 
 import click
 
+from .clitypes import FPS, FRAME, TIME
 from .errors import CharliError
 from .fileio import write_atomic
 
@@ -35,14 +36,24 @@ def main() -> None:
 @main.command()
 @click.argument("files", nargs=-1, required=True, type=click.Path(dir_okay=False))
 @include_dir_option
-def check(files: tuple[str, ...], include_dirs: tuple[str, ...]) -> None:
-    """Check scripts; print every diagnostic. Exit 0 when all are clean, 1 otherwise."""
+@click.option("--shallow", is_flag=True,
+              help="Only read each script (its syntax and names). By default each is also compiled and "
+                   "realised at frame 0, within the kernel's budgets, as `charli realise` does.")
+def check(files: tuple[str, ...], shallow: bool, include_dirs: tuple[str, ...]) -> None:
+    """Check scripts; print every diagnostic. Exit 0 when all are clean, 1 otherwise.
+
+    A script `check` passes loads and realises: the check compiles it and realises frame 0 (errors
+    of evaluation, budgets and controllers at that instant included), unless --shallow.
+    """
     from .lang.load import read_file
 
     bad = 0
     for path in files:
         try:
-            read_file(path, include_dirs=include_dirs)
+            if shallow:
+                read_file(path, include_dirs=include_dirs)
+            else:
+                _kernel(path, include_dirs=include_dirs).goto_frame(0)
         except CharliError as err:
             _report(err)
             bad += 1
@@ -60,7 +71,8 @@ def check(files: tuple[str, ...], include_dirs: tuple[str, ...]) -> None:
 def fmt(files: tuple[str, ...], check_only: bool, write_back: bool, include_dirs: tuple[str, ...]) -> None:
     """Write scripts in canonical form, comments kept, `include`s kept as written (to standard
     output by default)."""
-    from .lang.load import read_file
+    from .fileio import read_text
+    from .lang.load import read_description
     from .lang.writer import write
 
     if check_only and write_back:
@@ -68,10 +80,8 @@ def fmt(files: tuple[str, ...], check_only: bool, write_back: bool, include_dirs
     failed = changed = 0
     for path in files:
         try:
-            description = read_file(path, include_dirs=include_dirs)
-            with open(path, encoding="utf-8") as f:
-                original = f.read()
-            text = write(description)
+            original = read_text(path)
+            text = write(read_description(original, path, include_dirs=include_dirs))
         except CharliError as err:
             _report(err)
             failed += 1
@@ -110,16 +120,14 @@ def _json_value(v):
 
 @main.command()
 @click.argument("file", type=click.Path(dir_okay=False))
-@click.option("--frame", "frame", type=int, default=None, help="Realise this frame.")
-@click.option("--time", "time_", type=float, default=None, help="Realise this time, in seconds.")
-@click.option("--fps", type=float, default=None, help="Frames per second (default 24).")
+@click.option("--frame", "frame", type=FRAME, default=None, help="Realise this frame.")
+@click.option("--time", "time_", type=TIME, default=None, help="Realise this time, in seconds.")
+@click.option("--fps", type=FPS, default=None, help="Frames per second (default 24).")
 @click.option("--json", "as_json", is_flag=True, help="Print a JSON document instead of the listing.")
 @include_dir_option
 def realise(file: str, frame: int | None, time_: float | None, fps: float | None, as_json: bool,
             include_dirs: tuple[str, ...]) -> None:
     """Print the scene realisation of FILE at one instant (frame 0 by default)."""
-    import json
-
     if frame is not None and time_ is not None:
         raise click.UsageError("give --frame or --time, not both")
     try:
@@ -131,6 +139,18 @@ def realise(file: str, frame: int | None, time_: float | None, fps: float | None
     if not as_json:
         click.echo(r.listing(), nl=False)
         return
+    try:
+        click.echo(_realisation_json(file, k, r))
+    except CharliError as err:
+        _report(err)
+        sys.exit(1)
+
+
+def _realisation_json(file: str, k, r) -> str:
+    """`realise --json`: the records, world matrices, cameras, lights and stats (never a NaN or an
+    infinity: JSON has none, DESIGN.md §8)."""
+    import json
+
     attrs = r.attributes()
     world = r.world
     out, p = [], 0
@@ -140,7 +160,7 @@ def realise(file: str, frame: int | None, time_: float | None, fps: float | None
             entry["name"] = rec.name
             entry["params"] = [_json_value(x) for x in rec.params]
         if rec.kind == "transform":
-            entry["matrix"] = rec.matrix.tolist()
+            entry["matrix"] = _finite(rec.matrix, rec, k)
         elif rec.kind == "attribute":
             entry["value"] = _json_value(rec.value)
         elif rec.kind == "primitive":
@@ -153,7 +173,21 @@ def realise(file: str, frame: int | None, time_: float | None, fps: float | None
                           "world_matrix": x.world_matrix.tolist()} for x in xs]
     doc = {"file": file, "time": k.time, "frame": k.frame, "fps": k.fps, "records": out,
            "cameras": placed(r.cameras), "lights": placed(r.lights), "stats": k.stats}
-    click.echo(json.dumps(doc, indent=1))
+    return json.dumps(doc, indent=1, allow_nan=False)
+
+
+def _finite(matrix, rec, k) -> list:
+    """A transform record's matrix as lists, refused at its statement when it is not finite (a
+    type registered by a plug-in may make one; the shipped ones are refused where they are made)."""
+    import numpy as np
+
+    from .errors import CharliEvaluationError
+
+    if not np.isfinite(matrix).all():
+        item = rec.item
+        raise CharliEvaluationError(f"the matrix of `{rec.name}` is not finite", k.description.source,
+                                    item.start, item.end, frame=k.frame)
+    return matrix.tolist()
 
 
 @main.command()
@@ -164,7 +198,7 @@ def realise(file: str, frame: int | None, time_: float | None, fps: float | None
 @click.option("--frames", "frames_text", default=None, metavar="A:B",
               help="Frames A to B, both included; also A, A: or :B. Default: the whole animation, "
                    "frame 0 to its last cue (frame 0 alone for a static scene).")
-@click.option("--fps", type=float, default=None, help="Frames per second of the kernel and the output (default 24).")
+@click.option("--fps", type=FPS, default=None, help="Frames per second of the kernel and the output (default 24).")
 @click.option("--size", "size_text", default="1280x720", show_default=True, metavar="WxH",
               help="Picture size in pixels.")
 @click.option("--renderer", type=click.Choice(["gl", "svg", "pov", "mitsuba"]), default=None,

@@ -16,6 +16,7 @@ from .codegen import ModelRef
 from .fragments import IDENTITY
 from .realisation import POP, PRIMITIVE, PUSH, Record
 from .records import value_kind
+from .settings import check_geometry
 from .statements import Piece, emit_made
 
 
@@ -111,7 +112,7 @@ class CastStage:
             chain = self.chain_from(source_type)
             placed = [(g, IDENTITY if m is None else m) for g, m in group]
             try:
-                results += apply_chain(chain, placed, self.settings.build, memo)
+                results += [check_geometry(g) for g in apply_chain(chain, placed, self.settings.build, memo)]
             except CharliError as err:
                 raise err if err.source is not None else err.located(self.source, *self.span) from None
         T.stats["casts_performed"] += 1
@@ -132,7 +133,10 @@ class CastStage:
                     op.apply(state, params)
                 except CharliError as err:
                     raise err if err.source is not None else err.located(self.source, *span) from None
-            out.append(state.to_geometry())
+            try:
+                out.append(check_geometry(state.to_geometry()))
+            except CharliError as err:
+                raise err.located(self.source, *self.ops[-1][4]) from None
         return out
 
 
@@ -227,7 +231,7 @@ class ConsumerPiece(Piece):
             models = [[(r.geometry, f.rel[i]) for i, r in enumerate(f.prims) if r.geometry is not None]
                       for f in frags]
             try:
-                geometry = self.type.build_from(models, args, self.settings.build)
+                geometry = check_geometry(self.type.build_from(models, args, self.settings.build))
             except CharliError as err:
                 raise err if err.source is not None else err.located(self.source, *self.span) from None
             T.stats["records_rebuilt"] += 1

@@ -24,7 +24,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from ..errors import CharliBudgetError
+from ..errors import CharliBudgetError, CharliEvaluationError
 from .settings import IDENTITY  # (the one identity matrix)
 
 GEOMETRY, PLACEMENT, LOOK = "geometry", "transform", "attributes"
@@ -54,6 +54,27 @@ def budget_error(limit: int, item, source) -> CharliBudgetError:
 
 
 # ---------------------------------------------------------------------------- instants and keys
+
+
+def first_not_finite(rows: np.ndarray) -> int:
+    """The index of the first matrix in `rows` (n, 4, 4) with a NaN or infinite entry, or -1.
+
+    One sum over the rows first (a NaN or an infinity makes it one; without a temporary array):
+    only when it is not finite are the rows looked at one by one (finite rows may overflow it).
+    """
+    if math.isfinite(rows.sum()):
+        return -1
+    bad = ~np.isfinite(rows).all(axis=(1, 2))
+    return int(bad.argmax()) if bad.any() else -1
+
+
+def not_finite(item, source) -> CharliEvaluationError:
+    """DESIGN.md §8: a world matrix that is not finite is an error at the statement that made it."""
+    span = (item.start, item.end) if item is not None else (None, None)
+    return CharliEvaluationError("the transforms here make a world matrix that is not finite: its "
+                                 "numbers overflow", source if item is not None else None, *span,
+                                 hint="scale and translate by less (a coordinate beyond about 1e300 "
+                                      "cannot be computed with)")
 
 
 class Instant(NamedTuple):
@@ -202,25 +223,40 @@ class Builder:
         self.prims.append(rec)
         self.singles.append(IDENTITY if m is None else m)
 
+    def flush(self) -> None:
+        """The pending single matrices as one array of the fragment's, checked to be finite (they are
+        the primitives' placements: a statement's transforms multiplied, or the current matrix)."""
+        rows = np.array(self.singles)
+        bad = first_not_finite(rows)
+        if bad >= 0:
+            raise not_finite(self.prims[len(self.prims) - len(rows) + bad].item, self.source)
+        self.parts.append(rows)
+        self.singles = []
+
     def fragment(self, frag: Fragment, m, item) -> None:
         if len(self.records) + len(frag.records) > self.limit:
+            if item is None:  # (a run of statements: the one that made the record beyond the budget)
+                item = frag.records[max(0, self.limit - len(self.records))].item
             raise budget_error(self.limit, item, self.source)
-        self.records += frag.records
         if frag.prims:
-            self.prims += frag.prims
             if self.singles:
-                self.parts.append(np.array(self.singles))
-                self.singles = []
+                self.flush()
             if m is None:
                 self.placed.append((len(self.parts), frag))
                 self.parts.append(frag.rel)
             else:
-                self.parts.append(np.matmul(m, frag.rel))
+                rows = np.matmul(m, frag.rel)
+                bad = first_not_finite(rows)
+                if bad >= 0:  # the placement of a model's instance (or of a run) overflowed
+                    raise not_finite(item if item is not None else frag.prims[bad].item, self.source)
+                self.parts.append(rows)
+            self.prims += frag.prims
+        self.records += frag.records
 
     def finish(self) -> Fragment:
         parts = self.parts
         if self.singles:
-            parts.append(np.array(self.singles))
+            self.flush()
         if not parts:
             rel = _NO_REL
         elif len(parts) == 1:

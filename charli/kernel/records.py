@@ -16,7 +16,7 @@ from math import copysign
 from ..errors import CharliError, CharliEvaluationError
 from .codegen import ModelRef
 from .realisation import ATTRIBUTE, TRANSFORM, Record, made_record, transform_matrix
-from .settings import IDENTITY
+from .settings import IDENTITY, check_value
 
 _NOTHING: frozenset = frozenset()  # (one empty set for the makers of constants: a field has half a million)
 RECORD_CACHE_LIMIT = 256
@@ -70,6 +70,13 @@ class RecordMaker:
         a tuple a maker would weigh on a field of half a million statements)."""
         return self.at.start, self.at.end
 
+    def arg_span(self, i: int) -> tuple[int, int]:
+        """Where argument i is written (the statement or modifier when it is a default)."""
+        args = getattr(self.at, "args", None)
+        if args and i < len(args) and getattr(args[i], "start", -1) >= 0:
+            return args[i].start, args[i].end
+        return self.span
+
     def record(self, F, T) -> Record:
         params = self.const
         if params is not None:
@@ -83,7 +90,12 @@ class RecordMaker:
                     self.const = self.checked = rec.params
                 T.const_records[self.index] = rec
             return rec
-        params = self.fn(F, T)
+        try:
+            params = self.fn(F, T)
+        except CharliError as err:  # (compiled code places its errors; one from a plug-in may not be)
+            if err.source is None:
+                raise err.located(self.source, *self.span) from None
+            raise
         if self.defaults:
             params = params + self.defaults
         cache = T.record_caches.get(self.index)
@@ -139,10 +151,11 @@ class RecordMaker:
                     msg = f"argument {i + 1} of `{self.name}` ({p.name}) is not finite: {v!r}"
                 else:
                     msg = f"argument {i + 1} of `{self.name}` ({p.name}) must be {_article(kind)}, not {value_kind(v)}"
-                raise CharliEvaluationError(msg, self.source, *self.span)
+                raise CharliEvaluationError(msg, self.source, *self.arg_span(i))
             if p.choices and v not in p.choices:
                 raise CharliEvaluationError(f"argument {i + 1} of `{self.name}` must be one of "
-                                            + ", ".join(repr(c) for c in p.choices), self.source, *self.span)
+                                            + ", ".join(repr(c) for c in p.choices), self.source,
+                                            *self.arg_span(i))
         return self.made(params, T, share=share)
 
     def made(self, params: tuple, T, lazy: bool = False, share: bool = True) -> Record:
@@ -163,9 +176,9 @@ class RecordMaker:
                     data = stype.matrix(params)
                     data.setflags(write=False)
             elif kind is ATTRIBUTE:
-                data = (stype.key, stype.value(params))
+                data = (stype.key, check_value(stype.value(params)))
             else:
-                data = self.settings.geometry(stype, params)
+                data = self.settings.geometry(stype, params)  # (checked to be finite when built)
         except CharliError as err:
             if err.source is None:
                 raise err.located(self.source, *self.span) from None

@@ -48,7 +48,7 @@ import numpy as np
 from ..errors import CharliBudgetError, CharliError
 from .batch import Batch, InstanceBatch, VectorBatch, make_plan
 from .collector import paused_collector
-from .fragments import PLACEMENT, Fragment, Instant, Live, Patch, RunKey, Site
+from .fragments import PLACEMENT, Fragment, Instant, Live, Patch, RunKey, Site, first_not_finite
 from .realisation import Changes
 
 
@@ -170,9 +170,11 @@ class Traversal:
         `channels`: the controllers' values for the instant (controller name ->
         channel -> value), which `instant.key` names. Returns (records, prims,
         world, patched). The cyclic garbage collector is paused meanwhile
-        (`paused_collector`).
+        (`paused_collector`), and NumPy's warnings of overflow are silenced: a
+        matrix that overflows is found where it is made and is an error of the
+        statement (DESIGN.md §8), not a warning.
         """
-        with paused_collector():
+        with paused_collector(), np.errstate(over="ignore", invalid="ignore"):
             return self._run(instant, channels if channels is not None else {})
 
     def _run(self, instant: Instant, channels: dict):
@@ -193,6 +195,10 @@ class Traversal:
                       and len(records) <= self.settings.max_records)  # (a splice may have grown it)
                 if ok:
                     self.place_moved(out)
+                    dirty = out.dirty
+                    # a placement the patch made that is not finite: the rebuild finds where
+                    ok = not dirty or first_not_finite(out.world[np.fromiter(dirty, np.intp, len(dirty))]) < 0
+                if ok:
                     self.dirty = out.dirty
                     self.spliced = None
                     if out.added is not None:  # blocks were spliced in and out: indices moved

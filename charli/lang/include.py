@@ -32,7 +32,7 @@ import re
 
 import numpy as np
 
-from ..errors import FILE_SHIFT, CharliFileError, CharliNameError, Source
+from ..errors import FILE_SHIFT, CharliError, CharliFileError, CharliNameError, Source
 from ..scene import description as D
 from . import syntax as S
 from ..types.assets import Assets

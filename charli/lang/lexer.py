@@ -106,7 +106,11 @@ def tokenize(source: Source, errors: list | None = None, start: int = 0, end: in
              plain: bool = True) -> Tokens:
     """Scan `source` (or its text from `start` to `end`, offsets counted in the whole text); bad
     characters are reported into `errors` (or raised) and skipped. `plain`: a plain statement after a
-    `;` is one STATEMENT token (see the module's docstring)."""
+    `;` is one STATEMENT token (see the module's docstring).
+
+    `errors` should be an `ErrorList`, which stops the scan at its cap: a line of junk costs the
+    cap's worth of diagnostics, not one a character.
+    """
     text = source.text
     end = len(text) if end is None else end
     matches = (_TOKEN if plain else _TOKEN_ALONE).findall(text, start, end)  # tokens with white space before

@@ -6,7 +6,7 @@ of the file is collected and raised together.
 
 from __future__ import annotations
 
-from ..errors import CharliError, CharliErrors, CharliFileError
+from ..errors import CharliErrors, ErrorList
 from ..scene.description import Description
 from ..types.assets import Assets
 from .include import Includer, main_source
@@ -25,7 +25,7 @@ def read_description(text: str, filename: str = "<string>", registry=None, *, in
         registry = Registry.default()
     assets = assets if assets is not None else Assets()
     source = main_source(text, filename)
-    errors: list[CharliError] = []
+    errors = ErrorList()  # (stops the run at its cap)
     tree = parse(source, errors)
     includer = Includer(source, include_dirs, assets)
     description = resolve(tree, source, registry, errors, consume=True, includer=includer)
@@ -37,15 +37,22 @@ def read_description(text: str, filename: str = "<string>", registry=None, *, in
 
 
 def read_text(path: str, assets: Assets | None = None) -> str:
-    """A script file's text (UTF-8); CharliFileError when it cannot be read."""
+    """A script file's text (UTF-8, a byte-order mark kept; `charli.fileio`), read through `assets`
+    when given (the files a farm ships); CharliFileError when it cannot be read."""
+    from ..fileio import decode_text, read_error
+
+    if assets is None:
+        from ..fileio import read_text as read
+
+        return read(path)
     try:
-        data = assets.read(path) if assets is not None else open(path, "rb").read()
-        return data.decode("utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise CharliFileError(f"cannot read {path}: {exc}", file=path) from None
+        data = assets.read(path)
+    except OSError as exc:
+        raise read_error(path, exc) from None
+    return decode_text(data, path)
 
 
 def read_file(path: str, registry=None, *, include_dirs=(), assets: Assets | None = None) -> Description:
-    """`read_description` of a file's contents (UTF-8)."""
+    """`read_description` of a file's contents (UTF-8, a byte-order mark kept)."""
     assets = assets if assets is not None else Assets()
     return read_description(read_text(path, assets), path, registry, include_dirs=include_dirs, assets=assets)

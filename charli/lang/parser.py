@@ -26,14 +26,13 @@ Grammar decisions where DESIGN.md §2 is silent:
 
 from __future__ import annotations
 
-from ..errors import CharliErrors, CharliSyntaxError, Source
+from ..errors import MAX_ERRORS, CharliErrors, CharliSyntaxError, ErrorList, Source
 from . import syntax as S
 import re
 
 from .lexer import EOF, NAME, NUMBER, STATEMENT, STRING, Tokens, tokenize, unquote
 
 MAX_NESTING = 100  # deeper nesting of expressions or blocks is refused, never a RecursionError
-MAX_ERRORS = 100
 _INF = float("inf")
 
 _BINARY_PREC = {
@@ -94,9 +93,9 @@ class Parser:
             self.expand(i)
         start = self.starts[i]
         end = start + max(1, len(self.texts[i]))
-        self.errors.append(CharliSyntaxError(message, self.source, start, end, hint=hint))
-        if len(self.errors) >= MAX_ERRORS:
-            raise CharliErrors(self.errors)
+        self.errors.append(CharliSyntaxError(message, self.source, start, end, hint=hint))  # (capped)
+        if len(self.errors) > MAX_ERRORS:  # (an ErrorList stops at its cap; a plain list stops here)
+            raise CharliErrors(list(self.errors[:MAX_ERRORS]), stopped=True)
         return _Bail()
 
     def expect(self, kind: str, what: str) -> int:
@@ -796,8 +795,9 @@ class Parser:
 
 
 def parse(source: Source, errors: list | None = None) -> S.Script:
-    """Parse a whole script. Errors go into `errors` when given; else they are raised together."""
-    collect = [] if errors is None else errors
+    """Parse a whole script. Errors go into `errors` (an `ErrorList`, which stops the parse at its
+    cap) when given; else they are raised together."""
+    collect = ErrorList() if errors is None else errors
     tokens = tokenize(source, collect)
     tree = Parser(tokens, collect).script()
     if errors is None and collect:
