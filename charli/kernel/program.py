@@ -194,14 +194,17 @@ class Program:
         self.kept_runs = set()
         # an edited node whose facts stand has only its changed statements compiled again
         patched = {node for node in changed if node in edited and node not in whole and node not in flipped_nodes
-                   and not self.facts_changed(node, old, new) and self.patch_body(self.by_node[node], edited_items)}
+                   and not self.facts_changed(node, old, new) and not new.facts[node].direct_calls & flipped_nodes
+                   and self.patch_body(self.by_node[node], edited_items)}
         # the others are compiled whole, keeping the pieces of their untouched items (and so their
         # records), and the runs of items all untouched (and so their cached fragments); a node whose
-        # analysed facts changed is compiled afresh
+        # analysed facts changed is compiled afresh, and so are the `if`s and `for`s of one that instances
+        # a changed model (their bodies' runs were grouped by its old facts)
         again = [node for node in edited if node not in patched and not self.facts_changed(node, old, new)]
         self.reusable = {id(item): piece for node in again
                          for item, piece in zip(*self.compiled.get(node, ((), ())))
-                         if id(item) not in edited_items}
+                         if id(item) not in edited_items and not (
+                             type(item) in (D.If, D.For) and new.facts[node].direct_calls & flipped_nodes)}
         self.reusable_runs = {k: run for node in again for k, run in self.runs_of.get(node, {}).items()}
         for node in changed - patched:
             self.compiled.pop(node, None)

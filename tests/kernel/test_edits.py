@@ -160,3 +160,16 @@ def test_animating_a_model_regroups_the_items_that_instance_it():
     k.goto_frame(1)
     k.goto_frame(2)
     assert [r.params for r in k.realisation if r.name == "cube"][1] == (2 / 24,)
+
+
+def test_animating_a_model_regroups_a_block_of_an_edited_body_that_instances_it():
+    # the script's body, edited in the same update, must not keep its `if`'s body as compiled before,
+    # with `m;` in a static run
+    text = "def m\n    translate(0, -1, 0);\nend;\ncube(1);\nif (1)\n    m;\nend;\ncube(time);\n"
+    k = charli.loads(text)
+    k.goto_frame(0)
+    k.set_argument(k.node().items[0], 0, 2)
+    k.set_argument(k.node("m").items[0], 0, "time")
+    for f in (1, 2):
+        k.goto_frame(f)
+        assert [r.params for r in k.realisation if r.name == "translate"] == [(f / 24, -1.0, 0.0)]

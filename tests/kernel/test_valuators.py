@@ -129,6 +129,21 @@ def test_valuators_inside_a_model_instanced_by_another():
     assert snapshot(k) == snapshot(fresh(k))
 
 
+def test_a_valuator_in_a_model_instanced_in_a_loop_of_a_body_also_bound():
+    # found by the property test: binding `a` edits the script's body, binding `b` animates `m`; the body's
+    # `for` was kept as compiled before, `m;` in a static run cached without `b`'s value, so `b` moved once
+    text = "def m\n    translate(0, -1, 0);\nend;\ncube(1);\nfor i = 1 to 1\n    m;\nend;\ncube(time);\n"
+    k = charli.loads(text)
+    k.goto_frame(20)
+    k.valuator(k.node().items[0], 0)
+    b = k.valuator(k.node("m").items[0], 0)
+    for x in (0.5, 2.0, 0.5):
+        b.value = x
+        k.refresh()
+        assert [r.params for r in k.realisation if r.name == "translate"] == [(x, -1.0, 0.0)]
+        assert snapshot(k) == snapshot(fresh(k))
+
+
 def test_two_valuators_in_one_argument_list_are_released_together():
     k = charli.loads("cube(1) translate(1, 2, 3);\n")
     item = k.node().items[0]
