@@ -241,17 +241,20 @@ def render(file: str, output: str, frames_text: str | None, fps: float | None, s
 @click.argument("file", type=click.Path(dir_okay=False))
 @click.option("--port", type=click.IntRange(0, 65535), default=0, show_default=True,
               help="Port to listen on (0: a free one).")
-@click.option("--host", default=None, metavar="H",
-              help="Listen on H instead of 127.0.0.1; then a token, printed in the URL, is required.")
+@click.option("--host", default=None, metavar="H", help="Listen on H instead of 127.0.0.1.")
 @click.option("--allow-dir", is_flag=True, help="Also let the page open the .charli scripts beside FILE, "
               "and edit the files it includes from there (others open read-only).")
+@click.option("--no-token", is_flag=True,
+              help="Serve without the token printed in the URL: every user of this machine can then edit FILE.")
 @include_dir_option
-def studio(file: str, port: int, host: str | None, allow_dir: bool, include_dirs: tuple[str, ...]) -> None:
-    """Edit FILE in the web studio: script and scene side by side. Prints the URL to open."""
+def studio(file: str, port: int, host: str | None, allow_dir: bool, no_token: bool,
+           include_dirs: tuple[str, ...]) -> None:
+    """Edit FILE in the web studio: script and scene side by side. Prints the URL to open (with the token
+    every request needs)."""
     from .studio.server import serve
 
     try:
-        serve(file, host=host, port=port, allow_dir=allow_dir, include_dirs=include_dirs)
+        serve(file, host=host, port=port, allow_dir=allow_dir, token=not no_token, include_dirs=include_dirs)
     except CharliError as err:
         _report(err)
         sys.exit(1)

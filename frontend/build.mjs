@@ -1,4 +1,6 @@
-// Build the studio's page into charli/studio/static/: app.js (one bundle, no eval), app.css, index.html.
+// Build the studio's page into charli/studio/static/: app.js (one bundle, no eval) with its source map
+// app.js.map, app.css, index.html. The output depends only on the sources and package-lock.json, so CI
+// checks that the committed static/ is what this makes (tests/studio/test_frontend.py).
 import { build } from "esbuild";
 import { copyFileSync, mkdirSync } from "node:fs";
 
@@ -11,6 +13,7 @@ await build({
   format: "iife",
   target: ["es2020"],
   legalComments: "eof",
+  sourcemap: true,
   outfile: out + "app.js",
   logLevel: "info",
 });

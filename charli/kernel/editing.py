@@ -470,6 +470,42 @@ class EditingMixin:
         walk(item)
         return made_by(self.realisation, nested)
 
+    # -------------------------------------------------------------------- posing (charli.kernel.posing)
+    def plan_pose(self, index: int, target, mode: str = "translate"):
+        """The edits that give primitive `index` of the realisation the world matrix `target` (4x4) by a
+        move, a rotation about its origin or a scale along its axes (`mode`), written into the statement
+        that made it: merged into its transforms, a cue at the current time where they are animated."""
+        from .posing import Instant, plan_pose
+
+        r = self.realisation
+        if not 0 <= int(index) < len(r.prims):
+            raise CharliError(f"the realisation has {len(r.prims)} primitives; there is no primitive {index}")
+        item = r.prims[index].item
+        instances = len(self.instances_of(item)) if item is not None else 0
+        return plan_pose(r, int(index), item, target, mode, Instant(self.time, self.frame, self.fps), instances)
+
+    def pose(self, index: int, target, mode: str = "translate"):
+        """Pose primitive `index` (see `plan_pose`): one undoable edit, shown in the next realisation and in
+        `to_script()`. Returns the plan (its `message` says how many instances followed)."""
+        plan = self.plan_pose(index, target, mode)
+        self.apply_plan(plan)
+        return plan
+
+    def plan_cue_time(self, address, cue: int, seconds: float):
+        """The edit that moves cue `cue` of the interpolation at `address` (a `posing.Address`) to `seconds`:
+        its time rewritten, or where its time is an expression the value of the variable it reads."""
+        from .posing import plan_cue_time
+
+        return plan_cue_time(self.description, address, cue, float(seconds), self.fps)
+
+    def apply_plan(self, plan) -> None:
+        """Make a plan's edits (a pose, a cue moved) as one undoable step."""
+        if not plan.ops:
+            return
+        with self.edits(plan.label):
+            for op in plan.ops:
+                op.apply(self)
+
     # -------------------------------------------------------------------- cursors
     def cursor(self, node=None, item=None):
         """A cursor at a definition (a node or its path; the script when None) or at an item."""

@@ -376,6 +376,11 @@ def _children(e) -> list[tuple[tuple, object]]:
     return []
 
 
+def children(e) -> list[tuple[tuple, object]]:
+    """The sub-expressions of an expression node, each with its step (as `path_in` takes steps)."""
+    return _children(e)
+
+
 def get_at(expr, steps: tuple):
     for step in steps:
         for st, sub in _children(expr):

@@ -4,11 +4,18 @@ In: the client's messages (`protocol.CLIENT_MESSAGES`) and notices from the
 rest of the studio (another page's edit, a change on disk). Out: JSON answers
 and binary scene packets, all sent by this connection's own task, in order.
 
+Edits travel as CodeMirror change sets through the page's `Feed` (`collab.py`):
+a push is answered with the updates the page lacks, its own among them (their
+acknowledgement), and every other page is told to catch up. Messages that
+refer to positions in the text (drags, picks, cursors, poses, cues) carry the
+version of the text they were made on, and are answered only when the scene
+shown is of that version (else `stale`: the page asks again once in step).
+
 Messages that arrive while the worker thread computes are handled together:
-a run of edits is applied in order and parsed once, and of a run of drags or
-cursor moves only the last is done (the earlier ones are already out of
-date). Every frame asked for is answered: the page keeps count of the frames
-in flight (its timeline plays ahead of what it draws).
+a run of pushes is applied in order and the text parsed once, and of a run of
+drags or cursor moves only the last is done (the earlier ones are already out
+of date). Every frame asked for is answered: the page keeps count of the
+frames in flight (its timeline plays ahead of what it draws).
 """
 
 from __future__ import annotations
@@ -19,33 +26,37 @@ import traceback
 from typing import Any
 
 from ..errors import CharliError
-from .protocol import ProtocolError, apply_changes, encode_json, parse_client, utf16_length
+from .collab import Feed
+from .protocol import ProtocolError, encode_json, parse_client
 from .view import SceneView
 
 log = logging.getLogger("charli.studio")
 # of these only the last of a run is answered (a frame is always answered: the page counts its replies)
-LATEST_ONLY = {"drag", "cursor", "framing"}
-EDITS = {"edit", "text"}
+LATEST_ONLY = {"drag", "cursor", "framing", "pose"}
+EDITS = {"push", "_changed"}
+CHANGED = {"type": "_changed"}
 
 
 class Connection:
-    """A page's connection: a `SceneView` of the session's script, and the queue of its messages."""
+    """A page's connection: its share of the edit stream, a `SceneView` of the script, its queue of messages."""
 
     def __init__(self, studio, ws) -> None:
         self.studio = studio
         self.session = studio.session
         self.ws = ws
+        self.feed = Feed(self.session, studio.new_client())
         self.view = SceneView(self.session.path, self.session.include_dirs)
         self.inbox: list[dict] = []
         self.wake = asyncio.Event()
         self.aspect = 16 / 9
         self.bytes_sent = 0
         self.packets_sent = 0
+        self.started = False
 
     # ---------------------------------------------------------------- the loop
     async def post(self, msg: dict) -> None:
         """Queue a notice from elsewhere in the studio (sent in order with this connection's answers)."""
-        self.inbox.append({"type": "_notice", "msg": msg})
+        self.inbox.append({"type": "_notice", "msg": msg} if msg is not CHANGED else CHANGED)
         self.wake.set()
 
     async def _read(self) -> None:
@@ -109,10 +120,10 @@ class Connection:
             try:
                 pending_load |= self.handle(msg, out, others)
             except CharliError as err:
-                out.append(encode_json({"type": "error", "message": err.message}))
+                out.append(encode_json({"type": "error", "message": err.message, "of": kind}))
             except Exception as exc:  # a bug: say so, keep the connection
                 log.error("studio: %s", traceback.format_exc())
-                out.append(encode_json({"type": "error", "message": f"internal error: {exc!r}"}))
+                out.append(encode_json({"type": "error", "message": f"internal error: {exc!r}", "of": kind}))
             if pending_load and following not in EDITS:
                 self.load(out)
                 pending_load = False
@@ -122,118 +133,118 @@ class Connection:
         """Answer one message; True when the session's text changed and must be parsed."""
         kind = msg["type"]
         session, view = self.session, self.view
+        if kind == "_changed":
+            if not self.started:
+                return False
+            out.extend(encode_json(m) for m in self.feed.catch_up())
+            return True
         if kind == "_notice":
-            notice = msg["msg"]
-            out.append(encode_json(notice))
-            if notice["type"] in ("reload", "text"):
-                view.path = session.path
-                return True
+            out.append(encode_json(msg["msg"]))
             return False
         if kind == "_error":
             out.append(encode_json({"type": "error", "message": msg["message"]}))
         elif kind == "hello":
             self.aspect = float(msg["aspect"])
             out.append(encode_json(self.init_message()))
+            self.started = True
             return True
-        elif kind == "edit":
-            with session.lock:
-                if msg["version"] != session.version:
-                    out.append(encode_json({"type": "resync", "text": session.text, "version": session.version}))
-                    return False
-                text = apply_changes(session.text, msg["changes"])
-                if utf16_length(text) != msg["length"]:
-                    out.append(encode_json({"type": "resync", "text": session.text, "version": session.version}))
-                    return False
-                version = session.edit(text)
-            others.append({"type": "text", "text": text, "version": version})
-            return True
-        elif kind == "text":
-            version = session.edit(msg["text"])
-            others.append({"type": "text", "text": msg["text"], "version": version})
-            out.append(encode_json({"type": "version", "version": version}))
-            return True
+        elif kind == "push":
+            answers, changed = self.feed.push(msg["version"], msg["updates"])
+            out.extend(encode_json(m) for m in answers)
+            if changed:
+                others.append(CHANGED)
+            return changed
         elif kind == "frame":
             if view.loaded:
                 packet, diags = view.goto(msg["frame"])
                 self.scene(out, packet, diags)
         elif kind == "drag":
-            self.require_current()
+            if not self.in_step(msg, out):
+                return False
             start, end = view.offsets.from_utf16(msg["from"]), view.offsets.from_utf16(msg["to"])
             packet, diags = view.drag_to(start, end, float(msg["value"]), msg["text"])
             self.scene(out, packet, diags)
         elif kind == "release":
             if view.loaded:
-                view.release()
+                view.release(msg["text"])
         elif kind == "pick":
-            hit = view.pick(msg["origin"], msg["direction"]) if self.current else None
-            out.append(encode_json({"type": "picked", "hit": hit}))
+            if self.in_step(msg, out):
+                hit = view.pick(msg["origin"], msg["direction"])
+                out.append(encode_json({"type": "picked", "hit": hit, "version": msg["version"]}))
         elif kind == "cursor":
-            ids = []
-            if self.current:
-                ids = view.instances_of(view.offsets.from_utf16(msg["from"]), view.offsets.from_utf16(msg["to"]))
-            out.append(encode_json({"type": "highlight", "ids": ids}))
+            if self.in_step(msg, out):
+                ids = view.statements_at(view.offsets.from_utf16(msg["from"]), view.offsets.from_utf16(msg["to"]))
+                out.append(encode_json({"type": "highlight", "statements": ids, "version": msg["version"],
+                                        "cues": view.cues_at(view.offsets.from_utf16(msg["from"]))}))
         elif kind == "framing":
             self.aspect = float(msg["aspect"])
             if view.loaded:
                 out.append(encode_json({"type": "framing", **view.framing(self.aspect)}))
+        elif kind == "pose":
+            if self.in_step(msg, out):
+                out.append(encode_json({"type": "proposal", "of": "pose", "version": msg["version"],
+                                        "phase": _phase(msg), **view.pose(msg)}))
+        elif kind == "cue":
+            if self.in_step(msg, out):
+                out.append(encode_json({"type": "proposal", "of": "cue", "version": msg["version"],
+                                        "phase": _phase(msg), **view.move_cue(msg)}))
         elif kind == "save":
             outcome = session.save()
             if outcome.status == "conflict":
                 out.append(encode_json({"type": "conflict", "text": outcome.text,
                                         "message": f"{session.name} changed on disk since it was read"}))
             else:
-                saved = {"type": "saved", "version": session.version, "backup": _name(outcome.backup)}
+                saved = {"type": "saved", "version": outcome.version, "backup": _name(outcome.backup)}
                 out.append(encode_json(saved))
                 others.append(saved)
         elif kind == "resolve":
             outcome = session.resolve(msg["action"])
             if outcome.status == "saved":
-                saved = {"type": "saved", "version": session.version, "backup": _name(outcome.backup)}
+                saved = {"type": "saved", "version": outcome.version, "backup": _name(outcome.backup)}
                 out.append(encode_json(saved))
                 others.append(saved)
-            else:
-                reason = (f"your version was kept as {_name(outcome.copy)}; reloaded {session.name}"
-                          if outcome.copy else f"reloaded {session.name}")
-                reload = {"type": "reload", "text": session.text, "version": session.version, "reason": reason}
-                out.append(encode_json(reload))
-                others.append(reload)
-                return True
+                return False
+            out.extend(encode_json(m) for m in self.feed.catch_up())
+            others.append(CHANGED)
+            return True
         elif kind == "include":  # the text of an included file, to show its definitions (read-only)
             out.append(encode_json({"type": "included", **view.included(msg["file"], session)}))
         elif kind == "open":
             session.switch(msg["name"])
-            view.path = session.path
-            reload = {"type": "reload", "text": session.text, "version": session.version, "name": session.name,
-                      "reason": f"opened {session.name}"}
-            self.view = SceneView(session.path, session.include_dirs)
-            self.view.frame = view.frame
-            out.append(encode_json(reload))
-            others.append(reload)
+            out.extend(encode_json(m) for m in self.feed.catch_up())
+            others.append(CHANGED)
             return True
         return False
 
     # ---------------------------------------------------------------- helpers
-    @property
-    def current(self) -> bool:
-        """Whether the scene shown is the one of the editor's text (it is not while that has errors)."""
-        return self.view.loaded and self.view.text == self.session.text
-
-    def require_current(self) -> None:
-        if not self.current:
-            raise CharliError("the script has errors: fix them to drag its numbers")
+    def in_step(self, msg: dict, out: list) -> bool:
+        """Whether a message made on the page's text at `version` can be answered: the scene shown is
+        of that text (else the page is told it was stale, and asks again once in step)."""
+        if self.view.matches(msg["version"]):
+            return True
+        out.append(encode_json({"type": "stale", "of": msg["type"], "version": self.view.version}))
+        return False
 
     def init_message(self) -> dict:
         s = self.session
-        return {"type": "init", "name": s.name, "text": s.text, "version": s.version, "dirty": s.dirty,
-                "allowDir": s.allow_dir, "scripts": s.scripts(), "names": registry_names()}
+        text, version = self.feed.start()
+        return {"type": "init", "name": s.name, "text": text, "version": version, "clientID": self.feed.client,
+                "dirty": s.dirty, "allowDir": s.allow_dir, "scripts": s.scripts(), "names": registry_names()}
 
     def load(self, out: list) -> None:
         """Parse the session's text; diagnostics, or the outline and frames and the scene."""
-        view = self.view
         with self.session.lock:
-            text, version = self.session.text, self.session.version
+            text, version, path = self.session.text, self.session.version, self.session.path
+        if self.view.path != path:   # another script was opened
+            frame, self.view = self.view.frame, SceneView(path, self.session.include_dirs)
+            self.view.frame = frame
+        view = self.view
         first = not view.loaded
-        diags = view.load(text) if text != view.text or not view.loaded else []
+        if view.loaded and text == view.text:
+            view.version = version
+            diags = []
+        else:
+            diags = view.load(text, version)
         if diags:
             out.append(encode_json({"type": "diagnostics", "version": version, "items": diags}))
             return
@@ -247,7 +258,7 @@ class Connection:
         if packet is not None:
             out.append(packet.encode())
         if diags:
-            out.append(encode_json({"type": "diagnostics", "version": self.session.version, "items": diags,
+            out.append(encode_json({"type": "diagnostics", "version": self.view.version, "items": diags,
                                     "frame": self.view.frame}))
 
 
@@ -259,6 +270,12 @@ def registry_names() -> dict[str, list[str]]:
     return {"primitives": sorted(reg.primitives), "transforms": sorted(reg.transforms),
             "attributes": sorted(reg.attributes), "operations": sorted(reg.operations),
             "functions": sorted({*reg.builtins, *reg.interpolations})}
+
+
+def _phase(msg: dict) -> str | None:
+    """Where a drag's request stands ("start", "move", "end"), echoed with its answer (for the page's undo)."""
+    phase = msg.get("phase")
+    return phase if phase in ("start", "move", "end") else None
 
 
 def _name(path: str | None) -> str | None:

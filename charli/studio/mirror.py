@@ -10,7 +10,14 @@ instance of it appears, and the client is told to forget a geometry when its
 last instance goes.
 
 Instances have ids of their own (an index into `prims` moves when a rebuilt
-realisation has primitives added or removed before it). When the realisation
+realisation has primitives added or removed before it). Each instance is
+labelled with the statement that made it and the *context* it stands in (the
+references, instances of models, around it; a context is sent once and
+names its parent): the page maps a statement to its instances itself, so a
+highlight or a selection travels as a few statement ids whatever the number
+of instances. Statement ids outlive a re-parse where the new statement takes
+the place of the old one (paired as the instances are), so the page's labels
+stay right without being sent again. When the realisation
 follows the one mirrored — the same kernel, the next update — the change
 report says what to send and the work is proportional to what changed. After
 the script was parsed again (a new kernel, other record objects) there is no
@@ -27,7 +34,9 @@ from typing import Any
 
 import numpy as np
 
+from ..kernel.realisation import POP, PRIMITIVE, PUSH
 from ..render.scene import DEFAULT_SURFACE, GeometryInfo
+from ..scene import description as D
 from .protocol import Packet
 
 LINE_INK = (0.08, 0.08, 0.08)
@@ -147,6 +156,77 @@ class Geometries:
         return gone
 
 
+def statements_of(realisation) -> tuple[list, list]:
+    """Per primitive of a realisation: the statement (item) that made it, and the references around it
+    (the `Instance` items of the pushes it stands in), outermost first."""
+    items: list = []
+    chains: list = []
+    chain: tuple = ()
+    open_: list = []
+    for r in realisation.records:
+        k = r.kind
+        if k is PUSH:
+            open_.append(chain)
+            if type(r.item) is D.Instance:
+                chain = (*chain, r.item)
+        elif k is POP:
+            chain = open_.pop()
+        elif k is PRIMITIVE:
+            items.append(r.item)
+            chains.append(chain)
+    return items, chains
+
+
+class Statements:
+    """Ids of the statements behind what the client holds, and of the contexts (chains of references)
+    they stand in. Context 0 is the script's top level; a context is (parent context, reference's id)."""
+
+    def __init__(self) -> None:
+        self.by_item: dict[int, tuple[Any, int]] = {}       # id(item) -> (item, statement id); holds the item
+        self.contexts: dict[tuple[int, int], int] = {}      # (parent, sid) -> context id
+        self.rows: dict[int, tuple[int, int]] = {0: (0, 0)}  # context id -> (parent, sid)
+        self._next_sid = itertools.count(1)
+        self._next_cid = itertools.count(1)
+
+    def sid(self, item, claim: int | None = None, claimed: set | None = None) -> int:
+        """The id of a statement (a new one unless known, or `claim` when that is free to inherit)."""
+        hit = self.by_item.get(id(item))
+        if hit is not None:
+            return hit[1]
+        if claim is not None and claimed is not None and claim not in claimed:
+            sid = claim
+        else:
+            sid = next(self._next_sid)
+        if claimed is not None:
+            claimed.add(sid)
+        self.by_item[id(item)] = (item, sid)
+        return sid
+
+    def context(self, sids: tuple, fresh: list) -> int:
+        """The id of the context a chain of reference ids makes (new rows appended to `fresh`)."""
+        cid = 0
+        for sid in sids:
+            nxt = self.contexts.get((cid, sid))
+            if nxt is None:
+                nxt = self.contexts[(cid, sid)] = next(self._next_cid)
+                self.rows[nxt] = (cid, sid)
+                fresh.append((nxt, cid, sid))
+            cid = nxt
+        return cid
+
+    def chain(self, cid: int) -> list[int]:
+        """The reference ids of a context, outermost first."""
+        out = []
+        while cid:
+            cid, sid = self.rows[cid]
+            out.append(sid)
+        return out[::-1]
+
+    def known(self):
+        """(item, id) of every statement known."""
+        return self.by_item.values()
+
+
 class Mirror:
     """The client's copy of the scene: an instance id per primitive, and each instance's geometry id,
     look and matrix as last sent."""
@@ -157,19 +237,23 @@ class Mirror:
         self.gids: dict[int, int] = {}               # instance id -> geometry id
         self.looks: dict[int, tuple] = {}            # instance id -> look
         self.matrices: dict[int, np.ndarray] = {}    # instance id -> 16 float32, column-major
+        self.labels: dict[int, tuple[int, int]] = {}  # instance id -> (statement id, context id)
+        self.statements = Statements()
+        self._walk: tuple | None = None               # statements_of the realisation being synced
         self.kernel: Any = None
         self.update: int | None = None
         self.camera: Any = None
         self._next = itertools.count(1)
 
     # -------------------------------------------------------------------- entry point
-    def sync(self, kernel, realisation, frame: int, time: float) -> Packet:
+    def sync(self, kernel, realisation, frame: int, time: float, version: int | None = None) -> Packet:
         """The packet that brings the client to `realisation` (the kernel's current one, cast for
-        drawing): a whole scene the first time, else a delta."""
+        drawing): a whole scene the first time, else a delta. `version`: of the text it realises."""
         update = kernel.realisation.update
         first = self.kernel is None
         follows = (kernel is self.kernel and self.update is not None and update == self.update + 1)
         delta = _Delta()
+        self._walk = None
         if first:
             self._rebuild(realisation, delta)
         elif follows:
@@ -177,11 +261,13 @@ class Mirror:
         else:
             self._compare(realisation, delta)
         self.kernel, self.update = kernel, update
-        header: dict[str, Any] = {"type": "scene" if first else "delta", "frame": frame, "time": time}
+        header: dict[str, Any] = {"type": "scene" if first else "delta", "frame": frame, "time": time,
+                                  "version": version}
         camera = _camera(realisation)
         if first or camera != self.camera:
             header["camera"] = camera
             self.camera = camera
+        self._walk = None
         return delta.packet(header, self.geometries)
 
     def distrust(self) -> None:
@@ -189,6 +275,25 @@ class Mirror:
         self.update = None
 
     # -------------------------------------------------------------------- three ways to follow
+    def _label(self, realisation, i: int, delta: "_Delta", claim: tuple | None = None,
+               claimed: set | None = None) -> tuple[int, int]:
+        """(statement id, context id) of primitive i; `claim`: the label of the instance it replaces,
+        whose ids it inherits where they are free."""
+        if self._walk is None:
+            self._walk = statements_of(realisation)
+        items, chains = self._walk
+        st = self.statements
+        chain = chains[i]
+        if claim is not None:
+            old_chain = st.chain(claim[1])
+            hints = old_chain if len(old_chain) == len(chain) else [None] * len(chain)
+            sid = st.sid(items[i], claim[0], claimed)
+        else:
+            hints = [None] * len(chain)
+            sid = st.sid(items[i], None, claimed)
+        refs = tuple(st.sid(ref, h, claimed) for ref, h in zip(chain, hints))
+        return sid, st.context(refs, delta.contexts)
+
     def _add(self, realisation, i: int, delta: "_Delta") -> int:
         rec = realisation.prims[i]
         if not drawable(rec):
@@ -198,15 +303,16 @@ class Mirror:
         self.geometries.use(gid)
         look = look_of(rec, realisation.attributes()[i])
         m = _column_major(realisation.world[i])
-        self.gids[iid], self.looks[iid], self.matrices[iid] = gid, look, m
-        delta.added.append((iid, gid, look, m))
+        label = self._label(realisation, i, delta, claimed=delta.claimed)
+        self.gids[iid], self.looks[iid], self.matrices[iid], self.labels[iid] = gid, look, m, label
+        delta.added.append((iid, gid, look, m, label))
         return iid
 
     def _remove(self, iid: int, delta: "_Delta") -> None:
         if iid == NONE:
             return
         self.geometries.release(self.gids.pop(iid), delta.dropped)
-        del self.looks[iid], self.matrices[iid]
+        del self.looks[iid], self.matrices[iid], self.labels[iid]
         delta.removed.append(iid)
 
     def _rebuild(self, realisation, delta: "_Delta") -> None:
@@ -282,8 +388,18 @@ class Mirror:
                 self._remove(old[j], delta)
         ids = [NONE] * m
         everything = frozenset(("geometry", "transform", "attributes"))
+        # statement ids start afresh for the new description, each inheriting the id of the statement
+        # whose instance it takes the place of
+        self.statements.by_item = {}
+        claimed: set = set()
+        delta.claimed = claimed
         for j, i in pairs:
-            ids[i] = self._refresh(realisation, i, old[j], everything, delta)
+            iid = ids[i] = self._refresh(realisation, i, old[j], everything, delta)
+            if iid != NONE and iid == old[j]:
+                label = self._label(realisation, i, delta, self.labels[iid], claimed)
+                if label != self.labels[iid]:
+                    self.labels[iid] = label
+                    delta.relabelled.append((iid, label))
         for i in range(head, m - tail):
             ids[i] = self._add(realisation, i, delta)
         self.ids = ids
@@ -295,6 +411,11 @@ class Mirror:
         """The instance ids of primitives (indices into the mirrored realisation's prims)."""
         ids = self.ids
         return [ids[i] for i in indices if 0 <= i < len(ids) and ids[i] != NONE]
+
+    def statement_ids(self, items) -> list[int]:
+        """The ids of those statements that made something the client holds (or stand around it)."""
+        known = self.statements.by_item
+        return sorted({known[id(it)][1] for it in items if id(it) in known})
 
     def index_of(self, iid: int) -> int | None:
         try:
@@ -318,6 +439,9 @@ class _Delta:
         self.moved: list[tuple] = []
         self.looks: list[tuple] = []
         self.reshaped: list[tuple] = []
+        self.relabelled: list[tuple] = []   # (instance id, (statement id, context id))
+        self.contexts: list[tuple] = []     # new contexts: (id, parent, statement id)
+        self.claimed: set | None = None     # statement ids taken while comparing with a new description
 
     def packet(self, header: dict, geometries: Geometries) -> Packet:
         gone = geometries.forget(self.dropped)
@@ -328,7 +452,8 @@ class _Delta:
                                    "sizes": int(geometries.encoded[g].sizes.size),
                                    "orientation": geometries.encoded[g].orientation} for g in fresh],
                       drop=gone, added=len(self.added), removed=len(self.removed), moved=len(self.moved),
-                      looks=len(self.looks), reshaped=len(self.reshaped))
+                      looks=len(self.looks), reshaped=len(self.reshaped), relabelled=len(self.relabelled),
+                      contexts=len(self.contexts))
         p = Packet(header)
         if fresh:
             encs = [geometries.encoded[g] for g in fresh]
@@ -340,6 +465,8 @@ class _Delta:
             p.add("added.geometry", "u32", [a[1] for a in self.added])
             p.add("added.look", "f32", [a[2] for a in self.added])
             p.add("added.matrix", "f32", np.stack([a[3] for a in self.added]))
+            p.add("added.statement", "u32", [a[4][0] for a in self.added])
+            p.add("added.context", "u32", [a[4][1] for a in self.added])
         if self.removed:
             p.add("removed.id", "u32", self.removed)
         if self.moved:
@@ -351,6 +478,14 @@ class _Delta:
         if self.reshaped:
             p.add("reshaped.id", "u32", [a[0] for a in self.reshaped])
             p.add("reshaped.geometry", "u32", [a[1] for a in self.reshaped])
+        if self.contexts:
+            p.add("contexts.id", "u32", [c[0] for c in self.contexts])
+            p.add("contexts.parent", "u32", [c[1] for c in self.contexts])
+            p.add("contexts.statement", "u32", [c[2] for c in self.contexts])
+        if self.relabelled:
+            p.add("relabelled.id", "u32", [a[0] for a in self.relabelled])
+            p.add("relabelled.statement", "u32", [a[1][0] for a in self.relabelled])
+            p.add("relabelled.context", "u32", [a[1][1] for a in self.relabelled])
         return p
 
 

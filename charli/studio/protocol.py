@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import bisect
 import json
+import math
 import struct
 from dataclasses import dataclass, field
 from typing import Any
@@ -36,19 +37,21 @@ MAX_MESSAGE = 64 * 1024 * 1024
 # client message types and the fields each must carry (name -> Python type)
 CLIENT_MESSAGES: dict[str, dict[str, type | tuple]] = {
     "hello": {"aspect": (int, float)},
-    "edit": {"version": int, "changes": list, "length": int},
-    "text": {"text": str},
+    "push": {"version": int, "updates": list},
     "frame": {"frame": int},
-    "drag": {"from": int, "to": int, "value": (int, float), "text": str},
-    "release": {},
-    "pick": {"origin": list, "direction": list},
-    "cursor": {"from": int, "to": int},
-    "save": {"version": int},
+    "drag": {"version": int, "from": int, "to": int, "value": (int, float), "text": str},
+    "release": {"text": str},
+    "pick": {"version": int, "origin": list, "direction": list},
+    "cursor": {"version": int, "from": int, "to": int},
+    "save": {},
     "resolve": {"action": str},
     "open": {"name": str},
     "framing": {"aspect": (int, float)},
+    "pose": {"version": int, "frame": int, "index": int, "from": int, "to": int, "mode": str, "matrix": list},
+    "cue": {"version": int, "frame": int, "from": int, "to": int, "cue": int, "time": (int, float)},
 }
 RESOLUTIONS = ("reload", "keep-both", "overwrite")
+POSE_MODES = ("translate", "rotate", "scale")
 
 
 class ProtocolError(CharliError):
@@ -77,6 +80,19 @@ def parse_client(raw: str) -> dict:
                 raise ProtocolError(f"`{name}` is three numbers")
     if msg["type"] == "resolve" and msg["action"] not in RESOLUTIONS:
         raise ProtocolError(f"`action` is one of {', '.join(RESOLUTIONS)}")
+    if msg["type"] == "push":
+        for u in msg["updates"]:
+            if not (isinstance(u, dict) and isinstance(u.get("clientID"), str) and isinstance(u.get("changes"), list)):
+                raise ProtocolError("a push's updates each have a `clientID` and `changes`")
+    if msg["type"] == "pose":
+        m = msg["matrix"]
+        if msg["mode"] not in POSE_MODES:
+            raise ProtocolError(f"`mode` is one of {', '.join(POSE_MODES)}")
+        if len(m) != 16 or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+                                   for x in m):
+            raise ProtocolError("`matrix` is sixteen finite numbers (column-major)")
+    if msg["type"] == "cue" and not math.isfinite(msg["time"]):
+        raise ProtocolError("a cue's `time` is a finite number")
     return msg
 
 
@@ -150,7 +166,7 @@ class Offsets:
 
 
 def utf16_length(text: str) -> int:
-    return len(text) if text.isascii() else len(text.encode("utf-16-le")) // 2
+    return len(text) if text.isascii() else len(text.encode("utf-16-le", "surrogatepass")) // 2
 
 
 def apply_changes(text: str, changes: list) -> str:
@@ -159,7 +175,7 @@ def apply_changes(text: str, changes: list) -> str:
     wide = not text.isascii() or any(isinstance(c, list) and any(
         isinstance(s, str) and not s.isascii() for s in c[1:]) for c in changes)
     unit = 2 if wide else 1
-    data = text.encode("utf-16-le") if wide else text.encode("ascii")
+    data = text.encode("utf-16-le", "surrogatepass") if wide else text.encode("ascii")
     out: list[bytes] = []
     pos = 0
     for c in changes:
@@ -170,14 +186,33 @@ def apply_changes(text: str, changes: list) -> str:
               and all(isinstance(s, str) for s in c[1:])):
             pos += c[0] * unit
             inserted = "\n".join(c[1:])
-            out.append(inserted.encode("utf-16-le" if wide else "ascii"))
+            out.append(inserted.encode("utf-16-le", "surrogatepass") if wide else inserted.encode("ascii"))
         else:
             raise ProtocolError("a change set that is not CodeMirror's")
         if pos > len(data):
             raise ProtocolError("a change set longer than the text")
     if pos != len(data):
         raise ProtocolError("a change set that does not cover the text")
-    return b"".join(out).decode("utf-16-le" if wide else "ascii")
+    return b"".join(out).decode("utf-16-le", "surrogatepass") if wide else b"".join(out).decode("ascii")
+
+
+def change_set(text: str, edits: list[tuple[int, int, str]], offsets: "Offsets") -> list:
+    """Edits of `text` ((start, end, insert), code points, in order, not overlapping) as a CodeMirror
+    `ChangeSet.toJSON()` (UTF-16 units): the inverse of `apply_changes`."""
+    out: list = []
+    at = 0
+    for start, end, insert in edits:
+        a, b = offsets.to_utf16(start), offsets.to_utf16(end)
+        if a < at or b < a:
+            raise ValueError("edits out of order or overlapping")
+        if a > at:
+            out.append(a - at)
+        out.append([b - a, *insert.split("\n")])
+        at = b
+    total = utf16_length(text)
+    if total > at:
+        out.append(total - at)
+    return out
 
 
 def diagnostic(err: CharliError, offsets: Offsets, text_length: int) -> dict[str, Any]:

@@ -6,14 +6,18 @@ In: a script path and where to listen. Out: an HTTP server that serves the
 package's `static/` files (nothing else) and a WebSocket over which the page
 edits the script, plays it and saves it (`protocol.py` has the messages).
 
-Security, because a page in any other tab of the user's browser can reach a
-loopback port too:
+Security, as Jupyter's, because every local user can reach a loopback port,
+and so can a page in any other tab of the user's browser:
 
-- it listens on 127.0.0.1 unless a host is given; then every request and the
-  WebSocket need the token printed at start (in the URL, then a cookie);
-- without a token the Host header must name this server (no DNS rebinding),
-  and the WebSocket's Origin must always be this server's (no cross-site
-  WebSocket);
+- every request and the WebSocket need the token made afresh for each run
+  and printed in the URL, on loopback too; the first page load moves it into
+  an HttpOnly, SameSite=Strict cookie (named by the port, so two studios on
+  one machine keep theirs) and redirects to the bare URL, so the token does
+  not stay in the address bar. `--no-token` opts out, with a warning;
+- the Host header must name this server (no DNS rebinding; any name when it
+  listens on every address, where the token guards), and a WebSocket must
+  carry an Origin, this server's own (no cross-site WebSocket, and none
+  from a program that does not say where it comes from);
 - only the files in the package's `static/` folder are served, by exact
   name (no paths, so no traversal);
 - only the script (and with `--allow-dir` the scripts beside it) is read or
@@ -33,6 +37,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import hmac
+import itertools
 import os
 import secrets
 import socket
@@ -43,12 +48,12 @@ from typing import Any
 from starlette.applications import Starlette
 from starlette.datastructures import QueryParams
 from starlette.requests import Request
-from starlette.responses import FileResponse, HTMLResponse, PlainTextResponse, Response
+from starlette.responses import FileResponse, HTMLResponse, PlainTextResponse, RedirectResponse, Response
 from starlette.routing import Route, WebSocketRoute
 from starlette.websockets import WebSocket, WebSocketDisconnect
 
 from ..errors import CharliError, CharliFileError
-from .connection import Connection
+from .connection import CHANGED, Connection
 from .protocol import MAX_MESSAGE
 from .session import Session
 
@@ -82,23 +87,32 @@ SECURITY_HEADERS = [
 
 @dataclass
 class Studio:
-    """What the app serves: the session, the token (None on loopback), the names this server goes by."""
+    """What the app serves: the session, the token (None with --no-token), the names this server goes by."""
 
     session: Session
     token: str | None = None
-    hosts: set[str] = field(default_factory=set)   # accepted Host headers (empty: any, the token guards)
+    hosts: set[str] | None = None   # accepted Host headers (None: any, where it listens on every address)
+    cookie: str = COOKIE
     connections: set = field(default_factory=set)
     static: dict[str, str] = field(default_factory=dict)
+    clients: Any = field(default_factory=lambda: itertools.count(1))
 
     def __post_init__(self) -> None:
         if not self.static:
             self.static = static_files()
 
+    def new_client(self) -> str:
+        """A client id for a new page (`collab.Feed`)."""
+        return f"c{next(self.clients)}"
+
+    def valid(self, token: str | None) -> bool:
+        return (self.token is not None and token is not None
+                and hmac.compare_digest(token.encode(), self.token.encode()))
+
     def authorised(self, query_token: str | None, cookie_token: str | None) -> bool:
         if self.token is None:
             return True
-        return any(t is not None and hmac.compare_digest(t.encode(), self.token.encode())
-                   for t in (query_token, cookie_token))
+        return self.valid(query_token) or self.valid(cookie_token)
 
     async def broadcast(self, msg: dict, but: Any = None) -> None:
         for conn in list(self.connections):
@@ -130,16 +144,16 @@ class Guard:
         studio = self.studio
         host = headers.get("host", "")
         refusal = None
-        if studio.hosts and host not in studio.hosts:
+        if not host or (studio.hosts is not None and host not in studio.hosts):
             refusal = (421, "this server does not answer to that host name")
         else:
             query = QueryParams(scope.get("query_string", b"").decode("latin-1"))
             cookies = _cookies(headers.get("cookie", ""))
-            if not studio.authorised(query.get("token"), cookies.get(COOKIE)):
+            if not studio.authorised(query.get("token"), cookies.get(studio.cookie)):
                 refusal = (403, "a token is needed: open the URL the studio printed")
             elif scope["type"] == "websocket":
                 origin = headers.get("origin")
-                if origin is not None and origin not in (f"http://{host}", f"https://{host}"):
+                if origin is None or origin not in (f"http://{host}", f"https://{host}"):
                     refusal = (403, "the WebSocket is for the studio's own page")
         if refusal is not None:
             if scope["type"] == "websocket":
@@ -172,10 +186,11 @@ def _cookies(header: str) -> dict[str, str]:
     return out
 
 
-def create_app(session: Session, *, token: str | None = None, hosts: set[str] | None = None,
-               watch: bool = True) -> Starlette:
-    """The studio as an ASGI app (`hosts`: the Host headers accepted; None accepts any)."""
-    studio = Studio(session, token, set(hosts or ()))
+def create_app(session: Session, *, token: str | None, hosts: set[str] | None, watch: bool = True,
+               cookie: str = COOKIE) -> Starlette:
+    """The studio as an ASGI app (`token`: None only for --no-token; `hosts`: the Host headers
+    accepted, None accepting any)."""
+    studio = Studio(session, token, set(hosts) if hosts is not None else None, cookie)
 
     async def index(request: Request) -> Response:
         path = studio.static.get("index.html")
@@ -183,13 +198,14 @@ def create_app(session: Session, *, token: str | None = None, hosts: set[str] | 
             return PlainTextResponse("the studio's page is not built: run `make studio-assets`", status_code=500)
         with open(path, encoding="utf-8") as f:
             page = f.read()
+        query = request.query_params.get("token")
+        if studio.valid(query):   # the token moves into a cookie, out of the address bar
+            response = RedirectResponse("/", status_code=303)
+            response.set_cookie(studio.cookie, query, httponly=True, samesite="strict", path="/")
+            return response
         nonce = secrets.token_urlsafe(18)
         page = page.replace("{{STYLE_NONCE}}", nonce)
-        response = HTMLResponse(page, headers={"content-security-policy": csp(nonce)})
-        query = request.query_params.get("token")
-        if studio.token is not None and query is not None:
-            response.set_cookie(COOKIE, query, httponly=True, samesite="strict", path="/")
-        return response
+        return HTMLResponse(page, headers={"content-security-policy": csp(nonce)})
 
     async def static(request: Request) -> Response:
         name = request.path_params["name"]
@@ -259,8 +275,7 @@ async def on_disk_change(studio: Studio) -> None:
         return
     if not session.dirty:
         session.take_disk(state)
-        await studio.broadcast({"type": "reload", "text": session.text, "version": session.version,
-                                "reason": f"{session.name} changed on disk: reloaded"})
+        await studio.broadcast(CHANGED)
     else:
         await studio.broadcast({"type": "disk-changed", "text": state.text,
                                 "message": f"{session.name} changed on disk, and this editor has unsaved edits"})
@@ -289,26 +304,35 @@ def url_for(host: str, port: int, token: str | None) -> str:
     return f"http://{shown}:{port}/" + (f"?token={token}" if token else "")
 
 
-def loopback_hosts(host: str, port: int) -> set[str]:
+def accepted_hosts(host: str, port: int) -> set[str] | None:
+    """The Host headers this server answers to: its loopback names, or the host it listens on; None
+    (any) where it listens on every address, whose names it cannot know (the token guards)."""
+    if host in ("0.0.0.0", "::", "[::]", ""):
+        return None
     names = {host, "127.0.0.1", "localhost", "[::1]"} if host in ("127.0.0.1", "localhost", "::1", "[::1]") else {host}
     return {f"{n if ':' not in n or n.startswith('[') else f'[{n}]'}:{port}" for n in names}
 
 
-def serve(path: str, host: str | None = None, port: int = 0, allow_dir: bool = False, include_dirs=()) -> None:
+NO_TOKEN_WARNING = ("warning: --no-token: every user of this machine can read and change {name} through "
+                    "the studio (pages of other sites still cannot)")
+
+
+def serve(path: str, host: str | None = None, port: int = 0, allow_dir: bool = False, token: bool = True,
+          include_dirs=()) -> None:
     """Serve the studio for `path` until interrupted, printing its URL on one line first."""
     import uvicorn
 
     session = Session(path, allow_dir=allow_dir, include_dirs=include_dirs)
     listen = host or "127.0.0.1"
-    # a host given (even a loopback one: the user chose where it listens) needs the token
-    token = None if host is None else secrets.token_urlsafe(24)
+    secret = secrets.token_urlsafe(32) if token else None
     sock = bind(listen, port)
     port = sock.getsockname()[1]
-    hosts = loopback_hosts(listen, port) if token is None else None
-    app = create_app(session, token=token, hosts=hosts)
+    app = create_app(session, token=secret, hosts=accepted_hosts(listen, port), cookie=f"{COOKIE}_{port}")
     config = uvicorn.Config(app, log_level="warning", ws_max_size=MAX_MESSAGE, lifespan="on")
     server = uvicorn.Server(config)
-    print(url_for(listen, port, token), flush=True)
+    print(url_for(listen, port, secret), flush=True)
+    if secret is None:
+        print(NO_TOKEN_WARNING.format(name=session.name), file=sys.stderr, flush=True)
     if not os.path.exists(session.path):
         print(f"{session.name} does not exist yet: saving creates it", file=sys.stderr, flush=True)
     try:

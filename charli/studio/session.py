@@ -26,10 +26,39 @@ from dataclasses import dataclass
 
 from ..errors import CharliFileError
 from ..fileio import write_atomic
+from .protocol import ProtocolError, apply_changes
 
 SUFFIX = ".charli"
 MAX_SCRIPT = 16 * 1024 * 1024
 MAX_COPIES = 100
+MAX_LOG = 10_000   # the updates kept for pages that are behind (one further back takes the whole text)
+
+
+@dataclass(frozen=True, slots=True)
+class Update:
+    """One accepted edit: the page (`client`) that made it, and its CodeMirror change set as JSON."""
+
+    client: str
+    changes: list
+
+
+@dataclass(frozen=True, slots=True)
+class Reset:
+    """The buffer replaced from outside (a reload, another script opened): edits made before it
+    cannot be rebased over it."""
+
+    text: str
+    reason: str
+
+
+@dataclass(frozen=True, slots=True)
+class Pushed:
+    """What became of a push: "accepted", "behind" (based on an older version: the page rebases it over
+    the updates it lacks and pushes again) or "refused" (it cannot be applied: `reason` says why)."""
+
+    status: str
+    version: int
+    reason: str = ""
 
 
 @dataclass(frozen=True, slots=True)
@@ -53,6 +82,7 @@ class Outcome:
     text: str | None = None
     copy: str | None = None
     backup: str | None = None
+    version: int | None = None   # the buffer's version written (saved) or taken (reloaded)
 
 
 def _digest(data: bytes | None) -> bytes | None:
@@ -75,7 +105,9 @@ def _decode(data: bytes | None, path: str) -> DiskState:
 class Session:
     """One script being edited: the buffer (`text`, `version`) and the disk state it is based on.
 
-    Methods are safe to call from several threads (each connection's work runs in a worker thread).
+    `version` counts the entries of the edit log: each accepted update, and each reset (the buffer
+    replaced from outside), makes one. Methods are safe to call from several threads (each
+    connection's work runs in a worker thread).
     """
 
     def __init__(self, path: str | os.PathLike, allow_dir: bool = False, include_dirs=()) -> None:
@@ -92,6 +124,8 @@ class Session:
         self.base = _decode(self._read(), real)
         self.text = self.base.text
         self.version = 0
+        self.log: list[Update | Reset] = []   # log[i] made version log_base + i + 1
+        self.log_base = 0
 
     # ---------------------------------------------------------------- paths
     @property
@@ -161,12 +195,64 @@ class Session:
         """Whether the buffer differs from what the file held when last read or written."""
         return self.text != self.base.text
 
-    def edit(self, text: str) -> int:
-        """Replace the buffer; its new version."""
+    def push(self, version: int, updates: list[tuple[str, list]]) -> Pushed:
+        """Apply a page's updates ((client, change set) pairs) if they are based on the current version."""
         with self.lock:
+            if version != self.version:
+                if 0 <= version < self.version:
+                    return Pushed("behind", self.version)
+                return Pushed("refused", self.version, f"an edit based on version {version}, which this "
+                                                       f"studio never had (it is at {self.version})")
+            text = self.text
+            try:
+                for _, changes in updates:
+                    text = apply_changes(text, changes)
+            except ProtocolError as err:
+                return Pushed("refused", self.version, f"an edit that does not fit the script: {err.message}")
+            if self.too_large(text):
+                return Pushed("refused", self.version,
+                              f"the script would be larger than {MAX_SCRIPT // (1024 * 1024)} MB, the most "
+                              "the studio reads: that edit was not made")
             self.text = text
-            self.version += 1
+            for client, changes in updates:
+                self._append(Update(client, changes))
+            return Pushed("accepted", self.version)
+
+    def too_large(self, text: str) -> bool:
+        """Whether the file written for `text` would be larger than the studio reads (MAX_SCRIPT)."""
+        if 5 * len(text) + 3 <= MAX_SCRIPT:   # UTF-8 takes at most 4 bytes, a CRLF line end one more
+            return False
+        return len(self._encoded(text, self.base)) > MAX_SCRIPT
+
+    def edit(self, text: str, client: str = "") -> int:
+        """Replace the whole buffer, as one update of the log (for the API and tests); its new version."""
+        with self.lock:
+            if self.too_large(text):
+                raise CharliFileError(f"the script would be larger than {MAX_SCRIPT // (1024 * 1024)} MB")
+            old = self.text
+            changes = [[len(old.encode("utf-16-le", "surrogatepass")) // 2, *text.split("\n")]] if old or text else []
+            self.text = text
+            self._append(Update(client, changes))
             return self.version
+
+    def _append(self, entry: Update | Reset) -> None:
+        self.log.append(entry)
+        self.version += 1
+        if len(self.log) > MAX_LOG:
+            drop = len(self.log) - MAX_LOG
+            del self.log[:drop]
+            self.log_base += drop
+
+    def _reset(self, text: str, reason: str) -> None:
+        self.text = text
+        self._append(Reset(text, reason))
+
+    def since(self, version: int) -> tuple[list[Update | Reset] | None, int]:
+        """The log entries after `version` (None when they are no longer kept), and the current version."""
+        with self.lock:
+            if version < self.log_base or version > self.version:
+                return None, self.version
+            return self.log[version - self.log_base:], self.version
 
     def disk_change(self) -> DiskState | None:
         """The file's state when it changed on disk since last read or written, else None."""
@@ -195,7 +281,7 @@ class Session:
         data = self._encoded(self.text, like)
         write_atomic(self.path, data)
         self.base = DiskState(_digest(data), self.text, like.newline, like.bom)
-        return Outcome("saved", backup=backup)
+        return Outcome("saved", backup=backup, version=self.version)
 
     def resolve(self, action: str) -> Outcome:
         """After a conflict or a change on disk: "reload" (the buffer takes the disk's text),
@@ -211,16 +297,16 @@ class Session:
             elif action != "reload":
                 raise CharliFileError(f"no such resolution {action!r}")
             self.base = _decode(self._read(), self.path)
-            self.text = self.base.text
-            self.version += 1
-            return Outcome("reloaded", text=self.text, copy=copy)
+            reason = (f"your version was kept as {os.path.basename(copy)}; reloaded {self.name}" if copy
+                      else f"reloaded {self.name}")
+            self._reset(self.base.text, reason)
+            return Outcome("reloaded", text=self.text, copy=copy, version=self.version)
 
     def take_disk(self, state: DiskState) -> None:
         """Follow a change on disk (the buffer was clean): the buffer becomes the disk's text."""
         with self.lock:
             self.base = state
-            self.text = state.text
-            self.version += 1
+            self._reset(state.text, f"{self.name} changed on disk: reloaded")
 
     def switch(self, name: str) -> Outcome:
         """Edit another script beside this one (`allow_dir`); refused while the buffer has unsaved edits."""
@@ -232,6 +318,5 @@ class Session:
                 raise CharliFileError(f"cannot open {name!r}: no such script")
             self.base = _decode(self._read(path), path)
             self.path = path
-            self.text = self.base.text
-            self.version += 1
+            self._reset(self.base.text, f"opened {self.name}")
             return Outcome("reloaded", text=self.text)

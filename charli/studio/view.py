@@ -2,12 +2,13 @@
 
 In: the editor's text, frame requests, number drags, rays, cursor spans.
 Out: diagnostics, scene packets (through `Mirror`), the statement a ray picks,
-the instances a statement makes, the outline of the definitions.
+the statements to highlight for a cursor, the outline of the definitions.
 
-The text is the truth: every edit of the editor's text is parsed again, and
-when it parses the description (a new kernel) replaces the old one at the
-same frame; when it does not, the diagnostics go back and the last good scene
-stays. A drag of a number is fast: the number is bound to a valuator of the
+The text is the truth: every edit of the editor's text is applied to the
+kernel — through `Kernel.update_source`, which parses and recompiles only what
+changed, where the kernel has it, else by parsing the text again into a new
+kernel at the same frame; when it does not parse, the diagnostics go back and
+the last good scene stays. A drag of a number is fast: the number is bound to a valuator of the
 kernel (thesis §3.4.2), whose values the incremental update follows, redoing
 only what depends on it. A number no valuator reaches (a `for`'s bound) is
 dragged by parsing the text with the number replaced. Releasing writes the
@@ -27,11 +28,11 @@ import numpy as np
 
 from ..errors import CharliError, CharliErrors
 from ..kernel.kernel import Kernel, loads
-from ..kernel.realisation import POP, PRIMITIVE, PUSH
 from ..render.base import CAMERAS_AND_LIGHTS, LINES, SURFACES
 from ..scene import description as D
 from .mirror import Mirror
-from .protocol import Offsets, Packet, diagnostic
+from ..kernel.posing import cues_of, statement_frame, track_at
+from .protocol import Offsets, Packet, change_set, diagnostic
 
 DRAWN = SURFACES | LINES | CAMERAS_AND_LIGHTS
 # the literal a drag may write: a number, negative ones possibly in parentheses
@@ -57,6 +58,7 @@ class SceneView:
         self.include_dirs = tuple(include_dirs)
         self.kernel: Kernel | None = None
         self.text: str | None = None          # the text the kernel was made from
+        self.version: int | None = None       # the session's version of that text
         self.offsets = Offsets("")
         self.frame = 0
         self.mirror = Mirror()
@@ -65,31 +67,52 @@ class SceneView:
         self.preview: Kernel | None = None    # a kernel parsed with a dragged number replaced
 
     # ---------------------------------------------------------------- text
-    def load(self, text: str) -> list[dict]:
+    def load(self, text: str, version: int | None = None) -> list[dict]:
         """Parse and realise `text` at the current frame; the diagnostics (none when it worked)."""
         offsets = Offsets(text)
+        self.release(cancel=True)   # a drag under way is dropped: the text is what the kernel must hold
+        k = self.kernel
         try:
-            kernel = loads(text, self.path, include_dirs=self.include_dirs)
-            kernel.goto_frame(self.frame)
-            kernel.realisation_for(DRAWN)
+            if k is not None and hasattr(k, "update_source"):
+                self._update_source(k, text)
+            else:
+                k = loads(text, self.path, include_dirs=self.include_dirs)
+                k.goto_frame(self.frame)
+                k.realisation_for(DRAWN)
         except CharliErrors as errs:
             return [diagnostic(e, offsets, len(text)) for e in errs.errors]
         except CharliError as err:
             return [diagnostic(err, offsets, len(text))]
-        self.kernel, self.text, self.offsets = kernel, text, offsets
-        self.drag = self.preview = None
+        self.kernel, self.text, self.version, self.offsets = k, text, version, offsets
         return []
+
+    def _update_source(self, k: Kernel, text: str) -> None:
+        """Bring the kernel to `text` through its incremental path; an error leaves it at the old text."""
+        old = self.text
+        k.update_source(text)   # raises positioned CharliErrors, leaving the kernel as it was
+        try:
+            k.goto_frame(self.frame)
+            k.realisation_for(DRAWN)
+        except CharliError:     # parsed, but not realisable: back to the text that was
+            self.mirror.distrust()
+            k.update_source(old)
+            k.goto_frame(self.frame)
+            raise
 
     @property
     def loaded(self) -> bool:
         return self.kernel is not None
+
+    def matches(self, version: int) -> bool:
+        """Whether the scene shown is that of the page's text at `version`."""
+        return self.kernel is not None and self.version == version
 
     # ---------------------------------------------------------------- frames
     def sync(self) -> Packet:
         """The packet that brings the client to the kernel's current realisation."""
         k = self.preview or self.kernel
         self.drawn = k.realisation_for(DRAWN)
-        return self.mirror.sync(k, self.drawn, k.frame, k.time)
+        return self.mirror.sync(k, self.drawn, k.frame, k.time, self.version)
 
     def goto(self, frame: int) -> tuple[Packet | None, list[dict]]:
         """Realise another frame: the packet, or None and the diagnostics of an evaluation error."""
@@ -140,11 +163,15 @@ class SceneView:
         except CharliError as err:
             return None, [diagnostic(err, self.offsets, len(self.text or ""))]
 
-    def release(self) -> None:
-        """End a drag: the valuator writes its value into the description (the editor then writes it
-        into the text, which is parsed again)."""
+    def release(self, literal: str | None = None, cancel: bool = False) -> None:
+        """End a drag: the valuator writes its value — that of `literal`, the number the editor writes
+        into the text — into the description; `cancel` puts the number it had back instead."""
         d, self.drag = self.drag, None
         if d is not None and d.valuator is not None:
+            if cancel:
+                d.valuator.value = d.valuator.original
+            elif literal is not None and LITERAL.fullmatch(literal):
+                d.valuator.value = float(literal.strip("()"))
             d.valuator.release()
         if self.preview is not None:
             self.preview = None
@@ -152,41 +179,90 @@ class SceneView:
 
     # ---------------------------------------------------------------- picking and highlighting
     def pick(self, origin, direction) -> dict | None:
-        """The statement that made the nearest instance on a ray: its span and instance path."""
-        hits = self.kernel.pick(tuple(map(float, origin)), tuple(map(float, direction)))
+        """The statement that made the nearest instance on a ray: its span, the ids to highlight, the
+        instance picked (index, path, world matrix) and how many instances the statement makes."""
+        k = self.kernel
+        hits = k.pick(tuple(map(float, origin)), tuple(map(float, direction)))
         for hit in hits:
             item = getattr(hit, "item", None)
             if item is None or getattr(item, "start", -1) < 0:
                 continue
-            return {"from": self.offsets.to_utf16(item.start), "to": self.offsets.to_utf16(item.end),
-                    "path": getattr(hit, "path", ""), "instances": self.instances_of(item.start, item.end)}
+            world = k.realisation.world[hit.index]
+            try:   # the frame the statement stands in: the axes of its translations and rotations
+                frame = statement_frame(k.realisation, hit.index, item)[0]
+                frame_matrix = [float(x) for x in frame.T.reshape(16)]
+            except CharliError:
+                frame_matrix = None
+            return {"frameMatrix": frame_matrix,"from": self.offsets.to_utf16(item.start), "to": self.offsets.to_utf16(item.end),
+                    "path": getattr(hit, "path", ""), "statements": self.mirror.statement_ids(_nested(item)),
+                    "index": int(hit.index), "frame": k.frame, "count": len(k.instances_of(item)),
+                    "matrix": [float(x) for x in np.asarray(world, dtype=float).T.reshape(16)]}
         return None
 
-    def instances_of(self, start: int, end: int) -> list[int]:
-        """The ids of the instances made by the innermost statement (or definition) around a span."""
-        if self.kernel is None or self.drawn is None:
+    def statements_at(self, start: int, end: int) -> list[int]:
+        """The ids of the statements whose instances to highlight for a cursor span: the innermost
+        statement around it (an `if` or `for`: those of its bodies), or on a `def` line every reference
+        to that definition."""
+        if self.kernel is None:
             return []
         target = _innermost(self.kernel.description, start, end)
         if target is None:
             return []
         if isinstance(target, D.Node):
-            made = lambda item: getattr(item, "model", None) is target  # noqa: E731
-        else:
-            made = lambda item: item is target  # noqa: E731
-        hits, inside, stack, p = [], 0, [], 0
-        for r in self.drawn.records:
-            k = r.kind
-            if k is PUSH:
-                m = r.item is not None and made(r.item)
-                stack.append(m)
-                inside += m
-            elif k is POP:
-                inside -= stack.pop()
-            elif k is PRIMITIVE:
-                if inside or made(r.item):
-                    hits.append(p)
-                p += 1
-        return self.mirror.instances_of(hits)
+            refs = [it for it, _ in self.mirror.statements.known()
+                    if type(it) is D.Instance and it.model is target]
+            return self.mirror.statement_ids(refs)
+        return self.mirror.statement_ids(_nested(target))
+
+    # ---------------------------------------------------------------- posing and cues
+    def pose(self, msg: dict) -> dict:
+        """The text change that poses the instance picked (`index`, of the statement at [from, to)) to the
+        world matrix `matrix` (column-major) by a move, rotation or scale: {changes, message, instances}."""
+        k = self.kernel
+        item = self._statement(msg["from"], msg["to"])
+        if k.frame != msg["frame"]:
+            raise CharliError("the frame changed since the object was picked: pick it again")
+        r = k.realisation
+        index = msg["index"]
+        if not (0 <= index < len(r.prims)) or r.prims[index].item is not item:
+            raise CharliError("that object is not the statement's any more: pick it again")
+        target = np.asarray(msg["matrix"], dtype=float).reshape(4, 4).T
+        plan = k.plan_pose(index, target, msg["mode"])
+        return self._proposal(plan)
+
+    def move_cue(self, msg: dict) -> dict:
+        """The text change that puts cue `cue` of the interpolation at the cursor ([from, to)) at `time`."""
+        k = self.kernel
+        start = self.offsets.from_utf16(msg["from"])
+        found = track_at(k.description, _innermost_item(k.description, start, start), start)
+        if found is None:
+            raise CharliError("the cursor is not on an interpolation any more")
+        plan = k.plan_cue_time(found[1], msg["cue"], msg["time"])
+        return self._proposal(plan)
+
+    def cues_at(self, start: int) -> dict | None:
+        """The cues of the interpolation around a position (code points), for the timeline: its span and
+        each cue's time and handle, or None when the position is on no interpolation."""
+        if self.kernel is None:
+            return None
+        found = track_at(self.kernel.description, _innermost_item(self.kernel.description, start, start), start)
+        if found is None:
+            return None
+        track = found[0]
+        return {"from": self.offsets.to_utf16(track.start), "to": self.offsets.to_utf16(track.end),
+                "cues": cues_of(self.kernel.description, track, self.kernel.fps)}
+
+    def _statement(self, start16: int, end16: int):
+        start, end = self.offsets.from_utf16(start16), self.offsets.from_utf16(end16)
+        item = _innermost_item(self.kernel.description, start, end)
+        if item is None or (item.start, item.end) != (start, end):
+            raise CharliError("the statement picked changed: pick the object again")
+        return item
+
+    def _proposal(self, plan) -> dict:
+        text = self.text or ""
+        return {"changes": change_set(text, plan.text_edits(), self.offsets), "message": plan.message,
+                "instances": plan.instances}
 
     # ---------------------------------------------------------------- outline and framing
     def outline(self) -> list[dict]:
@@ -248,6 +324,21 @@ class SceneView:
 
 
 # -------------------------------------------------------------------- finding things by position
+def _nested(item) -> list:
+    """An item and the items inside it (an `if`'s or a `for`'s bodies, a prototype's primitive)."""
+    out = [item]
+    t = type(item)
+    if t is D.If:
+        for it in (*item.then, *(item.orelse or ())):
+            out.extend(_nested(it))
+    elif t is D.For:
+        for it in item.body:
+            out.extend(_nested(it))
+    elif t is D.Prototype:
+        out.append(item.item)
+    return out
+
+
 def _extent(node: D.Node) -> tuple[int, int]:
     """The span of a definition from `def` to its last statement or nested definition."""
     end = node.end
@@ -272,6 +363,12 @@ def _innermost(description: D.Description, start: int, end: int):
             break
     item = _item_in(node.items, start, end)
     return item if item is not None else best_node
+
+
+def _innermost_item(description: D.Description, start: int, end: int):
+    """The innermost item around [start, end), or None."""
+    found = _innermost(description, start, end)
+    return None if found is None or isinstance(found, D.Node) else found
 
 
 def _item_in(items, start: int, end: int):

@@ -69,6 +69,10 @@ export class Shape {
     this.forms = new Map();
   }
   get count() { return this.vertices.length / 3; }
+  box() {   // the local bounding box (a THREE.Box3), made once
+    if (!this.bounds) this.bounds = new THREE.Box3().setFromArray(this.vertices);
+    return this.bounds;
+  }
   // {vertices, index} for a kind: welded triangles (FILL), polygon edges (WIRE), segments (LINE)
   form(kind) {
     let f = this.forms.get(kind);
@@ -122,6 +126,11 @@ class Batch {
     this.resized();
   }
   setMatrix(id, m) { this.writeMatrix(this.slot.get(id), m); }
+  // grow a THREE.Box3 to hold every instance (world space)
+  expand(box) {
+    const local = this.shape.box(), m = new THREE.Matrix4(), b = new THREE.Box3();
+    for (let s = 0; s < this.ids.length; s++) box.union(b.copy(local).applyMatrix4(m.fromArray(this.matrices, s * 16)));
+  }
   setColour(id, c) { this.writeColour(this.slot.get(id), c); }
   write(s, m, c) { this.writeMatrix(s, m); this.writeColour(s, c); }
 }
@@ -163,6 +172,15 @@ export class MergedBatch extends Batch {
     this.resized();
   }
   resized() { this.object.geometry.setDrawRange(0, this.ids.length * this.ni); }
+  expand(box) {   // the world positions are at hand: no matrix products
+    const P = this.positions, n = this.ids.length * this.nv * 3;
+    let x0 = Infinity, y0 = Infinity, z0 = Infinity, x1 = -Infinity, y1 = -Infinity, z1 = -Infinity;
+    for (let j = 0; j < n; j += 3) {
+      const x = P[j], y = P[j + 1], z = P[j + 2];
+      if (x < x0) x0 = x; if (x > x1) x1 = x; if (y < y0) y0 = y; if (y > y1) y1 = y; if (z < z0) z0 = z; if (z > z1) z1 = z;
+    }
+    if (n) { box.expandByPoint(new THREE.Vector3(x0, y0, z0)); box.expandByPoint(new THREE.Vector3(x1, y1, z1)); }
+  }
   writeMatrix(s, m) {
     this.matrices.set(m, s * 16);
     const L = this.local, P = this.positions, nv = this.nv, o = s * nv * 3;

@@ -46,7 +46,8 @@ export function charliLanguage(names = {}) {
       if (";,".includes(ch)) return "punctuation";
       return "operator";
     },
-    languageData: { commentTokens: { line: "//", block: { open: "/*", close: "*/" } } },
+    // a `.` is part of a word (a number: no name has one), so double-clicking 0.5 selects all of it
+    languageData: { commentTokens: { line: "//", block: { open: "/*", close: "*/" } }, wordChars: "." },
     tokenTable: { definition: t.definition(t.variableName), attributeName: t.attributeName, macroName: t.macroName,
       function: t.function(t.variableName) },
   });

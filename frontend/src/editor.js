@@ -1,16 +1,19 @@
-// The script editor: CodeMirror 6 with Charli highlighting, the server's diagnostics inline, and numbers
-// that become sliders (put the cursor on a number or select it; or alt-drag it sideways).
-import { Annotation, Compartment, EditorState } from "@codemirror/state";
+// The script editor: CodeMirror 6 with Charli highlighting, the server's diagnostics inline (after a pause
+// in typing), numbers that become sliders (put the cursor on a number or select it; or alt-drag it
+// sideways), optional line wrapping, and the edit stream of collab.js: the editor's text is the server's
+// at the synced version plus this page's unconfirmed edits.
+import { ChangeSet, Compartment, EditorState, Transaction } from "@codemirror/state";
 import { EditorView, drawSelection, highlightActiveLine, highlightActiveLineGutter, keymap, lineNumbers } from "@codemirror/view";
-import { defaultKeymap, history, historyKeymap, indentWithTab } from "@codemirror/commands";
+import { defaultKeymap, history, historyField, historyKeymap, indentWithTab, isolateHistory } from "@codemirror/commands";
 import { bracketMatching, indentOnInput, indentUnit, syntaxTree } from "@codemirror/language";
 import { lintGutter, setDiagnostics } from "@codemirror/lint";
 import { charliHighlighting, charliLanguage } from "./charli-mode.js";
+import { Sync, collabAt, getSyncedVersion, resetState } from "./collab.js";
 
-// a transaction that brings in the server's text (a reload, another page's edit): not sent back
-export const remote = Annotation.define();
 const NUMBER = /(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?/g;
 const OPERAND_END = /[A-Za-z0-9_)\]>}.]/;
+// diagnostics wait for this long a pause in typing (a line being typed is not an error yet)
+export const DIAGNOSTICS_PAUSE = 800;
 
 export function formatNumber(value, decimals) {
   let s = value.toFixed(Math.max(0, Math.min(decimals, 12)));
@@ -20,56 +23,122 @@ export function formatNumber(value, decimals) {
 }
 
 export class Editor {
-  // handlers: onEdit(changesJSON, newLength, baseVersion), onSelection(from, to), onNumber(number | null),
-  // onAltDrag(number, phase, value)
+  // handlers: onPush(msg), onSelection(from, to), onNumber(number | null), onAltDrag(number, phase, value),
+  // onLocal() (the page's text changed by the user), onChanges(changeSet) (any change of the text),
+  // onConfirmed([[version, time], ...]) (edits of this page the server took)
   constructor(parent, handlers) {
     this.handlers = handlers;
-    this.version = 0;
+    this.sync = new Sync();
+    this.clientID = "";
+    this.names = {};
     this.language = new Compartment();
-    this.view = new EditorView({
-      parent,
-      state: EditorState.create({
-        doc: "",
-        extensions: [
-          lineNumbers(), highlightActiveLineGutter(), highlightActiveLine(), history(), drawSelection(),
-          indentOnInput(), bracketMatching(), indentUnit.of("    "), lintGutter(),
-          this.language.of(charliLanguage()), charliHighlighting,
-          keymap.of([indentWithTab, ...defaultKeymap, ...historyKeymap]),   // Ctrl-S: main.js, for the whole page
-          EditorView.cspNonce.of(document.querySelector('meta[name="style-nonce"]')?.content || ""),
-          EditorView.updateListener.of((u) => this.updated(u)),
-          EditorView.domEventHandlers({ mousedown: (ev, view) => this.altDrag(ev, view) }),
-        ],
-      }),
-    });
+    this.wrapping = new Compartment();
+    this.wrap = false;
+    this.lastTyped = -Infinity;
+    this.diagnosticsTimer = null;
+    this.view = new EditorView({ parent, state: EditorState.create({ doc: "", extensions: this.extensions(0) }) });
+  }
+
+  extensions(version) {
+    return [
+      lineNumbers(), highlightActiveLineGutter(), highlightActiveLine(), history(), drawSelection(),
+      indentOnInput(), bracketMatching(), indentUnit.of("    "), lintGutter(),
+      this.language.of(charliLanguage(this.names)), charliHighlighting,
+      this.wrapping.of(this.wrap ? EditorView.lineWrapping : []),
+      keymap.of([indentWithTab, ...defaultKeymap, ...historyKeymap]),   // Ctrl-S: main.js, for the whole page
+      EditorView.cspNonce.of(document.querySelector('meta[name="style-nonce"]')?.content || ""),
+      EditorView.updateListener.of((u) => this.updated(u)),
+      EditorView.domEventHandlers({ mousedown: (ev, view) => this.altDrag(ev, view) }),
+      collabAt(version, this.clientID),
+    ];
   }
 
   setNames(names) {
+    this.names = names;
     this.view.dispatch({ effects: this.language.reconfigure(charliLanguage(names)) });
   }
 
-  get text() { return this.view.state.doc.toString(); }
+  setWrap(on) {
+    this.wrap = on;
+    this.view.dispatch({ effects: this.wrapping.reconfigure(on ? EditorView.lineWrapping : []) });
+  }
 
-  // the server's text: replaces the document (undoable, so nothing typed is lost), not sent back
-  setText(text, version) {
-    const doc = this.view.state.doc;
-    if (doc.toString() !== text) {
-      this.view.dispatch({ changes: { from: 0, to: doc.length, insert: text }, annotations: remote.of(true) });
-    }
-    this.version = version;
+  get text() { return this.view.state.doc.toString(); }
+  // the version of the server's text this page last received, and whether its text is that text
+  get version() { return getSyncedVersion(this.view.state); }
+  get inStep() { return Sync.inStep(this.view.state); }
+
+  // ---------------------------------------------------------------- the edit stream
+  // the text the page opens with: not an edit, so there is nothing to undo
+  start(text, version, clientID) {
+    this.clientID = clientID;
+    this.sync = new Sync();
+    this.view.setState(EditorState.create({ doc: text, extensions: this.extensions(version) }));
+  }
+
+  // the server's text replaces the page's (a reload, or an edit it could not take): with `keepHistory`
+  // one undoable step, so Ctrl-Z brings the page's text back
+  reset(text, version, keepHistory) {
+    const sel = this.view.state.selection.main;
+    this.sync = new Sync();
+    this.view.setState(resetState(this.view.state, text, version,
+      { extensions: (v) => this.extensions(v), historyField, keepHistory }));
+    this.select(sel.from, sel.to, false);
+  }
+
+  receive(msg) {
+    const { transaction, confirmed } = this.sync.receive(this.view.state, msg);
+    if (transaction) this.view.dispatch(transaction);
+    if (confirmed.length) this.handlers.onConfirmed?.(confirmed);
+    this.send();
+  }
+
+  refused(reason) { this.sync.refused(reason); this.send(); }
+
+  send() {
+    const msg = this.sync.push(this.view.state);
+    if (msg) this.handlers.onPush(msg);
   }
 
   updated(u) {
-    const remoteChange = u.transactions.some((tr) => tr.annotation(remote));
-    if (u.docChanged && !remoteChange) {
-      const base = this.version;
-      this.version += 1;
-      this.handlers.onEdit(u.changes.toJSON(), u.state.doc.length, base);
+    const local = u.transactions.some((tr) => tr.docChanged && !tr.annotation(Transaction.remote));
+    if (local) {
+      this.lastTyped = performance.now();
+      this.handlers.onLocal?.();
     }
-    if ((u.selectionSet || u.docChanged) && !remoteChange) {   // the user's cursor, not a reload's
+    if (u.docChanged) {
+      this.handlers.onChanges?.(u.changes);
+      this.send();
+    }
+    if (u.selectionSet || local) {   // the user's cursor
       const sel = u.state.selection.main;
       this.handlers.onSelection(sel.from, sel.to);
       this.handlers.onNumber(this.dragging ? this.dragging.number : this.numberAround(sel.from, sel.to));
     }
+  }
+
+  // changes the server proposed (a pose, a cue moved) for the text at `version`: applied as the user's own
+  // edit (undoable), if the page is still at that text; `isolate`: start a new undo step ("before"),
+  // or close it ("after")
+  propose(changesJSON, version, { userEvent = "input", isolate = null } = {}) {
+    if (version !== this.version || !this.inStep) return false;
+    const changes = ChangeSet.fromJSON(changesJSON);
+    if (changes.length !== this.view.state.doc.length) return false;
+    if (changes.empty && !isolate) return true;
+    const annotations = [Transaction.userEvent.of(userEvent)];
+    if (isolate) annotations.push(isolateHistory.of(isolate));
+    this.view.dispatch({ changes, annotations });
+    return true;
+  }
+
+  // ---------------------------------------------------------------- diagnostics
+  // show the server's diagnostics now when they clear errors, else after a pause in typing
+  diagnose(items) {
+    clearTimeout(this.diagnosticsTimer);
+    const wait = DIAGNOSTICS_PAUSE - (performance.now() - this.lastTyped);
+    if (!items.length || wait <= 0) { this.showDiagnostics(items); return; }
+    const version = this.version;
+    this.diagnosticsTimer = setTimeout(() => { if (version === this.version && this.inStep) this.diagnose(items); }, wait);
   }
 
   showDiagnostics(items) {
@@ -77,16 +146,20 @@ export class Editor {
     const diags = items.map((d) => ({ from: Math.min(d.from, len), to: Math.min(Math.max(d.to, d.from), len),
       severity: d.severity || "error", message: d.line ? `${d.line}:${d.column}: ${d.message}` : d.message, source: "charli" }));
     this.view.dispatch(setDiagnostics(this.view.state, diags));
+    this.shownDiagnostics = items;
   }
 
-  select(from, to) {
+  select(from, to, scroll = true) {
     const len = this.view.state.doc.length;
-    this.view.dispatch({ selection: { anchor: Math.min(from, len), head: Math.min(to, len) }, scrollIntoView: true });
+    this.view.dispatch({ selection: { anchor: Math.min(from, len), head: Math.min(to, len) }, scrollIntoView: scroll });
   }
 
   replace(from, to, text) {
-    this.view.dispatch({ changes: { from, to, insert: text }, selection: { anchor: from, head: from + text.length } });
+    this.view.dispatch({ changes: { from, to, insert: text }, selection: { anchor: from, head: from + text.length },
+      annotations: Transaction.userEvent.of("input.slider") });
   }
+
+  focus() { this.view.focus(); }
 
   // ---------------------------------------------------------------- numbers
   // the number token at [from, to] (a selection inside it, or the cursor on it): {from, to, text, value, decimals}

@@ -6,7 +6,8 @@
 // only copies that picture and its depth to the screen and draws the moving layer over it, tested
 // against the still depth. An instance joins the moving layer the first time it moves or changes
 // colour, and stays there. The still layer is drawn again when it changes (an instance added or
-// removed, a highlight) and whenever the camera or the picture's size changes.
+// removed) and whenever the camera or the picture's size changes. Overlays (the outlines of highlighted
+// instances, the posing gizmo) are drawn last, over both.
 import * as THREE from "three";
 
 const COPY_VERTEX = `
@@ -22,8 +23,9 @@ void main() {
 }`;
 
 export class Layers {
-  constructor(renderer, background) {
+  constructor(renderer, background, overlays = []) {
     this.renderer = renderer;
+    this.overlays = overlays;
     this.still = new THREE.Scene();
     this.moving = new THREE.Scene();
     this.still.background = new THREE.Color(background);
@@ -74,6 +76,7 @@ export class Layers {
       r.setRenderTarget(null);
       r.render(this.still, camera);
       this.stillDirty = true;   // the texture was not kept up to date
+      this.renderOverlays(camera);
       return;
     }
     if (this.stillDirty) {
@@ -86,6 +89,14 @@ export class Layers {
     const clear = r.autoClear;
     r.autoClear = false;
     r.render(this.moving, camera);
+    r.autoClear = clear;
+    this.renderOverlays(camera);
+  }
+
+  renderOverlays(camera) {
+    const r = this.renderer, clear = r.autoClear;
+    r.autoClear = false;
+    for (const scene of this.overlays) if (scene.children.length) r.render(scene, camera);
     r.autoClear = clear;
   }
 

@@ -15,7 +15,8 @@ export function decodePacket(buffer) {
 }
 
 export class Channel {
-  // handlers: {json(msg), packet({header, sections}, bytes), open(), close(reason)}
+  // handlers: {json(msg, length), packet({header, sections}, bytes), open(), close(reason)}; the token is
+  // in a cookie the page's first load set (or, for a page opened so, in its URL)
   constructor(handlers) {
     this.handlers = handlers;
     const params = new URLSearchParams(location.search);
@@ -33,7 +34,7 @@ export class Channel {
     ws.onclose = (ev) => this.handlers.close(ev.reason || "the studio's server stopped");
     ws.onmessage = (ev) => {
       if (typeof ev.data === "string") {
-        this.handlers.json(JSON.parse(ev.data));
+        this.handlers.json(JSON.parse(ev.data), ev.data.length);
       } else {
         this.bytesReceived += ev.data.byteLength;
         this.handlers.packet(decodePacket(ev.data), ev.data.byteLength);

@@ -1,20 +1,18 @@
 // The 3D viewport: three.js, fed by the server's scene packets (charli/studio/mirror.py).
 //
-// Instances are drawn in batches (batches.js), Lambert-shaded with flat normals under the default light
-// rig of the gl renderer, in two layers (layers.js): what stands still, drawn once, and what moves. A
-// packet adds and removes instances and rewrites the matrices and colours of those that changed, and the
-// picture is drawn again: the work per frame follows what changed, not the size of the scene.
+// Instances are drawn in batches (batches.js), Lambert-shaded with flat normals under the light rig of
+// lights.js, in two layers (layers.js): what stands still, drawn once, and what moves; highlighted
+// instances are outlined over them (highlight.js), and the posing gizmo drawn last. A packet adds and
+// removes instances and rewrites the matrices and colours of those that changed, and the picture is
+// drawn again: the work per frame follows what changed, not the size of the scene.
 import * as THREE from "three";
 import { OrbitControls } from "three/addons/controls/OrbitControls.js";
 import { FILL, LINE, Shape, WIRE, determinant, makeBatch } from "./batches.js";
+import { Labels, Outline } from "./highlight.js";
 import { Layers } from "./layers.js";
+import { Rig } from "./lights.js";
 
 export const BACKGROUND = 0xf2f4f7;
-const HIGHLIGHT = [1.0, 0.62, 0.1];
-// the gl renderer's default rig (charli/render/lights.py), in camera coordinates; three's Lambert
-// divides by pi, so intensities are scaled by it
-const KEY_FROM = [-0.5, 0.6, 0.6], FILL_FROM = [0.9, 0.0, 0.45];
-const KEY = 0.8, FILL_LIGHT = 0.25, AMBIENT = 0.2;
 
 // ------------------------------------------------------------------ the viewport
 export class Viewport {
@@ -25,30 +23,20 @@ export class Viewport {
     this.renderer.outputColorSpace = THREE.LinearSRGBColorSpace;
     this.renderer.setPixelRatio(Math.min(window.devicePixelRatio || 1, 2));
     container.appendChild(this.renderer.domElement);
-    this.layers = new Layers(this.renderer, BACKGROUND);
+    this.outline = new Outline();
+    this.gizmo = new THREE.Scene();   // the posing gizmo (pose.js), drawn over everything
+    this.layers = new Layers(this.renderer, BACKGROUND, [this.outline.scene, this.gizmo]);
     this.camera = new THREE.PerspectiveCamera(45, 1, 0.01, 1000);
     this.camera.position.set(4, 3, 6);
-    this.lights = [];   // per layer: lights that follow the camera (placed in render)
-    for (const scene of [this.layers.still, this.layers.moving]) {
-      for (const [from, intensity] of [[KEY_FROM, KEY], [FILL_FROM, FILL_LIGHT]]) {
-        const light = new THREE.DirectionalLight(0xffffff, intensity * Math.PI);
-        scene.add(light, light.target);
-        this.lights.push([light, new THREE.Vector3(...from)]);
-      }
-      scene.add(new THREE.AmbientLight(0xffffff, AMBIENT * Math.PI));
-    }
-    this.controls = new OrbitControls(this.camera, this.renderer.domElement);
-    // the user moving the camera leaves the scene's camera (a click alone does not)
-    this.controls.addEventListener("start", () => { this.orbiting = true; });
-    this.controls.addEventListener("end", () => { this.orbiting = false; });
-    this.controls.addEventListener("change", () => {
-      if (this.orbiting && this.useSceneCamera) { this.useSceneCamera = false; this.onCameraMode?.(false); }
-      this.requestRender();
-    });
+    this.rig = new Rig([this.layers.still, this.layers.moving]);
+    this.auto = true;              // the camera is the automatic framing (the user has not moved it since)
+    this.makeControls();
     this.shapes = new Map();       // geometry id -> Shape
     this.instances = new Map();    // instance id -> {gid, look, batch, moving}
     this.batches = new Map();      // key -> Batch
+    this.labels = new Labels();
     this.highlighted = new Set();
+    this.highlightedStatements = [];
     this.sceneCamera = null;
     this.useSceneCamera = true;
     this.onPick = onPick;
@@ -74,6 +62,28 @@ export class Viewport {
 
   get aspect() { return this.camera.aspect; }
 
+  // orbit controls around the camera's up as it is now: they read `camera.up` when made, so a framing
+  // that changes it (a top-down view) makes them again
+  makeControls() {
+    const target = this.controls ? this.controls.target.clone() : new THREE.Vector3();
+    const enabled = this.controls ? this.controls.enabled : true;
+    this.controls?.dispose();
+    this.controls = new OrbitControls(this.camera, this.renderer.domElement);
+    this.controls.target.copy(target);
+    this.controls.enabled = enabled;
+    // the user moving the camera leaves the scene's camera and the automatic framing (a click does not)
+    this.controls.addEventListener("start", () => { this.orbiting = true; });
+    this.controls.addEventListener("end", () => { this.orbiting = false; });
+    this.controls.addEventListener("change", () => {
+      if (this.orbiting) {
+        this.auto = false;
+        if (this.useSceneCamera) { this.useSceneCamera = false; this.onCameraMode?.(false); }
+      }
+      this.requestRender();
+    });
+    this.controls.update();
+  }
+
   // ---------------------------------------------------------------- packets
   apply({ header, sections }, bytes = 0) {
     if (header.type === "scene") this.clear();
@@ -86,11 +96,23 @@ export class Viewport {
         S["geometry.index"].subarray(x, x + g.index), S["geometry.sizes"].subarray(z, z + g.sizes), g.orientation));
       v += g.vertices; x += g.index; z += g.sizes;
     }
-    // 2. instances removed, 3. added
+    // 2. contexts, 3. instances removed, 4. added, with their statements
+    if (header.contexts) {
+      const ids = S["contexts.id"], parents = S["contexts.parent"], sids = S["contexts.statement"];
+      for (let k = 0; k < ids.length; k++) this.labels.context(ids[k], parents[k], sids[k]);
+    }
     if (header.removed) for (const id of S["removed.id"]) this.removeInstance(id);
     if (header.added) {
       const ids = S["added.id"], gids = S["added.geometry"], looks = S["added.look"], ms = S["added.matrix"];
-      for (let k = 0; k < ids.length; k++) this.addInstance(ids[k], gids[k], looks.subarray(k * 5, k * 5 + 5), ms.subarray(k * 16, k * 16 + 16));
+      const sids = S["added.statement"], cids = S["added.context"];
+      for (let k = 0; k < ids.length; k++) {
+        this.addInstance(ids[k], gids[k], looks.subarray(k * 5, k * 5 + 5), ms.subarray(k * 16, k * 16 + 16));
+        this.labels.set(ids[k], sids[k], cids[k]);
+      }
+    }
+    if (header.relabelled) {
+      const ids = S["relabelled.id"], sids = S["relabelled.statement"], cids = S["relabelled.context"];
+      for (let k = 0; k < ids.length; k++) this.labels.set(ids[k], sids[k], cids[k]);
     }
     // 4. new geometry for some, 5. new looks, 6. new matrices
     if (header.reshaped) {
@@ -123,12 +145,17 @@ export class Viewport {
         const inst = this.instances.get(ids[k]), m = ms.subarray(k * 16, k * 16 + 16);
         if (this.batchKey(inst.gid, inst.look, m, true) === inst.batch.key) inst.batch.setMatrix(ids[k], m);
         else { this.removeInstance(ids[k]); this.addInstance(ids[k], inst.gid, inst.look, m, true); }   // starts moving, or now mirrored
+        this.outline.move(ids[k], m);
       }
     }
+    if (header.added || header.removed || header.relabelled || header.reshaped) this.highlightStatements(this.highlightedStatements);
     // 7. geometries no instance uses any more
     for (const gid of header.drop) { this.shapes.get(gid)?.dispose(); this.shapes.delete(gid); }
     if ("camera" in header) { this.sceneCamera = header.camera; if (this.useSceneCamera) this.applySceneCamera(); }
+    if (this.framed === "pending") this.framed = this.bounds() || "pending";
     this.frame = header.frame;
+    this.version = header.version;
+    this.changed = true;
     this.stats.packets += 1; this.stats.bytes += bytes; this.stats.lastBytes = bytes;
     const log = this.stats.log;   // what the last packets carried (for the bench)
     log.push({ frame: header.frame, bytes, added: header.added, removed: header.removed, moved: header.moved,
@@ -148,10 +175,7 @@ export class Viewport {
     return `${gid}:${kind}:${op}:${side}:${moving || op < 1 ? 1 : 0}`;
   }
 
-  colourOf(id, look) {
-    if (!this.highlighted.has(id)) return [look[0], look[1], look[2]];
-    return [0.2 * look[0] + 0.8 * HIGHLIGHT[0], 0.2 * look[1] + 0.8 * HIGHLIGHT[1], 0.2 * look[2] + 0.8 * HIGHLIGHT[2]];
-  }
+  colourOf(id, look) { return [look[0], look[1], look[2]]; }
 
   addInstance(id, gid, look, matrix, moving = false) {
     look = Float32Array.from(look);
@@ -178,28 +202,34 @@ export class Viewport {
     if (!inst.batch.moving) this.layers.stillDirty = true;
     if (inst.batch.empty) { inst.batch.dispose(); this.batches.delete(inst.batch.key); }
     this.instances.delete(id);
+    this.labels.delete(id);
+    if (this.outline.has(id)) { this.outline.remove(id); this.highlighted.delete(id); }
   }
 
   clear() {
     for (const b of this.batches.values()) b.dispose();
     for (const s of this.shapes.values()) s.dispose();
     this.batches.clear(); this.shapes.clear(); this.instances.clear(); this.highlighted.clear();
+    this.labels.clear(); this.outline.clear();
   }
 
   // ---------------------------------------------------------------- highlighting
+  // outline the instances that statements made (the server names statements; labels find instances)
+  highlightStatements(statements) {
+    this.highlightedStatements = statements;
+    this.highlight(this.labels.instancesOf(statements));
+  }
+
   highlight(ids) {
     const before = this.highlighted;
     this.highlighted = new Set(ids);
-    for (const id of before) if (!this.highlighted.has(id)) this.recolour(id);
-    for (const id of this.highlighted) if (!before.has(id)) this.recolour(id);
+    for (const id of before) if (!this.highlighted.has(id)) this.outline.remove(id);
+    for (const id of this.highlighted) {
+      if (before.has(id) && this.outline.has(id)) continue;
+      const inst = this.instances.get(id);
+      if (inst) this.outline.add(id, inst.gid, this.shapes.get(inst.gid), inst.batch.matrixOf(id));
+    }
     this.requestRender();
-  }
-
-  recolour(id) {
-    const inst = this.instances.get(id);
-    if (!inst) return;
-    inst.batch.setColour(id, this.colourOf(id, inst.look));
-    if (!inst.batch.moving) this.layers.stillDirty = true;
   }
 
   // ---------------------------------------------------------------- camera
@@ -207,10 +237,26 @@ export class Viewport {
     this.camera.up.set(...up);
     this.camera.position.set(...eye);
     this.camera.fov = fov;
-    this.controls.target.set(...target);
-    this.controls.update();
     this.camera.updateProjectionMatrix();
+    this.controls.target.set(...target);
+    this.makeControls();
+    this.auto = true;
+    this.framed = this.bounds() || "pending";   // what the framing was made for (known with the next packet)
     this.requestRender();
+  }
+
+  // the world box of everything drawn ([min, max]), or null for an empty scene
+  bounds() {
+    const box = new THREE.Box3();
+    for (const b of this.batches.values()) b.expand(box);
+    return box.isEmpty() ? null : box;
+  }
+
+  // whether the scene grew out of what the last framing was made for (so some of it may be cut off)
+  cutOff() {
+    const box = this.bounds();
+    if (!box || !(this.framed instanceof THREE.Box3)) return false;
+    return !this.framed.clone().expandByScalar(1e-6 * (1 + this.framed.getSize(new THREE.Vector3()).length())).containsBox(box);
   }
 
   applySceneCamera() {
@@ -226,6 +272,8 @@ export class Viewport {
     this.camera.fov = c.fov;
     this.controls.target.copy(new THREE.Vector3(0, 0, -distance).applyQuaternion(quat).add(pos));
     this.camera.updateProjectionMatrix();
+    this.makeControls();
+    this.camera.quaternion.copy(quat);
     this.requestRender();
   }
 
@@ -238,7 +286,9 @@ export class Viewport {
   listenForClicks() {
     const el = this.renderer.domElement;
     let down = null;
-    el.addEventListener("pointerdown", (ev) => { down = { x: ev.clientX, y: ev.clientY, t: performance.now() }; });
+    el.addEventListener("pointerdown", (ev) => {
+      down = this.onGizmo?.() ? null : { x: ev.clientX, y: ev.clientY, t: performance.now() };
+    });
     el.addEventListener("pointerup", (ev) => {
       if (!down || Math.hypot(ev.clientX - down.x, ev.clientY - down.y) > 4 || performance.now() - down.t > 600) return;
       down = null;
@@ -274,12 +324,9 @@ export class Viewport {
     this.camera.near = d / 1000; this.camera.far = d * 1000;
     this.camera.updateProjectionMatrix();
     for (const b of this.batches.values()) b.flush();
+    this.outline.flush();
     this.camera.updateMatrixWorld();
-    for (const [light, from] of this.lights) {   // the rig turns with the camera
-      light.position.copy(from).applyMatrix4(this.camera.matrixWorld);
-      light.target.position.copy(this.camera.position);
-      light.updateMatrixWorld(); light.target.updateMatrixWorld();
-    }
+    this.rig.follow(this.camera);
     this.layers.render(this.camera);
     this.stats.renders += 1;
     if (this.newFrame) {

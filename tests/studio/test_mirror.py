@@ -8,7 +8,7 @@ import pytest
 
 from charli.studio.view import SceneView
 
-from client_model import Client, expected_picture
+from client_model import Client, expected_labelled, expected_picture
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
@@ -46,6 +46,7 @@ def play(view: SceneView, client: Client, frames) -> None:
         assert not diags
         client.apply(packet.encode())
         assert client.picture() == expected_picture(view.drawn), f"frame {f}"
+        assert client.labelled(view.mirror) == expected_labelled(view.drawn), f"frame {f}"
 
 
 @pytest.mark.parametrize("name", sorted(SCENES))
@@ -179,16 +180,56 @@ def test_payload_per_changed_instance(tmp_path):
 
 def test_cursor_highlights_the_instances_a_statement_makes(tmp_path):
     text = ("def arm\n    cube(1) scale(0.3, 1, 0.3);\n    sphere(0.2) translatey(1);\nend;\n"
-            "arm translatex(-1);\narm translatex(1);\ncone(0.5, 1) translatey(-2);\n")
+            "arm translatex(-1);\narm translatex(1);\ncone(0.5, 1) translatey(-2);\n"
+            "for i = 1 to 3\n    cylinder(0.1, 1) translatez(i);\nend;\n")
     view = SceneView(str(tmp_path / "s.charli"))
     view.load(text)
-    view.sync()
+    client = Client()
+    client.apply(view.sync().encode())
     at = lambda s: text.index(s) + 1  # noqa: E731
-    assert len(view.instances_of(at("cube"), at("cube"))) == 2            # the cube in both arms
-    assert len(view.instances_of(at("arm translatex(1)"), at("arm translatex(1)"))) == 2   # one arm
-    assert len(view.instances_of(at("cone"), at("cone"))) == 1
-    assert len(view.instances_of(1, 1)) == 4                                # on `def arm`: all arms
-    assert view.instances_of(len(text), len(text)) == []
+    highlight = lambda s: client.instances_of(view.statements_at(at(s), at(s)))  # noqa: E731
+    assert len(highlight("cube")) == 2                                    # the cube in both arms
+    assert len(highlight("arm translatex(1)")) == 2                       # the cube and sphere of one arm
+    assert len(highlight("cone")) == 1
+    assert len(highlight("for i")) == 3 == len(highlight("cylinder"))    # a loop: every iteration's
+    assert len(view.statements_at(at("for i"), at("for i"))) == 1         # ... named by one statement
+    assert len(client.instances_of(view.statements_at(1, 1))) == 4        # on `def arm`: all arms
+    assert view.statements_at(len(text), len(text)) == []
+
+
+def test_highlights_are_statements_whatever_the_instance_count(tmp_path):
+    """The issue's 48 KB highlight of a loop's 9,900 cubes: now the statement ids, the page maps them."""
+    import json
+
+    text = "def field\n    for i = 0 to 4999\n        cube(0.8) translate(i % 100, 0, floor(i / 100));\n    end;\nend;\nfield;\n"
+    view = SceneView(str(tmp_path / "s.charli"))
+    view.load(text)
+    client = Client()
+    client.apply(view.sync().encode())
+    for where in ("cube", "for i", "def field", "field;"):
+        ids = view.statements_at(text.index(where) + 1, text.index(where) + 1)
+        message = json.dumps({"type": "highlight", "statements": ids, "version": 0, "cues": None})
+        assert len(message) <= 2048 and len(client.instances_of(ids)) == 5000, where
+
+
+def test_statement_ids_survive_a_reparse(tmp_path):
+    """A new description (the text parsed again) keeps the ids of the statements that take the old ones'
+    places, so the page's labels are not sent again; a new statement gets a new id."""
+    text = "def pair\n    cube(1) translatex(-1);\n    sphere(0.5) translatex(1);\nend;\npair;\npair translatey(2);\n"
+    view = SceneView(str(tmp_path / "s.charli"))
+    view.load(text)
+    client = Client()
+    client.apply(view.sync().encode())
+    before = {i: inst["label"] for i, inst in client.instances.items()}
+    view.load(text.replace("translatex(-1)", "translatex(-1.5)"))
+    header = client.apply(view.sync().encode())
+    assert header["moved"] == 2 and header["relabelled"] == 0 and header["contexts"] == 0
+    assert {i: inst["label"] for i, inst in client.instances.items()} == before
+    assert client.labelled(view.mirror) == expected_labelled(view.drawn)
+    view.load(text.replace("pair;\n", "pair;\ncone(1, 1);\n"))
+    header = client.apply(view.sync().encode())
+    assert header["added"] == 1
+    assert client.labelled(view.mirror) == expected_labelled(view.drawn)
 
 
 def test_outline_lists_the_definitions(tmp_path):

@@ -33,10 +33,22 @@ def script(tmp_path):
     return path
 
 
-def client_for(path, token=None, allow_dir=False, hosts=("testserver",)):
+TOKEN = "s3cret-token"
+ORIGIN = {"origin": "http://testserver"}
+
+
+def client_for(path, token=TOKEN, allow_dir=False, hosts=("testserver",)):
+    """A test client of the studio's app, its cookie set as a page's first load sets it."""
     app = create_app(Session(path, allow_dir=allow_dir), token=token, hosts=set(hosts) if hosts else None,
                      watch=False)
-    return TestClient(app)
+    client = TestClient(app, follow_redirects=False)
+    if token is not None:
+        client.cookies.set("charli_token", token)
+    return client
+
+
+def connect(c, path="/ws"):
+    return c.websocket_connect(path, headers=ORIGIN)
 
 
 # ---------------------------------------------------------------- what is served
@@ -92,29 +104,55 @@ def test_an_unknown_host_name_is_refused(script):
 
 
 # ---------------------------------------------------------------- the token
-def test_a_token_is_required_when_one_is_set(script):
-    with client_for(script, token="s3cret", hosts=None) as c:
-        assert c.get("/").status_code == 403
-        assert c.get("/static/app.js").status_code == 403
+def _refused(c, path="/ws", headers=ORIGIN):
+    with pytest.raises(WebSocketDisconnect):
+        with c.websocket_connect(path, headers=headers) as ws:
+            ws.receive_text()
+    return True
+
+
+def test_the_token_is_required_on_every_request_and_moves_into_a_cookie(script):
+    app = create_app(Session(script), token="s3cret", hosts={"testserver"}, watch=False)
+    with TestClient(app, follow_redirects=False) as c:
+        for path in ("/", "/static/app.js", "/static/app.css", "/static/favicon.svg", "/nothing"):
+            assert c.get(path).status_code == 403, path
         assert c.get("/?token=wrong").status_code == 403
-        page = c.get("/?token=s3cret")
-        assert page.status_code == 200
-        assert "httponly" in page.headers["set-cookie"].lower()
-        assert c.get("/static/app.js").status_code == 200    # now by the cookie
-        with pytest.raises(WebSocketDisconnect):
-            with TestClient(c.app).websocket_connect("/ws") as ws:
-                ws.receive_text()
-        with c.websocket_connect("/ws?token=s3cret") as ws:
+        assert "cube(1)" not in c.get("/").text
+        assert _refused(c)                                          # no token, no cookie
+        assert _refused(c, "/ws?token=wrong")
+        first = c.get("/?token=s3cret")                              # the URL printed
+        assert first.status_code == 303 and first.headers["location"] == "/"   # out of the address bar
+        cookie = first.headers["set-cookie"].lower()
+        assert "httponly" in cookie and "samesite=strict" in cookie and "charli_token=s3cret" in cookie
+        assert c.get("/").status_code == 200 and c.get("/static/app.js").status_code == 200   # by the cookie
+        with c.websocket_connect("/ws", headers=ORIGIN) as ws:
+            ws.send_text(json.dumps({"type": "hello", "aspect": 1.5}))
+            assert json.loads(ws.receive_text())["type"] == "init"
+    with TestClient(app) as c, c.websocket_connect("/ws?token=s3cret", headers=ORIGIN) as ws:   # or in its URL
+        ws.send_text(json.dumps({"type": "hello", "aspect": 1.5}))
+        assert json.loads(ws.receive_text())["type"] == "init"
+
+
+def test_a_websocket_needs_its_own_origin_and_host(script):
+    with client_for(script) as c:
+        assert _refused(c, headers={"origin": "http://attacker.example"})
+        assert _refused(c, headers={"origin": "http://testserver.attacker.example"})
+        assert _refused(c, headers={})                               # a program that says nowhere
+        assert _refused(c, headers={"origin": "null"})
+        assert _refused(c, headers={"origin": "http://attacker.example", "host": "attacker.example"})
+        with c.websocket_connect("/ws", headers=ORIGIN) as ws:
             ws.send_text(json.dumps({"type": "hello", "aspect": 1.5}))
             assert json.loads(ws.receive_text())["type"] == "init"
 
 
-def test_a_websocket_from_another_origin_is_refused(script):
-    with client_for(script) as c:
-        with pytest.raises(WebSocketDisconnect):
-            with c.websocket_connect("/ws", headers={"origin": "http://attacker.example"}) as ws:
-                ws.receive_text()
-        with c.websocket_connect("/ws", headers={"origin": "http://testserver"}) as ws:
+def test_without_a_token_the_host_and_origin_still_guard(script):
+    """--no-token: no token asked, but a wrong Host (DNS rebinding) or a foreign Origin is still refused."""
+    with client_for(script, token=None) as c:
+        assert c.get("/").status_code == 200
+        assert c.get("/", headers={"host": "attacker.example"}).status_code == 421
+        assert _refused(c, headers={"origin": "http://attacker.example"})
+        assert _refused(c, headers={})
+        with c.websocket_connect("/ws", headers=ORIGIN) as ws:
             ws.send_text(json.dumps({"type": "hello", "aspect": 1.5}))
             assert json.loads(ws.receive_text())["type"] == "init"
 
@@ -127,10 +165,14 @@ def _run(args):
 
 
 def _get(url):
+    """The status of a GET as a browser would see it (following the redirect, keeping the cookie)."""
+    import http.cookiejar
+
+    opener = urllib.request.build_opener(urllib.request.HTTPCookieProcessor(http.cookiejar.CookieJar()))
     deadline = time.monotonic() + 10
     while True:
         try:
-            with urllib.request.urlopen(url, timeout=5) as r:
+            with opener.open(url, timeout=5) as r:
                 return r.status
         except urllib.error.HTTPError as e:
             return e.code
@@ -140,26 +182,36 @@ def _get(url):
             time.sleep(0.1)
 
 
-def test_charli_studio_listens_on_loopback_without_a_token(script):
+def test_charli_studio_needs_the_printed_token_on_loopback_too(script):
     proc, url = _run([str(script)])
     try:
-        assert url.startswith("http://127.0.0.1:") and "token" not in url
-        assert _get(url) == 200
-    finally:
-        proc.terminate()
-        proc.wait(timeout=10)
-
-
-def test_charli_studio_with_a_host_needs_the_printed_token(script):
-    proc, url = _run([str(script), "--host", "127.0.0.1"])
-    try:
-        assert "?token=" in url
+        assert url.startswith("http://127.0.0.1:") and "?token=" in url
+        token = url.split("?token=")[1]
+        assert len(token) >= 40
         bare = url.split("?")[0]
         assert _get(bare) == 403
-        assert _get(url) == 200
+        assert _get(url) == 200                                      # (redirected, with the cookie)
+        assert _get(bare.replace("127.0.0.1", "localhost") + f"?token={token}") == 200
     finally:
         proc.terminate()
         proc.wait(timeout=10)
+    proc, again = _run([str(script)])
+    try:
+        assert again.split("?token=")[1] != token                     # a new token each run
+    finally:
+        proc.terminate()
+        proc.wait(timeout=10)
+
+
+def test_charli_studio_no_token_warns(script):
+    proc, url = _run([str(script), "--no-token"])
+    try:
+        assert "token" not in url
+        assert _get(url) == 200
+    finally:
+        proc.terminate()
+        _, err = proc.communicate(timeout=10)
+    assert "warning: --no-token" in err and "every user of this machine" in err
 
 
 def test_charli_studio_reports_a_folder_that_does_not_exist(tmp_path):
@@ -179,7 +231,7 @@ def _hello(ws):
 
 
 def test_the_websocket_sends_the_script_and_the_scene(script):
-    with client_for(script) as c, c.websocket_connect("/ws") as ws:
+    with client_for(script) as c, connect(c) as ws:
         init, loaded, framing, header = _hello(ws)
         assert init["text"] == SCRIPT and init["name"] == "scene.charli" and "cube" in init["names"]["primitives"]
         assert loaded["type"] == "loaded" and loaded["frames"] == {"first": 0, "last": 0, "fps": 24.0}
@@ -187,45 +239,120 @@ def test_the_websocket_sends_the_script_and_the_scene(script):
         assert header["type"] == "scene" and header["added"] == 1
 
 
-def test_an_edit_is_parsed_and_its_errors_come_back_with_positions(script):
-    with client_for(script) as c, c.websocket_connect("/ws") as ws:
+def next_of(ws, kind):
+    """The next JSON message of a kind (what comes before it, scene packets included, is passed over)."""
+    while True:
+        m = ws.receive()
+        if m.get("text") is not None:
+            msg = json.loads(m["text"])
+            if msg["type"] == kind:
+                return msg
+
+
+def _push(ws, version, changes, client="c1"):
+    ws.send_text(json.dumps({"type": "push", "version": version, "updates": [{"clientID": client, "changes": changes}]}))
+
+
+def test_an_edit_is_acknowledged_parsed_and_its_errors_come_back_with_positions(script):
+    with client_for(script) as c, connect(c) as ws:
         init, *_ = _hello(ws)
-        n = len(SCRIPT)
+        me, n = init["clientID"], len(SCRIPT)
         # CodeMirror's change set: keep everything, insert at the end
-        ws.send_text(json.dumps({"type": "edit", "version": 0, "changes": [n, [0, "cube(;"]], "length": n + 6}))
+        _push(ws, 0, [n, [0, "cube(;"]], me)
+        ack = json.loads(ws.receive_text())   # the page's own update, back with its version: accepted
+        assert ack == {"type": "updates", "version": 0, "updates": [{"clientID": me, "changes": [n, [0, "cube(;"]]}]}
         diags = json.loads(ws.receive_text())
         assert diags["type"] == "diagnostics" and diags["version"] == 1
         d = diags["items"][0]
         assert (d["line"], d["column"]) == (3, 6) and "expected" in d["message"] and d["from"] == n + 5
-        ws.send_text(json.dumps({"type": "edit", "version": 1, "changes": [n + 5, [0, "2)"], 1], "length": n + 8}))
+        _push(ws, 1, [n + 5, [0, "2)"], 1], me)
+        assert json.loads(ws.receive_text())["type"] == "updates"
         loaded = json.loads(ws.receive_text())
         assert loaded["type"] == "loaded" and loaded["version"] == 2 and loaded["dirty"]
         header, _ = decode_packet(ws.receive_bytes())
-        assert header["added"] == 1 and header["removed"] == 0   # the new cube; the red one stays
-        # an edit based on an old version: the server's text comes back
-        ws.send_text(json.dumps({"type": "edit", "version": 0, "changes": [n + 8], "length": n + 8}))
-        resync = json.loads(ws.receive_text())
-        assert resync["type"] == "resync" and resync["text"] == SCRIPT + "cube(2);"
+        assert header["added"] == 1 and header["removed"] == 0 and header["version"] == 2   # the new cube
+        # an edit based on an old version is refused as behind: nothing guessed, nothing applied
+        _push(ws, 1, [n + 8, [0, "x"]], me)
+        assert json.loads(ws.receive_text()) == {"type": "refused", "reason": "behind", "version": 2}
+        ws.send_text(json.dumps({"type": "save"}))
+        assert json.loads(ws.receive_text())["type"] == "saved"
+    assert script.read_text() == SCRIPT + "cube(2);"
+
+
+def test_two_pages_see_each_others_edits_and_a_stale_push_is_refused(script):
+    """The edit the issue lost: page B's edit is applied, A's push based on the text before it is refused
+    (A rebases it over B's and pushes again: frontend/src/collab.js), and both pages get the updates."""
+    text = "cube(1); cube(2);\n"
+    script.write_text(text)
+    with client_for(script) as c, connect(c) as a, connect(c) as b:
+        ia, *_ = _hello(a)
+        ib, *_ = _hello(b)
+        assert ia["clientID"] != ib["clientID"]
+        _push(b, 0, [14, [1, "4"], 3], ib["clientID"])              # B: 2 -> 4
+        assert next_of(b, "updates")["updates"][0]["clientID"] == ib["clientID"]
+        got = next_of(a, "updates")                                  # A hears of it
+        assert got == {"type": "updates", "version": 0, "updates": [{"clientID": ib["clientID"], "changes": [14, [1, "4"], 3]}]}
+        _push(a, 0, [5, [1, "3"], 12], ia["clientID"])               # A: 1 -> 3, made before it heard
+        refusal = next_of(a, "refused")
+        assert refusal["reason"] == "behind" and refusal["version"] == 1
+        _push(a, 1, [5, [1, "3"], 12], ia["clientID"])               # rebased (here: the same positions)
+        ack = next_of(a, "updates")
+        assert ack["version"] == 1 and ack["updates"][0]["clientID"] == ia["clientID"]
+        assert next_of(b, "updates")["updates"][0]["changes"] == [5, [1, "3"], 12]
+        assert c.app.state.studio.session.text == "cube(3); cube(4);\n"
+
+
+def test_a_push_signed_by_another_page_or_not_fitting_the_text_is_refused_with_the_text(script):
+    with client_for(script) as c, connect(c) as ws:
+        init, *_ = _hello(ws)
+        n = len(SCRIPT)
+        for version, changes, client in ((0, [n, [0, "x"]], "c999"), (0, [999], init["clientID"]),
+                                         (7, [n], init["clientID"]), (0, [n + 5], init["clientID"])):
+            _push(ws, version, changes, client)
+            refused = json.loads(ws.receive_text())
+            assert refused["type"] == "refused" and refused["reason"] != "behind"
+            reset = json.loads(ws.receive_text())
+            assert reset["type"] == "reset" and reset["text"] == SCRIPT and reset["version"] == 0 and reset["refused"]
+        assert c.app.state.studio.session.text == SCRIPT
+
+
+def test_an_edit_making_the_script_larger_than_the_studio_reads_is_refused(script, monkeypatch):
+    """A buffer over 16 MB was saved once, and then nothing could read it again: now the edit is refused."""
+    from charli.studio import session as S
+
+    monkeypatch.setattr(S, "MAX_SCRIPT", 4096)
+    with client_for(script) as c, connect(c) as ws:
+        init, *_ = _hello(ws)
+        n = len(SCRIPT)
+        _push(ws, 0, [n, [0, "// " + "x" * 5000]], init["clientID"])
+        refused = json.loads(ws.receive_text())
+        assert refused["type"] == "refused" and "larger than" in refused["reason"]
+        assert json.loads(ws.receive_text())["text"] == SCRIPT
+        ws.send_text(json.dumps({"type": "save"}))
+        assert json.loads(ws.receive_text())["type"] == "saved"
+    assert Session(script).text == SCRIPT                               # still readable
 
 
 def test_a_bad_message_is_answered_not_fatal(script):
-    with client_for(script) as c, c.websocket_connect("/ws") as ws:
+    with client_for(script) as c, connect(c) as ws:
         _hello(ws)
         for bad in ("not json", json.dumps({"type": "nope"}), json.dumps({"type": "frame", "frame": "x"}),
-                    json.dumps({"type": "edit", "version": 0, "changes": [999], "length": 3})):
+                    json.dumps({"type": "push", "version": 0, "updates": [{"changes": [1]}]}),
+                    json.dumps({"type": "pose", "version": 0, "frame": 0, "index": 0, "from": 0, "to": 1,
+                                "mode": "fly", "matrix": [0] * 16})):
             ws.send_text(bad)
             msg = json.loads(ws.receive_text())
-            assert msg["type"] in ("error", "resync"), msg
+            assert msg["type"] == "error", msg
         ws.send_text(json.dumps({"type": "frame", "frame": 0}))
         decode_packet(ws.receive_bytes())
 
 
 def test_opening_files_is_refused_without_allow_dir_and_outside_the_folder(script):
-    with client_for(script) as c, c.websocket_connect("/ws") as ws:
+    with client_for(script) as c, connect(c) as ws:
         _hello(ws)
         ws.send_text(json.dumps({"type": "open", "name": "other.charli"}))
         assert "--allow-dir" in json.loads(ws.receive_text())["message"]
-    with client_for(script, allow_dir=True) as c, c.websocket_connect("/ws") as ws:
+    with client_for(script, allow_dir=True) as c, connect(c) as ws:
         init, *_ = _hello(ws)
         assert init["scripts"] == ["other.charli", "scene.charli"]
         for name in ("../scene.charli", "/etc/passwd", "secret.txt", "sub/x.charli", "..", ".hidden.charli",
@@ -235,7 +362,7 @@ def test_opening_files_is_refused_without_allow_dir_and_outside_the_folder(scrip
             assert msg["type"] == "error", name
         ws.send_text(json.dumps({"type": "open", "name": "other.charli"}))
         reload = json.loads(ws.receive_text())
-        assert reload["type"] == "reload" and reload["text"] == "sphere(1);\n"
+        assert reload["type"] == "reset" and reload["text"] == "sphere(1);\n" and reload["name"] == "other.charli"
 
 
 def test_a_link_out_of_the_folder_is_refused(tmp_path):
@@ -254,12 +381,12 @@ def test_a_link_out_of_the_folder_is_refused(tmp_path):
 
 # ---------------------------------------------------------------- saving
 def test_save_writes_atomically_and_keeps_a_backup(script):
-    with client_for(script) as c, c.websocket_connect("/ws") as ws:
+    with client_for(script) as c, connect(c) as ws:
         _hello(ws)
         n = len(SCRIPT)
-        ws.send_text(json.dumps({"type": "edit", "version": 0, "changes": [n, [0, "sphere(2);"]], "length": n + 10}))
-        json.loads(ws.receive_text()), ws.receive_bytes()
-        ws.send_text(json.dumps({"type": "save", "version": 1}))
+        _push(ws, 0, [n, [0, "sphere(2);"]])
+        json.loads(ws.receive_text()), json.loads(ws.receive_text()), ws.receive_bytes()
+        ws.send_text(json.dumps({"type": "save"}))
         saved = json.loads(ws.receive_text())
         assert saved["type"] == "saved" and saved["backup"] == "scene.charli~"
     assert script.read_text() == SCRIPT + "sphere(2);"
@@ -268,20 +395,20 @@ def test_save_writes_atomically_and_keeps_a_backup(script):
 
 
 def test_a_file_changed_on_disk_is_a_conflict_and_nothing_is_lost(script):
-    with client_for(script) as c, c.websocket_connect("/ws") as ws:
+    with client_for(script) as c, connect(c) as ws:
         _hello(ws)
         n = len(SCRIPT)
-        ws.send_text(json.dumps({"type": "edit", "version": 0, "changes": [n, [0, "sphere(2);"]], "length": n + 10}))
-        ws.receive_text(), ws.receive_bytes()
+        _push(ws, 0, [n, [0, "sphere(2);"]])
+        ws.receive_text(), ws.receive_text(), ws.receive_bytes()
         script.write_text("// theirs\ncone(1, 2);\n")
-        ws.send_text(json.dumps({"type": "save", "version": 1}))
+        ws.send_text(json.dumps({"type": "save"}))
         conflict = json.loads(ws.receive_text())
         assert conflict["type"] == "conflict" and conflict["text"] == "// theirs\ncone(1, 2);\n"
         assert script.read_text() == "// theirs\ncone(1, 2);\n"      # not overwritten
         ws.send_text(json.dumps({"type": "resolve", "action": "keep-both"}))
         reload = json.loads(ws.receive_text())
-        assert reload["type"] == "reload" and reload["text"] == "// theirs\ncone(1, 2);\n"
-        assert "scene.mine.charli" in reload["reason"]
+        assert reload["type"] == "reset" and reload["text"] == "// theirs\ncone(1, 2);\n" and not reload["refused"]
+        assert "scene.mine.charli" in reload["reason"] and reload["version"] == 2
     assert (script.parent / "scene.mine.charli").read_text() == SCRIPT + "sphere(2);"
     assert script.read_text() == "// theirs\ncone(1, 2);\n"
 
@@ -330,7 +457,9 @@ def test_a_change_on_disk_reloads_a_clean_editor_and_warns_a_dirty_one(script):
     studio.connections.add(sink)
     script.write_text("cone(1, 1);\n")
     asyncio.run(on_disk_change(studio))
-    assert sink.got[-1]["type"] == "reload" and session.text == "cone(1, 1);\n"
+    assert sink.got[-1]["type"] == "_changed" and session.text == "cone(1, 1);\n"
+    entries, version = session.since(0)
+    assert version == 1 and entries[0].text == "cone(1, 1);\n"        # a reset in the edit log
     asyncio.run(on_disk_change(studio))          # nothing new on disk: nothing said
     assert len(sink.got) == 1
     session.edit("cone(2, 1);\n")
@@ -341,13 +470,13 @@ def test_a_change_on_disk_reloads_a_clean_editor_and_warns_a_dirty_one(script):
 
 def test_the_watcher_follows_the_file(script):
     """watchfiles: a write from outside reaches the page as a reload."""
-    app = create_app(Session(script), hosts={"testserver"}, watch=True)
-    with TestClient(app) as c, c.websocket_connect("/ws") as ws:
+    app = create_app(Session(script), token=None, hosts={"testserver"}, watch=True)
+    with TestClient(app) as c, connect(c) as ws:
         _hello(ws)
         time.sleep(0.3)
         script.write_text("// from outside\nsphere(0.5);\n")
         msg = json.loads(ws.receive_text())
-        assert msg["type"] == "reload" and msg["text"] == "// from outside\nsphere(0.5);\n"
+        assert msg["type"] == "reset" and msg["text"] == "// from outside\nsphere(0.5);\n" and not msg["refused"]
 
 
 def test_the_built_page_is_in_step_with_its_sources():

@@ -1,0 +1,140 @@
+"""Driving the studio in a browser for the tests: Debian's Chromium, headless, through Playwright.
+
+`Studio` starts `charli studio` on a script (it prints its URL with the token) and opens pages on it;
+every page must run without a Content-Security-Policy violation or a script error. `needs_chromium()`
+skips a test module (with the reason) only where /usr/bin/chromium or the playwright package is
+missing; .ci/run installs both.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import subprocess
+import sys
+
+import pytest
+
+CHROMIUM = "/usr/bin/chromium"
+FLAGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
+         "--disable-sync", "--no-first-run"]
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+# the highlight outline's colour (frontend/src/highlight.js), as it shows on the page
+OUTLINE = (255, 115, 0)
+
+
+def needs_chromium():
+    if not os.path.exists(CHROMIUM):
+        pytest.skip(f"no Chromium at {CHROMIUM} (Debian's package `chromium`; .ci/run installs it)",
+                    allow_module_level=True)
+    return pytest.importorskip("playwright.sync_api", reason="the playwright package (the dev extras) is needed")
+
+
+def launch(p):
+    return p.chromium.launch(executable_path=CHROMIUM, headless=True, args=FLAGS)
+
+
+class Page:
+    """One page of a studio, with what its console said."""
+
+    def __init__(self, browser, url: str, size=(1200, 700), before=None) -> None:
+        self.page = browser.new_page(viewport={"width": size[0], "height": size[1]})
+        self.problems: list[str] = []
+        self.page.on("pageerror", lambda e: self.problems.append(f"page error: {e}"))
+        self.page.on("console", lambda m: self.problems.append(f"console: {m.text}") if m.type == "error" else None)
+        if before is not None:
+            before(self.page)
+        self.page.goto(url)
+        self.wait("() => window.charliStudio && window.charliStudio.viewport.stats.frameRenders > 0")
+
+    def wait(self, predicate, timeout=20000):
+        self.page.wait_for_function(predicate, timeout=timeout)
+
+    def js(self, expression):
+        return self.page.evaluate(expression)
+
+    @property
+    def canvas(self):
+        return self.page.locator("#viewport canvas")
+
+    def picture(self):
+        """The viewport as an RGB image (CSS pixels)."""
+        from PIL import Image
+
+        return Image.open(io.BytesIO(self.canvas.screenshot())).convert("RGB")
+
+    def pixel_of(self, point):
+        p = self.js(f"() => window.charliStudio.viewport.toPixel({list(point)})")
+        assert p["inFront"]
+        return p["x"], p["y"]
+
+    def drawn_frames(self):
+        return self.js("() => window.charliStudio.viewport.stats.frameRenders")
+
+    def text(self) -> str:
+        return self.js("() => window.charliStudio.editor.text")
+
+    def status(self) -> str:
+        return self.page.text_content("#status")
+
+    def selected_text(self):
+        return self.js("() => { const e = window.charliStudio.editor, s = e.view.state.selection.main;"
+                       " return e.text.slice(s.from, s.to); }")
+
+    def settled(self, timeout=20000):
+        """Wait until the page's text is the server's and the scene shown is of it."""
+        self.wait("() => { const s = window.charliStudio; return s.editor.inStep && "
+                  "s.state.viewVersion === s.editor.version && s.viewport.version === s.editor.version; }", timeout)
+
+    def cursor_at(self, offset: int):
+        self.js(f"() => {{ const e = window.charliStudio.editor; e.select({offset}, {offset}); e.focus(); }}")
+
+    def click_in_viewport(self, point):
+        x, y = self.pixel_of(point)
+        box = self.canvas.bounding_box()
+        self.page.mouse.click(box["x"] + x, box["y"] + y)
+
+
+class Studio:
+    """A running `charli studio` on a script, and a page open on it (more with `open`)."""
+
+    def __init__(self, browser, path, args=(), size=(1200, 700)) -> None:
+        self.path = path
+        self.browser = browser
+        self.proc = subprocess.Popen([sys.executable, "-m", "charli.cli", "studio", str(path), *args], cwd=ROOT,
+                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        self.url = self.proc.stdout.readline().strip()
+        assert self.url.startswith("http://127.0.0.1:") and "?token=" in self.url, self.proc.stderr.read()
+        self.pages = [Page(browser, self.url, size)]
+
+    def open(self, **kw) -> Page:
+        page = Page(self.browser, self.url, **kw)
+        self.pages.append(page)
+        return page
+
+    # the first page's helpers, for tests that open one
+    def __getattr__(self, name):
+        return getattr(self.pages[0], name)
+
+    def close(self) -> list[str]:
+        problems = [p for page in self.pages for p in page.problems]
+        for page in self.pages:
+            page.page.close()
+        self.proc.terminate()
+        self.proc.wait(timeout=10)
+        return problems
+
+
+def near(colour, target, tolerance=60):
+    return all(abs(a - b) <= tolerance for a, b in zip(colour, target))
+
+
+def outline_pixels(img, box=None) -> int:
+    """How many pixels of a picture (or of a box of it) show the highlight outline's colour."""
+    import numpy as np
+
+    a = np.asarray(img, dtype=int)
+    if box is not None:
+        x0, y0, x1, y1 = (int(v) for v in box)
+        a = a[max(0, y0):y1, max(0, x0):x1]
+    return int((np.abs(a - np.array(OUTLINE)).max(axis=2) <= 40).sum())
