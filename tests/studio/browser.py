@@ -9,6 +9,7 @@ missing; .ci/run installs both.
 from __future__ import annotations
 
 import io
+import json
 import os
 import subprocess
 import sys
@@ -40,12 +41,22 @@ class Page:
     def __init__(self, browser, url: str, size=(1200, 700), before=None) -> None:
         self.page = browser.new_page(viewport={"width": size[0], "height": size[1]})
         self.problems: list[str] = []
+        self.received: list[tuple[str, int]] = []   # (type, length) of each JSON message the page got
+        self.page.on("websocket", lambda ws: ws.on("framereceived", self._frame))
         self.page.on("pageerror", lambda e: self.problems.append(f"page error: {e}"))
         self.page.on("console", lambda m: self.problems.append(f"console: {m.text}") if m.type == "error" else None)
         if before is not None:
             before(self.page)
         self.page.goto(url)
         self.wait("() => window.charliStudio && window.charliStudio.viewport.stats.frameRenders > 0")
+
+    def _frame(self, payload) -> None:
+        if isinstance(payload, str):
+            self.received.append((json.loads(payload).get("type"), len(payload.encode())))
+
+    def largest(self, kind: str) -> int:
+        """The size in bytes of the largest message of a kind the page received."""
+        return max((n for t, n in self.received if t == kind), default=0)
 
     def wait(self, predicate, timeout=20000):
         self.page.wait_for_function(predicate, timeout=timeout)
@@ -87,7 +98,7 @@ class Page:
                   "s.state.viewVersion === s.editor.version && s.viewport.version === s.editor.version; }", timeout)
 
     def cursor_at(self, offset: int):
-        self.js(f"() => {{ const e = window.charliStudio.editor; e.select({offset}, {offset}); e.focus(); }}")
+        self.js(f"() => {{ const e = window.charliStudio.editor; e.select({offset}, {offset}); e.view.focus(); }}")
 
     def click_in_viewport(self, point):
         x, y = self.pixel_of(point)

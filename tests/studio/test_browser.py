@@ -298,11 +298,11 @@ def test_a_highlight_names_the_statement_not_every_instance(open_studio):
     at = s.text().index("cube(0.8)") + 2
     s.cursor_at(at)
     s.wait("() => window.charliStudio.viewport.highlighted.size === 2000")
-    assert s.js("() => window.charliStudio.state.received.highlight") <= 2048
+    assert 0 < s.largest("highlight") <= 2048
     s.cursor_at(s.text().index("def field") + 1)                         # a def line: every instance of it
     s.page.wait_for_timeout(300)
     s.wait("() => window.charliStudio.viewport.highlighted.size === 2000")
-    assert s.js("() => window.charliStudio.state.received.highlight") <= 2048
+    assert 0 < s.largest("highlight") <= 2048
 
 
 def test_orbiting_works_on_a_top_down_scene(open_studio):
@@ -333,10 +333,9 @@ def test_the_view_frames_again_when_the_scene_grows_out_of_it(studio):
     studio.page.keyboard.press("Control+End")
     studio.page.keyboard.type("sphere(1) translatey(3);\n")
     studio.wait("() => window.charliStudio.viewport.instances.size === 3")
-    studio.wait("() => { const v = window.charliStudio.viewport; return !v.cutOff(); }")
-    box = studio.canvas.bounding_box()
-    x, y = studio.pixel_of((0, 4, 0))                                       # the top of the new sphere
-    assert 0 <= x <= box["width"] and 0 <= y <= box["height"]
+    studio.wait("() => { const v = window.charliStudio.viewport, p = v.toPixel([0, 4, 0]),"   # the sphere's top
+                " r = v.renderer.domElement.getBoundingClientRect();"
+                " return p.inFront && p.x >= 0 && p.y >= 0 && p.x <= r.width && p.y <= r.height; }")
     # a user's own view is theirs: after orbiting, the scene growing does not move the camera
     cx, cy = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
     studio.page.mouse.move(cx, cy)

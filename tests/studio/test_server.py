@@ -486,3 +486,94 @@ def test_the_built_page_is_in_step_with_its_sources():
         with open(os.path.join(STATIC, built), "rb") as a, open(os.path.join(front, source), "rb") as b:
             assert a.read() == b.read(), f"{built} differs from frontend/{source}: run make studio-assets"
     assert os.path.getsize(os.path.join(STATIC, "app.js")) > 100_000
+
+
+# ---------------------------------------------------------------- another user of the machine
+# a client of the studio in the standard library alone (it runs under the system's Python, as `nobody`):
+# the page, then the WebSocket's handshake with the page's own Origin and, once in, the `hello`
+INTRUDER = r'''
+import base64, http.client, json, os, socket, struct, sys, urllib.parse
+url, token = sys.argv[1], sys.argv[2]
+u = urllib.parse.urlsplit(url)
+out = {}
+c = http.client.HTTPConnection(u.hostname, u.port, timeout=10)
+c.request("GET", "/")
+out["page"] = c.getresponse().status
+s = socket.create_connection((u.hostname, u.port), timeout=10)
+key = base64.b64encode(os.urandom(16)).decode()
+path = "/ws" + (f"?token={token}" if token else "")
+s.sendall((f"GET {path} HTTP/1.1\r\nHost: {u.netloc}\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
+           f"Sec-WebSocket-Key: {key}\r\nSec-WebSocket-Version: 13\r\nOrigin: http://{u.netloc}\r\n\r\n").encode())
+head = b""
+while b"\r\n\r\n" not in head:
+    head += s.recv(1)
+status = int(head.split(b" ")[1])
+if status != 101:
+    out["ws"] = status
+else:
+    body = json.dumps({"type": "hello", "aspect": 1}).encode()
+    mask = os.urandom(4)
+    s.sendall(bytes([0x81, 0x80 | len(body)]) + mask + bytes(b ^ mask[i % 4] for i, b in enumerate(body)))
+    b0, b1 = s.recv(1)[0], s.recv(1)[0]
+    n = b1 & 0x7F
+    if n == 126:
+        n = struct.unpack(">H", s.recv(2))[0]
+    elif n == 127:
+        n = struct.unpack(">Q", s.recv(8))[0]
+    data = b""
+    while len(data) < n:
+        data += s.recv(n - len(data))
+    out["init"] = json.loads(data)["type"]
+print(json.dumps(out))
+'''
+SYSTEM_PYTHON = "/usr/bin/python3"
+
+
+def _as_nobody(args):
+    import pwd
+
+    nobody = pwd.getpwnam("nobody")
+
+    def become():
+        os.setgid(nobody.pw_gid)
+        os.setuid(nobody.pw_uid)
+
+    return subprocess.run([SYSTEM_PYTHON, "-c", INTRUDER, *args], capture_output=True, text=True, timeout=60,
+                          preexec_fn=become, cwd="/", env={"PATH": "/usr/bin:/bin"})
+
+
+def test_another_user_of_the_machine_can_neither_read_nor_change_the_script(tmp_path):
+    """Bug: run as another uid (`nobody`), a client replaced a root-owned 0644 script through the studio,
+    and its `init` message handed the text to anyone who connected."""
+    if not hasattr(os, "setuid") or os.geteuid() != 0:
+        pytest.skip("needs to run as root to start a client as another user (os.setuid)")
+    if not os.access(SYSTEM_PYTHON, os.X_OK):
+        pytest.skip(f"no system Python at {SYSTEM_PYTHON} for the other user's client")
+    try:
+        import pwd
+
+        pwd.getpwnam("nobody")
+    except KeyError:
+        pytest.skip("this machine has no user `nobody`")
+    os.chmod(tmp_path, 0o755)
+    script = tmp_path / "scene.charli"
+    script.write_text(SCRIPT)
+    os.chmod(script, 0o644)
+    proc, url = _run([str(script)])
+    try:
+        assert _get(url) == 200                                      # the studio is up
+        probe = _as_nobody([url, ""])
+        if probe.returncode != 0 and ("Operation not permitted" in probe.stderr or "Permission denied" in probe.stderr):
+            pytest.skip(f"this machine does not let `nobody` run the client: {probe.stderr.strip()[-200:]}")
+        assert probe.returncode == 0, probe.stderr
+        assert json.loads(probe.stdout) == {"page": 403, "ws": 403}  # no token: nothing
+        guessed = _as_nobody([url, "a-guess"])
+        assert json.loads(guessed.stdout) == {"page": 403, "ws": 403}
+        # the same client given the token gets in: what stops the others is the token alone
+        token = url.split("?token=")[1]
+        let_in = _as_nobody([url, token])
+        assert json.loads(let_in.stdout) == {"page": 403, "init": "init"}
+    finally:
+        proc.terminate()
+        proc.wait(timeout=10)
+    assert script.read_text() == SCRIPT
