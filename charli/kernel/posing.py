@@ -248,7 +248,8 @@ class _Posing:
             if not np.delete(d, axis).any():
                 return self.shift(g, m, 0, rec.params[0], d[axis])
             parts = [_plain(d[k]) for k in range(3)]
-            parts[axis] = self.shifted_text(m.args[0], rec.params[0], d[axis])
+            parts[axis] = (self.shifted_text(m.args[0], rec.params[0], d[axis]) if d[axis]
+                           else write_expr(m.args[0]))
             return [ReplaceModifier(self.item, g, f"translate({', '.join(parts)})", m.start, m.end)]
         return [self.insert(len(self.transforms) and self.transforms[-1][0] + 1, _translate_text(d))]
 
@@ -515,11 +516,7 @@ def plan_cue_time(description, address: Address, cue_index: int, seconds: float,
     if type(track) is not InterpolatorTrack or not 0 <= cue_index < len(track.cues):
         raise CharliError("there is no such cue here")
     cue = track.cues[cue_index]
-    wanted = seconds * fps if cue.unit == "frame" else seconds
-    if cue.unit == "frame":
-        wanted = float(round(wanted))
-    else:
-        wanted = round(wanted, DIGITS)
+    wanted = float(round(seconds * fps)) if cue.unit == "frame" else _on_frame(seconds, fps)
     if type(cue.time) is S.Number:
         op = SetExpression(address.inside(("time", cue_index)), _number(wanted), cue.time.start, cue.time.end)
         given = None
@@ -540,6 +537,16 @@ def plan_cue_time(description, address: Address, cue_index: int, seconds: float,
     if any(b < a - 1e-12 for a, b in zip(known, known[1:])):
         raise CharliError("the cues would be out of order: a cue moves between its neighbours")
     return Plan((op,), "move cue", message)
+
+
+def _on_frame(seconds: float, fps: float) -> float:
+    """The shortest decimal of seconds that falls on the frame nearest `seconds` (1.5, not 1.500001)."""
+    frame = round(seconds * fps)
+    for digits in range(DIGITS + 1):
+        v = round(frame / fps, digits)
+        if abs(v * fps - frame) < 0.01:
+            return v
+    return round(frame / fps, DIGITS)
 
 
 def _solve(expr, var: D.Variable, wanted: float) -> float:

@@ -261,7 +261,8 @@ class SceneView:
 
     def _proposal(self, plan) -> dict:
         text = self.text or ""
-        return {"changes": change_set(text, plan.text_edits(), self.offsets), "message": plan.message,
+        edits = [e for e in plan.text_edits() if text[e[0]:e[1]] != e[2]]   # (a number already so: no edit)
+        return {"changes": change_set(text, edits, self.offsets), "message": plan.message,
                 "instances": plan.instances}
 
     # ---------------------------------------------------------------- outline and framing

@@ -93,6 +93,9 @@ export function material(kind, opacity, side) {
   return new THREE.LineBasicMaterial({ ...common, color: 0xffffff, vertexColors: true });
 }
 
+// a projected point (normalised device coordinates) in the picture, in front of the camera
+function inPicture(p) { return Math.abs(p.x) <= 1.0001 && Math.abs(p.y) <= 1.0001 && p.z <= 1 && p.z >= -1; }
+
 export function determinant(m) {
   // of a column-major 4x4 matrix's upper 3x3: negative for a mirroring transform
   return m[0] * (m[5] * m[10] - m[9] * m[6]) - m[4] * (m[1] * m[10] - m[9] * m[2]) + m[8] * (m[1] * m[6] - m[5] * m[2]);
@@ -126,6 +129,18 @@ class Batch {
     this.resized();
   }
   setMatrix(id, m) { this.writeMatrix(this.slot.get(id), m); }
+  // whether every instance projects inside the picture, for a view-projection matrix (its box corners)
+  inside(viewProjection) {
+    const local = this.shape.box(), m = new THREE.Matrix4(), p = new THREE.Vector3();
+    for (let s = 0; s < this.ids.length; s++) {
+      m.multiplyMatrices(viewProjection, m.fromArray(this.matrices, s * 16));
+      for (let k = 0; k < 8; k++) {
+        p.set(k & 1 ? local.max.x : local.min.x, k & 2 ? local.max.y : local.min.y, k & 4 ? local.max.z : local.min.z).applyMatrix4(m);
+        if (!inPicture(p)) return false;
+      }
+    }
+    return true;
+  }
   // grow a THREE.Box3 to hold every instance (world space)
   expand(box) {
     const local = this.shape.box(), m = new THREE.Matrix4(), b = new THREE.Box3();
@@ -172,6 +187,11 @@ export class MergedBatch extends Batch {
     this.resized();
   }
   resized() { this.object.geometry.setDrawRange(0, this.ids.length * this.ni); }
+  inside(viewProjection) {   // every vertex, as it is at hand in world space
+    const P = this.positions, n = this.ids.length * this.nv * 3, p = new THREE.Vector3();
+    for (let j = 0; j < n; j += 3) if (!inPicture(p.set(P[j], P[j + 1], P[j + 2]).applyMatrix4(viewProjection))) return false;
+    return true;
+  }
   expand(box) {   // the world positions are at hand: no matrix products
     const P = this.positions, n = this.ids.length * this.nv * 3;
     let x0 = Infinity, y0 = Infinity, z0 = Infinity, x1 = -Infinity, y1 = -Infinity, z1 = -Infinity;

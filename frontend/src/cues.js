@@ -26,7 +26,11 @@ export class CueMarkers {
     this.track = null;   // {from, to, cues: [{index, time, unit, kind, variable}]}
   }
 
-  setRange(range) { this.range = range; this.draw(); }
+  setRange(range) {
+    const same = range.first === this.range.first && range.last === this.range.last && range.fps === this.range.fps;
+    this.range = range;
+    if (!same && !this.dragging) this.draw();   // (a marker being dragged stays the element under the pointer)
+  }
 
   show(track) {
     if (this.dragging) return;   // the cues under the pointer stay until it is released
@@ -57,24 +61,26 @@ export class CueMarkers {
   grab(ev, el, cue) {
     ev.preventDefault();
     ev.stopPropagation();
-    el.setPointerCapture?.(ev.pointerId);
     this.dragging = true;
-    const rect = this.box.getBoundingClientRect();
+    // the timeline as it was when grabbed: moving a cue may change the animation's length (and so the
+    // timeline's range) as it goes, which must not move the times under the pointer
+    const rect = this.box.getBoundingClientRect(), range = { ...this.range };
     let phase = "start";
-    const at = (e) => timeOfX(e.clientX - rect.left, this.range, rect.width);
+    const at = (e) => timeOfX(e.clientX - rect.left, range, rect.width);
     const move = (e) => {
       const t = at(e);
-      el.style.left = `${xOfTime(t, this.range, rect.width)}px`;
+      el.style.left = `${xOfTime(t, range, rect.width)}px`;
       if (t !== cue.time) { cue.time = t; this.request(cue.index, t, phase); phase = "move"; }
     };
     const up = (e) => {
-      el.removeEventListener("pointermove", move);
-      el.removeEventListener("pointerup", up);
-      this.dragging = false;
+      window.removeEventListener("pointermove", move);
+      window.removeEventListener("pointerup", up);
       move(e);
+      this.dragging = false;
       this.request(cue.index, cue.time, "end");
+      this.draw();
     };
-    el.addEventListener("pointermove", move);
-    el.addEventListener("pointerup", up);
+    window.addEventListener("pointermove", move);
+    window.addEventListener("pointerup", up);
   }
 }

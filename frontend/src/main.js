@@ -222,12 +222,14 @@ const handlers = {
     cues.show(msg.cues);
   },
   proposal(msg) {
-    // a drag of the gizmo or of a cue marker is one undo step: the first edit it makes starts a new
-    // step, the one answering its end closes it
+    // a drag of the gizmo or of a cue marker is one undo step: the first edit it makes starts a new step
+    // and the one answering its end closes it; those between join the step however slowly they come
+    // (CodeMirror's history joins `input.type.compose` edits to the one before them whatever the delay)
     const open = msg.of === "pose" ? "poseOpen" : "cueOpen";
     const first = !state[open], end = msg.phase === "end";
     const isolate = first && end ? "full" : first ? "before" : end ? "after" : null;
-    if (editor.propose(msg.changes, msg.version, { userEvent: `input.type.${msg.of}`, isolate })) {
+    const userEvent = first ? `input.${msg.of}` : "input.type.compose";
+    if (editor.propose(msg.changes, msg.version, { userEvent, isolate })) {
       state[open] = msg.phase !== "end";
       status(msg.message);
     }
@@ -251,8 +253,8 @@ const handlers = {
 // ------------------------------------------------------------------ the view follows the scene
 function reframe() {
   // the automatic framing follows a scene whose text grew it out of the picture (until the user moves
-  // the camera; playing does not move it)
-  if (!viewport.auto || (viewport.useSceneCamera && viewport.sceneCamera)) return;
+  // the camera; playing does not move it, nor posing: the user is looking at what they pose)
+  if (!viewport.auto || (viewport.useSceneCamera && viewport.sceneCamera) || posing.target) return;
   if (viewport.cutOff()) channel.send({ type: "framing", aspect: viewport.aspect });
 }
 

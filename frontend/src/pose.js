@@ -65,6 +65,18 @@ export class Posing {
     this.world0 = W.clone();
   }
 
+  // a point on a handle of the gizmo, in world space, as TransformControls sizes it (tests and the bench
+  // drag it as a user would): along an axis ("X", "Y", "Z") for moves and scales, on its ring for turns
+  handlePoint(axis) {
+    const camera = this.viewport.camera;
+    const distance = this.proxy.position.distanceTo(camera.position);
+    const factor = distance * Math.min(1.9 * Math.tan(Math.PI * camera.fov / 360) / camera.zoom, 7) * this.controls.size / 4;
+    const k = "XYZ".indexOf(axis), local = new THREE.Vector3();
+    if (this.mode === "rotate") { local.setComponent((k + 1) % 3, 0.354); local.setComponent((k + 2) % 3, 0.354); }
+    else local.setComponent(k, 0.45);
+    return this.proxy.localToWorld(local.multiplyScalar(factor)).toArray();
+  }
+
   // the statement's span moved with an edit of the text (mapPos of CodeMirror changes)
   mapSpan(mapPos) {
     if (!this.target) return;

@@ -101,7 +101,7 @@ export class Viewport {
       const ids = S["contexts.id"], parents = S["contexts.parent"], sids = S["contexts.statement"];
       for (let k = 0; k < ids.length; k++) this.labels.context(ids[k], parents[k], sids[k]);
     }
-    if (header.removed) for (const id of S["removed.id"]) this.removeInstance(id);
+    if (header.removed) for (const id of S["removed.id"]) this.removeInstance(id, true);
     if (header.added) {
       const ids = S["added.id"], gids = S["added.geometry"], looks = S["added.look"], ms = S["added.matrix"];
       const sids = S["added.statement"], cids = S["added.context"];
@@ -193,17 +193,21 @@ export class Viewport {
     batch.add(id, matrix, this.colourOf(id, look));
     if (!layer) this.layers.stillDirty = true;
     this.instances.set(id, { gid, look, batch, moving: layer });
+    if (this.outline.has(id)) { this.outline.remove(id); this.outline.add(id, gid, this.shapes.get(gid), matrix); }
   }
 
-  removeInstance(id) {
+  // take an instance out of its batch; `gone`: the server removed it (else it moves to another batch)
+  removeInstance(id, gone = false) {
     const inst = this.instances.get(id);
     if (!inst) return;
     inst.batch.remove(id);
     if (!inst.batch.moving) this.layers.stillDirty = true;
     if (inst.batch.empty) { inst.batch.dispose(); this.batches.delete(inst.batch.key); }
     this.instances.delete(id);
-    this.labels.delete(id);
-    if (this.outline.has(id)) { this.outline.remove(id); this.highlighted.delete(id); }
+    if (gone) {
+      this.labels.delete(id);
+      if (this.outline.has(id)) { this.outline.remove(id); this.highlighted.delete(id); }
+    }
   }
 
   clear() {
@@ -252,11 +256,16 @@ export class Viewport {
     return box.isEmpty() ? null : box;
   }
 
-  // whether the scene grew out of what the last framing was made for (so some of it may be cut off)
+  // whether the scene grew out of what the last framing was made for, so that some of it is out of the
+  // picture (its points projected outside it)
   cutOff() {
     const box = this.bounds();
     if (!box || !(this.framed instanceof THREE.Box3)) return false;
-    return !this.framed.clone().expandByScalar(1e-6 * (1 + this.framed.getSize(new THREE.Vector3()).length())).containsBox(box);
+    if (this.framed.clone().expandByScalar(1e-6 * (1 + this.framed.getSize(new THREE.Vector3()).length())).containsBox(box)) return false;
+    this.camera.updateMatrixWorld();
+    const m = new THREE.Matrix4().multiplyMatrices(this.camera.projectionMatrix, this.camera.matrixWorldInverse);
+    for (const b of this.batches.values()) if (!b.inside(m)) return true;
+    return false;
   }
 
   applySceneCamera() {
@@ -280,6 +289,7 @@ export class Viewport {
   setSceneCamera(on) {
     this.useSceneCamera = on;
     if (on) this.applySceneCamera();
+    else this.auto = false;   // the view left where the scene's camera was: the user's now
   }
 
   // ---------------------------------------------------------------- picking
