@@ -337,6 +337,7 @@ def test_the_view_frames_again_when_the_scene_grows_out_of_it(studio):
                 " r = v.renderer.domElement.getBoundingClientRect();"
                 " return p.inFront && p.x >= 0 && p.y >= 0 && p.x <= r.width && p.y <= r.height; }")
     # a user's own view is theirs: after orbiting, the scene growing does not move the camera
+    box = studio.canvas.bounding_box()
     cx, cy = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
     studio.page.mouse.move(cx, cy)
     studio.page.mouse.down()
