@@ -73,7 +73,7 @@ class SceneView:
         self.release(cancel=True)   # a drag under way is dropped: the text is what the kernel must hold
         k = self.kernel
         try:
-            if k is not None and hasattr(k, "update_source"):
+            if k is not None and self.text and hasattr(k, "update_source"):
                 self._update_source(k, text)
             else:
                 k = loads(text, self.path, include_dirs=self.include_dirs)
