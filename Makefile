@@ -21,7 +21,13 @@ $(VENV)/.dev-installed: pyproject.toml | $(BIN)/python
 demo: $(VENV)/.installed
 	$(BIN)/python -m charli.demo
 
-test: $(VENV)/.dev-installed
+# the page's packages (frontend/node_modules) for its unit tests and the check of the built page, where
+# npm is there (without it those tests are skipped, with the reason)
+NPM := $(shell command -v npm)
+frontend/node_modules/.package-lock.json: frontend/package-lock.json
+	cd frontend && npm ci --no-audit --no-fund
+
+test: $(VENV)/.dev-installed $(if $(NPM),frontend/node_modules/.package-lock.json)
 	$(BIN)/python -m pytest
 
 # the docs site (MkDocs Material) into site/; the reference pages are made from the registries

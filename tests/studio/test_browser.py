@@ -1,4 +1,4 @@
-"""The studio in a browser (Debian's Chromium, headless, driven by Playwright; see browser.py).
+"""The studio in a browser (Debian's Chromium, headless, driven by Playwright; see studio_browser.py).
 
 Each test starts `charli studio` on its own script and opens its page; what it checks is what a user
 sees: the objects drawn where they are, a slider drag moving one, a click selecting a statement, a
@@ -10,7 +10,7 @@ import time
 import numpy as np
 import pytest
 
-from browser import Studio, launch, near, needs_chromium, outline_pixels
+from studio_browser import Studio, launch, near, needs_chromium, outline_pixels
 
 sync_api = needs_chromium()
 Image = pytest.importorskip("PIL.Image")
@@ -308,7 +308,7 @@ def test_a_highlight_names_the_statement_not_every_instance(open_studio):
 def test_orbiting_works_on_a_top_down_scene(open_studio):
     """Bug: on a top-down framing (h_animated) sideways and downward drags did nothing: the framing set
     camera.up while the orbit controls kept the old up."""
-    from browser import ROOT
+    from studio_browser import ROOT
 
     with open(f"{ROOT}/examples/thesis/h_animated.charli") as f:
         s = open_studio(f.read(), name="h_animated.charli")

@@ -1,12 +1,12 @@
-"""Editing in the browser (Debian's Chromium, headless; see browser.py): two pages on one script, posing an
-object with the gizmo, and moving cues on the timeline. Every edit ends in the script's text, on every
-page, and Ctrl-Z takes a gesture back as one step."""
+"""Editing in the browser (Debian's Chromium, headless; see studio_browser.py): two pages on one
+script, posing an object with the gizmo, and moving cues on the timeline. Every edit ends in the
+script's text, on every page, and Ctrl-Z takes a gesture back as one step."""
 
 import re
 
 import pytest
 
-from browser import Studio, launch, needs_chromium
+from studio_browser import Studio, launch, needs_chromium
 
 sync_api = needs_chromium()
 

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import subprocess
 
 import pytest
@@ -27,22 +26,10 @@ from hypothesis import strategies as st
 from charli.studio.collab import Feed
 from charli.studio.session import Session
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-FRONTEND = os.path.join(ROOT, "frontend")
+from studio_node import FRONTEND, node_or_skip
+
 DRIVER = os.path.join(FRONTEND, "tools", "collab_clients.mjs")
 FILLER = "." * 30 + "\n" + "." * 30
-
-
-def node_or_skip() -> str:
-    node = shutil.which("node")
-    missing = ("no `node` on PATH (Debian's nodejs; .ci/run installs it)" if node is None else
-               "the front end's packages are not installed (cd frontend && npm ci)"
-               if not os.path.isdir(os.path.join(FRONTEND, "node_modules", "@codemirror", "collab")) else None)
-    if missing:
-        if os.environ.get("CHARLI_REQUIRE_NODE"):
-            pytest.fail(missing)
-        pytest.skip(missing)
-    return node
 
 
 class Pages:

@@ -479,15 +479,6 @@ def test_the_watcher_follows_the_file(script):
         assert msg["type"] == "reset" and msg["text"] == "// from outside\nsphere(0.5);\n" and not msg["refused"]
 
 
-def test_the_built_page_is_in_step_with_its_sources():
-    """charli/studio/static is built from frontend/ (make studio-assets); the copied files must match."""
-    front = os.path.join(ROOT, "frontend")
-    for built, source in (("index.html", "index.html"), ("app.css", "style.css"), ("favicon.svg", "favicon.svg")):
-        with open(os.path.join(STATIC, built), "rb") as a, open(os.path.join(front, source), "rb") as b:
-            assert a.read() == b.read(), f"{built} differs from frontend/{source}: run make studio-assets"
-    assert os.path.getsize(os.path.join(STATIC, "app.js")) > 100_000
-
-
 # ---------------------------------------------------------------- another user of the machine
 # a client of the studio in the standard library alone (it runs under the system's Python, as `nobody`):
 # the page, then the WebSocket's handshake with the page's own Origin and, once in, the `hello`
