@@ -29,7 +29,7 @@ read from, so an editor can write it as a small change of that text (charli/stud
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -187,6 +187,8 @@ def statement_frame(realisation, index: int, item) -> tuple[np.ndarray, np.ndarr
     for r in own:
         M = M @ np.asarray(r.matrix, dtype=float)
     W = np.asarray(realisation.world[index], dtype=float)
+    if abs(np.linalg.det(M[:3, :3])) < 1e-12 or abs(np.linalg.det(W[:3, :3])) < 1e-12:
+        raise CharliError(f"`{item.name}` is flattened here (a scale of 0): it cannot be posed")
     return W @ np.linalg.inv(M), M, transforms
 
 
@@ -286,12 +288,12 @@ class _Posing:
         if m.name in ROTATES:
             k = ROTATES[m.name]
             if abs(abs(axis[k]) - 1) < 1e-9:
-                return self.shift(g, m, 0, rec.params[0], math.copysign(angle, axis[k]))
+                return self.shift(g, m, 0, rec.params[0], angle if axis[k] > 0 else -angle)
         elif m.name == "rotate" and len(rec.params) == 2:
             own = np.asarray(rec.params[1], dtype=float)
             n = np.linalg.norm(own)
             if n > 0 and abs(abs(float(np.dot(own / n, axis))) - 1) < 1e-9:
-                return self.shift(g, m, 0, rec.params[0], math.copysign(angle, float(np.dot(own, axis))))
+                return self.shift(g, m, 0, rec.params[0], angle if float(np.dot(own, axis)) > 0 else -angle)
         return None
 
     # -- scales
@@ -675,7 +677,7 @@ def _axis_angle(R: np.ndarray) -> tuple[float, np.ndarray]:
 def _rotation_text(angle: float, axis: np.ndarray) -> str:
     k = int(np.argmax(np.abs(axis)))
     if abs(abs(axis[k]) - 1) < 1e-9:
-        return f"rotate{AXES[k]}({_plain(math.copysign(angle, axis[k]))})"
+        return f"rotate{AXES[k]}({_plain(angle if axis[k] > 0 else -angle)})"
     return f"rotate({_plain(angle)}, <{', '.join(_plain(a) for a in axis)}>)"
 
 

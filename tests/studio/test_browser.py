@@ -5,7 +5,6 @@ sees: the objects drawn where they are, a slider drag moving one, a click select
 typo's diagnostic, a save. The tests named after issue 16's bugs failed before their fixes.
 """
 
-import time
 
 import numpy as np
 import pytest
