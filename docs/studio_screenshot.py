@@ -1,11 +1,12 @@
-"""Take docs/studio.png: Charli Studio editing the thesis's tree, in headless Chromium (Playwright).
+"""Take docs/studio.png: Charli Studio posing the thesis's tree, in headless Chromium (Playwright).
 
     .venv/bin/python docs/studio_screenshot.py [--example examples/thesis/tree.charli] [-o docs/studio.png]
 
 The example is copied to a temporary folder (so nothing of the project is
-written but the picture), `charli studio` serves it, and the page is shown
-with the cursor on a number of the fourth `tree` statement: the slider is
-up on that number and the instances the statement makes are highlighted.
+written but the picture), with a sway put on its first branch (`--sway`), and
+`charli studio` serves it. The page is shown after a click on the trunk (its
+statement selected, its instances outlined, the move gizmo on it) with the
+cursor then put on the sway's interpolation: its cues are on the timeline.
 Needs Debian's Chromium at /usr/bin/chromium.
 """
 
@@ -31,7 +32,8 @@ FLAGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--example", default=str(ROOT / "examples" / "thesis" / "tree.charli"))
-    ap.add_argument("--on", default="rotatez( 60 )", help="the text whose number gets the cursor")
+    ap.add_argument("--sway", default="rotatez( 30 )", help="the transform given an interpolation")
+    ap.add_argument("--pick", default="0,1.2,0", help="the point clicked in the viewport (world x,y,z)")
     ap.add_argument("-o", "--output", default=str(ROOT / "docs" / "studio.png"))
     args = ap.parse_args()
     from playwright.sync_api import sync_playwright
@@ -39,6 +41,11 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         script = Path(tmp) / Path(args.example).name
         shutil.copy(args.example, script)
+        text = script.read_text()
+        if args.sway in text:
+            name = args.sway.split("(")[0]
+            text = text.replace(args.sway, f"{name}( {{ 20 at 0 sec ease 40 at 1 sec ease 20 at 2 sec }} )", 1)
+            script.write_text(text)
         proc = subprocess.Popen([sys.executable, "-m", "charli.cli", "studio", str(script)], cwd=ROOT,
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         try:
@@ -49,12 +56,18 @@ def main() -> None:
                 page.goto(url)
                 page.wait_for_function("() => window.charliStudio && window.charliStudio.viewport.stats.frameRenders > 0",
                                        timeout=120_000)
-                text = script.read_text()
-                at = text.index(args.on) + args.on.index("(") + 3
-                page.evaluate(f"() => {{ const e = window.charliStudio.editor; e.select({at}, {at}); e.view.focus(); }}")
-                page.wait_for_function("() => !document.getElementById('slider').hidden")
+                point = [float(v) for v in args.pick.split(",")]
+                p = page.evaluate(f"() => window.charliStudio.viewport.toPixel({point})")
+                box = page.locator("#viewport canvas").bounding_box()
+                page.mouse.click(box["x"] + p["x"], box["y"] + p["y"])
+                page.wait_for_function("() => window.charliStudio.posing.target !== null", timeout=60_000)
+                if "{ 20 at" in text:
+                    at = text.index("40 at 1 sec") + 1
+                    page.evaluate(f"() => {{ const e = window.charliStudio.editor; e.select({at}, {at}); }}")
+                    page.wait_for_function("() => document.querySelectorAll('#cues .cue').length === 3")
                 page.wait_for_function("() => window.charliStudio.viewport.highlighted.size > 0")
-                page.wait_for_timeout(500)
+                page.mouse.move(box["x"] + 10, box["y"] + 10)
+                page.wait_for_timeout(800)
                 png = page.screenshot()
                 browser.close()
         finally:
