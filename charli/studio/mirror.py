@@ -258,8 +258,11 @@ class Mirror:
             self._rebuild(realisation, delta)
         elif follows:
             self._follow(realisation, realisation.changes, delta)
+            if realisation.changes.rebuilt:   # (an edit: statements may be new objects)
+                self._relabel(realisation, delta)
         else:
             self._compare(realisation, delta)
+            self._relabel(realisation, delta)
         self.kernel, self.update = kernel, update
         header: dict[str, Any] = {"type": "scene" if first else "delta", "frame": frame, "time": time,
                                   "version": version}
@@ -275,24 +278,62 @@ class Mirror:
         self.update = None
 
     # -------------------------------------------------------------------- three ways to follow
-    def _label(self, realisation, i: int, delta: "_Delta", claim: tuple | None = None,
-               claimed: set | None = None) -> tuple[int, int]:
-        """(statement id, context id) of primitive i; `claim`: the label of the instance it replaces,
-        whose ids it inherits where they are free."""
+    def _relabel(self, realisation, delta: "_Delta") -> None:
+        """After an update that rebuilt the realisation (or a new kernel): the statement table made
+        afresh from the statements behind the instances now, a statement that is the same object
+        keeping its id, a new one inheriting the id of the statement behind the instance whose place
+        it takes; the instances whose labels change are relabelled (or, added in this packet, sent
+        with their new labels)."""
         if self._walk is None:
             self._walk = statements_of(realisation)
         items, chains = self._walk
         st = self.statements
-        chain = chains[i]
-        if claim is not None:
-            old_chain = st.chain(claim[1])
-            hints = old_chain if len(old_chain) == len(chain) else [None] * len(chain)
-            sid = st.sid(items[i], claim[0], claimed)
-        else:
+        previous, st.by_item = st.by_item, {}
+        claimed: set = set()
+        for i, iid in enumerate(self.ids):        # the same objects keep their ids
+            if iid == NONE:
+                continue
+            for it in (items[i], *chains[i]):
+                hit = previous.get(id(it))
+                if hit is not None and id(it) not in st.by_item:
+                    st.by_item[id(it)] = hit
+                    claimed.add(hit[1])
+        added = {a[0]: k for k, a in enumerate(delta.added)}
+        contexts: dict[int, int] = {}             # id(chain) -> its context (siblings share a chain)
+        labels = self.labels
+        for i, iid in enumerate(self.ids):
+            if iid == NONE:
+                continue
+            old = labels[iid]
+            item, chain = items[i], chains[i]
+            hit = st.by_item.get(id(item))
+            sid = hit[1] if hit is not None else st.sid(item, old[0], claimed)
+            cid = contexts.get(id(chain))
+            if cid is None:
+                cid = contexts[id(chain)] = self._context_of(chain, old[1], claimed, delta)
+            if (sid, cid) != old:
+                labels[iid] = label = (sid, cid)
+                k = added.get(iid)
+                if k is None:
+                    delta.relabelled.append((iid, label))
+                else:
+                    delta.added[k] = (*delta.added[k][:4], label)
+
+    def _context_of(self, chain: tuple, claim: int | None, claimed: set | None, delta: "_Delta") -> int:
+        """The context of a chain of references, its statements inheriting the ids of the chain of the
+        context `claim` where it is as long."""
+        st = self.statements
+        hints = st.chain(claim) if claim is not None else ()
+        if len(hints) != len(chain):
             hints = [None] * len(chain)
-            sid = st.sid(items[i], None, claimed)
-        refs = tuple(st.sid(ref, h, claimed) for ref, h in zip(chain, hints))
-        return sid, st.context(refs, delta.contexts)
+        return st.context(tuple(st.sid(ref, h, claimed) for ref, h in zip(chain, hints)), delta.contexts)
+
+    def _label(self, realisation, i: int, delta: "_Delta", claimed: set | None = None) -> tuple[int, int]:
+        """(statement id, context id) of primitive i."""
+        if self._walk is None:
+            self._walk = statements_of(realisation)
+        items, chains = self._walk
+        return self.statements.sid(items[i], None, claimed), self._context_of(chains[i], None, claimed, delta)
 
     def _add(self, realisation, i: int, delta: "_Delta") -> int:
         rec = realisation.prims[i]
@@ -303,7 +344,7 @@ class Mirror:
         self.geometries.use(gid)
         look = look_of(rec, realisation.attributes()[i])
         m = _column_major(realisation.world[i])
-        label = self._label(realisation, i, delta, claimed=delta.claimed)
+        label = self._label(realisation, i, delta, delta.claimed)
         self.gids[iid], self.looks[iid], self.matrices[iid], self.labels[iid] = gid, look, m, label
         delta.added.append((iid, gid, look, m, label))
         return iid
@@ -388,18 +429,32 @@ class Mirror:
                 self._remove(old[j], delta)
         ids = [NONE] * m
         everything = frozenset(("geometry", "transform", "attributes"))
-        # statement ids start afresh for the new description, each inheriting the id of the statement
-        # whose instance it takes the place of
-        self.statements.by_item = {}
-        claimed: set = set()
-        delta.claimed = claimed
+        # the instances that stay drawn: their matrices compared at once, the rest one by one
+        kept = [(j, i) for j, i in pairs if old[j] != NONE and new_gids[i] != NONE]
+        if kept:
+            world = np.asarray(realisation.world, dtype=np.float32)
+            now = world[[i for _, i in kept]].transpose(0, 2, 1).reshape(len(kept), 16)
+            before = np.stack([self.matrices[old[j]] for j, _ in kept])
+            moved = (now != before).any(axis=1)
+            attrs = realisation.attributes()
+            for k, (j, i) in enumerate(kept):
+                iid = ids[i] = old[j]
+                gid = new_gids[i]
+                if gid != self.gids[iid]:
+                    self.geometries.use(gid)
+                    self.geometries.release(self.gids[iid], delta.dropped)
+                    self.gids[iid] = gid
+                    delta.reshaped.append((iid, gid))
+                if moved[k]:
+                    self.matrices[iid] = m_ = np.ascontiguousarray(now[k])
+                    delta.moved.append((iid, m_))
+                look = look_of(prims[i], attrs[i])
+                if look != self.looks[iid]:
+                    self.looks[iid] = look
+                    delta.looks.append((iid, look))
         for j, i in pairs:
-            iid = ids[i] = self._refresh(realisation, i, old[j], everything, delta)
-            if iid != NONE and iid == old[j]:
-                label = self._label(realisation, i, delta, self.labels[iid], claimed)
-                if label != self.labels[iid]:
-                    self.labels[iid] = label
-                    delta.relabelled.append((iid, label))
+            if old[j] == NONE or new_gids[i] == NONE:
+                ids[i] = self._refresh(realisation, i, old[j], everything, delta)
         for i in range(head, m - tail):
             ids[i] = self._add(realisation, i, delta)
         self.ids = ids

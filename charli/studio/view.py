@@ -89,7 +89,9 @@ class SceneView:
     def _update_source(self, k: Kernel, text: str) -> None:
         """Bring the kernel to `text` through its incremental path; an error leaves it at the old text."""
         old = self.text
-        k.update_source(text)   # raises positioned CharliErrors, leaving the kernel as it was
+        done = k.update_source(text)   # raises positioned CharliErrors, leaving the kernel as it was
+        if getattr(done, "whole", True):   # read whole: its caches dropped, no change report to follow
+            self.mirror.distrust()
         try:
             k.goto_frame(self.frame)
             k.realisation_for(DRAWN)
