@@ -34,11 +34,40 @@ from .look import CAMERA_FITS, FIT_ANIMATION, animation_camera
 from .video import output_kind, sink_for
 
 # ------------------------------------------------------------------ the animation's length
+def _constant(e) -> float | None:
+    """The value of an expression of numbers and arithmetic, or None when it is not constant."""
+    from ..lang import syntax as S
+
+    t = type(e)
+    if t is S.Number:
+        return float(e.value)
+    if t is S.Unary and e.op == "-":
+        v = _constant(e.operand)
+        return None if v is None else -v
+    if t is S.Binary and e.op in ("+", "-", "*", "/", "^", "%"):
+        a, b = _constant(e.left), _constant(e.right)
+        if a is None or b is None:
+            return None
+        try:
+            if e.op == "+":
+                return a + b
+            if e.op == "-":
+                return a - b
+            if e.op == "*":
+                return a * b
+            if e.op == "/":
+                return a / b
+            if e.op == "%":
+                return math.fmod(a, b)
+            return a ** b
+        except (ZeroDivisionError, OverflowError, ValueError):
+            return None
+    return None
+
+
 def last_cue_time(description, fps: float) -> float | None:
-    """The latest constant cue time (seconds) of any interpolation in a description, or None: a time of
-    numbers, arithmetic and variables (a cue placed relative to another, `t1 + 1 sec`)."""
+    """The latest constant cue time (seconds) of any interpolation in a description, or None."""
     from ..kernel.analysis import item_exprs
-    from ..kernel.posing import constant_value
     from ..lang.resolve import walk_expr
     from ..motion.track import InterpolatorTrack
     from ..scene import description as D
@@ -66,7 +95,7 @@ def last_cue_time(description, fps: float) -> float | None:
                 if type(x) is not InterpolatorTrack:
                     continue
                 for cue in x.cues:
-                    v = constant_value(cue.time)
+                    v = _constant(cue.time)
                     if v is None or not math.isfinite(v):
                         continue
                     seconds = v / fps if cue.unit == "frame" else v

@@ -184,8 +184,8 @@ const handlers = {
     state.viewVersion = msg.version;
     if (msg.version === editor.version && editor.inStep) { editor.diagnose([]); state.diagnostics = 0; }
     showOutline($("outline-list"), msg.outline, (from, to) => { editor.select(from, to); editor.focus(); });
-    timeline.setRange(msg.frames);
-    cues.setRange(msg.frames);
+    state.frames = msg.frames;
+    showRange();
     setDirty(msg.dirty || !editor.inStep);
     const el = $("status");
     if (el.dataset.kind === "error" && state.diagnostics === 0 && /^\d+ error/.test(el.textContent)) status("ok");
@@ -220,6 +220,7 @@ const handlers = {
     viewport.highlightStatements(msg.statements);
     cueTrack = msg.cues;
     cues.show(msg.cues);
+    showRange();
   },
   proposal(msg) {
     // a drag of the gizmo or of a cue marker is one undo step: the first edit it makes starts a new step
@@ -249,6 +250,18 @@ const handlers = {
   },
   notice(msg) { status(msg.message); },
 };
+
+// the timeline: the animation's frames, and as far as the cues shown reach (a cue timed by a variable
+// is not counted in the animation's length, charli.render.loop.animation_frames, but can be dragged)
+function showRange() {
+  const f = state.frames;
+  if (!f) return;
+  const times = (cueTrack?.cues || []).map((c) => c.time).filter((t) => t !== null);
+  const last = Math.max(f.last, ...times.map((t) => Math.ceil(t * f.fps - 1e-6)));
+  const range = { ...f, last };
+  timeline.setRange(range);
+  cues.setRange(range);
+}
 
 // ------------------------------------------------------------------ the view follows the scene
 function reframe() {
