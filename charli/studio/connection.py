@@ -52,6 +52,8 @@ class Connection:
         self.bytes_sent = 0
         self.packets_sent = 0
         self.started = False
+        self.deferred: list[dict] = []      # work for the next batch (queued once this one's answers are out)
+        self.frames_of: int | None = None   # the text version whose frames were last sent
 
     # ---------------------------------------------------------------- the loop
     async def post(self, msg: dict) -> None:
@@ -93,6 +95,10 @@ class Connection:
                             await self._send(item)
                     for msg in others:
                         await self.studio.broadcast(msg, but=self)
+                    if self.deferred:
+                        self.inbox.extend(self.deferred)
+                        self.deferred = []
+                        self.wake.set()
                 if closed:
                     return
         finally:
@@ -141,6 +147,11 @@ class Connection:
         if kind == "_notice":
             out.append(encode_json(msg["msg"]))
             return False
+        if kind == "_frames":
+            if view.loaded and view.version != self.frames_of:
+                self.frames_of = view.version
+                out.append(encode_json({"type": "frames", "version": view.version, **view.frames()}))
+            return False
         if kind == "_error":
             out.append(encode_json({"type": "error", "message": msg["message"]}))
         elif kind == "hello":
@@ -169,10 +180,12 @@ class Connection:
                 view.release(msg["text"])
         elif kind == "pick":
             if self.in_step(msg, out):
+                self.scene(out, view.labels(), [])
                 hit = view.pick(msg["origin"], msg["direction"])
                 out.append(encode_json({"type": "picked", "hit": hit, "version": msg["version"]}))
         elif kind == "cursor":
             if self.in_step(msg, out):
+                self.scene(out, view.labels(), [])
                 ids = view.statements_at(view.offsets.from_utf16(msg["from"]), view.offsets.from_utf16(msg["to"]))
                 out.append(encode_json({"type": "highlight", "statements": ids, "version": msg["version"],
                                         "cues": view.cues_at(view.offsets.from_utf16(msg["from"]))}))
@@ -248,8 +261,13 @@ class Connection:
         if diags:
             out.append(encode_json({"type": "diagnostics", "version": version, "items": diags}))
             return
-        out.append(encode_json({"type": "loaded", "version": version, "outline": view.outline(),
-                                "frames": view.frames(), "dirty": self.session.dirty, "diagnostics": []}))
+        loaded = {"type": "loaded", "version": version, "outline": view.outline(), "dirty": self.session.dirty,
+                  "diagnostics": []}
+        if first:
+            loaded["frames"] = view.frames()
+        else:   # (a walk of the whole description: after the scene's packet, not before it)
+            self.deferred.append({"type": "_frames"})
+        out.append(encode_json(loaded))
         if first:
             out.append(encode_json({"type": "framing", **view.framing(self.aspect)}))
         self.scene(out, view.sync(), [])

@@ -239,6 +239,7 @@ class Mirror:
         self.matrices: dict[int, np.ndarray] = {}    # instance id -> 16 float32, column-major
         self.labels: dict[int, tuple[int, int]] = {}  # instance id -> (statement id, context id)
         self.statements = Statements()
+        self.stale = False                            # labels to check before statements are named
         self._walk: tuple | None = None               # statements_of the realisation being synced
         self.kernel: Any = None
         self.update: int | None = None
@@ -258,11 +259,12 @@ class Mirror:
             self._rebuild(realisation, delta)
         elif follows:
             self._follow(realisation, realisation.changes, delta)
-            if realisation.changes.rebuilt:   # (an edit: statements may be new objects)
-                self._relabel(realisation, delta)
+            if realisation.changes.rebuilt:   # an edit: statements may be new objects (see `labels`)
+                self.stale = True
         else:
             self._compare(realisation, delta)
             self._relabel(realisation, delta)
+            self.stale = False
         self.kernel, self.update = kernel, update
         header: dict[str, Any] = {"type": "scene" if first else "delta", "frame": frame, "time": time,
                                   "version": version}
@@ -272,6 +274,20 @@ class Mirror:
             self.camera = camera
         self._walk = None
         return delta.packet(header, self.geometries)
+
+    def relabelled(self, kernel, realisation, frame: int, time: float, version: int | None = None) -> Packet | None:
+        """The packet that relabels instances whose statements an edit made anew (None when none may
+        have): done when a highlight or a pick asks, not in the way of the scene's own packet."""
+        if not self.stale or self.kernel is not kernel:
+            return None
+        self.stale = False
+        delta = _Delta()
+        self._walk = None
+        self._relabel(realisation, delta)
+        self._walk = None
+        if not delta.relabelled and not delta.contexts:
+            return None
+        return delta.packet({"type": "delta", "frame": frame, "time": time, "version": version}, self.geometries)
 
     def distrust(self) -> None:
         """The next sync compares by value: an update failed part way, or ran on another kernel."""

@@ -116,6 +116,14 @@ class SceneView:
         self.drawn = k.realisation_for(DRAWN)
         return self.mirror.sync(k, self.drawn, k.frame, k.time, self.version)
 
+    def labels(self) -> Packet | None:
+        """The packet that brings the client's statement labels up to date, if an edit may have left
+        them behind (asked for before statements are named to it: a highlight, a pick)."""
+        if self.kernel is None or self.drawn is None:
+            return None
+        k = self.preview or self.kernel
+        return self.mirror.relabelled(k, self.drawn, k.frame, k.time, self.version)
+
     def goto(self, frame: int) -> tuple[Packet | None, list[dict]]:
         """Realise another frame: the packet, or None and the diagnostics of an evaluation error."""
         k = self.preview or self.kernel

@@ -184,8 +184,7 @@ const handlers = {
     state.viewVersion = msg.version;
     if (msg.version === editor.version && editor.inStep) { editor.diagnose([]); state.diagnostics = 0; }
     showOutline($("outline-list"), msg.outline, (from, to) => { editor.select(from, to); editor.focus(); });
-    state.frames = msg.frames;
-    showRange();
+    if (msg.frames) { state.frames = msg.frames; showRange(); }
     setDirty(msg.dirty || !editor.inStep);
     const el = $("status");
     if (el.dataset.kind === "error" && state.diagnostics === 0 && /^\d+ error/.test(el.textContent)) status("ok");
@@ -205,6 +204,7 @@ const handlers = {
     const d = msg.items[0];
     status(`${msg.items.length} error${msg.items.length === 1 ? "" : "s"}: ${d.line ?? "?"}:${d.column ?? "?"}: ${d.message}`, "error");
   },
+  frames(msg) { state.frames = { first: msg.first, last: msg.last, fps: msg.fps }; showRange(); },
   framing(msg) { if (!(viewport.useSceneCamera && viewport.sceneCamera)) viewport.setFraming(msg); },
   picked(msg) {
     requests.done("pick");

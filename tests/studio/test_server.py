@@ -272,6 +272,7 @@ def test_an_edit_is_acknowledged_parsed_and_its_errors_come_back_with_positions(
         header, _ = decode_packet(ws.receive_bytes())
         assert header["added"] == 1 and header["removed"] == 0 and header["version"] == 2   # the new cube
         # an edit based on an old version is refused as behind: nothing guessed, nothing applied
+        assert next_of(ws, "frames") == {"type": "frames", "version": 2, "first": 0, "last": 0, "fps": 24.0}
         _push(ws, 1, [n + 8, [0, "x"]], me)
         assert json.loads(ws.receive_text()) == {"type": "refused", "reason": "behind", "version": 2}
         ws.send_text(json.dumps({"type": "save"}))
@@ -385,10 +386,10 @@ def test_save_writes_atomically_and_keeps_a_backup(script):
         _hello(ws)
         n = len(SCRIPT)
         _push(ws, 0, [n, [0, "sphere(2);"]])
-        json.loads(ws.receive_text()), json.loads(ws.receive_text()), ws.receive_bytes()
+        next_of(ws, "frames")
         ws.send_text(json.dumps({"type": "save"}))
-        saved = json.loads(ws.receive_text())
-        assert saved["type"] == "saved" and saved["backup"] == "scene.charli~"
+        saved = next_of(ws, "saved")
+        assert saved["backup"] == "scene.charli~"
     assert script.read_text() == SCRIPT + "sphere(2);"
     assert (script.parent / "scene.charli~").read_text() == SCRIPT
     assert not [p for p in os.listdir(script.parent) if p.startswith(".scene.charli.")]   # no temp file left
@@ -399,11 +400,11 @@ def test_a_file_changed_on_disk_is_a_conflict_and_nothing_is_lost(script):
         _hello(ws)
         n = len(SCRIPT)
         _push(ws, 0, [n, [0, "sphere(2);"]])
-        ws.receive_text(), ws.receive_text(), ws.receive_bytes()
+        next_of(ws, "frames")
         script.write_text("// theirs\ncone(1, 2);\n")
         ws.send_text(json.dumps({"type": "save"}))
-        conflict = json.loads(ws.receive_text())
-        assert conflict["type"] == "conflict" and conflict["text"] == "// theirs\ncone(1, 2);\n"
+        conflict = next_of(ws, "conflict")
+        assert conflict["text"] == "// theirs\ncone(1, 2);\n"
         assert script.read_text() == "// theirs\ncone(1, 2);\n"      # not overwritten
         ws.send_text(json.dumps({"type": "resolve", "action": "keep-both"}))
         reload = json.loads(ws.receive_text())
