@@ -128,7 +128,10 @@ def test_dragging_the_gizmo_moves_the_object_and_writes_it_into_the_script(open_
     def mid_drag():   # shown in the editor as it happens, before the button is released
         s.wait("() => !window.charliStudio.editor.text.includes('translatex(-1.5)')")
 
+    camera = s.js("() => window.charliStudio.viewport.camera.matrixWorld.toArray()")
     drag_handle(s, "X", 90, 0, during=mid_drag)
+    # (bug: dragging a picked object orbited the camera)
+    assert s.js("() => window.charliStudio.viewport.camera.matrixWorld.toArray()") == camera
     s.settled()
     value = float(re.search(r"cube\(1\) colour\(0.9, 0.1, 0.1\) translatex\((-?[\d.]+)\)", s.text()).group(1))
     assert value > -1.4                                     # merged into its translatex, moved right

@@ -240,3 +240,29 @@ def test_outline_lists_the_definitions(tmp_path):
     assert [e["name"] for e in outline] == ["a", "c"]
     assert outline[0]["children"][0]["name"] == "b" and outline[0]["children"][0]["params"] == ["x"]
     assert text[outline[1]["from"]:outline[1]["to"]].startswith("def c")
+
+
+def test_labels_follow_statements_an_edit_made_anew(tmp_path):
+    """The same kernel edited (as Kernel.update_source edits it): statements replaced by new objects. The
+    scene's packet goes first; the labels are brought up to date when statements are next named."""
+    text = "def pair\n    cube(1) translatex(-1);\n    sphere(0.5) translatex(1);\nend;\npair;\npair translatey(2);\n"
+    view = SceneView(str(tmp_path / "s.charli"))
+    view.load(text)
+    client = Client()
+    client.apply(view.sync().encode())
+    k = view.kernel
+    node = k.node("pair")
+    old = node.items[0]
+    k.remove_item(old)
+    new = k.insert_item(node, 0, "cube(1) translatex(-1.5)")       # a new item where the old one stood
+    k.refresh()
+    header = client.apply(view.sync().encode())
+    assert header["moved"] == 2
+    packet = view.labels()                                            # asked for before a highlight
+    if packet is not None:
+        client.apply(packet.encode())
+    assert view.labels() is None                                      # nothing more to bring up to date
+    assert client.labelled(view.mirror) == expected_labelled(view.drawn)
+    at = text.index("pair translatey")
+    assert len(client.instances_of(view.statements_at(at + 1, at + 1))) == 2
+    assert len(client.instances_of(view.mirror.statement_ids([new]))) == 2    # the cube of both pairs
