@@ -473,23 +473,9 @@ def walk(expr):
 
 
 def assigned(description) -> set:
-    """The variables some statement assigns (their value is not their initialiser's)."""
-    out = set()
-
-    def items(its) -> None:
-        for it in its:
-            t = type(it)
-            if t is D.Assign:
-                out.add(id(it.target))
-            elif t is D.If:
-                items(it.then)
-                items(it.orelse or ())
-            elif t is D.For:
-                items(it.body)
-
-    for node in description.nodes():
-        items(node.items)
-    return out
+    """The variables some statement assigns (their value is not their initialiser's), by id."""
+    return {id(it.target) for node in description.nodes() for it in edit.walk_items(node.items)
+            if type(it) is D.Assign}
 
 
 def cue_handle(description, cue, fps: float) -> dict:

@@ -376,6 +376,21 @@ def _children(e) -> list[tuple[tuple, object]]:
     return []
 
 
+def walk_items(items):
+    """Every item of a body and of the bodies inside it (an `if`'s branches, a `for`'s body, a
+    prototype's primitive), each before the ones inside it."""
+    for it in items:
+        yield it
+        t = type(it)
+        if t is D.If:
+            yield from walk_items(it.then)
+            yield from walk_items(it.orelse or ())
+        elif t is D.For:
+            yield from walk_items(it.body)
+        elif t is D.Prototype:
+            yield it.item
+
+
 def children(e) -> list[tuple[tuple, object]]:
     """The sub-expressions of an expression node, each with its step (as `path_in` takes steps)."""
     return _children(e)

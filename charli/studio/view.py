@@ -30,6 +30,7 @@ from ..errors import CharliError, CharliErrors
 from ..kernel.kernel import Kernel, loads
 from ..render.base import CAMERAS_AND_LIGHTS, LINES, SURFACES
 from ..scene import description as D
+from ..scene.edit import walk_items
 from .mirror import Mirror
 from ..kernel.posing import cues_of, statement_frame, track_at
 from .protocol import Offsets, Packet, change_set, diagnostic
@@ -337,17 +338,7 @@ class SceneView:
 # -------------------------------------------------------------------- finding things by position
 def _nested(item) -> list:
     """An item and the items inside it (an `if`'s or a `for`'s bodies, a prototype's primitive)."""
-    out = [item]
-    t = type(item)
-    if t is D.If:
-        for it in (*item.then, *(item.orelse or ())):
-            out.extend(_nested(it))
-    elif t is D.For:
-        for it in item.body:
-            out.extend(_nested(it))
-    elif t is D.Prototype:
-        out.append(item.item)
-    return out
+    return list(walk_items([item]))
 
 
 def _extent(node: D.Node) -> tuple[int, int]:
