@@ -6,9 +6,10 @@ Workloads (10,000 cubes each, the same 100 turning):
   W2-flat the same field as one `for` loop with an `if` (issue 14's loop field)
 
 For each, measured by the page itself (window.charliStudio.state, frontend/src/main.js):
-  keystroke  a digit of the spin's `360` typed over, one keystroke at a time: from the keystroke (the
-             transaction's time) to the drawing of the first frame of a text that holds it (median)
-  slider     that number dragged on its slider: scene updates answered per second while dragging
+  keystroke  at frame 24, a digit of the spin's `360` typed over (the turning cubes turn to another
+             angle), one keystroke at a time: from the keystroke (the transaction's time) to the
+             drawing of the first frame of a text that holds it (median)
+  slider     that number dragged on its slider at frame 24: scene updates answered per second
   play       the animation played with "every frame": frames drawn per second, and bytes per frame
   highlight  the largest highlight message for the cursor on the turning statement and on `def field`
 Goals: keystroke <= 100 ms, slider >= 20 updates/s, W2-flat plays at >= 13 frames/s, highlight <= 2 KB.
@@ -167,11 +168,18 @@ def highlight(s: Session) -> int:
     return max((n for t, n in s.received if t == "highlight"), default=0)
 
 
+def goto(s: Session, frame: int) -> None:
+    s.page.fill("#frame", str(frame))
+    s.page.press("#frame", "Enter")
+    s.page.wait_for_function(f"() => window.charliStudio.viewport.frame === {frame}", timeout=600_000)
+
+
 def run(browser, name: str, text: str, args, size) -> dict:
     s = Session(browser, name, text, size)
     try:
         out = {"name": name, "opened": s.opened}
         out["highlight"] = highlight(s)
+        goto(s, 24)
         out["keystroke"] = keystrokes(s, args.keys)
         out["slider"] = slider(s, args.seconds)
         out["fps"], out["bytes"] = play(s, args.seconds)

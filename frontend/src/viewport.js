@@ -162,7 +162,12 @@ export class Viewport {
       looks: header.looks, reshaped: header.reshaped, geometries: header.geometries.length, at: performance.now() });
     if (log.length > 2000) log.splice(0, 1000);
     this.newFrame = true;
-    this.requestRender();
+    // a packet that changes nothing (a frame where nothing moves, a number dragged that nothing shows)
+    // needs no drawing: the picture shown is already its picture (software WebGL draws a still scene of
+    // 10,000 cubes in a good part of a second)
+    const empty = !header.geometries.length && !header.drop.length && !header.added && !header.removed &&
+      !header.moved && !header.looks && !header.reshaped && !("camera" in header);
+    this.requestRender(!empty);
   }
 
   // the batch an instance belongs to: its geometry, how it is drawn, its opacity, and the side of the
@@ -323,13 +328,27 @@ export class Viewport {
   }
 
   // ---------------------------------------------------------------- drawing
-  requestRender() {
+  // a picture for the next animation frame (`draw` false: only the bookkeeping of a frame shown, when
+  // nothing in the picture changed)
+  requestRender(draw = true) {
+    this.drawWanted ||= draw;
     if (this.pendingRender) return;
     this.pendingRender = true;
-    requestAnimationFrame(() => { this.pendingRender = false; this.render(); });
+    requestAnimationFrame(() => {
+      this.pendingRender = false;
+      const drawNow = this.drawWanted;
+      this.drawWanted = false;
+      if (drawNow) this.render();
+      else this.shown();
+    });
   }
 
   render() {
+    this.draw();
+    this.shown();
+  }
+
+  draw() {
     const d = Math.max(this.camera.position.distanceTo(this.controls.target), 1e-4);
     this.camera.near = d / 1000; this.camera.far = d * 1000;
     this.camera.updateProjectionMatrix();
@@ -339,6 +358,10 @@ export class Viewport {
     this.rig.follow(this.camera);
     this.layers.render(this.camera);
     this.stats.renders += 1;
+  }
+
+  // a new frame is on the screen: say so (the timeline asks for the next; the page measures edits)
+  shown() {
     if (this.newFrame) {
       this.newFrame = false;
       this.stats.frameRenders += 1;
