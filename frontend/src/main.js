@@ -7,6 +7,7 @@ import { Viewport } from "./viewport.js";
 import { Timeline } from "./timeline.js";
 import { NumberSlider } from "./slider.js";
 import { showOutline } from "./outline.js";
+import { IncludedView } from "./included.js";
 import { Posing } from "./pose.js";
 import { CueMarkers } from "./cues.js";
 import { Requests } from "./requests.js";
@@ -51,6 +52,8 @@ const editor = new Editor($("editor"), {
   onNumber(number) { slider.attach(number); },
   onAltDrag(number, phase, dx) { slider.dragBy(number, phase, dx); },
 });
+// an included file's definition, shown read-only beside the script (editable ones open with --allow-dir)
+const included = new IncludedView($("included"), (name) => { channel.send({ type: "open", name }); included.hide(); });
 
 const viewport = new Viewport($("viewport"), {
   onPick(origin, direction) { requests.want("pick", () => ({ type: "pick", origin, direction })); },
@@ -174,6 +177,7 @@ const handlers = {
     // after an edit it refused (that edit is dropped, with the undo history it would bring back)
     editor.reset(msg.text, msg.version, !msg.refused);
     state.awaiting.length = 0;
+    if (msg.name && msg.name !== state.name) included.hide();   // another script opened
     if (msg.name) state.name = msg.name;
     setDirty(msg.dirty);
     status(msg.reason || "reloaded", msg.refused ? "error" : "info");
@@ -183,7 +187,14 @@ const handlers = {
   loaded(msg) {
     state.viewVersion = msg.version;
     if (msg.version === editor.version && editor.inStep) { editor.diagnose([]); state.diagnostics = 0; }
-    showOutline($("outline-list"), msg.outline, (from, to) => { editor.select(from, to); editor.focus(); });
+    showOutline($("outline-list"), msg.outline, (from, to, entry) => {
+      editor.select(from, to);
+      editor.focus();
+      if (entry.file) {   // show the definition in its own file, beside the include
+        state.includedSpan = [entry.fileFrom, entry.fileTo];
+        channel.send({ type: "include", file: entry.file });
+      }
+    });
     if (msg.frames) { state.frames = msg.frames; showRange(); }
     setDirty(msg.dirty || !editor.inStep);
     const el = $("status");
@@ -203,6 +214,11 @@ const handlers = {
     state.diagnostics = msg.items.length;
     const d = msg.items[0];
     status(`${msg.items.length} error${msg.items.length === 1 ? "" : "s"}: ${d.line ?? "?"}:${d.column ?? "?"}: ${d.message}`, "error");
+  },
+  included(msg) {
+    included.names = editor.names;
+    const [from, to] = state.includedSpan || [0, 0];
+    included.show(msg, from, to);
   },
   frames(msg) { state.frames = { first: msg.first, last: msg.last, fps: msg.fps }; showRange(); },
   framing(msg) { if (!(viewport.useSceneCamera && viewport.sceneCamera)) viewport.setFraming(msg); },
@@ -307,4 +323,4 @@ window.addEventListener("keydown", (ev) => {
 });
 window.addEventListener("beforeunload", (ev) => { if (state.dirty) { ev.preventDefault(); ev.returnValue = ""; } });
 
-window.charliStudio = { editor, viewport, timeline, channel, slider, state, posing, cues, requests };
+window.charliStudio = { editor, viewport, timeline, channel, slider, state, posing, cues, requests, included };

@@ -242,3 +242,36 @@ def test_a_cue_placed_by_an_expression_moves_its_variable(open_studio):
     s.wait("() => { const c = window.charliStudio.cues.track; return c && c.cues[1].time === 0.5; }")
     s.page.keyboard.press("Control+z")
     s.wait(f"() => window.charliStudio.editor.text === {text!r}")
+
+
+# ---------------------------------------------------------------- included files
+def test_an_included_definition_is_shown_in_its_file_read_only(open_studio, tmp_path):
+    """Clicking an included definition in the outline puts the editor on its `include` and shows the
+    included file beside it, on that definition, read-only; an included script beside this one opens for
+    editing with --allow-dir."""
+    lib = tmp_path / "lib"
+    lib.mkdir()
+    shapes = "// shapes\ndef post\n    cube(1) scale(0.2, 2, 0.2);\nend;\n"
+    (lib / "shapes.charli").write_text(shapes)
+    (tmp_path / "near.charli").write_text("def pebble\n    sphere(0.2);\nend;\n")
+    s = open_studio('include "lib/shapes.charli";\ninclude "near.charli";\npost; pebble;\n', args=("--allow-dir",))
+    s.settled()
+    s.page.get_by_role("button", name="post", exact=True).click()
+    s.wait("() => !document.getElementById('included').hidden")
+    assert s.selected_text().startswith('include "lib/shapes.charli"')
+    assert s.page.text_content("#included .included-name") == "shapes.charli (included, read-only)"
+    assert s.js("() => window.charliStudio.included.text") == shapes
+    assert s.js("() => window.charliStudio.included.selected").startswith("def post")
+    assert s.page.locator("#included .included-open").is_hidden()
+    s.page.locator("#included .cm-content").click()
+    s.page.keyboard.type("x")                                       # read-only: typing changes nothing
+    assert s.js("() => window.charliStudio.included.text") == shapes
+    s.page.click("#included .included-close")
+    assert s.page.locator("#included").is_hidden()
+
+    s.page.get_by_role("button", name="pebble", exact=True).click()
+    s.wait("() => !document.getElementById('included').hidden && "
+           "window.charliStudio.included.text.includes('pebble')")
+    s.page.click("#included .included-open")                        # a script beside this one: edit it
+    s.wait("() => window.charliStudio.editor.text.startsWith('def pebble')")
+    assert s.page.locator("#included").is_hidden()

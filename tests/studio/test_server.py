@@ -366,6 +366,36 @@ def test_opening_files_is_refused_without_allow_dir_and_outside_the_folder(scrip
         assert reload["type"] == "reset" and reload["text"] == "sphere(1);\n" and reload["name"] == "other.charli"
 
 
+def test_an_included_files_definitions_are_in_the_outline_and_its_text_is_sent_on_request(tmp_path):
+    """The outline names the file an included definition comes from; an "include" message gets that
+    file's text, editable only when it is a script beside this one and --allow-dir is on; a file the
+    script does not include is refused."""
+    lib = tmp_path / "lib"
+    lib.mkdir()
+    (lib / "shapes.charli").write_text("// shapes\ndef post\n    cube(1) scale(0.2, 2, 0.2);\nend;\n")
+    (tmp_path / "near.charli").write_text("def pebble\n    sphere(0.2);\nend;\n")
+    script = tmp_path / "scene.charli"
+    text = 'include "lib/shapes.charli";\ninclude "near.charli";\npost; pebble;\n'
+    script.write_text(text)
+    for allow_dir in (False, True):
+        with client_for(script, allow_dir=allow_dir) as c, connect(c) as ws:
+            init, loaded, *_ = _hello(ws)
+            outline = {e["name"]: e for e in loaded["outline"]}
+            post = outline["post"]
+            assert post["file"] == str(lib / "shapes.charli")
+            assert text[post["from"]:post["to"]].startswith('include "lib/shapes.charli"')
+            shapes = (lib / "shapes.charli").read_text()
+            assert shapes[post["fileFrom"]:post["fileTo"]].startswith("def post")
+            ws.send_text(json.dumps({"type": "include", "file": post["file"]}))
+            got = next_of(ws, "included")
+            assert got == {"type": "included", "file": post["file"], "name": "shapes.charli", "text": shapes,
+                           "editable": False}
+            ws.send_text(json.dumps({"type": "include", "file": outline["pebble"]["file"]}))
+            assert next_of(ws, "included")["editable"] is allow_dir
+            ws.send_text(json.dumps({"type": "include", "file": str(tmp_path / "scene.charli")}))
+            assert "not a file this script includes" in next_of(ws, "error")["message"]
+
+
 def test_a_link_out_of_the_folder_is_refused(tmp_path):
     inside = tmp_path / "in"
     inside.mkdir()
