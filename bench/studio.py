@@ -120,21 +120,27 @@ def keystrokes(s: Session, keys: int) -> float:
 
 
 def slider(s: Session, seconds: float) -> float:
-    """Drag updates answered per second while the spin's 360 is dragged on its slider."""
+    """Drag updates answered per second while the spin's 360 is dragged on its slider.
+
+    The slider moves as a mouse held on it does, 60 times a second (an input event each animation
+    frame, sent in the page: driven from here, Playwright's round trip per move would be what is
+    measured), and the page sends what it can: one drag in flight, the latest value next."""
     s.cursor(s.text.index("360") + 1)
     s.page.wait_for_function("() => !document.getElementById('slider').hidden")
-    box = s.page.locator("#slider-range").bounding_box()
-    y = box["y"] + box["height"] / 2
     s.js("() => { window.charliStudio.state.dragAnswers.length = 0; }")
-    s.page.mouse.move(box["x"] + box["width"] * 0.5, y)
-    s.page.mouse.down()
-    t0 = time.perf_counter()
-    k = 0
-    while time.perf_counter() - t0 < seconds:
-        k += 1
-        s.page.mouse.move(box["x"] + box["width"] * (0.5 + 0.3 * ((k % 40) / 40)), y)
-        s.page.wait_for_timeout(10)
-    s.page.mouse.up()
+    s.page.evaluate("""(ms) => new Promise((done) => {
+        const range = document.getElementById('slider-range'), lo = Number(range.min), hi = Number(range.max);
+        let t0 = null;
+        const step = (now) => {
+            t0 ??= now;
+            const k = Math.round((now - t0) / (1000 / 60));
+            range.value = String(lo + (hi - lo) * (0.5 + 0.3 * ((k % 40) / 40)));
+            range.dispatchEvent(new Event('input', { bubbles: true }));
+            if (now - t0 < ms) requestAnimationFrame(step);
+            else { range.dispatchEvent(new Event('change', { bubbles: true })); done(); }
+        };
+        requestAnimationFrame(step);
+    })""", seconds * 1000)
     s.settled()
     times = s.js("() => window.charliStudio.state.dragAnswers.slice()")
     if len(times) < 2:

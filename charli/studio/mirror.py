@@ -453,6 +453,7 @@ class Mirror:
             before = np.stack([self.matrices[old[j]] for j, _ in kept])
             moved = (now != before).any(axis=1)
             attrs = realisation.attributes()
+            seen: dict = {}   # (role, id(attributes)) -> look: primitives share their attribute dicts
             for k, (j, i) in enumerate(kept):
                 iid = ids[i] = old[j]
                 gid = new_gids[i]
@@ -464,7 +465,10 @@ class Mirror:
                 if moved[k]:
                     self.matrices[iid] = m_ = np.ascontiguousarray(now[k])
                     delta.moved.append((iid, m_))
-                look = look_of(prims[i], attrs[i])
+                a, role = attrs[i], prims[i].role
+                look = seen.get((role, id(a)))
+                if look is None:
+                    look = seen[(role, id(a))] = look_of(prims[i], a)
                 if look != self.looks[iid]:
                     self.looks[iid] = look
                     delta.looks.append((iid, look))
@@ -475,7 +479,7 @@ class Mirror:
             ids[i] = self._add(realisation, i, delta)
         self.ids = ids
         # the old kernel's geometry objects are not needed to recognise anything any more
-        self.geometries.retain({id(p.geometry) for p in prims if drawable(p)})
+        self.geometries.retain({id(p.geometry) for p in prims})   # (None and lights too: harmless)
 
     # -------------------------------------------------------------------- queries
     def instances_of(self, indices) -> list[int]:

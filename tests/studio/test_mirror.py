@@ -78,6 +78,12 @@ def test_a_reparsed_script_sends_only_what_differs(tmp_path):
     header = client.apply(view.sync().encode())
     assert header["added"] == 1 and header["geometries"] == []
     assert client.picture() == expected_picture(view.drawn)
+    # an edit that colours the row's cubes (their attributes one dict, shared): each gets its new look
+    assert view.load(text.replace("cube(0.5) translatex(i);", "cube(0.5) colour(1, 0, 0) translatex(i);")
+                     + "cube(1) translatey(-2);\n") == []
+    header = client.apply(view.sync().encode())
+    assert (header["looks"], header["added"], header["moved"]) == (2, 0, 0)   # frame 6: two cubes in the row
+    assert client.picture() == expected_picture(view.drawn)
     play(view, client, [20, 2])
 
 
