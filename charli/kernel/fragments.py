@@ -322,6 +322,9 @@ class Patch:
         block) changed; the others are removed and added. A patch goes from first primitive to last,
         so what it reported before is at indices a splice does not move.
         """
+        if self.added is None:  # the first splice: lists of the patch's own from here on, so that the
+            # previous realisation keeps its own (a patch that fails later is rebuilt and diffed against it)
+            self.records, self.prims = list(self.records), list(self.prims)
         R, P, W = self.records, self.prims, self.world
         old_prims, old_rows, old_records = P[p0:p0 + n_prim], W[p0:p0 + n_prim], R[r0:r0 + n_rec]
         R[r0:r0 + n_rec] = records

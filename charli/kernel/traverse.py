@@ -192,7 +192,7 @@ class Traversal:
                 out = Patch(records, prims, world)
                 self.stats["subtrees_skipped"] += self.live_passed
                 ok = (self.patch_body(self.live, self.root_activation(), Site(out, 0, 0))
-                      and len(records) <= self.settings.max_records)  # (a splice may have grown it)
+                      and len(out.records) <= self.settings.max_records)  # (a splice may have grown it)
                 if ok:
                     self.place_moved(out)
                     dirty = out.dirty
@@ -202,7 +202,7 @@ class Traversal:
                     self.dirty = out.dirty
                     self.spliced = None
                     if out.added is not None:  # blocks were spliced in and out: indices moved
-                        world = out.world
+                        records, prims, world = out.records, out.prims, out.world
                         self.arrays = (records, prims, world)
                         added = set(out.added)
                         self.spliced = Changes(True, {i: frozenset(a) for i, a in out.dirty.items()

@@ -262,3 +262,19 @@ field;
     assert (warm.value.message, warm.value.line, warm.value.column) == \
            (cold.value.message, cold.value.line, cold.value.column)
     assert "division by zero" in warm.value.message
+
+
+def test_a_loop_that_grows_before_a_cast_keeps_the_previous_realisation_whole():
+    """A patch that splices a growing loop in and then meets a cast (which cannot be patched) is
+    rebuilt; the change report is still worked out against the previous realisation as it was
+    (the splice must not have changed the previous realisation's lists)."""
+    k = charli.loads("for i = 0 to clamp(time, -2, 3)\n    cylinder(1, 1);\nend;\ncube(0);\n"
+                     "sphere(1) translate(-3, 0, time) cast to mesh;\n")
+    k.goto_frame(0)
+    before = k.realisation
+    n_before = len(before.world)
+    k.goto_frame(95)
+    r = k.realisation
+    assert len(list(before.primitives())) == n_before == 3
+    ch = r.changes
+    assert len(r.world) == 6 and len(r.world) == n_before - len(ch.removed) + len(ch.added)
