@@ -41,8 +41,18 @@ def test_loading_declares_without_importing_what_only_running_needs(script):
     assert heavy(mods) == []
 
 
-def test_check_imports_the_front_end_only():
-    mods = modules_after(f"import sys\nsys.argv = ['charli', 'check', {str(H)!r}]\n"
+def check_modules(*args: str) -> set:
+    return modules_after(f"import sys\nsys.argv = ['charli', 'check', *{list(args)!r}, {str(H)!r}]\n"
                          "from charli.cli import main\ntry:\n    main()\nexcept SystemExit:\n    pass")
+
+
+def test_check_shallow_imports_the_front_end_only():
+    mods = check_modules("--shallow")
     assert heavy(mods) == []
     assert "charli.lang.resolve" in mods and "charli.kernel.program" not in mods
+
+
+def test_check_compiles_and_realises_without_heavy_dependencies():
+    mods = check_modules()
+    assert heavy(mods) == []
+    assert "charli.kernel.program" in mods
