@@ -12,6 +12,7 @@ the protocol's.
 from __future__ import annotations
 
 import bisect
+import re
 from dataclasses import dataclass, field
 
 from ..errors import CharliError, Source
@@ -114,6 +115,39 @@ class Analysis:
                     return starts[j], starts[j] + len(texts[j])
             j += 1
         return None
+
+
+@dataclass(frozen=True, slots=True)
+class Elsewhere:
+    """A declaration in a file the document includes: that file's name and text, and the span of
+    the declared name in it (offsets into that text)."""
+
+    filename: str
+    text: str
+    start: int
+    end: int
+
+
+_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+_DECLARING = frozenset({"def", "var", "control"})
+
+
+def declaration_elsewhere(a: Analysis, target) -> Elsewhere | None:
+    """Where a binding read from an included file is declared (None for one of the document's own,
+    or one that has no place in a file: a name of the registry, an edit's)."""
+    start = getattr(target, "start", None)
+    if a.description is None or a.description.source is None or start is None or D.file_index(start) == 0:
+        return None
+    src = a.description.source.at(start)
+    if src is a.description.source:
+        return None
+    local = start - src.base
+    if type(target) is D.Parameter:
+        return Elsewhere(src.filename, src.text, local, target.end - src.base)
+    for m in _NAME.finditer(src.text, local):  # the first name after `def`, `var` or `control`
+        if m.group() not in _DECLARING:
+            return Elsewhere(src.filename, src.text, m.start(), m.end())
+    return None
 
 
 def walk_items(items):

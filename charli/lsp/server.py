@@ -197,7 +197,27 @@ def definition(ls: CharliLanguageServer, params: T.DefinitionParams) -> T.Locati
     if use is None or isinstance(use.target, A.EntryRef):
         return None
     decl = doc.analysis.declaration(use.target)
-    return T.Location(doc.uri, doc.range(decl.start, decl.end)) if decl is not None else None
+    if decl is not None:
+        return T.Location(doc.uri, doc.range(decl.start, decl.end))
+    return _elsewhere(A.declaration_elsewhere(doc.analysis, use.target))
+
+
+def _elsewhere(e: A.Elsewhere | None) -> T.Location | None:
+    """The location of a declaration in an included file."""
+    if e is None:
+        return None
+    lines = Lines(e.text)
+    (l0, c0), (l1, c1) = lines.position(e.start), lines.position(e.end)
+    return T.Location(_uri(e.filename), T.Range(T.Position(l0, c0), T.Position(l1, c1)))
+
+
+def _uri(path: str) -> str:
+    """A file path as a file: URI (`charli:` library names as they are)."""
+    if path.startswith("charli:") or path.startswith("<"):
+        return path
+    from pathlib import Path
+
+    return Path(path).resolve().as_uri()
 
 
 @_feature(T.TEXT_DOCUMENT_REFERENCES)
@@ -206,8 +226,10 @@ def references(ls: CharliLanguageServer, params: T.ReferenceParams) -> list[T.Lo
     if use is None:
         return []
     include = params.context.include_declaration if params.context else True
-    return [T.Location(doc.uri, doc.range(u.start, u.end)) for u in doc.analysis.uses_of(use.target)
-            if include or not u.declaration]
+    found = [T.Location(doc.uri, doc.range(u.start, u.end)) for u in doc.analysis.uses_of(use.target)
+             if include or not u.declaration]
+    elsewhere = _elsewhere(A.declaration_elsewhere(doc.analysis, use.target)) if include else None
+    return ([elsewhere] if elsewhere is not None else []) + found
 
 
 @_feature(T.TEXT_DOCUMENT_PREPARE_RENAME)

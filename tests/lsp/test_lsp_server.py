@@ -152,3 +152,28 @@ async def test_semantic_tokens(client: LanguageClient):
     assert TOKEN_TYPES[words["def"]] == "keyword" and TOKEN_TYPES[words["cube"]] == "type"
     assert TOKEN_TYPES[words["post"]] == "class" and TOKEN_TYPES[words["// a post, as tall as it is told"]] == "comment"
     assert TOKEN_TYPES[words["ease"]] == "enumMember" and legend is not None
+
+
+async def test_definition_and_references_across_an_include(client: LanguageClient, tmp_path):
+    """A name read from an included file goes to its declaration in that file; its references are
+    that declaration and the uses in the document."""
+    lib = "// a library\nvar height = 2;\ndef tower(n)\n    cube(1) scaley(n);\nend;\n"
+    (tmp_path / "lib.charli").write_text(lib)
+    main = 'include "lib.charli";\ntower(height) translatex(1);\ntower(3);\n'
+    uri = (tmp_path / "main.charli").as_uri()
+    lib_uri = (tmp_path / "lib.charli").resolve().as_uri()
+    await open_doc(client, main, uri)
+    loc = await client.text_document_definition_async(T.DefinitionParams(
+        text_document=T.TextDocumentIdentifier(uri=uri), position=at(main, "tower", nth=1)))
+    start = at(lib, "tower")
+    assert loc.uri == lib_uri and loc.range == T.Range(start, T.Position(start.line, start.character + 5))
+    loc = await client.text_document_definition_async(T.DefinitionParams(
+        text_document=T.TextDocumentIdentifier(uri=uri), position=at(main, "height")))
+    start = at(lib, "height")
+    assert loc.uri == lib_uri and loc.range.start == start
+    refs = await client.text_document_references_async(T.ReferenceParams(
+        text_document=T.TextDocumentIdentifier(uri=uri), position=at(main, "tower"),
+        context=T.ReferenceContext(include_declaration=True)))
+    assert sorted((r.uri, r.range.start.line, r.range.start.character) for r in refs) == sorted(
+        [(lib_uri, at(lib, "tower").line, at(lib, "tower").character)]
+        + [(uri, p.line, p.character) for p in (at(main, "tower", nth=k) for k in range(2))])
