@@ -237,6 +237,8 @@ def prepare_rename(ls: CharliLanguageServer, params: T.PrepareRenameParams):
     doc, use = _at(ls, params)
     if use is None or not isinstance(use.target, A.USER):
         return None
+    if A.declaration_elsewhere(doc.analysis, use.target) is not None:
+        return None  # (declared in an included file: renamed there, with every file that uses it)
     return doc.range(use.start, use.end)
 
 
@@ -245,6 +247,9 @@ def rename(ls: CharliLanguageServer, params: T.RenameParams) -> T.WorkspaceEdit 
     doc, use = _at(ls, params)
     if use is None or not isinstance(use.target, A.USER):
         return None
+    elsewhere = A.declaration_elsewhere(doc.analysis, use.target)
+    if elsewhere is not None:
+        raise ValueError(f"`{use.target.name}` is declared in {elsewhere.filename}: rename it there")
     new = params.new_name
     if not IDENTIFIER.match(new) or new in KEYWORDS:
         raise ValueError(f"`{new}` is not a name Charli accepts (letters, digits and _, not a keyword)")

@@ -177,3 +177,5 @@ async def test_definition_and_references_across_an_include(client: LanguageClien
     assert sorted((r.uri, r.range.start.line, r.range.start.character) for r in refs) == sorted(
         [(lib_uri, at(lib, "tower").line, at(lib, "tower").character)]
         + [(uri, p.line, p.character) for p in (at(main, "tower", nth=k) for k in range(2))])
+    assert await client.text_document_prepare_rename_async(T.PrepareRenameParams(
+        text_document=T.TextDocumentIdentifier(uri=uri), position=at(main, "tower"))) is None
