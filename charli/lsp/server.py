@@ -197,7 +197,27 @@ def definition(ls: CharliLanguageServer, params: T.DefinitionParams) -> T.Locati
     if use is None or isinstance(use.target, A.EntryRef):
         return None
     decl = doc.analysis.declaration(use.target)
-    return T.Location(doc.uri, doc.range(decl.start, decl.end)) if decl is not None else None
+    if decl is not None:
+        return T.Location(doc.uri, doc.range(decl.start, decl.end))
+    return _elsewhere(A.declaration_elsewhere(doc.analysis, use.target))
+
+
+def _elsewhere(e: A.Elsewhere | None) -> T.Location | None:
+    """The location of a declaration in an included file."""
+    if e is None:
+        return None
+    lines = Lines(e.text)
+    (l0, c0), (l1, c1) = lines.position(e.start), lines.position(e.end)
+    return T.Location(_uri(e.filename), T.Range(T.Position(l0, c0), T.Position(l1, c1)))
+
+
+def _uri(path: str) -> str:
+    """A file path as a file: URI (`charli:` library names as they are)."""
+    if path.startswith("charli:") or path.startswith("<"):
+        return path
+    from pathlib import Path
+
+    return Path(path).resolve().as_uri()
 
 
 @_feature(T.TEXT_DOCUMENT_REFERENCES)
@@ -206,8 +226,10 @@ def references(ls: CharliLanguageServer, params: T.ReferenceParams) -> list[T.Lo
     if use is None:
         return []
     include = params.context.include_declaration if params.context else True
-    return [T.Location(doc.uri, doc.range(u.start, u.end)) for u in doc.analysis.uses_of(use.target)
-            if include or not u.declaration]
+    found = [T.Location(doc.uri, doc.range(u.start, u.end)) for u in doc.analysis.uses_of(use.target)
+             if include or not u.declaration]
+    elsewhere = _elsewhere(A.declaration_elsewhere(doc.analysis, use.target)) if include else None
+    return ([elsewhere] if elsewhere is not None else []) + found
 
 
 @_feature(T.TEXT_DOCUMENT_PREPARE_RENAME)
@@ -215,6 +237,8 @@ def prepare_rename(ls: CharliLanguageServer, params: T.PrepareRenameParams):
     doc, use = _at(ls, params)
     if use is None or not isinstance(use.target, A.USER):
         return None
+    if A.declaration_elsewhere(doc.analysis, use.target) is not None:
+        return None  # (declared in an included file: renamed there, with every file that uses it)
     return doc.range(use.start, use.end)
 
 
@@ -223,6 +247,9 @@ def rename(ls: CharliLanguageServer, params: T.RenameParams) -> T.WorkspaceEdit 
     doc, use = _at(ls, params)
     if use is None or not isinstance(use.target, A.USER):
         return None
+    elsewhere = A.declaration_elsewhere(doc.analysis, use.target)
+    if elsewhere is not None:
+        raise ValueError(f"`{use.target.name}` is declared in {elsewhere.filename}: rename it there")
     new = params.new_name
     if not IDENTIFIER.match(new) or new in KEYWORDS:
         raise ValueError(f"`{new}` is not a name Charli accepts (letters, digits and _, not a keyword)")
