@@ -27,8 +27,8 @@ the default look of `look.py`:
   anti-aliased edges, `linewidth` pixels wide at 720 lines (2 by default),
   scaled with the picture's smaller side.
 
-Multisample anti-aliasing (4 samples by default) is resolved before the
-pixels are read.
+Anti-aliasing is FXAA on the drawn picture by default; multisampling
+(`samples=`) instead is resolved before the pixels are read.
 
 How: the geometry of a record is a value shared by every instance and every
 frame, so each geometry is uploaded once (its shared vertices and the
@@ -39,17 +39,22 @@ buffer. A frame's work is re-gathering the instance data from the
 realisation's world matrices (opaque instances sorted near to far, so that
 hidden fragments fail the depth test before they are shaded), one write of
 the instance buffer, the shadow map's depth pass, a draw call per geometry,
-and the read-back. Vertices carry only positions: llvmpipe shades vertices
+and the read-back. The shadow map's depth of the casters that keep still is
+kept between frames (`still.py`): a frame copies it and draws only the
+casters that moved over it. Vertices carry only positions: llvmpipe shades vertices
 on one thread, so a cube is 8 vertex runs an instance, not 24, and lighting
 is done per pixel, where llvmpipe's threads share the work. Back faces of
 closed, consistently outward surfaces are culled.
 
 Pipelining: `render()` is `prepare()` (everything on the CPU, reading the
-realisation), `submit()` (upload, draw, resolve the samples, flush: Mesa's
-threads draw while the caller goes on) and `fetch()` (read the oldest frame in
-flight). With two instance buffers and two pictures (the frames share one
-multisampled target), the render loop keeps two frames in flight: frame n is
-drawn while frame n+1 is updated, prepared and set up.
+realisation), `submit()` (upload, draw, flush: Mesa's threads draw while the
+caller goes on) and `fetch()` (read the oldest frame in flight). With two
+instance buffers and two pictures, the render loop keeps two frames in
+flight: frame n is drawn while frame n+1 is updated and prepared and frame
+n-2 encoded. A frame's FXAA pass is submitted with the next frame (or when it
+is fetched), because llvmpipe waits for a picture to be drawn before a draw
+may read it: submitted at once, it would hold the caller until the frame is
+drawn.
 
 When no OpenGL context can be made, the error names the Debian packages
 that provide EGL and Mesa's software rasteriser.
@@ -71,6 +76,7 @@ from .lights import scene_lights
 from .look import DEFAULT, Look, line_pixels
 from .scene import CHUNK, FILL, WIRE, GeometryCache, contrast, handedness, layout, rows, touch, world_bounds
 from .shadows import ground_plane, poisson_taps, shadow_view
+from .still import StillCasters
 
 SPECULAR = 0.5            # the strength of a white highlight
 SLOTS = 2                 # frames in flight
@@ -95,20 +101,31 @@ def create_context():
                  " (or use --renderer svg)") from None
 
 
-def _gl_flush():
-    """glFlush of the current context, or None: moderngl does not offer it, and without it Mesa
-    starts drawing only when the picture is read, so nothing overlaps."""
+def _gl_functions():
+    """glFlush and a depth blit of the current context, or None each, through ctypes: moderngl offers
+    neither. Without a flush Mesa starts drawing only when the picture is read, so nothing overlaps;
+    moderngl's copy_framebuffer blits depth only alongside each colour attachment, and a shadow map
+    has none (a colour attachment of its size would be written by every shadow pass)."""
     import ctypes
     import ctypes.util
 
     try:
         lib = ctypes.CDLL(ctypes.util.find_library("GL") or "libGL.so.1")
-        flush = lib.glFlush
+        flush, bind, blit = lib.glFlush, lib.glBindFramebuffer, lib.glBlitFramebuffer
     except (OSError, AttributeError):
-        return None
-    flush.restype = None
+        return None, None
+    flush.restype = bind.restype = blit.restype = None
     flush.argtypes = []
-    return flush
+    bind.argtypes = [ctypes.c_uint, ctypes.c_uint]
+    blit.argtypes = [ctypes.c_int] * 8 + [ctypes.c_uint, ctypes.c_uint]
+
+    def copy_depth(dst, src, size: int) -> None:
+        """The depth of framebuffer `src` into `dst` (both size x size)."""
+        bind(0x8CA8, src.glo)          # GL_READ_FRAMEBUFFER
+        bind(0x8CA9, dst.glo)          # GL_DRAW_FRAMEBUFFER
+        blit(0, 0, size, size, 0, 0, size, size, 0x100, 0x2600)   # GL_DEPTH_BUFFER_BIT, GL_NEAREST
+
+    return flush, copy_depth
 
 
 class _Job(NamedTuple):
@@ -121,6 +138,7 @@ class _Job(NamedTuple):
     changed: bool
     dropped: list
     bounds: tuple | None      # (lo, hi): the box the shadows and the ground are fitted to
+    still: int | None         # the still casters' version (`still.StillCasters`), or None: the map drawn whole
 
 
 class _GPUGeometry:
@@ -192,7 +210,9 @@ class GLRenderer(Renderer):
     scene's box every frame); look: a `look.Look` (shadows, occlusion, ground,
     the default line width); shadows, ssao, ground: switch those on (True) or
     off (False) over the look's; line_width: the default `linewidth` (pixels
-    at 720 lines) over the look's.
+    at 720 lines) over the look's; keep_still: keep the shadow map's depth of
+    the casters that keep still between frames (`still.py`; the same pictures,
+    drawn faster where most things keep still), or draw the map whole every frame.
     """
 
     name = "gl"
@@ -200,7 +220,8 @@ class GLRenderer(Renderer):
 
     def __init__(self, size=DEFAULT_SIZE, background=DEFAULT_BACKGROUND, *, samples: int = 0,
                  fxaa: bool = True, camera: Camera | None = None, look: Look = DEFAULT, shadows: bool | None = None,
-                 ssao: bool | None = None, ground: bool | None = None, line_width: float | None = None) -> None:
+                 ssao: bool | None = None, ground: bool | None = None, line_width: float | None = None,
+                 keep_still: bool = True) -> None:
         super().__init__(size, background)
         import moderngl
 
@@ -224,21 +245,29 @@ class GLRenderer(Renderer):
         # picture as soon as it is drawn; Mesa rasterises the frames in the order they were
         # submitted, so the next frame's drawing into the shared target follows the resolve of the last
         self.fxaa = bool(fxaa) and not self.samples
-        self._image = None
+        self._images: list = []
+        self._msaa = None
         if self.samples:
             self._msaa = ctx.framebuffer([ctx.renderbuffer((w, h), 4, samples=self.samples)],
                                          ctx.depth_renderbuffer((w, h), samples=self.samples))
             self._targets = [ctx.framebuffer([ctx.renderbuffer((w, h), 4)]) for _ in range(SLOTS)]
         elif self.fxaa:
-            # drawn into one shared picture, then anti-aliased into the slot's (as the samples are resolved)
-            self._image = ctx.texture((w, h), 4)
-            self._image.repeat_x = self._image.repeat_y = False
-            self._msaa = ctx.framebuffer([self._image], ctx.depth_renderbuffer((w, h)))
+            # drawn into the slot's picture (the slots share a depth buffer), then anti-aliased into
+            # the slot's target by the next submit or fetch, whichever comes first (`_finish`): llvmpipe
+            # waits for a picture to be drawn before it lets a draw read it, and a frame's drawing
+            # should go on while the caller prepares the next one and encodes the last
+            depth = ctx.depth_renderbuffer((w, h))
+            self._images = [ctx.texture((w, h), 4) for _ in range(SLOTS)]
+            for image in self._images:
+                image.repeat_x = image.repeat_y = False
+            self._canvases = [ctx.framebuffer([image], depth) for image in self._images]
             self._targets = [ctx.framebuffer([ctx.renderbuffer((w, h), 4)]) for _ in range(SLOTS)]
         else:
             self._msaa = None
             self._targets = [ctx.framebuffer([ctx.renderbuffer((w, h), 4)], ctx.depth_renderbuffer((w, h)))
                              for _ in range(SLOTS)]
+        if not self.fxaa:
+            self._canvases = [self._msaa if self._msaa is not None else self._targets[s] for s in range(SLOTS)]
         # what the surfaces sample: the shadow map (unit 1) and the occlusion (unit 2), or stand-ins
         self._no_shadow = ctx.depth_texture((1, 1), data=np.ones(1, dtype=np.float32).tobytes())
         self._no_ao = ctx.texture((1, 1), 1, data=b"\xff")
@@ -250,6 +279,9 @@ class GLRenderer(Renderer):
             self._shadow_map.filter = (moderngl.LINEAR, moderngl.LINEAR)
             self._shadow_map.repeat_x = self._shadow_map.repeat_y = False
             self._shadow_fbo = ctx.framebuffer(depth_attachment=self._shadow_map)
+            # the depth of the casters that keep still, copied into the frame's map (see still.py)
+            self._still_map = ctx.depth_texture((sh.size, sh.size))
+            self._still_fbo = ctx.framebuffer(depth_attachment=self._still_map)
         self._ao_depth = self._ao_depth_fbo = self._ao = self._ao_fbo = None
         if self.look.occlusion is not None:
             self._ao_depth = ctx.depth_texture((w, h))
@@ -267,16 +299,22 @@ class GLRenderer(Renderer):
         self._fxaa = program(vertex_shader=glsl.SCREEN_VERTEX, fragment_shader=glsl.FXAA_FRAGMENT)
         self._fxaa_vao = ctx.vertex_array(self._fxaa, [(quad, "2f", "in_pos")])
         self._cache = GeometryCache()
-        self._flush = _gl_flush()
+        self._flush, self._copy_depth = _gl_functions()
+        self.keep_still = bool(keep_still) and self._copy_depth is not None
+        self._still = StillCasters()
+        self._still_drawn: tuple | None = None    # what the still map holds: (version, light's view)
+        self._cast = self._still_redrawn = 0
         self._gpu: dict[int, _GPUGeometry] = {}
         self._instances: list = [None] * SLOTS    # the instance buffer of each slot
         self._capacity = [0] * SLOTS              # instances it holds
         self._slot = 0                            # the slot the next frame is drawn into
         self._in_flight: list[int] = []           # slots submitted and not fetched, oldest first
+        self._unfinished: list[int] = []          # slots drawn whose anti-aliasing pass is not yet submitted
         self._data = np.zeros((0, FLOATS), dtype=np.float32)
         self._linear = np.zeros((0, 4), dtype=np.float32)
         self._layout_key: tuple | None = None
         self._drawn_update = -2  # the kernel update of the realisation laid out last
+        self._follows = False
         self._layout = None
         self._closed = False
         self.stats: dict[str, int] = {}
@@ -292,6 +330,7 @@ class GLRenderer(Renderer):
         update = getattr(realisation, "update", None)
         known = realisation.known_changes() if hasattr(realisation, "known_changes") else None
         follows = update is not None and update == self._drawn_update + 1
+        self._follows = follows
         self._drawn_update = update if update is not None else -2
         if (follows and known is not None and not known.rebuilt and self._layout is not None
                 and not any("geometry" in a or "attributes" in a for a in known.dirtied.values())):
@@ -389,11 +428,15 @@ class GLRenderer(Renderer):
         data = self._data
         # where each batch's instances go in the buffer, opaque first, transparent last
         order = [b for b in batches if not b.transparent] + [b for b in batches if b.transparent]
+        moving = None
+        if self.look.shadows is not None and self.keep_still:
+            moving = self._still.follow(realisation, self._follows, changed)
         draws = []
         first = 0
         for b in order:
             idx = b.indices
             k = len(idx)
+            still = k
             if k > 1 and (b.transparent or b.kind == FILL):
                 # opaque surfaces near to far, so that hidden fragments fail the depth test before
                 # they are shaded; transparent ones far to near, so that they blend in order
@@ -404,6 +447,13 @@ class GLRenderer(Renderer):
                     np.negative(d, out=d)
                 idx = idx[np.argsort(d, kind="stable")]
                 del d
+            if moving is not None and b.kind == FILL and not b.transparent:
+                # the casters that keep still first, those that moved after them: the shadow pass
+                # draws the first into the still map, the others over its copy
+                moves = moving[idx]
+                if moves.any():
+                    idx = np.concatenate([idx[~moves], idx[moves]])
+                    still = k - int(np.count_nonzero(moves))
             block = data[first:first + k]
             # gathered a chunk at a time: a million instances' float64 matrices would be a
             # temporary of 128 MB, a chunk's is 4 MB
@@ -420,13 +470,14 @@ class GLRenderer(Renderer):
                 out[:, 20] = per[part]
             cull = b.info.orientation * (sides.pop() if len(sides) == 1 else 0) if b.kind == FILL else 0
             specular = b.kind == FILL and bool((block[:, 20] >= 0.0).any())   # (a highlight costs a pow)
-            draws.append((b, first, k, cull, specular))
+            draws.append((b, first, k, cull, specular, still))
             first += k
         dropped = self._cache.prune()   # geometries the last two frames did not use
         bounds = None
         if self.look.shadows is not None or self.look.ground is not None:
             bounds = self._bounds(view, batches, world)
-        return _Job(view, scene_lights(realisation, view), draws, total, changed, dropped, bounds)
+        return _Job(view, scene_lights(realisation, view), draws, total, changed, dropped, bounds,
+                    None if moving is None else self._still.version)
 
     @staticmethod
     def _bounds(view, batches, world):
@@ -453,32 +504,47 @@ class GLRenderer(Renderer):
             g = self._gpu.pop(id(info.geometry), None)
             if g is not None:
                 g.release()
+        for s in self._unfinished:   # the last frame's anti-aliasing: drawn by now, while the caller worked
+            self._finish(s)
+        self._unfinished.clear()
         slot = self._slot
         self._ensure_capacity(slot, job.total)
         if job.total:
             self._instances[slot].write(memoryview(self._data[:job.total]).cast("B"))
+        self._cast, self._still_redrawn = 0, 0
         shadowed = self._draw(slot, job)
         if job.changed:
             give_back()   # what laying out and first drawing a new set of batches freed (see give_back)
         self._in_flight.append(slot)
         self._slot = (slot + 1) % SLOTS
         self.stats = {"instances": job.total, "draw_calls": len(job.draws), "geometries": len(self._gpu),
-                      "layout_rebuilt": int(job.changed), "shadow_casters": int(shadowed)}
+                      "layout_rebuilt": int(job.changed), "shadow_casters": int(shadowed),
+                      "shadow_instances_drawn": self._cast, "still_map_drawn": self._still_redrawn}
 
     def fetch(self) -> np.ndarray:
         """The picture of the oldest frame in flight (waits for it to be drawn)."""
         if not self._in_flight:
             raise CharliError("no frame submitted to fetch")
         slot = self._in_flight.pop(0)
+        if slot in self._unfinished:
+            self._unfinished.remove(slot)
+            self._finish(slot)
         return self._read(self._targets[slot])
 
     # ---------------------------------------------------------------- drawing
-    def _fills(self, slot, draws, program, cull: bool = False) -> None:
+    def _fills(self, slot, draws, program, cull: bool = False, part: str = "all") -> int:
         """Every opaque filled batch with `program` (the depth passes), back faces culled where they
-        can be when `cull` (the picture is not flipped there: counter-clockwise is front)."""
+        can be when `cull` (the picture is not flipped there: counter-clockwise is front); `part`
+        "still" or "moving" draws only the instances that keep still or those that moved. Returns
+        the number of instances drawn."""
         ctx, mgl = self.ctx, self._mgl
         ctx.disable(mgl.CULL_FACE)
-        for b, first, k, side, _ in draws:
+        drawn = 0
+        for b, first, k, side, _, still in draws:
+            if part == "still":
+                k = still
+            elif part == "moving":
+                first, k = first + still, k - still
             if k == 0 or b.kind != FILL or b.transparent:
                 continue
             if cull:
@@ -491,6 +557,8 @@ class GLRenderer(Renderer):
             _, _, count = g.buffers_for(self.ctx, FILL)
             if count:
                 self._vao(g, slot, FILL, first, program).render(self._mgl.TRIANGLES, vertices=count, instances=k)
+                drawn += k
+        return drawn
 
     def _shadow_pass(self, slot, job):
         """Draw the shadow map of the light that casts shadows; its view and index, or None."""
@@ -506,13 +574,28 @@ class GLRenderer(Renderer):
         if sv is None:
             return None
         ctx = self.ctx
-        self._shadow_fbo.use()
-        ctx.viewport = (0, 0, sh.size, sh.size)
-        self._shadow_fbo.clear(depth=1.0)
+        vp = np.ascontiguousarray(sv.matrix.T, dtype=np.float32).tobytes()
         ctx.enable(self._mgl.DEPTH_TEST)
         ctx.polygon_offset = (1.5, 2.0)
-        self._depth["u_vp"].write(np.ascontiguousarray(sv.matrix.T, dtype=np.float32).tobytes())
-        self._fills(slot, job.draws, self._depth, cull=True)   # (open surfaces cast from both sides)
+        self._depth["u_vp"].write(vp)
+        if job.still is None:
+            self._shadow_fbo.use()
+            ctx.viewport = (0, 0, sh.size, sh.size)
+            self._shadow_fbo.clear(depth=1.0)
+            self._cast = self._fills(slot, job.draws, self._depth, cull=True)   # (open surfaces cast from both sides)
+        else:
+            # the still casters' depth, drawn when they or the light's view changed, copied into the
+            # frame's map; the casters that moved drawn over it
+            if self._still_drawn != (job.still, vp):
+                self._still_fbo.use()
+                ctx.viewport = (0, 0, sh.size, sh.size)
+                self._still_fbo.clear(depth=1.0)
+                self._cast = self._fills(slot, job.draws, self._depth, cull=True, part="still")
+                self._still_drawn, self._still_redrawn = (job.still, vp), 1
+            self._copy_depth(self._shadow_fbo, self._still_fbo, sh.size)
+            self._shadow_fbo.use()
+            ctx.viewport = (0, 0, sh.size, sh.size)
+            self._cast += self._fills(slot, job.draws, self._depth, cull=True, part="moving")
         ctx.polygon_offset = (0.0, 0.0)
         ctx.disable(self._mgl.CULL_FACE)
         return sv, casters[0]
@@ -563,7 +646,7 @@ class GLRenderer(Renderer):
         flip = np.diag([1.0, -1.0, 1.0, 1.0])
         vp = np.ascontiguousarray((flip @ view.view_projection).T, dtype=np.float32).tobytes()
         occluded = self._occlusion_pass(slot, job, vp, flip)
-        fbo = self._msaa if self._msaa is not None else self._targets[slot]
+        fbo = self._canvases[slot]
         fbo.use()
         ctx.viewport = (0, 0, *self.size)
         ctx.clear(*self.background, 1.0, depth=1.0)
@@ -579,7 +662,7 @@ class GLRenderer(Renderer):
         taps = min(self.look.shadows.taps, glsl.MAX_TAPS) if shadow is not None else 0
         fbo.depth_mask = True
         ground_drawn = self.look.ground is None or job.bounds is None
-        for b, first, k, cull, specular in job.draws:
+        for b, first, k, cull, specular, _ in job.draws:
             if not ground_drawn and b.transparent:
                 self._draw_ground(job, shadow, taps, occluded)
                 ground_drawn = True
@@ -611,16 +694,24 @@ class GLRenderer(Renderer):
         ctx.disable(mgl.CULL_FACE | mgl.BLEND)
         ctx.front_face = "ccw"
         if self.fxaa:
-            self._targets[slot].use()
-            ctx.disable(mgl.DEPTH_TEST)
-            self._image.use(location=4)
-            _uniforms(self._fxaa, {"u_image": 4, "u_texel": (1.0 / self.size[0], 1.0 / self.size[1])})
-            self._fxaa_vao.render(mgl.TRIANGLE_STRIP)
+            self._unfinished.append(slot)   # anti-aliased by `_finish`
         elif self._msaa is not None:
             ctx.copy_framebuffer(self._targets[slot], self._msaa)   # resolve the samples
         if self._flush is not None:
             self._flush()   # Mesa's threads start drawing now, while the caller goes on
         return shadow is not None
+
+    def _finish(self, slot: int) -> None:
+        """Anti-alias a slot's drawn picture into its target (FXAA), and flush."""
+        ctx, mgl = self.ctx, self._mgl
+        self._targets[slot].use()
+        ctx.viewport = (0, 0, *self.size)
+        ctx.disable(mgl.DEPTH_TEST | mgl.CULL_FACE | mgl.BLEND)
+        self._images[slot].use(location=4)
+        _uniforms(self._fxaa, {"u_image": 4, "u_texel": (1.0 / self.size[0], 1.0 / self.size[1])})
+        self._fxaa_vao.render(mgl.TRIANGLE_STRIP)
+        if self._flush is not None:
+            self._flush()
 
     def _program(self, what: str, *combination):
         """The surface or ground program of a combination (made once), its frame's uniforms set."""

@@ -212,16 +212,20 @@ def pictures(kernel, renderer, frames):
             yield f, renderer.render(kernel.realisation_for(renderer.accepts))
         return
     # two frames in flight: frame n is drawn by Mesa's threads while frame n+1 is prepared and set
-    # up on this one, then n is fetched before n+2 is submitted
+    # up on this one, then n is fetched before n+2 is submitted. The picture fetched is handed on
+    # (encoded) after n+2 is submitted, so that Mesa's threads draw while it is encoded
     pending: list[int] = []
     try:
         for f in frames:
             kernel.goto_frame(f)
             job = renderer.prepare(kernel.realisation_for(renderer.accepts))
+            done = None
             if len(pending) == 2:
-                yield pending.pop(0), renderer.fetch()
+                done = pending.pop(0), renderer.fetch()
             renderer.submit(job)
             pending.append(f)
+            if done is not None:
+                yield done
         while pending:
             yield pending.pop(0), renderer.fetch()
     finally:

@@ -164,7 +164,7 @@ def test_instances_share_geometry_and_the_layout_is_reused_between_frames(gl):
     r = gl()
     a = r.render(k.goto_frame(0))
     assert r.stats == {"instances": 100, "draw_calls": 1, "geometries": 1, "layout_rebuilt": 1,
-                       "shadow_casters": 1}
+                       "shadow_casters": 1, "shadow_instances_drawn": 100, "still_map_drawn": 0}
     b = r.render(k.goto_frame(3))
     assert r.stats["layout_rebuilt"] == 0 and r.stats["geometries"] == 1
     assert (a != b).any()     # the turning cubes moved
@@ -267,7 +267,7 @@ def test_a_frame_gathered_in_small_chunks_is_the_picture_gathered_in_one(gl, mon
         job = r.prepare(charli.loads(text).goto_frame(0))
         data = r._data[:job.total].copy()
         r.submit(job)
-        return r.fetch(), data, [(b.transparent, first, k, cull, sp) for b, first, k, cull, sp in job.draws], job.view
+        return r.fetch(), data, [(b.transparent, first, k, cull, sp) for b, first, k, cull, sp, _ in job.draws], job.view
 
     whole, data, draws, view = frame()
     monkeypatch.setattr(glmod, "CHUNK", 3)

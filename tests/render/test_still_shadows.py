@@ -1,0 +1,75 @@
+"""The shadow map of the casters that keep still, kept between frames (charli.render.still): the
+pictures are those of a map drawn whole every frame, and only the casters that moved are drawn."""
+
+import numpy as np
+
+import charli
+from charli.render.loop import hold_camera, pictures
+
+# a field of posts on a floor; one post slides across the field through the others' shadows and a
+# second turns, and a third starts moving only after frame 4 (the still map is drawn again then)
+FIELD = """
+def field
+    for i = 0 to 35
+        cube(0.5) scale(1, 3, 1) translate(i % 6 - 2.5, 0.75, floor(i / 6) - 2.5);
+    end;
+end;
+field;
+cube(0.6) translate({-3 at 0 sec linear 3 at 10/24 sec}, 0.3, 0.5);
+cube(0.7) rotatey({0 at 0 sec linear 90 at 10/24 sec}) translate(0.5, 2.2, -0.5);
+cube(0.4) translate(-1, {2.5 at 4/24 sec linear 0.4 at 10/24 sec}, 1.8);
+"""
+FRAMES = range(0, 11)
+
+
+def run(gl, keep_still, frames=FRAMES):
+    k = charli.loads(FIELD)
+    camera = hold_camera(k, frames, (200, 150), ground=True)
+    r = gl(size=(200, 150), camera=camera, ground=True, keep_still=keep_still)
+    out, drawn, redrawn = [], [], []
+    # two frames in flight, as `charli render` draws them
+    real_submit = r.submit
+
+    def submit(job):
+        real_submit(job)
+        drawn.append(r.stats["shadow_instances_drawn"])
+        redrawn.append(r.stats["still_map_drawn"])
+
+    r.submit = submit
+    for _, px in pictures(k, r, frames):
+        out.append(px.astype(int))
+    return out, drawn, redrawn
+
+
+def test_kept_still_casters_draw_the_pictures_of_a_map_drawn_whole(gl):
+    kept, drawn, redrawn = run(gl, True)
+    whole, drawn_whole, _ = run(gl, False)
+    assert len(kept) == len(whole) == len(FRAMES)
+    for f, (a, b) in enumerate(zip(kept, whole)):
+        diff = np.abs(a - b).max(axis=-1)
+        assert (diff > 2).sum() <= 3, f"frame {f}: {(diff > 2).sum()} pixels differ"
+    # the slider's shadow moves: the pictures are not all one
+    assert np.abs(kept[0] - kept[-1]).max() > 40
+    # the whole map every frame: 39 casters; kept: the first frame draws every caster (nothing is
+    # known to move yet), then the still map is drawn once more when the movers are known and again
+    # when the third starts, and otherwise only the movers are drawn
+    assert drawn_whole == [39] * len(FRAMES)
+    assert drawn[0] == 39 and redrawn[0] == 0
+    assert redrawn == [0, 1, 0, 0, 0, 1, 0, 0, 0, 0, 0]      # (the third leaves its place after frame 4)
+    assert drawn == [39, 39, 2, 2, 2, 39, 3, 3, 3, 3, 3]
+
+
+def test_a_frame_the_renderer_did_not_see_the_change_to_draws_the_map_whole(gl):
+    # the kernel's change report covers one update: after an update that was not drawn, which
+    # casters moved since the last picture is not known, so the map is drawn whole and kept again
+    k = charli.loads(FIELD)
+    r = gl(size=(200, 150), ground=True, camera=hold_camera(k, FRAMES, (200, 150), ground=True))
+    seen = []
+    for f in (0, 1, 2, 3):
+        r.render(k.goto_frame(f))
+        seen.append((r.stats["shadow_instances_drawn"], r.stats["still_map_drawn"]))
+    k.goto_frame(7)
+    for f in (8, 9, 10):
+        r.render(k.goto_frame(f))
+        seen.append((r.stats["shadow_instances_drawn"], r.stats["still_map_drawn"]))
+    assert seen == [(39, 0), (39, 1), (2, 0), (2, 0), (39, 0), (39, 1), (3, 0)]
