@@ -5,17 +5,19 @@ BIN := $(VENV)/bin
 
 .PHONY: demo test clean studio-assets notebook-assets docs
 
+# the venv's own pip (Python 3.11's is 23.2) installs an editable pyproject project; upgrading it first
+# asked the index and cost minutes where the index is slow. --no-compile: each module is compiled when
+# it is first imported rather than all of every dependency at install (half of the install's time)
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip
 
 # stamp files: reinstall when pyproject.toml changes
 $(VENV)/.installed: pyproject.toml | $(BIN)/python
-	$(BIN)/python -m pip install --quiet -e .
+	$(BIN)/python -m pip install --quiet --no-compile -e .
 	touch $@
 
 $(VENV)/.dev-installed: pyproject.toml | $(BIN)/python
-	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	$(BIN)/python -m pip install --quiet --no-compile -e '.[dev]'
 	touch $(VENV)/.installed $@
 
 demo: $(VENV)/.installed
