@@ -76,6 +76,7 @@ from .lights import scene_lights
 from .look import DEFAULT, Look, line_pixels
 from .scene import CHUNK, FILL, WIRE, GeometryCache, contrast, handedness, layout, rows, touch, world_bounds
 from .shadows import ground_plane, poisson_taps, shadow_view
+from .glcalls import gl_functions
 from .still import StillCasters
 
 SPECULAR = 0.5            # the strength of a white highlight
@@ -99,33 +100,6 @@ def create_context():
             f"cannot create an OpenGL context for the gl renderer: {exc}",
             hint=f"install EGL and Mesa's software rasteriser: apt-get install {DEBIAN_PACKAGES}"
                  " (or use --renderer svg)") from None
-
-
-def _gl_functions():
-    """glFlush and a depth blit of the current context, or None each, through ctypes: moderngl offers
-    neither. Without a flush Mesa starts drawing only when the picture is read, so nothing overlaps;
-    moderngl's copy_framebuffer blits depth only alongside each colour attachment, and a shadow map
-    has none (a colour attachment of its size would be written by every shadow pass)."""
-    import ctypes
-    import ctypes.util
-
-    try:
-        lib = ctypes.CDLL(ctypes.util.find_library("GL") or "libGL.so.1")
-        flush, bind, blit = lib.glFlush, lib.glBindFramebuffer, lib.glBlitFramebuffer
-    except (OSError, AttributeError):
-        return None, None
-    flush.restype = bind.restype = blit.restype = None
-    flush.argtypes = []
-    bind.argtypes = [ctypes.c_uint, ctypes.c_uint]
-    blit.argtypes = [ctypes.c_int] * 8 + [ctypes.c_uint, ctypes.c_uint]
-
-    def copy_depth(dst, src, size: int) -> None:
-        """The depth of framebuffer `src` into `dst` (both size x size)."""
-        bind(0x8CA8, src.glo)          # GL_READ_FRAMEBUFFER
-        bind(0x8CA9, dst.glo)          # GL_DRAW_FRAMEBUFFER
-        blit(0, 0, size, size, 0, 0, size, size, 0x100, 0x2600)   # GL_DEPTH_BUFFER_BIT, GL_NEAREST
-
-    return flush, copy_depth
 
 
 class _Job(NamedTuple):
@@ -299,7 +273,7 @@ class GLRenderer(Renderer):
         self._fxaa = program(vertex_shader=glsl.SCREEN_VERTEX, fragment_shader=glsl.FXAA_FRAGMENT)
         self._fxaa_vao = ctx.vertex_array(self._fxaa, [(quad, "2f", "in_pos")])
         self._cache = GeometryCache()
-        self._flush, self._copy_depth = _gl_functions()
+        self._flush, self._copy_depth = gl_functions()
         self.keep_still = bool(keep_still) and self._copy_depth is not None
         self._still = StillCasters()
         self._still_drawn: tuple | None = None    # what the still map holds: (version, light's view)

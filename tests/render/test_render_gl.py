@@ -277,3 +277,19 @@ def test_a_frame_gathered_in_small_chunks_is_the_picture_gathered_in_one(gl, mon
     assert (view.near, view.far) == (view3.near, view3.far)
     assert np.array_equal(data, data3)
     assert np.array_equal(whole, chunked)
+
+
+def test_frames_in_flight_are_the_pictures_drawn_one_at_a_time(gl):
+    # the render loop keeps two frames in flight and submits a frame's anti-aliasing with the next
+    # frame: each picture is the one a lone render draws of that frame
+    from charli.render.loop import pictures
+
+    text = FRONT + "cube(1) rotatey({0 at 0 sec linear 90 at 5/24 sec}) colour(0.9, 0.3, 0.2);" \
+                   "cube(0.5) translate({-2 at 0 sec linear 2 at 5/24 sec}, -1, 0);"
+    flying = [px for _, px in pictures(charli.loads(text), gl(fxaa=True), range(6))]
+    k, alone = charli.loads(text), gl(fxaa=True)
+    one_by_one = [alone.render(k.goto_frame(f)) for f in range(6)]
+    assert len(flying) == 6
+    for a, b in zip(flying, one_by_one):
+        assert np.array_equal(a, b)
+    assert not np.array_equal(flying[0], flying[5])
