@@ -278,6 +278,7 @@ class GLRenderer(Renderer):
         self._still = StillCasters()
         self._still_drawn: tuple | None = None    # what the still map holds: (version, light's view)
         self._cast = self._still_redrawn = 0
+        self._last_vp: bytes | None = None        # the light's view of the last shadow pass
         self._gpu: dict[int, _GPUGeometry] = {}
         self._instances: list = [None] * SLOTS    # the instance buffer of each slot
         self._capacity = [0] * SLOTS              # instances it holds
@@ -552,7 +553,10 @@ class GLRenderer(Renderer):
         ctx.enable(self._mgl.DEPTH_TEST)
         ctx.polygon_offset = (1.5, 2.0)
         self._depth["u_vp"].write(vp)
-        if job.still is None:
+        # a light's view that moves every frame (the box of a camera fitted to each frame) would
+        # have the still map drawn every frame too: it is kept from the second frame of a view on
+        follows_view, self._last_vp = vp == self._last_vp, vp
+        if job.still is None or (not follows_view and self._still_drawn != (job.still, vp)):
             self._shadow_fbo.use()
             ctx.viewport = (0, 0, sh.size, sh.size)
             self._shadow_fbo.clear(depth=1.0)

@@ -73,3 +73,15 @@ def test_a_frame_the_renderer_did_not_see_the_change_to_draws_the_map_whole(gl):
         r.render(k.goto_frame(f))
         seen.append((r.stats["shadow_instances_drawn"], r.stats["still_map_drawn"]))
     assert seen == [(39, 0), (39, 1), (2, 0), (2, 0), (39, 0), (39, 1), (3, 0)]
+
+
+def test_a_light_view_that_moves_every_frame_draws_the_map_whole(gl):
+    # fitted to each frame, the shadow map's view follows a cube rising above the field: a kept
+    # still map would be drawn again every frame, so none is kept
+    k = charli.loads(FIELD + "cube(0.3) translate(2, {3 at 0 sec linear 6 at 10/24 sec}, 2);")
+    r = gl(size=(200, 150), ground=True)
+    seen = []
+    for f in range(0, 6):
+        r.render(k.goto_frame(f))
+        seen.append((r.stats["shadow_instances_drawn"], r.stats["still_map_drawn"]))
+    assert seen == [(40, 0)] * 6
