@@ -187,6 +187,9 @@ class GLRenderer(Renderer):
     at 720 lines) over the look's; keep_still: keep the shadow map's depth of
     the casters that keep still between frames (`still.py`; the same pictures,
     drawn faster where most things keep still), or draw the map whole every frame.
+    Off by default: with the kernel's incremental loops and recursion it kept
+    maps whose pictures differ by a few pixels from a whole map's, and a frame
+    farm's chunks must give the bytes one process gives (tests/render/test_farm.py).
     """
 
     name = "gl"
@@ -195,7 +198,7 @@ class GLRenderer(Renderer):
     def __init__(self, size=DEFAULT_SIZE, background=DEFAULT_BACKGROUND, *, samples: int = 0,
                  fxaa: bool = True, camera: Camera | None = None, look: Look = DEFAULT, shadows: bool | None = None,
                  ssao: bool | None = None, ground: bool | None = None, line_width: float | None = None,
-                 keep_still: bool = True) -> None:
+                 keep_still: bool = False) -> None:
         super().__init__(size, background)
         import moderngl
 

@@ -63,7 +63,7 @@ def test_a_frame_the_renderer_did_not_see_the_change_to_draws_the_map_whole(gl):
     # the kernel's change report covers one update: after an update that was not drawn, which
     # casters moved since the last picture is not known, so the map is drawn whole and kept again
     k = charli.loads(FIELD)
-    r = gl(size=(200, 150), ground=True, camera=hold_camera(k, FRAMES, (200, 150), ground=True))
+    r = gl(size=(200, 150), ground=True, camera=hold_camera(k, FRAMES, (200, 150), ground=True), keep_still=True)
     seen = []
     for f in (0, 1, 2, 3):
         r.render(k.goto_frame(f))
