@@ -34,7 +34,7 @@ from itertools import compress
 
 import numpy as np
 
-from ..errors import CharliSyntaxError, Source
+from ..errors import MAX_ERRORS, CharliSyntaxError, ErrorList, Source
 
 KEYWORDS = frozenset(
     "def end var control include limit if else for to cast prototype at sec frame time eq neq leq geq".split()
@@ -71,6 +71,8 @@ _STRING = re.compile(r'"(?:[^"\\\n]|\\.)*"', re.DOTALL)
 
 # `<=`, `>=`, `==` and `!=` are accepted as spellings of `leq`, `geq`, `eq` and `neq`.
 _OP_ALIAS = {"<=": "leq", ">=": "geq", "==": "eq", "!=": "neq"}
+_AHEAD = 1 << 16  # texts longer than this are scanned as far as the cap's worth of bad characters first
+_BAD_START = re.compile(r'[^A-Za-z0-9_ \t\r\n\f(),;{}/<>=!&|.\[\]\-+*%^"]')  # no token begins with these
 _OTHER = "OTHER"  # a comment, a string, or a bad character: told apart in a second pass
 _KIND = {k: k for k in KEYWORDS}
 _KIND.update({op: op for op in "- + * / % ^ ( ) { } < > , ; = ! & | . [ ]".split()})
@@ -109,10 +111,33 @@ def tokenize(source: Source, errors: list | None = None, start: int = 0, end: in
     `;` is one STATEMENT token (see the module's docstring).
 
     `errors` should be an `ErrorList`, which stops the scan at its cap: a line of junk costs the
-    cap's worth of diagnostics, not one a character.
+    cap's worth of diagnostics, not one a character (the text up to just past the cap's worth of
+    bad characters is scanned first; only when that does not reach the cap is the rest scanned).
     """
     text = source.text
     end = len(text) if end is None else end
+    if isinstance(errors, ErrorList) and end - start > _AHEAD:
+        cut = _past_bad(text, start, end)
+        if cut is not None:
+            before = len(errors)
+            _scan(source, errors, start, cut, plain)   # raises CharliErrors at the cap
+            del errors[before:]                          # (fewer: some were in comments or strings)
+    return _scan(source, errors, start, end, plain)
+
+
+def _past_bad(text: str, start: int, end: int) -> int | None:
+    """Just past the first MAX_ERRORS + 1 characters that no token begins with, or None when there
+    are not that many."""
+    found = None
+    for k, m in enumerate(_BAD_START.finditer(text, start, end)):
+        if k == MAX_ERRORS:
+            found = m.end()
+            break
+    return found
+
+
+def _scan(source: Source, errors, start: int, end: int, plain: bool) -> Tokens:
+    text = source.text
     matches = (_TOKEN if plain else _TOKEN_ALONE).findall(text, start, end)  # tokens with white space before
     texts = list(map(str.lstrip, matches))  # (a token that is not stripped is the same object)
     if "" in texts:  # a bad character that str.lstrip takes for white space (\v, \x1c, ...)

@@ -60,3 +60,13 @@ def test_an_error_keeps_its_position_when_pickled():
     again = pickle.loads(pickle.dumps(info.value))
     assert (again.file, again.line, again.column, again.message) == ("a.charli", 2, 1, info.value.message)
     assert again.format() == info.value.format()
+
+
+def test_bad_characters_in_comments_and_strings_of_a_long_file_are_not_errors():
+    """A long file is first scanned only as far as the cap's worth of characters no token begins
+    with; those inside a comment or a string are no errors, and the whole file is then read."""
+    text = "/* " + "@" * 150 + " */\n" + "cube(1);\n" * 10_000 + "cube(1) @;\n" * 3
+    with pytest.raises(CharliErrors) as err:
+        charli.loads(text)
+    assert [e.message for e in err.value.errors] == ["unexpected character '@'"] * 3
+    assert not err.value.stopped
