@@ -157,7 +157,7 @@ async def test_semantic_tokens(client: LanguageClient):
 async def test_definition_and_references_across_an_include(client: LanguageClient, tmp_path):
     """A name read from an included file goes to its declaration in that file; its references are
     that declaration and the uses in the document."""
-    lib = "// a library\nvar height = 2;\ndef tower(n)\n    cube(1) scaley(n);\nend;\n"
+    lib = "// a library\nvar height = 2;\ndef tower(n)\n    cube(1) scale(1, n, 1);\nend;\n"
     (tmp_path / "lib.charli").write_text(lib)
     main = 'include "lib.charli";\ntower(height) translatex(1);\ntower(3);\n'
     uri = (tmp_path / "main.charli").as_uri()
