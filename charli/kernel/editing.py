@@ -457,7 +457,9 @@ class EditingMixin:
             else:
                 final[v._index] = edit.replace_at(final[v._index], v._steps, number)
             v.released = True
-        moved = any(v.track.value != v.original for v in session.valuators)
+        # (-0.0 and 0.0 are written apart, `-0` and `0`: a move between them is a move)
+        moved = any(v.track.value != v.original or math.copysign(1.0, v.track.value) != math.copysign(1.0, v.original)
+                    for v in session.valuators)
         new = final if moved else session.original
         change = edit.SetField(node=session.node, items=session.items, obj=session.holder, attr=session.attr,
                                old=current, new=new)

@@ -210,10 +210,11 @@ class Program:
             self.compiled.pop(node, None)
             self.runs_of.pop(node, None)
             self.layouts.pop(node, None)
-        for node in changed - patched:
-            cn = self.by_node[node]
-            cn.__init__(new.facts[node], self.source)
-            self.compile_node(cn)
+        again_whole = changed - patched
+        for node in again_whole:  # every node's own facts first (`leaf`, ...): a caller compiled before its
+            self.by_node[node].__init__(new.facts[node], self.source)   # callee reads the callee's
+        for node in again_whole:
+            self.compile_node(self.by_node[node])
         self.reusable = {}
         self.reusable_runs = {}
         for cn in self.cnodes:  # (the valuators a body reads change with edits inside the nodes it enters)
@@ -260,9 +261,9 @@ class Program:
     def facts_changed(node, old, new) -> bool:
         f, g = new.facts[node], old.facts[node]
         return ((f.varying, f.reach, f.free, f.writes_outer, f.reads_time, f.volatile, f.nslots,
-                 f.takes_models, f.env)
+                 f.takes_models, f.env, f.direct_calls)
                 != (g.varying, g.reach, g.free, g.writes_outer, g.reads_time, g.volatile, g.nslots,
-                    g.takes_models, g.env)
+                    g.takes_models, g.env, g.direct_calls)
                 or bool(f.direct_reads & (new.varying ^ old.varying)))
 
     # -------------------------------------------------------------------- bodies

@@ -220,3 +220,20 @@ def test_undo_remembers_a_bounded_number_of_steps():
     while k.undo():
         pass
     assert k.to_script() == "cube(4);\n"  # back to the oldest step remembered
+
+
+def test_undoing_the_removal_of_a_recursive_instance_realises_it_again():
+    """Removing a model's only instance makes it a leaf; undoing makes it recurse again. Its caller is
+    compiled with it, and must see it as it is now whatever order the two are compiled in (the order
+    of a set: several kernels are tried; before the fix about half of them realised nothing)."""
+    text = "def m1\n    m1 translatex(0) cast to mesh;\n    limit 3;\nend;\nm1;\n"
+    for n in range(20):
+        k = charli.loads(text, f"f{n}.charli", max_records=200_000 + n)
+        k.goto_frame(0)
+        before = [(r.kind, r.name) for r in k.realisation.records]
+        item = next(it for it in k.node("m1").items if getattr(it, "name", "") == "m1")
+        k.remove_item(item)
+        k.goto_frame(0)
+        k.undo()
+        k.goto_frame(0)
+        assert [(r.kind, r.name) for r in k.realisation.records] == before, n

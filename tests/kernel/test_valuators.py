@@ -296,3 +296,16 @@ def test_a_valuator_moved_on_a_frame_replayed_from_a_capture():
     for f in (0, 5):
         fresh.goto_frame(f)
     assert snapshot(k) == snapshot(fresh)
+
+
+def test_a_valuator_moved_from_minus_zero_to_zero_writes_zero():
+    """-0 and 0 are written apart (`-0` keeps its sign), so moving a valuator from one to the other is
+    a move: released, the script says the value it was left at (the property test's failing case)."""
+    k = charli.loads("cube(-(0));\n")
+    k.goto_frame(0)
+    v = k.valuator(**k.numbers()[0].address)
+    v.value = 0.0
+    k.refresh()
+    bound = k.to_script()
+    v.release()
+    assert bound == k.to_script() == "cube(0);\n"
