@@ -41,7 +41,7 @@ hidden fragments fail the depth test before they are shaded), one write of
 the instance buffer, the shadow map's depth pass, a draw call per geometry,
 and the read-back. The shadow map's depth of the casters that keep still is
 kept between frames (`still.py`): a frame copies it and draws only the
-casters that moved over it. Vertices carry only positions: llvmpipe shades vertices
+casters that moved over it; each frame in flight has a map of its own. Vertices carry only positions: llvmpipe shades vertices
 on one thread, so a cube is 8 vertex runs an instance, not 24, and lighting
 is done per pixel, where llvmpipe's threads share the work. Back faces of
 closed, consistently outward surfaces are culled.
@@ -186,10 +186,9 @@ class GLRenderer(Renderer):
     off (False) over the look's; line_width: the default `linewidth` (pixels
     at 720 lines) over the look's; keep_still: keep the shadow map's depth of
     the casters that keep still between frames (`still.py`; the same pictures,
-    drawn faster where most things keep still), or draw the map whole every frame.
-    Off by default: with the kernel's incremental loops and recursion it kept
-    maps whose pictures differ by a few pixels from a whole map's, and a frame
-    farm's chunks must give the bytes one process gives (tests/render/test_farm.py).
+    drawn faster where most things keep still; on by default), or draw the map
+    whole every frame. A frame gives the same bytes either way, first in a farm's
+    chunk or after others (tests/render/test_still_shadows.py, test_farm.py).
     """
 
     name = "gl"
@@ -198,7 +197,7 @@ class GLRenderer(Renderer):
     def __init__(self, size=DEFAULT_SIZE, background=DEFAULT_BACKGROUND, *, samples: int = 0,
                  fxaa: bool = True, camera: Camera | None = None, look: Look = DEFAULT, shadows: bool | None = None,
                  ssao: bool | None = None, ground: bool | None = None, line_width: float | None = None,
-                 keep_still: bool = False) -> None:
+                 keep_still: bool = True) -> None:
         super().__init__(size, background)
         import moderngl
 
@@ -248,14 +247,19 @@ class GLRenderer(Renderer):
         # what the surfaces sample: the shadow map (unit 1) and the occlusion (unit 2), or stand-ins
         self._no_shadow = ctx.depth_texture((1, 1), data=np.ones(1, dtype=np.float32).tobytes())
         self._no_ao = ctx.texture((1, 1), 1, data=b"\xff")
-        self._shadow_map = self._shadow_fbo = None
+        self._shadow_maps: list = []
+        self._shadow_fbos: list = []
         sh = self.look.shadows
         if sh is not None:
-            self._shadow_map = ctx.depth_texture((sh.size, sh.size))
-            self._shadow_map.compare_func = "<="
-            self._shadow_map.filter = (moderngl.LINEAR, moderngl.LINEAR)
-            self._shadow_map.repeat_x = self._shadow_map.repeat_y = False
-            self._shadow_fbo = ctx.framebuffer(depth_attachment=self._shadow_map)
+            # a map a slot: the next frame's shadow pass (with the still map's copy, a blit outside
+            # moderngl's tracking) never writes the map a frame still in flight reads
+            for _ in range(SLOTS):
+                shadow_map = ctx.depth_texture((sh.size, sh.size))
+                shadow_map.compare_func = "<="
+                shadow_map.filter = (moderngl.LINEAR, moderngl.LINEAR)
+                shadow_map.repeat_x = shadow_map.repeat_y = False
+                self._shadow_maps.append(shadow_map)
+                self._shadow_fbos.append(ctx.framebuffer(depth_attachment=shadow_map))
             # the depth of the casters that keep still, copied into the frame's map (see still.py)
             self._still_map = ctx.depth_texture((sh.size, sh.size))
             self._still_fbo = ctx.framebuffer(depth_attachment=self._still_map)
@@ -552,6 +556,7 @@ class GLRenderer(Renderer):
         if sv is None:
             return None
         ctx = self.ctx
+        target = self._shadow_fbos[slot]
         vp = np.ascontiguousarray(sv.matrix.T, dtype=np.float32).tobytes()
         ctx.enable(self._mgl.DEPTH_TEST)
         ctx.polygon_offset = (1.5, 2.0)
@@ -560,9 +565,9 @@ class GLRenderer(Renderer):
         # have the still map drawn every frame too: it is kept from the second frame of a view on
         follows_view, self._last_vp = vp == self._last_vp, vp
         if job.still is None or (not follows_view and self._still_drawn != (job.still, vp)):
-            self._shadow_fbo.use()
+            target.use()
             ctx.viewport = (0, 0, sh.size, sh.size)
-            self._shadow_fbo.clear(depth=1.0)
+            target.clear(depth=1.0)
             self._cast = self._fills(slot, job.draws, self._depth, cull=True)   # (open surfaces cast from both sides)
         else:
             # the still casters' depth, drawn when they or the light's view changed, copied into the
@@ -573,8 +578,8 @@ class GLRenderer(Renderer):
                 self._still_fbo.clear(depth=1.0)
                 self._cast = self._fills(slot, job.draws, self._depth, cull=True, part="still")
                 self._still_drawn, self._still_redrawn = (job.still, vp), 1
-            self._copy_depth(self._shadow_fbo, self._still_fbo, sh.size)
-            self._shadow_fbo.use()
+            self._copy_depth(target, self._still_fbo, sh.size)
+            target.use()
             ctx.viewport = (0, 0, sh.size, sh.size)
             self._cast += self._fills(slot, job.draws, self._depth, cull=True, part="moving")
         ctx.polygon_offset = (0.0, 0.0)
@@ -633,7 +638,7 @@ class GLRenderer(Renderer):
         ctx.clear(*self.background, 1.0, depth=1.0)
         ctx.enable(mgl.DEPTH_TEST)
         ctx.blend_func = mgl.SRC_ALPHA, mgl.ONE_MINUS_SRC_ALPHA
-        (self._shadow_map if shadow is not None else self._no_shadow).use(location=1)
+        (self._shadow_maps[slot] if shadow is not None else self._no_shadow).use(location=1)
         (self._ao if occluded else self._no_ao).use(location=2)
         common, kinds, shadowed = self._light_uniforms(view, job.lights, shadow)
         common.update({"u_vp": vp, "u_viewport": tuple(float(x) for x in self.size), "u_shadow_map": 1,

@@ -15,7 +15,9 @@ from PIL import Image
 import charli
 from charli.cli import main
 from charli.render.farm import MAX_CHUNK, chunk_size, chunks, farm, farm_source, local_cluster_options
-from charli.render.loop import render
+from charli.render.gl import GLRenderer
+from charli.render.loop import hold_camera, pictures, render
+from test_still_shadows import FIELD   # (pytest puts this directory on the path)
 
 # an animated recursive H (every level moves), a spinning mesh read from a file beside the script
 # (the workers must find it there) and a sliding cube; no camera: the farm holds the same default
@@ -56,6 +58,16 @@ def single(scene, out, frames=FRAMES):
     """What one process renders: the reference."""
     render(charli.load(scene), out, frames=frames, size=SIZE)
     return out
+
+
+def decoded(path):
+    """A video's decoded pictures. (Its bytes are not compared: libx264 through PyAV writes other bytes,
+    and slightly other pictures, for the same frames from run to run, in one process alone too,
+    measured with the pictures handed to the encoder equal byte for byte.)"""
+    import av
+
+    with av.open(str(path)) as video:
+        return [f.to_ndarray(format="rgb24").astype(np.int16) for f in video.decode(video=0)]
 
 
 def pattern_hashes(pattern, frames=FRAMES):
@@ -148,8 +160,37 @@ def test_video_assembled_in_frame_order(gl, scene, tmp_path, cluster):
     out = tmp_path / "farm.mp4"
     result = farm(charli.load(scene), str(out), scheduler=address, frames=FRAMES, size=SIZE, chunk=4)
     assert result.files == [str(out)] and result.frames == len(FRAMES)
-    assert out.read_bytes() == open(one, "rb").read()          # x264 is deterministic: same frames in
+    farm_frames, one_frames = decoded(out), decoded(one)
+    assert len(farm_frames) == len(one_frames) == len(FRAMES)
+    # in frame order: each of the farm's pictures is, of one process's, nearest the one of its frame
+    for i, picture in enumerate(farm_frames):
+        distance = [np.abs(picture - other).mean() for other in one_frames]
+        assert int(np.argmin(distance)) == i and distance[i] < 1.0, (i, distance[i])
     assert sorted(os.listdir(tmp_path)) == ["farm.mp4", "one.mp4", "scene.charli", "tetra.obj"]
+
+
+def test_kept_still_shadow_maps_give_one_process_bytes(gl, tmp_path, cluster):
+    # a field of posts of which three move: one process keeps the still casters' shadow map (the gl
+    # renderer's default) from its second frame on; each chunk draws its first frame's map whole
+    address, _ = cluster
+    scene = tmp_path / "field.charli"
+    scene.write_text(FIELD)
+    frames = range(0, 11)
+    k = charli.load(str(scene))
+    with GLRenderer(size=SIZE, camera=hold_camera(k, frames, SIZE, ground=True)) as r:
+        drawn = []
+        for _ in pictures(k, r, frames):
+            drawn.append(r.stats["shadow_instances_drawn"])
+    assert min(drawn) < 39                                     # the still map was kept
+    one = str(tmp_path / "one.gif")
+    render(charli.load(str(scene)), one, frames=frames, size=SIZE)
+    reference = pattern_hashes(single(str(scene), str(tmp_path / "one" / "%03d.png"), frames), frames)
+    pattern = str(tmp_path / "farm" / "%03d.png")
+    farm(charli.load(str(scene)), pattern, scheduler=address, frames=frames, size=SIZE, chunk=3)
+    assert pattern_hashes(pattern, frames) == reference
+    out = tmp_path / "farm.gif"
+    farm(charli.load(str(scene)), str(out), scheduler=address, frames=frames, size=SIZE, chunk=4)
+    assert out.read_bytes() == open(one, "rb").read()
 
 
 def test_cli_workers_gif_identical_to_one_process(gl, scene, tmp_path):

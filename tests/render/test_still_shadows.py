@@ -1,5 +1,6 @@
-"""The shadow map of the casters that keep still, kept between frames (charli.render.still): the
-pictures are those of a map drawn whole every frame, and only the casters that moved are drawn."""
+"""The shadow map of the casters that keep still, kept between frames (charli.render.still, the gl
+renderer's default): the pictures are those of a map drawn whole every frame, byte for byte, and only
+the casters that moved are drawn."""
 
 import numpy as np
 
@@ -22,9 +23,24 @@ cube(0.4) translate(-1, {2.5 at 4/24 sec linear 0.4 at 10/24 sec}, 1.8);
 FRAMES = range(0, 11)
 
 
+def test_the_still_map_is_kept_by_default(gl):
+    assert gl(size=(64, 48)).keep_still
+
+
+def test_a_frame_gives_the_same_bytes_first_in_a_chunk_or_after_others(gl):
+    # a frame farm's chunk starts anywhere: its first frame draws the map whole, the same frame
+    # after others in one process draws the movers over the kept still map
+    kept, drawn, _ = run(gl, True)
+    assert min(drawn) < 39                       # (the still map was used)
+    for f in (1, 3, 6, 9):
+        alone, first, _ = run(gl, True, range(f, f + 2))
+        assert first[0] == 39
+        assert np.array_equal(alone[0], kept[f]) and np.array_equal(alone[1], kept[f + 1]), f"frame {f}"
+
+
 def run(gl, keep_still, frames=FRAMES):
     k = charli.loads(FIELD)
-    camera = hold_camera(k, frames, (200, 150), ground=True)
+    camera = hold_camera(k, FRAMES, (200, 150), ground=True)   # (the whole run's, as a farm holds it)
     r = gl(size=(200, 150), camera=camera, ground=True, keep_still=keep_still)
     out, drawn, redrawn = [], [], []
     # two frames in flight, as `charli render` draws them
@@ -46,8 +62,7 @@ def test_kept_still_casters_draw_the_pictures_of_a_map_drawn_whole(gl):
     whole, drawn_whole, _ = run(gl, False)
     assert len(kept) == len(whole) == len(FRAMES)
     for f, (a, b) in enumerate(zip(kept, whole)):
-        diff = np.abs(a - b).max(axis=-1)
-        assert (diff > 2).sum() <= 3, f"frame {f}: {(diff > 2).sum()} pixels differ"
+        assert np.array_equal(a, b), f"frame {f}: {int((a != b).any(axis=-1).sum())} pixels differ"
     # the slider's shadow moves: the pictures are not all one
     assert np.abs(kept[0] - kept[-1]).max() > 40
     # the whole map every frame: 39 casters; kept: the first frame draws every caster (nothing is
