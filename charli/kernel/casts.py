@@ -11,6 +11,8 @@ rebuilds the realisation.
 
 from __future__ import annotations
 
+import numpy as np
+
 from ..errors import CharliError, CharliEvaluationError
 from .codegen import ModelRef
 from .fragments import IDENTITY
@@ -106,19 +108,24 @@ class CastStage:
 
         if self.target is None:
             return [g for group in pieces.values() for g, _ in group]
-        results = []
+        results = []    # (geometry, matrix placing it in the cast's coordinates)
         memo = T.cast_caches[self.index].setdefault("follow", {})
         for source_type, group in pieces.items():
             chain = self.chain_from(source_type)
             placed = [(g, IDENTITY if m is None else m) for g, m in group]
             try:
-                results += [check_geometry(g) for g in apply_chain(chain, placed, self.settings.build, memo)]
+                if not chain and self.target == "mesh":   # meshes already: placed and welded below
+                    results += [(check_geometry(g), m) for g, m in placed]
+                    continue
+                results += [(check_geometry(g), IDENTITY)
+                            for g in apply_chain(chain, placed, self.settings.build, memo)]
             except CharliError as err:
                 raise err if err.source is not None else err.located(self.source, *self.span) from None
         T.stats["casts_performed"] += 1
-        if self.target == "mesh" and len(results) > 1:  # one model cast to a mesh is one mesh
-            results = [surfaces_to_mesh([(g, IDENTITY) for g in results])]
-        return results
+        # one model cast to a mesh is one mesh, each piece where its transforms put it
+        if self.target == "mesh" and (len(results) > 1 or any(not np.array_equal(m, IDENTITY) for _, m in results)):
+            return [surfaces_to_mesh(results)]
+        return [g for g, _ in results]
 
     def shape(self, geometries: list, args: tuple, T) -> list:
         if not self.ops:

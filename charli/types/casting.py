@@ -111,7 +111,9 @@ def mesh_to_polygon(pieces: Pieces, settings=None) -> list[Geometry]:
         faces = g.faces
         if np.linalg.det(np.asarray(matrix, dtype=np.float64)[:3, :3]) < 0.0:
             faces = tuple(f[::-1] for f in faces)  # a mirror: keep each face's front
-        out.extend(mesh_to_polygons(Geometry(_frozen(_place(g.vertices, matrix)), faces=faces)))
+        placed = Geometry(_frozen(_place(g.vertices, matrix)), faces=faces)
+        placed.colours = getattr(g, "colours", None)
+        out.extend(mesh_to_polygons(placed))
     return out
 
 

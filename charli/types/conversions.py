@@ -112,13 +112,30 @@ def weld_polygons(vertices: np.ndarray, offsets: np.ndarray, indices: np.ndarray
     one before it is dropped, and a face left with fewer than three corners
     is dropped (a quad with one collapsed edge becomes a triangle).
     """
+    out_v, offsets, out_i, _ = weld_coloured(vertices, offsets, indices, None, tolerance, drop_unused=drop_unused)
+    return out_v, offsets, out_i
+
+
+def weld_coloured(vertices: np.ndarray, offsets: np.ndarray, indices: np.ndarray, colours: np.ndarray | None,
+                  tolerance: float = DEFAULT_TOLERANCE, *, drop_unused: bool = False):
+    """`weld_polygons` carrying vertex colours (N, 4) or None: (vertices, offsets, indices, colours)
+    out, a merged vertex with the colour of the first of its group (whose position it keeps)."""
     out_v, remap = merge_vertices(vertices, tolerance)
     if len(out_v) == 0:
-        return out_v, np.zeros(1, dtype=np.int64), np.zeros(0, dtype=np.int64)
+        return out_v, np.zeros(1, dtype=np.int64), np.zeros(0, dtype=np.int64), \
+            None if colours is None else np.zeros((0, 4))
+    if colours is not None:
+        first = np.empty(len(out_v), dtype=np.int64)
+        first[remap[::-1]] = np.arange(len(remap))[::-1]     # (the last write is the lowest index)
+        colours = np.asarray(colours, dtype=np.float64)[first]
     offsets, out_i, _ = polygons.drop_repeats(np.asarray(offsets, dtype=np.int64), remap[indices])
     if drop_unused:
+        used = np.zeros(len(out_v), dtype=bool)
+        used[out_i] = True
         out_v, out_i = compact(out_v, out_i)
-    return out_v, offsets, out_i
+        if colours is not None:
+            colours = colours[used]
+    return out_v, offsets, out_i, colours
 
 
 def compact(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -147,11 +164,14 @@ def polygons_to_mesh(geometries: Iterable[tuple[Geometry, np.ndarray]],
     corner order, so each face keeps the front it was seen from. This is how
     a model made of polygons becomes one mesh: the thesis's 40 × 40 grid of
     3,200 separate triangles becomes 1,681 shared vertices and 3,200
-    triangles; a cube's six squares stay six squares.
+    triangles; a cube's six squares stay six squares. Vertex colours are
+    kept when any piece has them; the vertices of pieces without take white,
+    the neutral colour (glTF's COLOR_0 multiplies the material's colour by it).
     """
     pieces_v: list[np.ndarray] = []
     pieces_o: list[np.ndarray] = []
     pieces_i: list[np.ndarray] = []
+    pieces_c: list[np.ndarray | None] = []
     matrices: list[np.ndarray] = []
     n_vertices: list[int] = []
     n_faces: list[int] = []
@@ -163,6 +183,7 @@ def polygons_to_mesh(geometries: Iterable[tuple[Geometry, np.ndarray]],
         pieces_v.append(g.vertices)
         pieces_o.append(offs[1:] + corner)
         pieces_i.append(idx + offset)
+        pieces_c.append(vertex_colours(g))
         matrices.append(matrix)
         n_vertices.append(len(g.vertices))
         n_faces.append(len(offs) - 1)
@@ -187,8 +208,27 @@ def polygons_to_mesh(geometries: Iterable[tuple[Geometry, np.ndarray]],
     mirrored = np.linalg.det(mats[:, :3, :3]) < 0.0
     if mirrored.any():
         indices = polygons.reverse(offsets, indices, np.repeat(mirrored, n_faces))
-    vertices, offsets, indices = weld_polygons(vertices, offsets, indices, tolerance, drop_unused=True)
-    return _polygon_mesh(vertices, offsets, indices)
+    colours = None
+    if any(c is not None for c in pieces_c):
+        colours = np.concatenate([np.ones((n, 4)) if c is None else c for c, n in zip(pieces_c, n_vertices)])
+    vertices, offsets, indices, colours = weld_coloured(vertices, offsets, indices, colours, tolerance,
+                                                        drop_unused=True)
+    return _coloured(_polygon_mesh(vertices, offsets, indices), colours)
+
+
+def vertex_colours(g: Geometry) -> np.ndarray | None:
+    """A geometry's vertex colours (N, 4), or None when it has none (or not one a vertex)."""
+    c = getattr(g, "colours", None)
+    return None if c is None or len(c) != len(g.vertices) else np.asarray(c, dtype=np.float64)
+
+
+def _coloured(g: Geometry, colours: np.ndarray | None) -> Geometry:
+    """g with vertex colours (N, 4) set, read-only (None: left without)."""
+    if colours is not None:
+        c = np.ascontiguousarray(colours, dtype=np.float64).reshape(-1, 4)
+        c.flags.writeable = False
+        g.colours = c
+    return g
 
 
 def _polygon_mesh(vertices: np.ndarray, offsets: np.ndarray, indices: np.ndarray) -> Geometry:
@@ -204,11 +244,11 @@ def surface_to_mesh(g: Geometry, tolerance: float = DEFAULT_TOLERANCE) -> Geomet
     In: a Geometry with vertices (N, 3) and polygon faces of 3 or more
     corners. Out: a Geometry with vertices (K, 3), K <= N, and the same
     polygons, welded with `weld_polygons`, vertices used by no face dropped;
-    lines are not kept.
+    lines are not kept; vertex colours are.
     """
-    vertices, offsets, indices = weld_polygons(g.vertices, g.face_offsets, g.face_indices, tolerance,
-                                               drop_unused=True)
-    return _polygon_mesh(vertices, offsets, indices)
+    vertices, offsets, indices, colours = weld_coloured(g.vertices, g.face_offsets, g.face_indices,
+                                                        vertex_colours(g), tolerance, drop_unused=True)
+    return _coloured(_polygon_mesh(vertices, offsets, indices), colours)
 
 
 def mesh_to_polygons(g: Geometry) -> list[Geometry]:
@@ -216,10 +256,13 @@ def mesh_to_polygons(g: Geometry) -> list[Geometry]:
 
     In: a Geometry with vertices (N, 3) and faces. Out: a list of len(faces)
     Geometries, each with its own copy of its corners (k, 3) and the single
-    face (0, 1, ..., k − 1), so the polygons can then move independently.
+    face (0, 1, ..., k − 1), so the polygons can then move independently;
+    with the corners' vertex colours when the mesh has them.
     """
     vertices = np.asarray(g.vertices, dtype=np.float64)
-    return [Geometry(vertices=_frozen(vertices[list(face)]), faces=(tuple(range(len(face))),))
+    colours = vertex_colours(g)
+    return [_coloured(Geometry(vertices=_frozen(vertices[list(face)]), faces=(tuple(range(len(face))),)),
+                      None if colours is None else colours[list(face)])
             for face in g.faces]
 
 
