@@ -179,6 +179,7 @@ export class MergedBatch extends Batch {
     g.setIndex(new THREE.BufferAttribute(index, 1));
     this.positions = positions; this.colours = colours; this.matrices = matrices; this.capacity = capacity;
     this.object = this.kind === FILL ? new THREE.Mesh(g, this.material) : new THREE.LineSegments(g, this.material);
+    this.object.castShadow = this.object.receiveShadow = this.kind === FILL;   // (the key's, lights.js)
     this.object.frustumCulled = false;
     this.object.matrixAutoUpdate = false;
     this.scene.add(this.object);
@@ -272,6 +273,7 @@ export class InstancedBatch extends Batch {
       this.scene.remove(old); old.dispose();
     }
     mesh.frustumCulled = false;
+    mesh.castShadow = mesh.receiveShadow = true;
     this.object = mesh; this.matrices = mesh.instanceMatrix.array; this.capacity = capacity;
     this.scene.add(mesh);
     this.resized();

@@ -20,7 +20,8 @@ varying vec2 vUv;
 void main() {
   gl_FragColor = texture2D(colour, vUv);
   gl_FragDepth = texture2D(depth, vUv).r;
-}`;
+  #include <colorspace_fragment>
+}`;   // (the still layer is drawn in linear light into its texture; the screen is sRGB)
 
 export class Layers {
   constructor(renderer, background, overlays = []) {
@@ -72,7 +73,7 @@ export class Layers {
     camera.updateMatrixWorld();
     this.ensureTarget();
     if (this.viewChanged(camera)) this.stillDirty = true;
-    if (!this.moving.children.some((o) => o.isMesh || o.isLineSegments)) {   // nothing moves: draw directly
+    if (!this.moving.children.some((o) => (o.isMesh && !o.userData.ground) || o.isLineSegments)) {   // nothing moves: draw directly
       r.setRenderTarget(null);
       r.render(this.still, camera);
       this.stillDirty = true;   // the texture was not kept up to date

@@ -1,29 +1,89 @@
-// The viewport's lights, in one place: the gl renderer's default rig (charli/render/lights.py), in camera
-// coordinates, so it turns with the camera. three's Lambert divides by pi, so intensities are scaled by it.
+// The viewport's lights, shadows and shadow-catching ground: the gl renderer's default look
+// (charli/render/look.py), so that what one sees while editing is what `charli render` draws.
+//
+// The rig is look.py's three-point lighting in camera coordinates (it turns with the camera): a warm
+// key from above left that casts soft (percentage-closer filtered) shadows, a cool weak fill from the
+// right, a rim from behind, and a hemisphere ambient (sky above, ground below). Intensities are in
+// linear light, as look.py gives them; three's Lambert divides by pi, so they are scaled by it. The
+// ground only catches shadows: a plane under the scene's lowest point, `REACH` scene sizes across,
+// darkened by `DARKNESS` where the key's shadow falls (look.Ground). The shadow camera and the ground
+// are fitted to the box they are given (the scene's box: the same box the default camera frames).
 import * as THREE from "three";
 
-const KEY_FROM = [-0.5, 0.6, 0.6], FILL_FROM = [0.9, 0.0, 0.45];
-const KEY = 0.8, FILL = 0.25, AMBIENT = 0.2;
+// look.py: RigLight(towards in camera coordinates, linear colour), SKY, GROUND, Ground, Shadows
+export const KEY = { towards: [-0.45, 0.8, 0.6], colour: [0.9, 0.86, 0.79] };
+export const FILL = { towards: [0.95, 0.1, 0.35], colour: [0.16, 0.18, 0.23] };
+export const RIM = { towards: [0.0, 0.55, -0.85], colour: [0.35, 0.35, 0.4] };
+export const SKY = [0.20, 0.22, 0.26], GROUND = [0.07, 0.065, 0.06];
+export const DARKNESS = 0.55, REACH = 1.2, SHADOW_SIZE = 1024;
+
+function linear([r, g, b]) { return new THREE.Color().setRGB(r, g, b, THREE.LinearSRGBColorSpace); }
 
 export class Rig {
-  // one copy of the rig in each scene given (the layers are drawn separately)
+  // one copy of the rig in each scene given (the layers are drawn separately: each layer's key casts
+  // the shadows of what is in that layer, onto that layer and its own copy of the ground)
   constructor(scenes) {
-    this.lights = [];   // [light, direction it comes from, in camera coordinates]
+    this.lights = [];   // [light, direction it comes from, in camera coordinates, casts shadows]
+    this.grounds = [];
+    this.box = null;
     for (const scene of scenes) {
-      for (const [from, intensity] of [[KEY_FROM, KEY], [FILL_FROM, FILL]]) {
-        const light = new THREE.DirectionalLight(0xffffff, intensity * Math.PI);
-        scene.add(light, light.target);
-        this.lights.push([light, new THREE.Vector3(...from)]);
+      for (const [light, shadows] of [[KEY, true], [FILL, false], [RIM, false]]) {
+        const d = new THREE.DirectionalLight(linear(light.colour), Math.PI);
+        if (shadows) {
+          d.castShadow = true;
+          d.shadow.mapSize.set(SHADOW_SIZE, SHADOW_SIZE);
+          d.shadow.bias = -0.0005;
+          d.shadow.normalBias = 0.02;
+          d.shadow.radius = 3;
+        }
+        scene.add(d, d.target);
+        this.lights.push([d, new THREE.Vector3(...light.towards).normalize(), shadows]);
       }
-      scene.add(new THREE.AmbientLight(0xffffff, AMBIENT * Math.PI));
+      scene.add(new THREE.HemisphereLight(linear(SKY), linear(GROUND), Math.PI));
+      const ground = new THREE.Mesh(new THREE.PlaneGeometry(1, 1).rotateX(-Math.PI / 2),
+        new THREE.ShadowMaterial({ opacity: DARKNESS, depthWrite: false }));
+      ground.receiveShadow = true;
+      ground.visible = false;
+      ground.renderOrder = -1;
+      ground.userData.ground = true;   // (not a pickable instance)
+      scene.add(ground);
+      this.grounds.push(ground);
     }
   }
 
-  // place the lights for a camera (its matrixWorld up to date)
+  // the box (a THREE.Box3, or null) the shadow camera and the ground are fitted to
+  fit(box) {
+    this.box = box && !box.isEmpty() ? box.clone() : null;
+    for (const ground of this.grounds) {
+      ground.visible = !!this.box;
+      if (!this.box) continue;
+      // shadows.ground_plane: a little under the lowest point (a floor of the scene's own wins), its
+      // half side REACH x 1.5 of the box's largest side
+      const centre = this.box.getCenter(new THREE.Vector3()), size = this.box.getSize(new THREE.Vector3());
+      const largest = Math.max(size.x, size.y, size.z, 1e-6), span = 2 * REACH * largest * 1.5;
+      ground.position.set(centre.x, this.box.min.y - 2e-3 * largest, centre.z);
+      ground.scale.set(span, 1, span);
+      ground.updateMatrixWorld();
+    }
+  }
+
+  // place the lights for a camera (its matrixWorld up to date): each comes from its direction in the
+  // camera's frame; the key's shadow camera looks at the box from there, wide enough to hold it
   follow(camera) {
-    for (const [light, from] of this.lights) {
-      light.position.copy(from).applyMatrix4(camera.matrixWorld);
-      light.target.position.copy(camera.position);
+    const basis = new THREE.Matrix4().extractRotation(camera.matrixWorld);
+    const centre = this.box ? this.box.getCenter(new THREE.Vector3()) : camera.position.clone();
+    const radius = this.box ? Math.max(this.box.getSize(new THREE.Vector3()).length() / 2, 1e-4) * REACH * 1.5 : 1;
+    for (const [light, towards, shadows] of this.lights) {
+      const dir = towards.clone().applyMatrix4(basis);
+      light.position.copy(centre).addScaledVector(dir, radius * 2);
+      light.target.position.copy(centre);
+      if (shadows) {
+        const c = light.shadow.camera;
+        c.left = -radius; c.right = radius; c.top = radius; c.bottom = -radius;
+        c.near = radius * 0.01; c.far = radius * 4;
+        c.updateProjectionMatrix();
+        light.castShadow = !!this.box;
+      }
       light.updateMatrixWorld(); light.target.updateMatrixWorld();
     }
   }

@@ -14,13 +14,20 @@ import { Rig } from "./lights.js";
 
 export const BACKGROUND = 0xf2f4f7;
 
+// IEC 61966-2-1, as charli.colour.srgb_to_linear
+export function srgbToLinear(c) { return c <= 0.04045 ? c / 12.92 : Math.pow((c + 0.055) / 1.055, 2.4); }
+
 // ------------------------------------------------------------------ the viewport
 export class Viewport {
   constructor(container, { onPick } = {}) {
-    THREE.ColorManagement.enabled = false;   // colours as the script gives them, as the gl renderer draws them
+    // the colour convention of the gl renderer (DESIGN.md §8): the script's colours are sRGB, converted
+    // to linear light (colourOf) and shaded there; the picture is written as sRGB
+    THREE.ColorManagement.enabled = true;
     this.container = container;
     this.renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
-    this.renderer.outputColorSpace = THREE.LinearSRGBColorSpace;
+    this.renderer.outputColorSpace = THREE.SRGBColorSpace;
+    this.renderer.shadowMap.enabled = true;                 // the key's soft shadows (lights.js)
+    this.renderer.shadowMap.type = THREE.PCFSoftShadowMap;
     this.renderer.setPixelRatio(Math.min(window.devicePixelRatio || 1, 2));
     container.appendChild(this.renderer.domElement);
     this.outline = new Outline();
@@ -180,7 +187,8 @@ export class Viewport {
     return `${gid}:${kind}:${op}:${side}:${moving || op < 1 ? 1 : 0}`;
   }
 
-  colourOf(id, look) { return [look[0], look[1], look[2]]; }
+  // an instance's colour in linear light (the look's is sRGB, as the script wrote it)
+  colourOf(id, look) { return [srgbToLinear(look[0]), srgbToLinear(look[1]), srgbToLinear(look[2])]; }
 
   addInstance(id, gid, look, matrix, moving = false) {
     look = Float32Array.from(look);
@@ -252,6 +260,15 @@ export class Viewport {
     this.auto = true;
     this.framed = this.bounds() || "pending";   // what the framing was made for (known with the next packet)
     this.requestRender();
+  }
+
+  // the box the shadows and the ground are fitted to: the one the framing was made for (the scene's box
+  // over the animation when the server frames it so, look.animation_camera) grown by what is drawn now,
+  // so that they keep still while the animation plays
+  shadowBox() {
+    const box = this.bounds();
+    if (this.framed instanceof THREE.Box3) return box ? box.union(this.framed) : this.framed.clone();
+    return box;
   }
 
   // the world box of everything drawn ([min, max]), or null for an empty scene
@@ -355,6 +372,7 @@ export class Viewport {
     for (const b of this.batches.values()) b.flush();
     this.outline.flush();
     this.camera.updateMatrixWorld();
+    this.rig.fit(this.shadowBox());
     this.rig.follow(this.camera);
     this.layers.render(this.camera);
     this.stats.renders += 1;
