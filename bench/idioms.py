@@ -29,11 +29,13 @@ records rebuilt per turning cube; W2-expr updates in <= 10 ms a frame, its
 change report naming only the 100 cubes that changed; every one of the five
 traverses in full in <= 1.2x W2's full traversal.
 
-    python bench/idioms.py [--frames 100] [--fulls 9] [--only W2,W2-expr] [--clock wall|cpu]
+    python bench/idioms.py [--frames 100] [--fulls 25] [--only W2,W2-expr] [--clock wall|cpu]
 
 The workloads are timed in turns — frame f of each, then frame f + 1 of
-each; a full traversal of each, then another — so that the load of a shared
-machine weighs on all of them alike and the ratios hold. As bench/update.py
+each; a full traversal of each, then another, each round starting at the
+next workload — so that the load of a shared machine weighs on all of them
+alike and the ratios hold; 25 full traversals each (a median that moved by
+a tenth from run to run with 9 on a loaded machine). As bench/update.py
 does, the objects that exist after the first frame are moved out of the
 collector's sight (`gc.freeze()`) while they are timed.
 """
@@ -191,9 +193,11 @@ def measure(workloads: list, frames: int, fulls: int, clock=time.perf_counter) -
                 row["patched"] += k.stats["patched"]
                 changes = r.changes
                 row["named"].append(len(changes.dirtied) + len(changes.added))
+        pairs = list(zip(kernels, rows))
         for n in range(fulls):
             f = 1 + (n * frames) // max(1, fulls)
-            for k, row in zip(kernels, rows):
+            turn = n % len(pairs)  # (each round starts at another workload: none is always timed first)
+            for k, row in pairs[turn:] + pairs[:turn]:
                 fresh = Traversal(k._program, k.settings)
                 t = clock()
                 fresh.run(Instant.at_frame(f, k.settings.fps))
@@ -212,7 +216,7 @@ def measure(workloads: list, frames: int, fulls: int, clock=time.perf_counter) -
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=100)
-    ap.add_argument("--fulls", type=int, default=9, help="full traversals timed per workload (median)")
+    ap.add_argument("--fulls", type=int, default=25, help="full traversals timed per workload (median)")
     ap.add_argument("--only", default="", help="comma-separated workload names (W2 always runs)")
     ap.add_argument("--clock", choices=("wall", "cpu"), default="wall",
                     help="wall-clock time, or the process's CPU time (what other sessions' load does not inflate)")

@@ -130,9 +130,14 @@ def frame(points, aspect: float, fov: float = DEFAULT_FOV, shadow_from=None) -> 
     ty = math.tan(math.radians(fov) / 2.0)
     tx = ty * aspect
 
+    # the points in the camera's axes, once: a fit at another target only shifts them (a W2 field's
+    # 160,000 corners and shadows were projected anew by each of the three fits). Written out by
+    # coordinate: a matrix product of so thin a matrix goes to BLAS, whose threads wait on a busy machine
+    cx, cy, cz = np.ascontiguousarray(pts.T)
+    px, py, pz = (cx * a[0] + cy * a[1] + cz * a[2] for a in (right, true_up, back))
+
     def fit(target):
-        rel = pts - target
-        x, y, z = rel @ right, rel @ true_up, rel @ back
+        x, y, z = px - float(target @ right), py - float(target @ true_up), pz - float(target @ back)
         d = float(max((z + MARGIN * np.abs(x) / tx).max(), (z + MARGIN * np.abs(y) / ty).max()))
         d = max(d, float(z.max()) + 1e-3 * size)
         depth = np.maximum(d - z, 1e-9 * size)

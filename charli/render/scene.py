@@ -108,7 +108,8 @@ class GeometryInfo:
                 n = int(e.max()) + 1
                 code = e[:, 0] * n + e[:, 1]
                 rev = e[:, 1] * n + e[:, 0]
-                if len(np.unique(code)) == len(code) and np.isin(rev, code).all():
+                s = np.sort(code)  # (every directed edge once; not np.unique, which imports numpy.ma)
+                if (s[1:] != s[:-1]).all() and np.isin(rev, code).all():
                     v = np.asarray(self.geometry.vertices, dtype=np.float64)
                     t = self.triangles
                     vol = float(np.einsum("ij,ij->i", v[t[:, 0]], np.cross(v[t[:, 1]], v[t[:, 2]])).sum())

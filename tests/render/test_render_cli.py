@@ -105,3 +105,22 @@ def test_ctrl_c_is_reported_and_writes_nothing(tmp_path, monkeypatch):
     result = run("render", script(tmp_path), "-o", str(tmp_path / "x.mp4"))
     assert result.exit_code == 130 and "interrupted" in result.output
     assert sorted(p.name for p in tmp_path.iterdir()) == ["scene.charli"]
+
+
+def test_rendering_one_picture_imports_only_what_drawing_it_uses(gl, tmp_path):
+    # a cold `charli render` of a PNG: no video encoder, no scipy, and no numpy.ma (which np.unique
+    # imports, 10-40 ms of a process whose goal is a second)
+    import json
+    import subprocess
+    import sys
+
+    out = tmp_path / "a.png"
+    code = ("import sys, json\nfrom charli.cli import main\n"
+            f"sys.argv = ['charli', 'render', {script(tmp_path, 'cube(1);')!r}, '-o', {str(out)!r}, "
+            "'--size', '64x48', '--no-progress']\n"
+            "try:\n    main()\nexcept SystemExit:\n    pass\nprint(json.dumps(sorted(sys.modules)))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    mods = set(json.loads(done.stdout.splitlines()[-1]))
+    assert out.exists() and "moderngl" in mods  # (it did render, on the gl renderer)
+    assert not {m.split(".")[0] for m in mods} & {"scipy", "av", "trimesh", "dask"}
+    assert "numpy.ma" not in mods
