@@ -20,8 +20,14 @@ from functools import lru_cache
 
 
 @contextmanager
-def paused_collector():
-    """Pause the cyclic garbage collector for the block; restore it after, as the caller had it."""
+def paused_collector(kept: bool = False):
+    """Pause the cyclic garbage collector for the block; restore it after, as the caller had it.
+
+    kept: what the block makes is kept (a load's description and program): it is moved into the
+    collector's oldest generation when the block ends (`gc.freeze` then `gc.unfreeze`, which only
+    splice lists), not walked by the young generation's collection that would come next, a sixth
+    of a 10,000-statement load. Not done when the caller has frozen objects of its own (bench/idioms.py).
+    """
     if not gc.isenabled():
         yield
         return
@@ -29,6 +35,9 @@ def paused_collector():
     try:
         yield
     finally:
+        if kept and not gc.get_freeze_count():
+            gc.freeze()
+            gc.unfreeze()  # (a caller's frozen objects would be unfrozen too: then left as they were)
         gc.enable()
 
 

@@ -325,7 +325,7 @@ def loads(source: str, filename: str = "<string>", *, registry: Registry | None 
     files: contents of files by absolute path, read instead of the disk (the farm's workers get
     the scene's included scripts and mesh files so)."""
     registry = registry if registry is not None else Registry.default()
-    with paused_collector():  # (millions of objects for a large script: see charli.kernel.collector)
+    with paused_collector(kept=True):  # (millions of objects for a large script: charli.kernel.collector)
         description = read_description(source, filename, registry, include_dirs=include_dirs,
                                        assets=Assets(files))
         options.setdefault("base_dir", os.path.dirname(os.path.abspath(filename)) if filename != "<string>" else ".")

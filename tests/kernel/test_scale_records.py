@@ -128,6 +128,30 @@ def test_loading_pauses_the_collector_and_restores_it():
     assert seen == [False] and gc.isenabled()
 
 
+def test_what_a_load_makes_goes_to_the_oldest_generation_unwalked():
+    # a 10,000-statement load makes a million objects, all kept: the young generation's collection
+    # that came after the load walked every one of them
+    cubes = "\n".join(f"cube(1) translate({i}, 0, 0);" for i in range(2000))
+    gc.collect()
+    before = len(gc.get_objects(2))
+    k = charli.loads(cubes)
+    assert gc.get_count()[0] < 50                                 # nothing left to the young collection
+    assert len(gc.get_objects(2)) - before > 10 * 2000            # the load's objects are in the oldest
+    assert k.goto_frame(0) is not None and gc.get_freeze_count() == 0 and gc.isenabled()
+
+
+def test_a_load_leaves_the_callers_frozen_objects_frozen():
+    mine = [[]]
+    gc.collect()
+    gc.freeze()
+    try:
+        charli.loads("cube(1);\n")
+        assert gc.get_freeze_count() > 0 and gc.isenabled()
+        assert not any(o is mine for g in range(3) for o in gc.get_objects(g))  # (still frozen)
+    finally:
+        gc.unfreeze()
+
+
 @pytest.mark.parametrize("text, at", [
     ("var p = <1, 2, 3>;\ncube(1) translatex(p) rotatey(p);", (2, 31, 32)),   # a modifier's argument
     ("cube(1)  rotate(45, <0, 0, 0>);", (1, 10, 31)),                         # a constant one's
