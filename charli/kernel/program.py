@@ -513,6 +513,11 @@ class Program:
                                  self.cast_stage(item, node))
         if t is D.PrimitiveItem:
             maker = self.maker(PRIMITIVE, item.type, item.name, item, item.args, node, item)
+            if item.cast is None:  # (most statements: their modifiers' categories read once, here)
+                mods = item.modifiers
+                cats = [m.type.category for m in mods]
+                if "operation" not in cats:
+                    return PrimPiece(maker, self.modified(item, node, cats) if mods else None, item, None)
             return PrimPiece(maker, self.modified(item, node), item, self.cast_stage(item, node))
         if t is D.TransformItem:
             return TransformPiece(self.maker(TRANSFORM, item.type, item.name, item, item.args, node, item))
@@ -589,19 +594,23 @@ class Program:
                             self.source, self.registry, self.settings)
         return nxt
 
-    def modified(self, item, node: D.Node) -> Modified | None:
-        """The transforms and attributes of a statement, wherever they stand among its casts."""
-        mods = list(item.modifiers)
-        c = item.cast
-        while c is not None:
-            mods += c.modifiers
-            c = c.next
-        mods = [m for m in mods if m.category != "operation"]
-        if not mods:
-            return None
+    def modified(self, item, node: D.Node, categories: list | None = None) -> Modified | None:
+        """The transforms and attributes of a statement, wherever they stand among its casts
+        (`categories`: those of its modifiers, when it has no cast and no operation)."""
+        if categories is None:
+            mods = list(item.modifiers)
+            c = item.cast
+            while c is not None:
+                mods += c.modifiers
+                c = c.next
+            mods = [m for m in mods if m.category != "operation"]
+            if not mods:
+                return None
+            categories = [m.type.category for m in mods]
+        else:
+            mods = item.modifiers
         trs, ats = [], []
-        for m in mods:
-            category = m.type.category
+        for m, category in zip(mods, categories):
             if category == "transform":
                 trs.append(self.maker(TRANSFORM, m.type, m.name, item, m.args, node, m))
             elif category == "attribute":
@@ -621,9 +630,12 @@ class Program:
                 defaults = tuple(p.default for p in params[len(args):] if p.default is not REQUIRED)
             self.defaults[key] = defaults
         values = literal_values(args)
-        if values is None and all(self.ec.is_constant(x) for x in args):
-            values = self.constant(self.ec.function(list(args), node), at)
-        fn = self.ec.function(list(args), node) if values is None else None
+        fn = None
+        if values is None:
+            if all(self.ec.is_constant(x) for x in args):
+                values = self.constant(self.ec.function(list(args), node), at)
+            else:
+                fn = self.ec.function(list(args), node)
         maker = RecordMaker(kind, stype, name, item, fn, defaults, at, self.source, self.settings, self.makers)
         self.makers += 1
         if values is not None:
@@ -718,7 +730,8 @@ def literal_values(args: list) -> tuple | None:
     for a in args:
         t = type(a)
         if t is Number:
-            out.append(float(a.value))
+            v = a.value
+            out.append(v if type(v) is float else float(v))
         elif t is String:
             out.append(a.value)
         elif t is Point and type(a.x) is Number and type(a.y) is Number and type(a.z) is Number:
