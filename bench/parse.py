@@ -18,6 +18,9 @@ Also: the description's memory as a multiple of the source (mixed; goal <= 20x),
 and one call of a 6,000-cue track's compiled expression (goal <= 5 us), with the
 binary search it rests on timed both ways: `bisect` on a list and
 `numpy.searchsorted` (the faster is the one `charli.motion.table` uses).
+The baseline: POV-Ray (when installed) reading the W2 scene as `charli export`
+writes it and tracing one pixel, a whole process, its CPU time beside the CPU
+time of W2's load, and their ratio (the issue's POV-Ray parses W2 in 0.18 s).
 
     python bench/parse.py [--mb 5] [--runs 5] [--no-baked]
 """
@@ -27,6 +30,7 @@ from __future__ import annotations
 import argparse
 import gc
 import random
+import resource
 import statistics
 import sys
 import time
@@ -149,13 +153,37 @@ def baked_examples(out: Path) -> dict[str, str]:
     return texts
 
 
-def median_time(fn, runs: int) -> float:
+def povray_parse(text: str, out: Path, runs: int) -> float | None:
+    """Median CPU time (user + system) of POV-Ray reading the W2 scene as `charli export` writes it and tracing one
+    pixel (its parse, the baseline the issue names), or None without povray."""
+    import shutil
+    import subprocess
+
+    from charli.export.pov import write
+
+    exe = shutil.which("povray")
+    if exe is None:
+        return None
+    out.mkdir(parents=True, exist_ok=True)
+    pov = out / "W2.pov"
+    write(charli.loads(text, "W2.charli"), str(pov), range(0, 1))
+    cmd = [exe, f"+I{pov}", "+W1", "+H1", "-D", "-F", "-GA"]
+    times = []
+    for _ in range(runs):
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
+        subprocess.run(cmd, capture_output=True, check=True)
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        times.append(after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime)
+    return statistics.median(times)
+
+
+def median_time(fn, runs: int, clock=time.perf_counter) -> float:
     times = []
     for _ in range(runs):
         gc.collect()
-        t = time.perf_counter()
+        t = clock()
         kept = fn()
-        times.append(time.perf_counter() - t)
+        times.append(clock() - t)
         del kept
     return statistics.median(times)
 
@@ -221,6 +249,12 @@ def main() -> None:
             goal = f"load >= 2: {'ok' if mb / load >= 2 else 'MISSED'}"
         print(f"{name:16s} {mb:6.2f} {parse:8.3f} {mb / parse:6.2f} {load:8.3f} {mb / load:6.2f}  {goal}")
 
+    pov = povray_parse(scripts["W2"], Path(args.out), args.runs)
+    w2 = median_time(lambda: charli.loads(scripts["W2"], "bench.charli", registry=registry), args.runs,
+                     time.process_time)
+    if pov is not None:  # (CPU times, measured one after the other: what other sessions' load inflates least)
+        print(f"W2, CPU time: POV-Ray reads it (as exported) and traces a pixel in {pov:.3f} s; Charli "
+              f"loads it in {w2:.3f} s = {w2 / pov:.2f}x POV-Ray's")
     text = scripts["mixed"]
     gc.collect()
     tracemalloc.start()
