@@ -13,8 +13,9 @@ name space; builtins (`sin`, `noise(x)`) and interpolation functions
 
 from __future__ import annotations
 
+import os
+import sys
 from dataclasses import dataclass
-from importlib import metadata
 from typing import Any, Callable
 
 from ..errors import CharliError
@@ -22,6 +23,51 @@ from ..motion.controller import Controller
 from ..types.base import Attribute, Operation, Primitive, SceneType, Transform
 
 ENTRY_POINT_GROUP = "charli.plugins"
+
+
+def plugin_entry_points():
+    """The installed `charli.plugins` entry points (`importlib.metadata`).
+
+    Importing importlib.metadata costs a process about 50 ms (a sixth of a
+    `charli check`), so when it is not imported yet and no distribution on
+    `sys.path` mentions the group, there are none and it is not imported.
+    """
+    if "importlib.metadata" not in sys.modules and not _may_declare_plugins():
+        return ()
+    from importlib import metadata
+
+    return metadata.entry_points(group=ENTRY_POINT_GROUP)
+
+
+def _may_declare_plugins() -> bool:
+    """False when no `*.dist-info` or `*.egg-info` folder on `sys.path` has an entry_points.txt naming
+    the group and nothing else finds distributions (a zip or an .egg on the path, another finder):
+    then importlib.metadata would find no entry point of the group either."""
+    import importlib.machinery
+
+    for finder in sys.meta_path:
+        if finder is not importlib.machinery.PathFinder and hasattr(finder, "find_distributions"):
+            return True
+    group = ENTRY_POINT_GROUP.encode()
+    for entry in sys.path:
+        folder = os.fspath(entry) or "."
+        if folder.endswith(".egg"):
+            return True
+        try:
+            with os.scandir(folder) as found:
+                infos = [e.name for e in found if e.name.endswith((".dist-info", ".egg-info"))]
+        except NotADirectoryError:
+            return True  # a zip file: let the library read it
+        except OSError:
+            continue  # (a folder that is not there: the library passes over it too)
+        for name in infos:
+            try:
+                with open(os.path.join(folder, name, "entry_points.txt"), "rb") as f:
+                    if group in f.read():
+                        return True
+            except OSError:
+                pass
+    return False
 
 _CATEGORY = {Primitive: "primitives", Transform: "transforms", Attribute: "attributes", Operation: "operations"}
 
@@ -160,7 +206,7 @@ class Registry:
         for entry in (*TYPES, *INTERPOLATIONS, *BUILTINS, *SHIPPED_CONVERSIONS, *CONTROLLERS):
             reg.register(entry)
         if plugins:
-            for ep in metadata.entry_points(group=ENTRY_POINT_GROUP):
+            for ep in plugin_entry_points():
                 try:
                     loaded = ep.load()
                 except Exception as exc:  # a broken plug-in is the user's input, not our crash

@@ -61,6 +61,50 @@ def test_a_broken_plugin_is_a_charli_error(monkeypatch):
         Registry.default()
 
 
+SHEAR_PLUGIN = """
+from charli.types.base import Param, Transform
+import numpy as np
+
+
+class Shear(Transform):
+    \"\"\"A shear of x by y.\"\"\"
+    name = "shear"
+    params = (Param("k", "number"),)
+
+    def matrix(self, args):
+        m = np.eye(4)
+        m[0, 1] = args[0]
+        return m
+
+
+def register(registry):
+    registry.register(Shear)
+"""
+
+
+def fresh_process(code: str, path) -> list[str]:
+    import subprocess
+    import sys
+
+    env = {**__import__("os").environ, "PYTHONPATH": str(path)}
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env)
+    return done.stdout.split()
+
+
+def test_a_cold_load_finds_plugins_without_importing_importlib_metadata_when_there_are_none(tmp_path):
+    probe = ("import sys, charli; charli.loads('cube(1);').goto_frame(0); "
+             "print('importlib.metadata' in sys.modules)")
+    assert fresh_process(probe, tmp_path) == ["False"]       # (50 ms of every command's start)
+    (tmp_path / "charli_shear.py").write_text(SHEAR_PLUGIN)   # an installed plug-in: found, and loaded
+    info = tmp_path / "charli_shear-1.0.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: charli-shear\nVersion: 1.0\n")
+    (info / "entry_points.txt").write_text("[charli.plugins]\nshear = charli_shear:register\n")
+    probe = ("import charli; k = charli.loads('cube(1) shear(0.5);'); "
+             "print(' '.join(r.name for r in k.goto_frame(0).records if r.name))")
+    assert "shear" in fresh_process(probe, tmp_path)
+
+
 def test_a_name_cannot_be_two_kinds_of_type():
     class Clash(Transform):
         """A transform named like a primitive."""
