@@ -3,7 +3,9 @@
 Each command runs as a fresh process; the runs of all commands are interleaved
 round by round (so that other load on the machine falls on all of them alike),
 and each prints its median wall time over `--runs` rounds, its minimum, and its
-ratio to `python -c pass` measured in the same rounds.
+ratio to `python -c pass` measured in the same rounds; then its median CPU time
+(user + system, the process and its children: what other sessions' load
+inflates least) and that ratio.
 
   pass      python -c pass (the interpreter alone: the baseline)
   import    python -c "import charli; charli.loads('cube(1);')"
@@ -22,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -83,18 +86,22 @@ def main() -> None:
     for cmd in cmds.values():  # once untimed: bytecode compiled, files in the page cache
         subprocess.run(cmd, env=env, capture_output=True, check=True)
     times: dict[str, list[float]] = {k: [] for k in cmds}
+    cpu: dict[str, list[float]] = {k: [] for k in cmds}
     for _ in range(args.runs):
         for name, cmd in cmds.items():
+            before = resource.getrusage(resource.RUSAGE_CHILDREN)
             t = time.perf_counter()
             subprocess.run(cmd, env=env, capture_output=True, check=True)
             times[name].append(time.perf_counter() - t)
-    base = statistics.median(times["pass"])
-    print(f"{'command':8s} {'median':>8s} {'min':>8s} {'/ pass':>7s}   goal")
+            after = resource.getrusage(resource.RUSAGE_CHILDREN)
+            cpu[name].append(after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime)
+    base, cpu_base = statistics.median(times["pass"]), statistics.median(cpu["pass"])
+    print(f"{'command':8s} {'median':>8s} {'min':>8s} {'/ pass':>7s} {'cpu':>8s} {'/ pass':>7s}   goal (wall)")
     for name, ts in times.items():
-        med = statistics.median(ts)
+        med, c = statistics.median(ts), statistics.median(cpu[name])
         goal = GOALS.get(name)
         mark = "" if goal is None else f"<= {goal:.1f} s  {'ok' if med <= goal else 'MISSED'}"
-        print(f"{name:8s} {med:7.3f}s {min(ts):7.3f}s {med / base:6.1f}x   {mark}")
+        print(f"{name:8s} {med:7.3f}s {min(ts):7.3f}s {med / base:6.1f}x {c:7.3f}s {c / cpu_base:6.1f}x   {mark}")
     print(f"load average {os.getloadavg()[0]:.2f}; {args.runs} interleaved rounds")
     heavy = heavy_modules(env)
     print("heavy modules imported by `import charli; charli.loads('cube(1);')`: " + (", ".join(heavy) or "none"))

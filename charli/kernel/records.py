@@ -216,9 +216,14 @@ class Modified:
         self.count = len(transforms) + len(attributes)
         self.ntr = len(transforms)
         self.index = index                   # of this statement's caches in the traversal
-        self.varying = tuple((off, m) for off, m in enumerate((*self.transforms, *attributes))
-                             if m.varies or m.volatile)
-        self.constant = all(m.const is not None for m in (*self.transforms, *self.attributes)) and not self.varying
+        varying, constant = [], True
+        for off, m in enumerate((*self.transforms, *attributes)):  # (a loop: a field has half a million)
+            if m.varies or m.volatile:
+                varying.append((off, m))
+            if m.const is None:
+                constant = False
+        self.varying = tuple(varying)
+        self.constant = constant and not varying
         # whether the product of a single constant transform is kept (the same matrix object each
         # time: how an instance sees that it did not move); a primitive statement needs no such
         # identity, and a field's cubes would each keep a matrix
