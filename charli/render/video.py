@@ -47,7 +47,7 @@ from ..fileio import write_atomic, write_target
 
 VIDEO_FORMATS = {".mp4": ("mp4", "libx264"), ".webm": ("webm", "libvpx-vp9")}
 OUTPUTS = ".mp4, .webm, .gif, .png, .svg, or a PNG sequence pattern such as frames/%04d.png"
-PNG_COMPRESSION = 1   # zlib level for PNG frames: under half the default's time (a 640x480 W2 frame: 25 ms, not 56), files ~10% smaller than the default's for these pictures
+PNG_COMPRESSION = 1   # zlib level for PNG frames: under half the default's time, files no larger for these pictures
 
 
 def is_pattern(path: str) -> bool:
