@@ -1,4 +1,5 @@
-"""The corpus: valid scripts against printer goldens, invalid ones against inline `// error:` lines.
+"""The corpus: valid scripts against printer and realisation-listing goldens, invalid ones against
+inline `// error:` lines.
 
 Regenerate goldens with `pytest tests/lang/test_corpus.py --update-goldens` and
 read the diff before committing it.
@@ -21,13 +22,20 @@ EXPECT = re.compile(r"//\s*error:\s*(\d+):(\d+)\s+(.*?)\s*$", re.M)
 
 
 @pytest.mark.parametrize("path", VALID, ids=lambda p: p.stem)
-def test_valid_script_matches_its_printer_golden(path, request):
-    text = path.read_text()
-    printed = write(read_description(text, path.name))
-    golden = path.with_suffix(".golden")
-    if request.config.getoption("--update-goldens") or not golden.exists():
-        golden.write_text(printed)
-    assert printed == golden.read_text()
+def test_valid_script_matches_its_printer_golden(path, golden):
+    golden(path.with_suffix(".golden"), write(read_description(path.read_text(), path.name)))
+
+
+@pytest.mark.parametrize("path", VALID, ids=lambda p: p.stem)
+def test_valid_script_matches_its_realisation_golden(path, golden):
+    """The listing at frame 0, and at frame 12 where the script moves by then."""
+    k = charli.load(str(path))
+    k.goto_frame(0)
+    first = k.realisation.listing()
+    k.goto_frame(12)
+    later = k.realisation.listing()
+    text = "frame 0\n" + first + ("" if later == first else "frame 12\n" + later)
+    golden(path.with_suffix(".listing"), text)
 
 
 @pytest.mark.parametrize("path", VALID, ids=lambda p: p.stem)
