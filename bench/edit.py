@@ -23,15 +23,11 @@ import argparse
 import gc
 import os
 import statistics
-import sys
 import time
-from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+import charli
 
-import charli  # noqa: E402
-
-from update import SPIN, grid_script  # noqa: E402
+from update import SPIN, grid_script
 
 GOAL = 0.020
 

@@ -45,15 +45,11 @@ from __future__ import annotations
 import argparse
 import gc
 import statistics
-import sys
 import time
-from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-import charli  # noqa: E402
-from charli.kernel.fragments import Instant  # noqa: E402
-from charli.kernel.traverse import Traversal  # noqa: E402
+import charli
+from charli.kernel.fragments import Instant
+from charli.kernel.traverse import Traversal
 
 SPIN = "{0 at 0 sec linear 360 at 100/24 sec}"
 TURNING = 100

@@ -86,10 +86,7 @@ print("CHARLI_RENDER_SECONDS", time.perf_counter() - t)
 
 
 def w3_kernel():
-    import sys
-
-    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-    from update import grid_script
+    from update import grid_script   # bench/ is on sys.path: this script's own folder
 
     import charli
 

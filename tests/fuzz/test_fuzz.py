@@ -3,11 +3,8 @@ memory limit; none may raise anything but a CharliError, run over 5 s of CPU, re
 without round-tripping. The long campaign is `python bench/fuzz.py --cases 100000`."""
 
 import os
-import sys
-from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from campaign import campaign, describe  # noqa: E402
+from campaign import campaign, describe
 
 CASES = int(os.environ.get("CHARLI_FUZZ_CASES", "2000"))
 

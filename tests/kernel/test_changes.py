@@ -4,16 +4,13 @@ Geometry and transform changes are reported exactly; an attribute record that
 changed is reported even when a later attribute of the same kind hides it.
 """
 
-import sys
-from pathlib import Path
 
 import numpy as np
 from hypothesis import given, settings, strategies as st
 
 import charli
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from strategies import scripts  # noqa: E402
+from strategies import scripts
 
 REGISTRY = charli.Registry.default()
 

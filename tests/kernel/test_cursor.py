@@ -1,7 +1,6 @@
 """The editing cursor: moving through the description as a tree, and every edit made there showing in the next
 realisation (through the incremental update) and in to_script()."""
 
-import sys
 from pathlib import Path
 
 import pytest
@@ -10,8 +9,7 @@ import charli
 from charli.errors import CharliError
 from charli.scene import description as D
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from kernel.test_incremental import snapshot  # noqa: E402
+from helpers import snapshot
 
 BODY = (Path(__file__).resolve().parents[2] / "examples" / "thesis" / "body.charli").read_text()
 SCENE = """var n = 2;

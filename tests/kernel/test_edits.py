@@ -2,8 +2,6 @@
 invalidates only what it touches."""
 
 import random
-import sys
-from pathlib import Path
 
 from hypothesis import given, settings, strategies as st
 
@@ -11,9 +9,8 @@ import charli
 from charli.errors import CharliError
 from charli.scene import description as D
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from strategies import scripts  # noqa: E402
-from kernel.test_incremental import snapshot  # noqa: E402
+from strategies import scripts
+from helpers import snapshot
 
 REGISTRY = charli.Registry.default()
 FIELD = "def field\n" + "".join(f"    cube(1) translate({i}, 0, 0);\n" for i in range(30)) + "end;\nfield;\nsphere(1);\n"

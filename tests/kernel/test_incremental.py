@@ -7,48 +7,21 @@ must give the same records in the same order, with the same parameters,
 matrices, world matrices and attributes.
 """
 
-import sys
 from pathlib import Path
 
-import numpy as np
 from hypothesis import given, settings, strategies as st
 
 import charli
 from charli.errors import CharliError
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from strategies import loop_scripts, scripts  # noqa: E402
+from helpers import snapshot
+from strategies import loop_scripts, scripts
 
 REGISTRY = charli.Registry.default()
 INSTANTS = st.lists(st.one_of(st.tuples(st.just("frame"), st.integers(-5, 120)),
                               st.tuples(st.just("time"), st.floats(-1, 5).map(lambda x: round(x, 3))),
                               st.tuples(st.just("prototypes"), st.booleans())),
                     min_size=1, max_size=6)
-
-
-class World:
-    """World matrices, equal when they agree to rounding: a patch multiplies a primitive's placement
-    and its transforms in another order than a fresh traversal does (the records themselves, and
-    their matrices, are compared exactly)."""
-
-    def __init__(self, world) -> None:
-        self.world = np.asarray(world)
-
-    def __eq__(self, other) -> bool:
-        if not isinstance(other, World):
-            return NotImplemented
-        a, b = self.world, other.world
-        return a.shape == b.shape and bool(np.allclose(a, b, rtol=1e-9, atol=1e-12))
-
-    def __repr__(self) -> str:
-        return f"World({self.world.shape})"
-
-
-def snapshot(k: charli.Kernel):
-    r = k.realisation
-    records = [(x.kind, x.name, x.params, None if x.matrix is None else x.matrix.tobytes()) for x in r]
-    attrs = [dict(a) for a in r.attributes()]
-    return records, World(r.world), attrs, r.instance_paths()
 
 
 def go(k: charli.Kernel, how: str, when) -> object:

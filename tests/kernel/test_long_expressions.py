@@ -6,8 +6,6 @@ of a random script takes that path, and must realise exactly as it does
 compiled the ordinary way (same records, same errors).
 """
 
-import sys
-from pathlib import Path
 
 import pytest
 from hypothesis import given, settings
@@ -15,8 +13,7 @@ from hypothesis import given, settings
 import charli
 from charli.kernel import codegen
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from strategies import scripts  # noqa: E402
+from strategies import scripts
 
 N = 100_000
 

@@ -6,16 +6,13 @@ together, and only what changed is rebuilt and reported. Counts, never
 timings (bench/idioms.py times them).
 """
 
-import sys
-from pathlib import Path
 
 import pytest
 
 import charli
 from charli.kernel.registry import Builtin
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from kernel.test_incremental import snapshot  # noqa: E402
+from helpers import snapshot
 
 SPIN = "{0 at 0 sec linear 360 at 4 sec}"
 N = 20  # a 20 x 20 field, the cubes at i % 10 = 5 and j % 10 = 5 turning: 4 of 400

@@ -5,8 +5,6 @@ built once, and the realisation, its world matrices and its change report are
 those of a fresh traversal.
 """
 
-import sys
-from pathlib import Path
 
 import numpy as np
 
@@ -14,8 +12,7 @@ import charli
 from charli.errors import CharliError
 from charli.motion.interpolation import Linear
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from test_incremental import snapshot  # noqa: E402
+from helpers import snapshot
 
 SPIN = "rotatey({0 at 0 sec linear 360 at 2 sec})"
 

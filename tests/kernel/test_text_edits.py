@@ -12,8 +12,6 @@ raises, and leaves the kernel as it was.
 from __future__ import annotations
 
 import re
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -26,8 +24,7 @@ from charli.lang import syntax as S
 from charli.motion.track import InterpFn
 from charli.scene import description as D
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from strategies import scripts  # noqa: E402
+from strategies import scripts
 
 NUMBER = re.compile(r"(?<![\w.])\d+(\.\d+)?")
 FRAMES = (0, 7, 30)

@@ -2,8 +2,6 @@
 script and realisation, and redoing them the edited ones, step by step; a refused edit changes nothing."""
 
 import random
-import sys
-from pathlib import Path
 
 import pytest
 from hypothesis import event, given, settings, strategies as st
@@ -13,9 +11,8 @@ from charli.errors import CharliError
 from charli.lang import syntax as S
 from charli.scene import description as D
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from strategies import scripts  # noqa: E402
-from kernel.test_incremental import snapshot  # noqa: E402
+from strategies import scripts
+from helpers import snapshot
 
 REGISTRY = charli.Registry.default()
 STATEMENTS = ["sphere(0.5) translatex(time)", "cube(2) rotatey(30)", "polygon(<0, 0, 0>, <1, 0, 0>, <0, 1, 0>)",

@@ -3,7 +3,6 @@ while animation time stands still; refresh() re-realises that instant rebuilding
 writes the value into the description."""
 
 import random
-import sys
 from pathlib import Path
 
 import pytest
@@ -15,9 +14,8 @@ from charli.kernel.analysis import item_exprs
 from charli.lang import syntax as S
 from charli.motion.track import InterpolatorTrack, ValuatorTrack
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from strategies import scripts  # noqa: E402
-from kernel.test_incremental import snapshot  # noqa: E402
+from strategies import scripts
+from helpers import snapshot
 
 REGISTRY = charli.Registry.default()
 FIELD = ("def field\n" + "".join(f"    cube(1) translate({i}, 0, 0);\n" for i in range(30)) + "end;\n"

@@ -6,16 +6,13 @@ from __future__ import annotations
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import sys
-from pathlib import Path
 
 from charli.errors import CharliError, Source
 from charli.lang import syntax as S
 from charli.lang.lexer import EOF, KEYWORDS, NAME, NUMBER, STATEMENT, STRING, tokenize
 from charli.lang.parser import Parser
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from strategies import scripts  # noqa: E402
+from strategies import scripts
 
 PIECES = st.sampled_from(
     list('az_Z09.eE+-*/%^(){}<>,;=!&|[]"\\ \t\n\r\f@#é\x0b\xa0\u2003')

@@ -1,8 +1,5 @@
-"""Property: whatever the input, the front end raises nothing but CharliError, and quickly."""
-
-import sys
-import time
-from pathlib import Path
+"""Property: whatever the input, the front end raises nothing but CharliError (a hang is caught by
+the fuzzer's slice, tests/fuzz: each case in a child process with a CPU limit)."""
 
 from hypothesis import given, strategies as st
 
@@ -10,8 +7,7 @@ from charli.errors import CharliError
 from charli.kernel.registry import Registry
 from charli.lang.load import read_description
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from strategies import scripts  # noqa: E402
+from strategies import scripts
 
 REGISTRY = Registry.default()
 ALPHABET = st.sampled_from(list("abcdefxyz_019.<>(){},;=+-*/%^!&|\"\\ \n\t") +
@@ -21,13 +17,10 @@ ALPHABET = st.sampled_from(list("abcdefxyz_019.<>(){},;=+-*/%^!&|\"\\ \n\t") +
 
 
 def front_end(text: str) -> None:
-    start = time.perf_counter()
     try:
         read_description(text, "fuzz.charli", REGISTRY)
     except CharliError as err:
         err.format()  # formatting a diagnostic must not fail either
-    # no hang: a generous bound, not a speed target (those live in bench/)
-    assert time.perf_counter() - start < 30.0
 
 
 @given(st.lists(ALPHABET, max_size=200).map("".join))

@@ -4,8 +4,6 @@ For every description d: parse(write(d)) == d and write(parse(write(d))) == writ
 Descriptions are drawn as random valid scripts (tests/strategies.py) and parsed.
 """
 
-import sys
-from pathlib import Path
 
 from hypothesis import given
 
@@ -13,8 +11,7 @@ from charli.kernel.registry import Registry
 from charli.lang.load import read_description
 from charli.lang.writer import write
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from strategies import scripts  # noqa: E402
+from strategies import scripts
 
 REGISTRY = Registry.default()
 

@@ -2,13 +2,13 @@
 follows what changed (a geometry once, a moved instance as its matrix)."""
 
 import os
-import sys
 
 import pytest
 
 from charli.studio.view import SceneView
 
 from client_model import Client, expected_labelled, expected_picture
+from helpers import grid_script
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
@@ -165,11 +165,6 @@ def test_dragging_refuses_what_is_not_a_number(tmp_path):
 
 def test_payload_per_changed_instance(tmp_path):
     """W2-like: a grid of cubes of which a few turn; each frame's packet is small per moved cube."""
-    sys.path.insert(0, os.path.join(ROOT, "bench"))
-    try:
-        from update import grid_script
-    finally:
-        sys.path.pop(0)
     view = SceneView(str(tmp_path / "w2.charli"))
     assert view.load(grid_script(animated_every=25, n=30)) == []   # 900 cubes, 36 turning
     client = Client()

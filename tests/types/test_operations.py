@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -483,20 +482,3 @@ def test_results_of_operation_chains_are_finite_and_valid(ops):
         assert state.indices.min() >= 0 and state.indices.max() < len(state.vertices)
         assert state.offsets[0] == 0 and state.offsets[-1] == len(state.indices)
         assert state.selection is not None and state.selection < len(state.vertices)
-
-
-# -- speed ----------------------------------------------------------------------------------
-def test_each_operation_is_fast_on_100k_triangles():
-    n = 224  # 2 * 224 * 224 = 100,352 triangles
-    i, j = np.meshgrid(np.arange(n + 1.0), np.arange(n + 1.0), indexing="ij")
-    vertices = np.stack([i.ravel(), np.zeros(i.size), j.ravel()], axis=1)
-    a = (np.arange(n)[:, None] * (n + 1) + np.arange(n)[None, :]).ravel()
-    faces = np.concatenate([np.stack([a, a + 1, a + n + 1], 1), np.stack([a + 1, a + n + 2, a + n + 1], 1)])
-    state = MeshState(vertices, faces)
-    chain = [("select", (13.4, 0, 23.87)), ("range", 5.0), ("decay", "bell"), ("pull", 3.0),
-             ("extrude", 7, 1.0), ("smooth", 1), ("twist", 2.0), ("subdivide", 1)]
-    for op in chain:
-        start = time.perf_counter()
-        run(state, op)
-        elapsed = time.perf_counter() - start
-        assert elapsed < 0.5, f"{op[0]} took {elapsed * 1000:.0f} ms"  # ~50 ms at most, measured

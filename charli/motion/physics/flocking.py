@@ -116,6 +116,11 @@ class Flock:
         self._dense = p.neighbours == "dense" or (p.neighbours == "auto" and p.count <= DENSE_UP_TO)
         self.reset()
 
+    @property
+    def search(self) -> str:
+        """The neighbour search this flock uses: "dense" or "kdtree" (`auto` chose by its size)."""
+        return "dense" if self._dense else "kdtree"
+
     # -- state ---------------------------------------------------------------------------------
 
     def reset(self) -> None:

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pytest
 from scipy.spatial.distance import pdist
@@ -114,21 +112,12 @@ def test_the_dense_and_the_tree_search_give_the_same_accelerations():
             tree.step(DT)
 
 
-def test_the_search_is_chosen_by_size_and_both_are_timed():
-    figures = {}
-    for count in (50, 1000):
-        extent = 2 * (count / 10) ** (1 / 3)
-        for way in ("dense", "kdtree"):
-            flock = Flock(FlockParameters(count=count, spread=extent, neighbours=way))
-            times = []
-            for _ in range(9):
-                start = time.perf_counter()
-                flock.step(DT)
-                times.append(time.perf_counter() - start)
-            figures[count, way] = float(np.median(times))
-    print("flocking: median step " + ", ".join(f"{n} boids {w} {t * 1e3:.2f} ms" for (n, w), t in figures.items()))
-    assert figures[1000, "kdtree"] < figures[1000, "dense"]
-    assert Flock(FlockParameters(count=DENSE_UP_TO))._dense and not Flock(FlockParameters(count=DENSE_UP_TO + 1))._dense
+def test_the_search_is_chosen_by_size():
+    """`auto` searches densely up to DENSE_UP_TO boids and by KD-tree beyond (bench/physics.py times both)."""
+    assert Flock(FlockParameters(count=DENSE_UP_TO)).search == "dense"
+    assert Flock(FlockParameters(count=DENSE_UP_TO + 1)).search == "kdtree"
+    assert Flock(FlockParameters(count=10, neighbours="kdtree")).search == "kdtree"
+    assert Flock(FlockParameters(count=DENSE_UP_TO + 1, neighbours="dense")).search == "dense"
 
 
 def test_a_goal_draws_the_flock_and_bounds_hold_it():

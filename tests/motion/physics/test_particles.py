@@ -1,9 +1,8 @@
-"""Particle systems: emission counts, stochastic ranges, exact flight, bounces, ageing, snapshots, speed."""
+"""Particle systems: emission counts, stochastic ranges, exact flight, bounces, ageing, snapshots."""
 
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -211,17 +210,13 @@ def test_a_snapshot_restores_everything_including_the_random_generator():
     assert isinstance(snapshot, ParticleState)
 
 
-def test_a_thousand_particles_step_well_under_a_millisecond():
+def test_a_pool_of_a_thousand_particles_stays_nearly_full():
+    """The workload bench/physics.py times: emission at the pool's rate keeps it nearly full."""
     system = ParticleSystem(ParticleParameters(capacity=1000, rate=1000, lifetime=1.5, lifetime_variance=0.5,
                                                speed=5, speed_variance=2, drag=0.1, ground=0.0,
                                                colour_rate=(0, -0.5, -0.5), opacity_rate=-0.2))
     run(system, 2.0, 1 / 24, where=(0, 1, 0))
     assert system.count > 900
-    times = []
-    for _ in range(300):
-        start = time.perf_counter()
+    for _ in range(24):
         system.step(1 / 24, (0, 1, 0), (1, 0, 0))
-        times.append(time.perf_counter() - start)
-    median = float(np.median(times))
-    print(f"particles: 1,000 particles, median step {median * 1e6:.0f} µs")
-    assert median < 1e-3
+        assert 900 < system.count <= 1000

@@ -1,0 +1,45 @@
+"""Helpers shared by test modules (test modules never import one another): snapshots of a
+realisation to compare with a fresh traversal's, and the W2 field of cubes."""
+
+import numpy as np
+
+import charli
+
+SPIN = "rotatey({0 at 0 sec linear 360 at 2 sec})"
+
+
+class World:
+    """World matrices, equal when they agree to rounding: a patch multiplies a primitive's placement
+    and its transforms in another order than a fresh traversal does (the records themselves, and
+    their matrices, are compared exactly)."""
+
+    def __init__(self, world) -> None:
+        self.world = np.asarray(world)
+
+    def __eq__(self, other) -> bool:
+        if not isinstance(other, World):
+            return NotImplemented
+        a, b = self.world, other.world
+        return a.shape == b.shape and bool(np.allclose(a, b, rtol=1e-9, atol=1e-12))
+
+    def __repr__(self) -> str:
+        return f"World({self.world.shape})"
+
+
+def snapshot(k: charli.Kernel):
+    """A kernel's realisation as comparable values: records, world matrices, attributes, paths."""
+    r = k.realisation
+    records = [(x.kind, x.name, x.params, None if x.matrix is None else x.matrix.tobytes()) for x in r]
+    attrs = [dict(a) for a in r.attributes()]
+    return records, World(r.world), attrs, r.instance_paths()
+
+
+def grid_script(animated_every: int = 100, n: int = 100) -> str:
+    """An n x n field of cubes of which every `animated_every`-th turns (bench/update.py's W2)."""
+    lines = ["def field"]
+    for i in range(n * n):
+        x, z = i % n - n / 2, i // n - n / 2
+        spin = f" {SPIN}" if i % animated_every == 0 else ""
+        lines.append(f"    cube(0.8){spin} translate({x}, 0, {z});")
+    lines += ["end;", "field;"]
+    return "\n".join(lines) + "\n"
