@@ -54,7 +54,10 @@ class Kernel(EditingMixin):
         self._motion: MotionControl | None = None  # the script's controllers, when it declares any
         self._time = 0.0                            # the instant asked for (goto_time, goto_frame)
         self._frame = 0
+        # the last update's counters (traverse.py's), with programs_compiled and statements_compiled
+        # (the compiling done for it) and, after realisation_for, autocasts_performed (that call's casts)
         self.stats: dict[str, int] = {}
+        self._compiled = [0, 0]  # programs and statements compiled since the last update (for stats)
 
     # -------------------------------------------------------------------- settings
     @property
@@ -196,6 +199,8 @@ class Kernel(EditingMixin):
         realisation.instant = instant
         self._realisation = realisation
         self.stats = dict(traversal.stats)
+        self.stats["programs_compiled"], self.stats["statements_compiled"] = self._compiled
+        self._compiled = [0, 0]
         return realisation
 
     def realisation_for(self, accepts) -> Realisation:
@@ -210,7 +215,9 @@ class Kernel(EditingMixin):
 
         realisation = self.realisation
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # (what overflows is refused:)
+            before = self._autocaster.casts_performed
             r = self._autocaster.realisation_for(realisation, frozenset(accepts))
+        self.stats["autocasts_performed"] = self._autocaster.casts_performed - before
         check_extent(r, self.description.source)  # (what renderers take: charli.kernel.extent)
         return r
 
@@ -229,9 +236,11 @@ class Kernel(EditingMixin):
         """Compile what the edits since the last update changed (everything, when nothing is compiled;
         `program` when one was compiled for the description already)."""
         if self._program is not None and self._edited:
+            before = self._program.statements_compiled
             affected = self._program.recompile(self._edited, self._edited_items,
                                                self.__dict__.pop("_facts_kept", False),
                                                self.__dict__.pop("_edited_whole", set()))
+            self._compiled[1] += self._program.statements_compiled - before
             if affected is None:
                 self._invalidate()
             else:
@@ -242,6 +251,8 @@ class Kernel(EditingMixin):
         self.__dict__.pop("_edited_whole", None)
         if self._program is None:
             self._program = program or Program(self.description, self.registry, self.settings)
+            self._compiled[0] += 1
+            self._compiled[1] += self._program.statements_compiled
             self._traversal = Traversal(self._program, self.settings)
             self._registry_version = self.registry.version
 

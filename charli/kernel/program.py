@@ -156,6 +156,7 @@ class Program:
         self.makers = 0       # record makers, each with a record cache in the traversal
         self.casts = 0        # cast stages, each with a cache of conversions in the traversal
         self.modifieds = 0    # modifier lists, each with a chain cache in the traversal
+        self.statements_compiled = 0  # compile_item calls, counted for the kernel's stats
         for cn in self.cnodes:
             self.compile_node(cn)
 
@@ -502,6 +503,7 @@ class Program:
 
     # -------------------------------------------------------------------- items
     def compile_item(self, item: D.Item, node: D.Node, loops: frozenset = frozenset()):
+        self.statements_compiled += 1
         t = type(item)
         ec, a = self.ec, self.analysis
         if t is D.PrimitiveItem and getattr(item.type, "consumes_models", False):

@@ -638,6 +638,11 @@ class BlobGeometry(Geometry):
         self._built = True
 
     @property
+    def polygonised(self) -> bool:
+        """Whether this lone blob's surface was made (on first reading it; a cast of blobs never does)."""
+        return self._built
+
+    @property
     def vertices(self) -> np.ndarray:  # type: ignore[override]
         if not self._built:
             self._build()

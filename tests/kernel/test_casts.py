@@ -128,10 +128,10 @@ def test_automatic_casting_for_a_renderer_that_draws_only_meshes():
     assert [p.name for p in r.prims] == ["mesh", "mesh", "mesh"]
     assert r.world[0][0, 3] == 2.0 and r.world[1][0, 3] == -2.0
     assert r.prims[0] is r.prims[1]  # the same cube record is cast once
-    assert k._autocaster.casts_performed == 2
+    assert k.stats["autocasts_performed"] == 2
     k.goto_frame(1)
     k.realisation_for({"mesh"})
-    assert k._autocaster.casts_performed == 2  # cached across frames
+    assert k.stats["autocasts_performed"] == 0  # cached across frames
 
 
 def test_blobs_left_for_automatic_casting_blend_and_follow_their_motion():

@@ -139,14 +139,13 @@ def test_removing_statements_moves_the_cursor():
 def test_definitions_inserted_and_removed():
     k = charli.loads(SCENE)
     k.goto_frame(0)
-    program = k._program
     c = k.cursor()
     leg = c.insert_definition("def leg(h)\n    cube(0.3) scale(1, h, 1);\n    limit 1;\nend")
     assert c.node is leg and leg.parent is k.node() and k.node().definitions[-1] is leg
     c.insert("sphere(h)")  # into the new definition's body
     c.goto("").insert("leg(4) translatex(-3)")
     agrees(k)
-    assert k._program is not program  # a new set of models: compiled afresh
+    assert k.stats["programs_compiled"] == 1  # a new set of models: compiled afresh
     assert ("sphere", (4.0,)) in prims(k)
     assert "def leg(h)\n    sphere(h);\n    cube(0.3) scale(1, h, 1);\n    limit 1;\nend;" in k.to_script()
     with pytest.raises(CharliError, match="still used"):
@@ -165,12 +164,11 @@ def test_definitions_inserted_and_removed():
 def test_variables_inserted_set_and_removed_through_the_incremental_update():
     k = charli.loads(SCENE)
     k.goto_frame(0)
-    program = k._program
     c = k.cursor("post")
     w = c.insert_variable("w", "h / 4")
     c.first_child().set_argument(0, "w * 2", modifier=0)
     agrees(k)
-    assert k._program is program  # compiled incrementally
+    assert k.stats["programs_compiled"] == 0  # compiled incrementally
     assert [r.params for r in k.realisation if r.name == "scale"][0] == (0.5, 1.0, 0.2)
     assert "def post(h)\n    var w = h / 4;\n" in k.to_script()
     c.set_variable("w", 0.1)

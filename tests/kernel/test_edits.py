@@ -30,16 +30,13 @@ def test_set_argument_changes_the_realisation_and_the_script():
 def test_an_edit_compiles_only_the_statements_it_touches():
     k = charli.loads(FIELD)
     k.goto_frame(0)
+    assert k.stats["programs_compiled"] == 1 and k.stats["statements_compiled"] == 32
     field = k.node("field")
-    before = dict(zip(map(id, k._program.compiled[field][0]), k._program.compiled[field][1]))
-    edited = field.items[3]
-    k.set_argument(edited, 0, 2.5)
+    k.set_argument(field.items[3], 0, 2.5)
     k.remove_item(field.items[7])
     k.goto_frame(0)
-    items, pieces = k._program.compiled[field]
-    assert items == field.items and len(pieces) == 29
-    kept = [before.get(id(item)) is piece for item, piece in zip(items, pieces)]
-    assert kept == [i != 3 for i in range(29)]      # the others' pieces reused, the edited one's made anew
+    assert k.stats["programs_compiled"] == 0 and k.stats["statements_compiled"] == 1  # the edited one only
+    assert [r.params for r in k.realisation if r.name == "cube"][3] == (2.5,)
     assert k.stats["records_rebuilt"] == 2
 
 

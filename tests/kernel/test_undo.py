@@ -200,10 +200,10 @@ def test_undo_follows_the_incremental_update():
     k.goto_frame(0)
     k.set_argument(k.node("field").items[7], 0, 2)
     k.refresh()
-    program = k._program
     k.undo()
     k.refresh()
-    assert k._program is program  # recompiled in place: only the edited statement compiled afresh
+    assert k.stats["programs_compiled"] == 0  # recompiled in place: only the edited statement compiled afresh
+    assert k.stats["statements_compiled"] == 1
     assert k.stats["records_rebuilt"] == 2  # its cube and its translate
     assert [r.params for r in k.realisation if r.name == "cube"][7] == (1.0,)
 

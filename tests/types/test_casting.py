@@ -157,7 +157,7 @@ def test_blobs_of_a_model_blend_when_cast_together():
     assert len(m.split(only_watertight=False)) == 1
     same = polygonise_blobs([[0, 0, 0], [1.1, 0, 0]], [1.0, 1.0], [1.0, 1.0])
     assert np.array_equal(out.vertices, same.vertices)
-    assert not blob._built  # casting read the blob, never polygonised it alone
+    assert not blob.polygonised  # casting read the blob, never polygonised it alone
 
 
 def test_blob_matrices_move_centres_and_scale_radii():

@@ -232,10 +232,10 @@ def test_blob_type_declaration():
 
 def test_lone_blob_builds_lazily_and_is_drawable():
     g = Blob().build(((1.0, 2.0, 3.0), 2.0, 1.0), BuildSettings())
-    assert isinstance(g, BlobGeometry) and not g._built
+    assert isinstance(g, BlobGeometry) and not g.polygonised
     assert g.centre.tolist() == [1.0, 2.0, 3.0] and (g.radius, g.strength) == (2.0, 1.0)
     assert "not yet" in repr(g) and g.lines == ()
-    assert g.face_count > 0 and g._built
+    assert g.face_count > 0 and g.polygonised
     assert len(g.faces) == g.face_count and len(g.faces[0]) == 3
     m = as_trimesh(g)
     assert m.is_watertight and m.volume == pytest.approx(sphere_volume(1.0), rel=0.01)

@@ -194,6 +194,12 @@ class SplinePath:
         d = self._evaluate(segment, u, 1)
         return d / np.linalg.norm(d, axis=1, keepdims=True)
 
+    @property
+    def lap_twist(self) -> float:
+        """The angle (radians) a closed path's rotation-minimising frame turns about the tangent over
+        a lap, spread evenly along it so that the frame closes; 0 for an open path."""
+        return self._twist
+
     def _build_frames(self) -> None:
         """The rotation-minimising frame's Y at every table entry (double reflection)."""
         k = self.params.samples

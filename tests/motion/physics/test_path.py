@@ -131,7 +131,7 @@ def test_the_rotation_minimising_frame_does_not_twist_about_the_tangent(name):
     dy = (path.frame(s + h)[:, :, 1] - path.frame(s - h)[:, :, 1]) / (2 * h)
     twist = np.einsum("ni,ni->n", dy, path.frame(s)[:, :, 2])
     if PATHS[name].closed:     # the lap's twist spread evenly: a constant rate
-        assert np.allclose(twist, path._twist / path.length, atol=1e-5) and path._twist != 0
+        assert np.allclose(twist, path.lap_twist / path.length, atol=1e-5) and path.lap_twist != 0
     else:
         assert np.abs(twist).max() < 1e-5
     up = SplinePath(PathParameters(points=POINTS, frame="up"))
