@@ -48,6 +48,7 @@ nav:
   - Guides:
       - Motion control: motion.md
       - Models in, models out: models.md
+      - "Soft objects: how blobs are polygonised": soft-objects.md
       - The studio: studio.md
       - Editors and the language server: editors.md
       - Jupyter: jupyter.md

@@ -1,4 +1,4 @@
-"""The `charli` command: check, format and realise scripts (more verbs join as the project grows).
+"""The `charli` command: check, fmt, realise, render, export, bake, studio, doc and lsp.
 
 Every failure caused by input is printed as a diagnostic (file:line:col, the
 source line and a caret) with exit status 1; nothing prints a traceback.

@@ -29,3 +29,13 @@ def test_no_test_module_edits_sys_path():
     offenders = [str(p.relative_to(TESTS)) for p in MODULES if p.name != "test_hygiene.py"
                  and "sys.path.insert" in p.read_text()]
     assert offenders == []
+
+
+def test_the_slow_table_names_modules_and_tests_that_exist():
+    from conftest import SLOW_MODULES, SLOW_TESTS
+
+    for module in SLOW_MODULES:
+        assert (TESTS / module).exists(), module
+    for test in SLOW_TESTS:
+        module, name = test.split("::")
+        assert f"def {name}(" in (TESTS / module).read_text(), test

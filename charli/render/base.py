@@ -2,14 +2,15 @@
 
 A renderer reads a `Realisation` (the records, their world matrices and
 attributes, the cameras and lights) and returns the picture as an (H, W, 3)
-uint8 array, top row first. It declares the primitive types it `accepts`;
-when a realisation holds another type it raises a `CharliError` naming it
-(the kernel will cast such primitives into accepted types once casting
-lands; until then they are refused).
+uint8 array, top row first. It declares the primitive types it `accepts`,
+and is given a realisation in which the kernel has cast every other type into
+one of those (`kernel.realisation_for(renderer.accepts)`); a type it still
+cannot read is a `CharliError` naming it.
 
     from charli.render import renderer_for
     with renderer_for("gl", size=(640, 360)) as r:
-        pixels = r.render(kernel.goto_frame(12))
+        kernel.goto_frame(12)
+        pixels = r.render(kernel.realisation_for(r.accepts))
 
 Renderers hold resources (a GL context, GPU buffers): `close()` frees them;
 a renderer is also a context manager.

@@ -44,11 +44,7 @@ Decisions, with their reasons:
   objects' field is summed in integers, exact in any order).
 
 Speed: the cubes of a box are classified and their triangles looked up in
-whole-array operations, with no per-cube Python. A box of 62 × 67 × 63
-samples (20 blobs at resolution 64, 10,600 vertices) marches in about 2.5 ms,
-where scikit-image's `marching_cubes` takes about 5 ms and the weld by
-position its output needs about 3 ms more. An update of the cubes around
-one blob of the 20 (7 % of them) takes 1 to 2 ms, merging included.
+whole-array operations, with no per-cube Python (figures: docs/soft-objects.md).
 """
 
 from __future__ import annotations

@@ -18,85 +18,10 @@ nothing here knows about scripts.
     BlobGeometry                                           a lone blob's (lazily built) mesh,
                                                            carrying its centre, radius, strength
 
-Decisions, with their reasons:
-
-- **The field** is the Wyvills' six-degree polynomial. With r the distance
-  from a blob's centre, R its radius and s its strength, and q = (r/R)²::
-
-      C(r) = s · (a q³ + b q² + c q + 1)   for r < R,   a = −4/9, b = 17/9, c = −22/9
-           = s · (1 − q)² (1 − 4q/9)          (the same polynomial, factored)
-      C(r) = 0                              for r >= R
-
-  It is 1·s at the centre, ½·s at half the radius, falls to 0 at R with a
-  zero slope (so blobs blend smoothly and a blob has no influence beyond
-  R), and needs no square root. The fields of all blobs add; a negative
-  strength subtracts (a dent or a hole in its neighbours).
-- **The threshold** (default `THRESHOLD` = 0.5) is the field value on the
-  surface. A lone blob of strength 1 is then a sphere of radius R/2; one
-  of strength s <= threshold makes nothing.
-- **The grid is a snapped lattice.** Samples are taken at the points
-  (i, j, k) · cell of one lattice, i, j, k integers, covering the bounding
-  box of the blobs of positive strength (each centre ± R: outside it the
-  field is at most 0, below any positive threshold, so the surface lies
-  inside) plus at least one cell on every side, so the surface is closed.
-  The cell is the nominal one (the box's longest side / `resolution`)
-  rounded *up* to a power of 2^(1/8) (`GRADES` = 8, `snapped_cell`): so
-  `resolution` (default `RESOLUTION` = 64, from 2 to `MAX_RESOLUTION` =
-  256) is the most cells along the longest side, and at least 92 % of it
-  (59 to 64 at 64). Details smaller than about a cell (a blob far smaller
-  than the whole group, two blobs nearly touching) are lost or merged.
-  *This changes the output* from the grid fitted exactly to the bounding
-  box used before (a cell up to 9 % larger, and lattice points at whole
-  multiples of it rather than at the box's corner), and the change is
-  kept on purpose, for every polygonisation, fresh or not: while one blob
-  moves, the box changes a little every frame, and a grid fitted to it
-  moved every sample, so nothing computed the frame before could be reused;
-  the snapped lattice stays put until the box grows or shrinks by a grade,
-  and a frame's mesh depends only on that frame's blobs, never on the
-  frames before (the same mesh whether followed or made afresh). The price
-  is that a group moved as a whole is sampled at other points, so its mesh
-  is not exactly the moved mesh (a cast model moved by its instance's
-  transforms is unaffected: it is cast in its own coordinates).
-- **The field is summed in fixed point**: each blob's share at a point
-  rounded to an integer number of threshold / 2^32 (`FIELD_BITS`), the
-  shares added as int64, the level `LEVEL` = 2^32. Integer sums do not
-  depend on their order, so a field kept from one frame to the next, one
-  blob's old share taken away and its new one added, is exactly the field
-  summed afresh — and stays so however long it is kept. (Strengths adding
-  up to more than 2^30 times the threshold are refused.) The rounding,
-  10⁻¹⁰ of the threshold, moves the surface by far less than a cell.
-- **Marching cubes** is Charli's own (`charli.types.polygonise`): a cube
-  table built so that neighbouring cubes always agree (closed 2-manifold
-  surfaces whatever the field), vertices on lattice edges shared by
-  construction (no weld by position), each kept at least 10⁻⁴ of its edge
-  from either end (so no vertex falls on a lattice point, where several
-  edges' vertices would coincide and faces would have no area). It is
-  faster than scikit-image's `measure.marching_cubes` with the weld that
-  had to follow it, and it gives each vertex and triangle a lattice key, so
-  a part of the surface can be replaced.
-- **Following change** (`BlobSurfaces`, thesis §3.4.4): when the blobs of a
-  cast are as many as last time and on the same lattice, the field is
-  changed only within the reach of the blobs that changed (old and new
-  places), the cubes with a corner there are marched again, and every
-  other triangle and vertex is reused; beyond `FOLLOW_LIMIT` (half the
-  grid's cubes) it builds afresh. The result is the same mesh, array for
-  array, that `polygonise_blobs` makes for the same blobs.
-- **The result** is a welded triangle mesh: vertices shared between the
-  triangles that meet there, no two vertices at the same position, faces
-  counter-clockwise seen from outside (the right-hand rule gives the outward
-  normal; the enclosed volume is positive, and a hole cut by a negative blob
-  faces into the hole); vertices in the order of their lattice edges,
-  triangles in the order of their cubes. Every surface is closed
-  (watertight), since the field is below the level at the edge of the grid.
-
-Speed (20 blobs at resolution 64, 10,600 vertices, one CPU busy with other
-work too): polygonised from nothing in about 5 ms (1.7 ms summing the field,
-2.5 ms marching, the rest numbering), against about 10 ms for the scikit-image
-marching cubes and weld this replaced; 38 ms at resolution 128 (51 before).
-Following one blob that moves, about 1.4 ms a frame (7 % of the cubes
-marched again). In the kernel (`bench/cast.py`): a frame in which one blob of
-the 20 moves costs about 0.4 of a frame recomputed from nothing (2.5 ms
-against 6.3); a frame in which nothing changed, about 0.6 % of one.
+The field is the Wyvills' polynomial; the grid is a lattice snapped to powers of
+2^(1/8) and the field is summed in fixed point, so that a kept field followed
+from frame to frame is exactly the field summed afresh. The decisions, with
+their reasons and measured figures, are in docs/soft-objects.md.
 """
 
 from __future__ import annotations

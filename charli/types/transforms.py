@@ -12,21 +12,9 @@ composing is the kernel's business, these classes give one factor each.
 
 `matrix()` is on the hot path (about 10^5 calls a frame), so each builds its
 array with as few NumPy calls as possible, from Python floats computed with
-`math`. Measured with timeit (NumPy 2.4, CPython 3.11, per call):
-
-    sparse (one axis rotation):  eye-copy + item stores 0.47 µs,
-        np.zeros + stores 0.53, flat list + reshape 0.86,
-        np.array(nested lists) 1.23, np.eye(4) + stores 1.13
-    translation:                 eye-copy + 3 stores 0.35 µs,
-        eye-copy + column slice 0.51, flat list + reshape 0.76, nested 1.09
-    dense (12 entries):          flat list + reshape 0.84 µs, eye-copy + 12
-        stores 0.86, nested tuples 1.15
-
-so sparse matrices copy a read-only identity and store their few entries,
-and dense ones (`rotate`, `lookat`) build from one flat list. The methods as
-shipped, per call: translatex 0.26 µs, translate / scale / scalexyz 0.36,
-rotatex/y/z 0.60 (of which 0.1 is the exact-quarter-turn check), lookat
-1.05, rotate 1.35.
+`math`: sparse matrices copy a read-only identity and store their few entries,
+dense ones (`rotate`, `lookat`) reshape one flat list — the fastest ways, as
+`bench/transforms.py` measures.
 """
 
 from __future__ import annotations

@@ -25,11 +25,9 @@ between `min_speed` and `max_speed`.
 
 **Neighbour search**: a dense pairwise computation (matrix products over an
 N × N mask) or `scipy.spatial.cKDTree.query_pairs` with sums by `bincount`;
-they give the same result. `neighbours="auto"` takes the dense one below
-`DENSE_UP_TO` boids: measured on this machine (a step, each boid with about
-10 neighbours), dense is faster up to about 120 boids (0.15 ms against the
-tree's 0.21 ms at 100) and the tree beyond (0.35 ms against 0.63 ms at 200;
-12 ms against 450 ms at 2,000).
+they give the same result. `neighbours="auto"` takes the dense one up to
+`DENSE_UP_TO` boids, where it measured faster (a step, each boid with about 10
+neighbours; `python bench/physics.py` prints both, and docs/motion.md the figures).
 """
 
 from __future__ import annotations
@@ -45,7 +43,7 @@ __all__ = ["FlockParameters", "FlockState", "Flock", "DENSE_UP_TO"]
 
 _OWNER = "flocking"
 
-DENSE_UP_TO = 120   # boids; above this "auto" uses the KD-tree (see the measurements above)
+DENSE_UP_TO = 120   # boids; above this "auto" uses the KD-tree (bench/physics.py)
 
 
 @dataclass(frozen=True, slots=True)
