@@ -495,41 +495,24 @@ def quaternion(r: np.ndarray) -> np.ndarray:
 
 
 def quaternions(r: np.ndarray) -> np.ndarray:
-    """Unit quaternions (F, 4) of rotation matrices (F, 3, 3) (Shepperd's method), w >= 0."""
+    """Unit quaternions (F, 4) (x, y, z, w) of rotation matrices (F, 3, 3), w >= 0 (scipy's Rotation);
+    a matrix with a non-finite entry gives the identity."""
+    from scipy.spatial.transform import Rotation  # (imported when an export first decomposes)
+
     r = np.asarray(r, dtype=np.float64).reshape(-1, 3, 3)
-    m00, m01, m02 = r[:, 0, 0], r[:, 0, 1], r[:, 0, 2]
-    m10, m11, m12 = r[:, 1, 0], r[:, 1, 1], r[:, 1, 2]
-    m20, m21, m22 = r[:, 2, 0], r[:, 2, 1], r[:, 2, 2]
-    tr = m00 + m11 + m22
-    q = np.empty((len(r), 4))
-    with np.errstate(all="ignore"):
-        c0 = tr > 0
-        c1 = ~c0 & (m00 > m11) & (m00 > m22)
-        c2 = ~c0 & ~c1 & (m11 > m22)
-        c3 = ~c0 & ~c1 & ~c2
-        s = np.sqrt(np.maximum(tr + 1.0, 0)) * 2
-        q[c0] = np.stack([(m21 - m12) / s, (m02 - m20) / s, (m10 - m01) / s, 0.25 * s], axis=1)[c0]
-        s = np.sqrt(np.maximum(1.0 + m00 - m11 - m22, 0)) * 2
-        q[c1] = np.stack([0.25 * s, (m01 + m10) / s, (m02 + m20) / s, (m21 - m12) / s], axis=1)[c1]
-        s = np.sqrt(np.maximum(1.0 + m11 - m00 - m22, 0)) * 2
-        q[c2] = np.stack([(m01 + m10) / s, 0.25 * s, (m12 + m21) / s, (m02 - m20) / s], axis=1)[c2]
-        s = np.sqrt(np.maximum(1.0 + m22 - m00 - m11, 0)) * 2
-        q[c3] = np.stack([(m02 + m20) / s, (m12 + m21) / s, 0.25 * s, (m10 - m01) / s], axis=1)[c3]
-        q /= np.linalg.norm(q, axis=1, keepdims=True)
-    bad = ~np.all(np.isfinite(q), axis=1)
-    q[bad] = (0.0, 0.0, 0.0, 1.0)
+    q = np.tile((0.0, 0.0, 0.0, 1.0), (len(r), 1))
+    finite = np.all(np.isfinite(r), axis=(1, 2))
+    if finite.any():
+        q[finite] = Rotation.from_matrix(r[finite]).as_quat()
     q[q[:, 3] < 0] *= -1
     return q
 
 
 def rotation_matrix(q) -> np.ndarray:
     """The 3x3 rotation of a unit quaternion (x, y, z, w)."""
-    x, y, z, w = (float(v) for v in q)
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.from_quat(np.asarray(q, dtype=np.float64)).as_matrix()
 
 
 def trs_matrix(t, q, s) -> np.ndarray:

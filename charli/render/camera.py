@@ -19,6 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..types.transforms import look_at
+
 DEFAULT_FOV = 45.0
 MARGIN = 1.08            # the default camera leaves this much room around the scene's box
 AZIMUTH, ELEVATION = 30.0, 25.0
@@ -69,20 +71,6 @@ def _unit(v, fallback) -> np.ndarray:
 def _any_perpendicular(v) -> np.ndarray:
     a = np.array([0.0, 1.0, 0.0]) if abs(v[1]) < 0.9 else np.array([1.0, 0.0, 0.0])
     return _unit(np.cross(v, a), (1.0, 0.0, 0.0))
-
-
-def look_at(eye, target, up=(0.0, 1.0, 0.0)) -> np.ndarray:
-    """The camera-to-world matrix of a camera at `eye` looking at `target`."""
-    eye = np.asarray(eye, dtype=np.float64)
-    back = _unit(eye - np.asarray(target, dtype=np.float64), (0.0, 0.0, 1.0))
-    right = np.cross(np.asarray(up, dtype=np.float64), back)
-    if np.linalg.norm(right) < 1e-9:
-        right = _any_perpendicular(back)
-    right = _unit(right, (1.0, 0.0, 0.0))
-    true_up = np.cross(back, right)
-    m = np.eye(4)
-    m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3] = right, true_up, back, eye
-    return m
 
 
 def frame(points, aspect: float, fov: float = DEFAULT_FOV, shadow_from=None) -> Camera:

@@ -18,7 +18,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .camera import look_at
+from ..types.transforms import look_at
 
 
 class ShadowView(NamedTuple):

@@ -58,6 +58,8 @@ def merge_vertices(vertices: np.ndarray, tolerance: float = DEFAULT_TOLERANCE) -
     unchanged; merged vertices come in the order of their first occurrence,
     and remap[i] is where vertex i went.
     """
+    # not Trimesh.merge_vertices: the same vertices in the same order but no faster (bench/trimesh_ops.py),
+    # and it rounds to decimal digits rather than to a tolerance and hands back no remap
     v = np.asarray(vertices, dtype=np.float64).reshape(-1, 3)
     if len(v) == 0:
         return v.copy(), np.zeros(0, dtype=np.int64)

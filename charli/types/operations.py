@@ -222,6 +222,9 @@ def taubin_smooth(vertices: np.ndarray, offsets: np.ndarray, indices: np.ndarray
     Vertices on a boundary or non-manifold edge, and vertices on no edge,
     hold still. The faces do not change.
     """
+    # not trimesh.smoothing.filter_taubin: it gives the same points on a closed triangle mesh and is
+    # no faster (bench/trimesh_ops.py), but it needs triangles (a quad's diagonal would become an edge)
+    # and moves boundary vertices, where a `smooth` keeps an open patch's outline
     n = len(vertices)
     if rounds <= 0 or len(indices) == 0:
         return np.array(vertices, dtype=np.float64, copy=True)

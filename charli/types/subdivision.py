@@ -67,6 +67,8 @@ def loop_subdivide(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray,
     face f's four children are faces 4f to 4f + 3, the corner triangles at its
     vertices a, b, c then the middle one.
     """
+    # not trimesh.remesh.subdivide_loop: the same points, but numbered otherwise (a selection, a vertex
+    # index, would move) and many times slower (bench/trimesh_ops.py, bench/subdivide.py)
     n = len(vertices)
     if len(faces) == 0:
         return vertices.copy(), faces.copy()

@@ -286,13 +286,25 @@ cube(1);
     params = (Param("eye", "point", unit="scene units"), Param("target", "point", unit="scene units"))
 
     def matrix(self, args: tuple) -> np.ndarray:
-        (ex, ey, ez), (tx, ty, tz) = args
-        # local +Z points from the target back to the eye
-        zx, zy, zz = ex - tx, ey - ty, ez - tz
-        if not _isfinite(zx + zy + zz):
-            raise CharliEvaluationError("lookat: the eye and the target are too far apart to tell the "
-                                        "direction between them")
-        zx, zy, zz = _unit(zx, zy, zz, "lookat needs an eye point different from its target")
+        return look_at(*args)
+
+
+def look_at(eye, target, up=None) -> np.ndarray:
+    """The matrix of a frame at `eye` whose local −Z looks at `target` and whose local +Y leans
+    towards `up` (world +Y when not given): the `lookat` transform, and the renderers' cameras.
+
+    Looking along `up`, local +X is kept along world +X when that is perpendicular (the straight
+    up or down `lookat`), else any perpendicular. With world +Y the arithmetic is written out (the
+    transform is on the hot path)."""
+    (ex, ey, ez), (tx, ty, tz) = eye, target
+    ex, ey, ez = float(ex), float(ey), float(ez)
+    # local +Z points from the target back to the eye
+    zx, zy, zz = ex - tx, ey - ty, ez - tz
+    if not _isfinite(zx + zy + zz):
+        raise CharliEvaluationError("lookat: the eye and the target are too far apart to tell the "
+                                    "direction between them")
+    zx, zy, zz = _unit(zx, zy, zz, "lookat needs an eye point different from its target")
+    if up is None or (up[0] == 0.0 and up[2] == 0.0 and up[1] > 0.0):
         # local +X = world up × local +Z, normalised
         h = _sqrt(zx * zx + zz * zz)
         if h > 1e-12:
@@ -305,6 +317,18 @@ cube(1);
                        0.0, uy, zy, ey,
                        rz, uz, zz, ez,
                        0.0, 0.0, 0.0, 1.0]).reshape(4, 4)
+    vx, vy, vz = _unit(float(up[0]), float(up[1]), float(up[2]), "lookat needs an up direction")
+    rx, ry, rz = vy * zz - vz * zy, vz * zx - vx * zz, vx * zy - vy * zx   # up × local +Z
+    n = _sqrt(rx * rx + ry * ry + rz * rz)
+    if n < 1e-9:   # looking along up: world +X where it is perpendicular, else local +Z × world +Y
+        rx, ry, rz = (1.0, 0.0, 0.0) if abs(zx) < 1e-12 else (-zz, 0.0, zx)
+        n = _sqrt(rx * rx + ry * ry + rz * rz)
+    rx, ry, rz = rx / n, ry / n, rz / n
+    ux, uy, uz = zy * rz - zz * ry, zz * rx - zx * rz, zx * ry - zy * rx   # local +Z × local +X
+    return _array([rx, ux, zx, ex,
+                   ry, uy, zy, ey,
+                   rz, uz, zz, ez,
+                   0.0, 0.0, 0.0, 1.0]).reshape(4, 4)
 
 
 SHIPPED: tuple[type[Transform], ...] = (
