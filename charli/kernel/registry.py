@@ -3,7 +3,8 @@
 In: the shipped types (`charli.types`, `charli.motion.interpolation`) and
 whatever packages register through the `charli.plugins` entry-point group.
 Out: look-ups by name for the resolver (what is `rotatey`?) and the traversal
-(how is it evaluated?), and controller classes for `control` declarations. There is no module-level registry: each kernel holds
+(how is it evaluated?), controller classes for `control` declarations, and
+plug-ins' renderer classes for `charli.render.renderer_for`. There is no module-level registry: each kernel holds
 its own, so a plug-in or a test can change one without touching another.
 
 Statement names (primitives, transforms, attributes, operations) share one
@@ -126,6 +127,7 @@ class Registry:
         self.builtins: dict[str, Builtin] = {}
         self.conversions: list[Conversion] = []
         self.controllers: dict[str, type] = {}  # controller classes: each declaration makes its own
+        self.renderers: dict[str, type] = {}    # plug-ins' renderer classes (charli.render has the shipped)
         self.version = 0  # bumped on every change, so caches keyed on it drop stale entries
 
     # -- filling ------------------------------------------------------------------------
@@ -140,6 +142,9 @@ class Registry:
             return entry
         if isinstance(entry, type) and issubclass(entry, Controller):
             self.controllers[entry.name] = entry
+            return entry
+        if isinstance(entry, type) and getattr(entry, "category", None) == "renderer":
+            self.renderers[entry.name] = entry   # a class: each renderer_for makes its own
             return entry
         obj = entry() if isinstance(entry, type) else entry
         if getattr(obj, "category", None) == "interpolation":
@@ -161,7 +166,7 @@ class Registry:
         """Remove a statement type, builtin or interpolation function by name."""
         self.version += 1
         for table in (self.primitives, self.transforms, self.attributes, self.operations,
-                      self.builtins, self.interpolations, self.controllers):
+                      self.builtins, self.interpolations, self.controllers, self.renderers):
             table.pop(name, None)
 
     # -- looking up ---------------------------------------------------------------------
@@ -184,7 +189,7 @@ class Registry:
     def copy(self) -> "Registry":
         other = Registry()
         for attr in ("primitives", "transforms", "attributes", "operations", "interpolations", "builtins",
-                     "controllers"):
+                     "controllers", "renderers"):
             setattr(other, attr, dict(getattr(self, attr)))
         other.conversions = list(self.conversions)
         return other

@@ -48,6 +48,7 @@ class Renderer(ABC):
 
     name: str = ""
     accepts: frozenset[str] = frozenset()
+    category = "renderer"   # what a registry files it under (`Registry.renderers`, by `name`)
 
     def __init__(self, size: tuple[int, int] = DEFAULT_SIZE,
                  background: Iterable[float] = DEFAULT_BACKGROUND) -> None:
@@ -145,30 +146,37 @@ def check_colour(colour, what: str = "colour") -> tuple[float, float, float]:
     return (r, g, b)
 
 
-RENDERERS = ("gl", "svg", "pov", "mitsuba")
+# name -> (module of charli.render, class): the shipped renderers, each imported when first asked
+# for (gl needs moderngl, mitsuba the pbr extra)
+RENDERERS: dict[str, tuple[str, str]] = {
+    "gl": ("gl", "GLRenderer"),
+    "svg": ("svg", "SVGRenderer"),
+    "pov": ("pov", "POVRenderer"),
+    "mitsuba": ("mitsuba", "MitsubaRenderer"),
+}
 
 
-def renderer_for(name: str = "gl", **options: Any) -> Renderer:
-    """A renderer by name: "gl" (the default, OpenGL), "svg" (line drawings), "pov" (POV-Ray) or
-    "mitsuba" (Mitsuba 3, path traced; the `charli[pbr]` extra).
+def renderer_for(name: str = "gl", registry=None, **options: Any) -> Renderer:
+    """A renderer by name: "gl" (the default, OpenGL), "svg" (line drawings), "pov" (POV-Ray),
+    "mitsuba" (Mitsuba 3, path traced; the `charli[pbr]` extra), or one a plug-in registered
+    (`registry.renderers`, filled from the `charli.plugins` entry points; the default registry's
+    when `registry` is None).
 
     options go to the renderer's constructor: size=(w, h), background=(r, g, b),
     and the renderer's own (see `GLRenderer`, `SVGRenderer`).
     """
-    if name == "gl":
-        from .gl import GLRenderer
+    shipped = RENDERERS.get(name)
+    if shipped is not None:
+        from importlib import import_module
 
-        return GLRenderer(**options)
-    if name == "svg":
-        from .svg import SVGRenderer
+        module, cls = shipped
+        return getattr(import_module(f".{module}", __package__), cls)(**options)
+    if registry is None:
+        from ..kernel.registry import Registry
 
-        return SVGRenderer(**options)
-    if name == "pov":
-        from .pov import POVRenderer
-
-        return POVRenderer(**options)
-    if name == "mitsuba":
-        from .mitsuba import MitsubaRenderer
-
-        return MitsubaRenderer(**options)
-    raise CharliError(f"unknown renderer {name!r}", hint=f"choose one of {', '.join(RENDERERS)}")
+        registry = Registry.default()
+    plugged = registry.renderers.get(name)
+    if plugged is not None:
+        return plugged(**options)
+    known = [*RENDERERS, *(n for n in registry.renderers if n not in RENDERERS)]
+    raise CharliError(f"unknown renderer {name!r}", hint=f"choose one of {', '.join(known)}")
