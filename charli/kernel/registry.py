@@ -16,14 +16,15 @@ from __future__ import annotations
 
 import os
 import sys
-from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any
 
 from ..errors import CharliError
 from ..motion.controller import Controller
-from ..types.base import Attribute, Operation, Primitive, SceneType, Transform
+from ..types.base import Attribute, Builtin, Conversion, Operation, Primitive, SceneType, Transform
 
 ENTRY_POINT_GROUP = "charli.plugins"
+
+__all__ = ["Builtin", "Conversion", "ENTRY_POINT_GROUP", "Registry", "plugin_entry_points"]  # Builtin, Conversion: types.base
 
 
 def plugin_entry_points():
@@ -71,48 +72,6 @@ def _may_declare_plugins() -> bool:
     return False
 
 _CATEGORY = {Primitive: "primitives", Transform: "transforms", Attribute: "attributes", Operation: "operations"}
-
-
-@dataclass(frozen=True, slots=True)
-class Builtin:
-    """A function callable in expressions: `name(args)` evaluates `fn(*args)`.
-
-    `fn` takes and returns floats; it raises `CharliEvaluationError` (without a
-    position: the kernel adds it) for arguments outside its domain. `doc`
-    (whose first line is `name(args): what it gives`), `example` (a script)
-    and `thesis` (a section) make its entry in the language reference.
-    """
-
-    name: str
-    fn: Callable[..., float]
-    min_args: int
-    max_args: int
-    doc: str = ""
-    lazy: bool = False  # evaluates only the arguments it needs: fn gets the first value, then thunks
-    example: str = ""
-    thesis: str = ""
-
-
-@dataclass(frozen=True, slots=True)
-class Conversion:
-    """A cast from one primitive type to another, with a cost for chain search.
-
-    `follow`, when given, is the same conversion working following change:
-    `follow(pieces, settings, state) -> (result, state)`, where `state` is
-    what it returned the last time the same cast ran (None the first time);
-    it must return what `convert(pieces, settings)` would. `doc` (else the
-    docstring of `convert`), `example` and `thesis` make its entry in the
-    language reference.
-    """
-
-    source: str
-    target: str
-    convert: Callable[..., Any]
-    cost: float = 1.0
-    follow: Callable[..., Any] | None = None
-    doc: str = ""
-    example: str = ""
-    thesis: str = ""
 
 
 class Registry:

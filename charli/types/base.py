@@ -1,7 +1,8 @@
 """The base classes of the scene data types, and their parameter signatures.
 
 A type is one class (a subclass of `Primitive`, `Transform`, `Attribute` or
-`Operation`) and one registration on a `Registry`. Its `params` declare the
+`Operation`) and one registration on a `Registry`; a builtin function is a
+`Builtin` and a cast a `Conversion`, each a value registered the same way. Its `params` declare the
 names, kinds, defaults and ranges of its arguments, so the resolver catches a
 wrong number or kind of arguments at load time with the position; its
 docstring is its user documentation.
@@ -14,7 +15,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import Any, Callable, ClassVar
 
 import numpy as np
 
@@ -257,3 +258,45 @@ class BuildSettings:
     resolution: int = 24
     base_dir: str = "."
     assets: Any = None  # charli.types.assets.Assets: the kernel's files (mesh files read through it)
+
+
+@dataclass(frozen=True, slots=True)
+class Builtin:
+    """A function callable in expressions: `name(args)` evaluates `fn(*args)`.
+
+    `fn` takes and returns floats; it raises `CharliEvaluationError` (without a
+    position: the kernel adds it) for arguments outside its domain. `doc`
+    (whose first line is `name(args): what it gives`), `example` (a script)
+    and `thesis` (a section) make its entry in the language reference.
+    """
+
+    name: str
+    fn: Callable[..., float]
+    min_args: int
+    max_args: int
+    doc: str = ""
+    lazy: bool = False  # evaluates only the arguments it needs: fn gets the first value, then thunks
+    example: str = ""
+    thesis: str = ""
+
+
+@dataclass(frozen=True, slots=True)
+class Conversion:
+    """A cast from one primitive type to another, with a cost for chain search.
+
+    `follow`, when given, is the same conversion working following change:
+    `follow(pieces, settings, state) -> (result, state)`, where `state` is
+    what it returned the last time the same cast ran (None the first time);
+    it must return what `convert(pieces, settings)` would. `doc` (else the
+    docstring of `convert`), `example` and `thesis` make its entry in the
+    language reference.
+    """
+
+    source: str
+    target: str
+    convert: Callable[..., Any]
+    cost: float = 1.0
+    follow: Callable[..., Any] | None = None
+    doc: str = ""
+    example: str = ""
+    thesis: str = ""

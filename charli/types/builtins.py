@@ -15,7 +15,7 @@ import math
 import struct
 
 from ..errors import CharliEvaluationError
-from ..kernel.registry import Builtin
+from .base import Builtin
 
 __all__ = ["SHIPPED", "hash_unit", "float_key", "gradient_noise"]
 

@@ -63,8 +63,7 @@ import math
 import numpy as np
 
 from ..errors import CharliEvaluationError
-from ..kernel.registry import Conversion
-from .base import BuildSettings, Geometry
+from .base import BuildSettings, Conversion, Geometry
 from .conversions import DEFAULT_TOLERANCE, lines_to_tube, mesh_to_polygons, polygons_to_mesh, weld, place_vertices
 from .softobjects import BlobGeometry, BlobSurfaces, blob_settings, polygonise_blobs
 
