@@ -4,8 +4,8 @@
     samples = sample(kernel, animation_frames(kernel))
     for node in samples.nodes.values(): node.path, node.parent, node.local[i], node.present[i]
 
-`animation_frames` and `parse_frames` are the render loop's
-(`charli.render.loop`): the animation runs from frame 0 to the frame of the
+`animation_frames` and `parse_frames` are the kernel's
+(`charli.kernel.animation`): the animation runs from frame 0 to the frame of the
 last constant cue time of any interpolation; a static scene is frame 0 alone.
 
 **The hierarchy.** Walking a realisation's records, every `push` that comes
@@ -65,7 +65,7 @@ from ..kernel.extent import check_extent
 from ..lang.resolve import walk_expr
 from ..lang.syntax import Pseudo
 from ..motion.track import InterpolatorTrack, Track
-from ..render.loop import animation_frames, parse_frames  # noqa: F401  (the render loop's, re-exported)
+from ..kernel.animation import animation_frames, parse_frames  # noqa: F401  (the kernel's, re-exported)
 from ..render.lights import Light, default_rig, placed_lights, without_hemisphere
 from ..scene import description as D
 

@@ -29,7 +29,7 @@ def bake_command(file: str, output: str, frames_text: str | None, fps: float | N
                  tolerance: float | None, exact: bool, include_dirs: tuple[str, ...]) -> None:
     """Run the controllers of FILE and write a script with their motion as editable keyframes."""
     from ..kernel.kernel import load
-    from ..render.loop import animation_frames, parse_frames
+    from ..kernel.animation import animation_frames, parse_frames
     from .bake import TOLERANCE, bake
 
     try:

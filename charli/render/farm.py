@@ -114,7 +114,7 @@ def farm_source(scene, frames: range | None = None) -> str:
     if not kernel.description.root.controls:
         return text if text is not None else kernel.to_script()
     from ..motion.bake import bake
-    from .loop import animation_frames
+    from ..kernel.animation import animation_frames
 
     frames = animation_frames(kernel) if frames is None else frames
     baked, _ = bake(kernel, range(0, frames.stop), exact=True)

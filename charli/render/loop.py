@@ -3,14 +3,8 @@
     from charli.render.loop import render
     result = render(kernel, "out/h.mp4", frames=range(0, 97), size=(1280, 720))
 
-`animation_frames(kernel)` is the animation's length when none is asked for:
-frames 0 to the frame of the last cue of any interpolation in the scene
-description, inclusive (`{0 at 0 sec linear 360 at 4 sec}` at 24 frames a
-second: frames 0 to 96). Only cues whose time is a constant expression count
-(`at 2 sec`, `at frame 48`, `at 100/24 sec`); a cue timed by a variable or a
-parameter is left out. A scene without such cues is one frame, frame 0.
-`parse_frames("A:B")` reads a range as the command line writes it, both ends
-included.
+The frames run are the animation's length when none are asked for
+(`charli.kernel.animation.animation_frames`, re-exported here with `parse_frames`).
 
 A scene without a camera is seen through one default camera for the whole
 run, framing the union of the scene's boxes over every frame rendered
@@ -20,7 +14,6 @@ things stay in it; `camera_fit="frame"` frames each frame alone instead.
 
 from __future__ import annotations
 
-import math
 import os
 import sys
 import time
@@ -28,121 +21,11 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 from ..errors import CharliError
+from ..kernel.animation import CONTROLLED_SECONDS, animation_frames, last_cue_time, parse_frames  # noqa: F401
 from .base import DEFAULT_BACKGROUND, Renderer, renderer_for
 from .camera import Camera
 from .look import CAMERA_FITS, FIT_ANIMATION, animation_camera
 from .video import output_kind, sink_for
-
-# ------------------------------------------------------------------ the animation's length
-def _constant(e) -> float | None:
-    """The value of an expression of numbers and arithmetic, or None when it is not constant
-    (a left-deep chain such as a 100,000-term sum is walked down its left operands, not recursed)."""
-    from ..lang import syntax as S
-
-    t = type(e)
-    if t is S.Number:
-        return float(e.value)
-    if t is S.Unary and e.op == "-":
-        v = _constant(e.operand)
-        return None if v is None else -v
-    if t is not S.Binary or e.op not in _ARITH:
-        return None
-    spine = []
-    while type(e) is S.Binary and e.op in _ARITH:
-        spine.append(e)
-        e = e.left
-    a = _constant(e)
-    for b in reversed(spine):
-        r = _constant(b.right)
-        if a is None or r is None:
-            return None
-        try:
-            a = _ARITH[b.op](a, r)
-        except (ZeroDivisionError, OverflowError, ValueError):
-            return None
-        if type(a) is not float:  # (a negative number to a fractional power)
-            return None
-    return a
-
-
-_ARITH = {"+": lambda a, b: a + b, "-": lambda a, b: a - b, "*": lambda a, b: a * b,
-          "/": lambda a, b: a / b, "%": math.fmod, "^": lambda a, b: a ** b}
-
-
-def last_cue_time(description, fps: float) -> float | None:
-    """The latest constant cue time (seconds) of any interpolation in a description, or None."""
-    from ..kernel.analysis import item_exprs
-    from ..lang.resolve import walk_expr
-    from ..motion.track import InterpolatorTrack
-    from ..scene import description as D
-
-    def items(its):
-        for item in its:
-            yield item
-            t = type(item)
-            if t is D.If:
-                yield from items(item.then)
-                yield from items(item.orelse or ())
-            elif t is D.For:
-                yield from items(item.body)
-
-    last = None
-    for node in description.nodes():
-        exprs = [v.init for v in node.variables if v.init is not None]
-        exprs += [a for c in node.controls for a in c.args]
-        if node.limit is not None:
-            exprs.append(node.limit)
-        for item in items(node.items):
-            exprs.extend(item_exprs(item))
-        for e in exprs:
-            for x in walk_expr(e):
-                if type(x) is not InterpolatorTrack:
-                    continue
-                for cue in x.cues:
-                    v = _constant(cue.time)
-                    if v is None or not math.isfinite(v):
-                        continue
-                    seconds = v / fps if cue.unit == "frame" else v
-                    last = seconds if last is None else max(last, seconds)
-    return last
-
-
-CONTROLLED_SECONDS = 4.0
-"""How long a script runs when its controllers are all that move (no cue says how long)."""
-
-
-def animation_frames(kernel) -> range:
-    """Frames 0 to the last cue's frame, inclusive; frame 0 alone for a static scene.
-
-    A script whose only motion comes from its controllers runs `CONTROLLED_SECONDS`.
-    """
-    last = last_cue_time(kernel.description, kernel.fps)
-    if (last is None or last <= 0) and kernel.description.root.controls:
-        last = CONTROLLED_SECONDS
-    if last is None or last <= 0:
-        return range(0, 1)
-    frames = last * kernel.fps
-    if not math.isfinite(frames):
-        raise CharliError(f"the animation is too long to count its frames: its last cue is at {last:g} s")
-    return range(0, math.ceil(frames - 1e-6) + 1)
-
-
-def parse_frames(text: str, default: range) -> range:
-    """`A:B` (both included), `A` (one frame), `A:` (to the end of `default`), `:B` (from its start)."""
-    text = text.strip()
-    try:
-        if ":" in text:
-            a, b = text.split(":", 1)
-            first = int(a) if a.strip() else default.start
-            last = int(b) if b.strip() else default.stop - 1
-        else:
-            first = last = int(text)
-    except ValueError:
-        raise CharliError(f"frames are written A:B (both included), A, A: or :B, not {text!r}") from None
-    if last < first:
-        raise CharliError(f"the frame range {text!r} is empty: {last} comes before {first}")
-    return range(first, last + 1)
-
 
 # ------------------------------------------------------------------ the default camera
 def hold_camera(kernel, frames: range, size: tuple[int, int], fit: str = FIT_ANIMATION,

@@ -141,7 +141,7 @@ class SceneView:
 
     def frames(self) -> dict:
         """The animation's frames (0 to its last cue) and the frame rate."""
-        from ..render.loop import animation_frames
+        from ..kernel.animation import animation_frames
 
         r = animation_frames(self.kernel)
         return {"first": r.start, "last": r.stop - 1, "fps": self.kernel.fps}
