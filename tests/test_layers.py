@@ -157,3 +157,21 @@ def test_the_readme_writes_the_order():
     readme = (CHARLI.parent / "README.md").read_text()
     assert "errors, fileio, colour, clitypes → types → scene → lang → motion → kernel → render, export" \
            " → reference → lsp, studio → notebook → cli, demo" in " ".join(readme.split())
+
+
+PRIVATE_DEBT = {
+    ("charli.lang.reparse", "_Bail"),    # the parser's bail-out, caught where a piece is re-read
+    ("charli.lang.resolve", "_Bail"),
+    ("charli.render.farm", "_progress"),  # the render loop's progress bar
+    ("charli.render.mitsuba", "_progress"),
+}
+
+
+def test_no_module_imports_a_private_name_from_another():
+    found = set()
+    for name, path in modules().items():
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            if isinstance(node, ast.ImportFrom) and (node.level or (node.module or "").startswith("charli")):
+                found |= {(name, a.name) for a in node.names if a.name.startswith("_") and not a.name.startswith("__")}
+    assert found - PRIVATE_DEBT == set()
+    assert PRIVATE_DEBT - found == set(), "debts paid: take them off PRIVATE_DEBT"

@@ -696,9 +696,10 @@ def scope_for(node: D.Node, loop_vars=()) -> Scope:
     return scope
 
 
-def _resolve_snippet(text: str, filename: str, registry, read, leftover: str, resolve_it):
-    """Parse a piece of Charli with `read(parser)`, insist that nothing follows it, and resolve it
-    with `resolve_it(resolver, tree)`; every error is raised together."""
+def resolve_snippet(text: str, filename: str, registry, read, leftover: str, resolve_it):
+    """Parse a piece of Charli with `read(parser)`, insist that nothing follows it (else the error
+    `leftover`), and resolve it with `resolve_it(resolver, tree)`; every error is raised together.
+    The edits' way in: a statement, an expression, a definition or a modifier list written as text."""
     from ..errors import CharliErrors, ErrorList
     from .lexer import tokenize
     from .parser import Parser, _Bail
@@ -729,7 +730,7 @@ def resolve_statement(text: str, node: D.Node, registry, loop_vars=(), filename:
         return item
 
     text = text if text.rstrip().endswith(";") else text.rstrip() + ";"
-    return _resolve_snippet(text, filename, registry, lambda p: p.statement_semi(), "write one statement here",
+    return resolve_snippet(text, filename, registry, lambda p: p.statement_semi(), "write one statement here",
                             resolve_it)
 
 
@@ -738,7 +739,7 @@ def resolve_expression(text: str, node: D.Node, registry, loop_vars=(), filename
     def resolve_it(r: Resolver, expr):
         return r.expr(expr, scope_for(node, loop_vars))
 
-    return _resolve_snippet(text, filename, registry, lambda p: p.expr(), "expected the end of the expression",
+    return resolve_snippet(text, filename, registry, lambda p: p.expr(), "expected the end of the expression",
                             resolve_it)
 
 

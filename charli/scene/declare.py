@@ -16,9 +16,9 @@ import re
 from ..errors import CharliError, CharliNameError
 from ..lang import syntax as S
 from ..lang.lexer import KEYWORDS
-from ..lang.resolve import Resolver, Scope, _resolve_snippet, scope_for, walk_expr
+from ..lang.resolve import Resolver, Scope, resolve_snippet, scope_for, walk_expr
 from . import description as D
-from .edit import Change, Delete, Insert, _index, _text, as_expression, require_member, stages
+from .edit import Change, Delete, Insert, as_index, as_text, as_expression, require_member, stages
 
 
 def names_used(node: D.Node) -> set[str]:
@@ -84,7 +84,7 @@ def plan_insert_variable(description, registry, node: D.Node, name: str, init=No
     """Declare a variable in a node (after its others when -1), with an optional initialiser."""
     require_member(description, node, D.Node)
     _check_new_name(node, name, "variable")
-    index = len(node.variables) if _index(index) < 0 else index
+    index = len(node.variables) if as_index(index) < 0 else index
     if index > len(node.variables):
         raise CharliError(f"`{node.path or '<script>'}` has {len(node.variables)} variable(s): insert at 0 to "
                           f"{len(node.variables)}")
@@ -171,7 +171,7 @@ def resolve_definition(text: str, node: D.Node, registry) -> D.Node:
         r.check_model_arguments()
         return child
 
-    text = _text(text).rstrip()
+    text = as_text(text).rstrip()
     text = text if text.endswith(";") else text + ";"
 
     def read(parser):
@@ -179,7 +179,7 @@ def resolve_definition(text: str, node: D.Node, registry) -> D.Node:
             raise parser.error("expected a definition: `def name ... end;`")
         return parser.definition()
 
-    return _resolve_snippet(text, "<edit>", registry, read, "write one definition here", resolve_it)
+    return resolve_snippet(text, "<edit>", registry, read, "write one definition here", resolve_it)
 
 
 def plan_insert_definition(description, registry, node: D.Node, text: str,
@@ -188,7 +188,7 @@ def plan_insert_definition(description, registry, node: D.Node, text: str,
     require_member(description, node, D.Node)
     probe = resolve_definition(text, node, registry)
     _check_new_name(node, probe.name, "definition")
-    index = len(node.definitions) if _index(index) < 0 else index
+    index = len(node.definitions) if as_index(index) < 0 else index
     if index > len(node.definitions):
         raise CharliError(f"`{node.path or '<script>'}` has {len(node.definitions)} definition(s): insert at 0 to "
                           f"{len(node.definitions)}")

@@ -29,7 +29,7 @@ from typing import Any
 from ..errors import CharliArityError, CharliError, CharliNameError
 from ..lang import syntax as S
 from ..lang.writer import write_expr
-from ..lang.resolve import Resolver, _resolve_snippet, kind_of, resolve_expression, resolve_statement, scope_for, \
+from ..lang.resolve import Resolver, resolve_snippet, kind_of, resolve_expression, resolve_statement, scope_for, \
     walk_expr
 from ..motion.track import InterpolatorTrack
 from ..types.base import arity
@@ -208,14 +208,15 @@ def as_expression(value, node: D.Node, registry, loops: tuple = ()) -> S.Expr:
     return resolve_expression(value, node, registry, loops)
 
 
-def _index(i, what: str = "an index") -> int:
+def as_index(i, what: str = "an index") -> int:
     """An index given to an edit: a whole number (a bool or a float is refused, not truncated)."""
     if isinstance(i, bool) or not isinstance(i, int):
         raise CharliError(f"{what} is a whole number, not {i!r}")
     return i
 
 
-def _text(text) -> str:
+def as_text(text) -> str:
+    """Edit text given to an edit: a str (anything else is refused, not converted)."""
     if not isinstance(text, str):
         raise CharliError(f"write the edit as Charli text, not {text!r}")
     return text
@@ -247,7 +248,7 @@ def modifier_at(item, modifier: int):
     """The `modifier`-th modifier written after a statement (from 0), counting those after its casts."""
     if not isinstance(item, (D.Instance, D.PrimitiveItem)):
         raise CharliError(f"{_what(item)} has no modifiers")
-    modifier = _index(modifier, "a modifier's index")
+    modifier = as_index(modifier, "a modifier's index")
     mods = [m for s in stages(item) for m in s.modifiers]
     if not 0 <= modifier < len(mods):
         raise CharliArityError(f"`{item.name}` has {len(mods)} modifier(s); there is no modifier {modifier + 1}")
@@ -294,7 +295,7 @@ def argument_slot(item, index: int, modifier: int | None = None) -> Slot:
         raise CharliError(f"{_what(item)} has no arguments")
     target = item if modifier is None else modifier_at(item, modifier)
     n = len(target.args or ())
-    if not 0 <= _index(index, "an argument's index") < n:
+    if not 0 <= as_index(index, "an argument's index") < n:
         raise CharliArityError(f"`{target.name}` has {n} argument(s) here; there is no argument {index + 1}")
     return Slot(target, "args", index)
 
@@ -482,7 +483,7 @@ def plan_insert_argument(description, registry, item, index: int, value,
         raise CharliError(f"{_what(base)} has no arguments")
     target = base if modifier is None else modifier_at(base, modifier)
     args = list(target.args or [])
-    index = len(args) if _index(index) == -1 else index
+    index = len(args) if as_index(index) == -1 else index
     if not 0 <= index <= len(args):
         raise CharliArityError(f"`{target.name}` has {len(args)} argument(s): insert at 0 to {len(args)}")
     _arity_check(target, len(args) + 1)
@@ -573,7 +574,7 @@ def _resolve_modifiers(text: str, node: D.Node, registry, loops: tuple) -> list[
     def resolve_it(r: Resolver, stmt):
         return r.modifiers(stmt.modifiers, scope_for(node, loops))
 
-    return _resolve_snippet(f"cube(1) {_text(text).rstrip().rstrip(';')};", "<edit>", registry, read,
+    return resolve_snippet(f"cube(1) {as_text(text).rstrip().rstrip(';')};", "<edit>", registry, read,
                             "write transforms, attributes or operations here", resolve_it)
 
 
@@ -587,7 +588,7 @@ def plan_insert_modifier(description, registry, item, index: int, text: str) -> 
     mods = _resolve_modifiers(text, node, registry, loops)
     counts = [len(h.modifiers) for h in holders]
     total = sum(counts)
-    if _index(index) == -1:
+    if as_index(index) == -1:
         holder, at = holders[-1], counts[-1]
     else:
         if not 0 <= index <= total:
@@ -680,7 +681,7 @@ def plan_insert_item(description, registry, where_, index: int, text: str,
     """Insert a statement written as Charli into a body (a node's, or an `if`/`for` item's) at `index`
     (at the end when -1); returns the changes and the new item."""
     node, body, loops, around = body_of(description, where_, branch)
-    item = resolve_statement(_text(text), node, registry, loops)
+    item = resolve_statement(as_text(text), node, registry, loops)
     if isinstance(item, D.Prototype):
         if body is not node.items:
             raise CharliError("a prototype stands in the body of a definition itself, not inside `if` or `for`")
@@ -692,7 +693,7 @@ def plan_insert_item(description, registry, where_, index: int, text: str,
     if body is None:  # the first statement of a new `else`
         body = []
         changes.append(SetField(node=node, items=around, obj=where_, attr="orelse", old=None, new=body))
-    if _index(index) < 0:
+    if as_index(index) < 0:
         index = len(body)
     if index > len(body):
         raise CharliError(f"the body has {len(body)} statement(s): insert at 0 to {len(body)}")
