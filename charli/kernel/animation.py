@@ -57,17 +57,7 @@ def last_cue_time(description, fps: float) -> float | None:
     from .analysis import item_exprs
     from ..lang.resolve import walk_expr
     from ..motion.track import InterpolatorTrack
-    from ..scene import description as D
-
-    def items(its):
-        for item in its:
-            yield item
-            t = type(item)
-            if t is D.If:
-                yield from items(item.then)
-                yield from items(item.orelse or ())
-            elif t is D.For:
-                yield from items(item.body)
+    from ..scene.edit import walk_items
 
     last = None
     for node in description.nodes():
@@ -75,7 +65,7 @@ def last_cue_time(description, fps: float) -> float | None:
         exprs += [a for c in node.controls for a in c.args]
         if node.limit is not None:
             exprs.append(node.limit)
-        for item in items(node.items):
+        for item in walk_items(node.items):   # (a prototype's primitive twice: the same cues)
             exprs.extend(item_exprs(item))
         for e in exprs:
             for x in walk_expr(e):
