@@ -56,7 +56,7 @@ def main() -> None:
     for count in (50, 1000):
         dense = statistics.median(flock_step(count, "dense") for _ in range(runs))
         tree = statistics.median(flock_step(count, "kdtree") for _ in range(runs))
-        print(f"  {count:5d} boids: dense {dense * 1e3:7.2f} ms, kdtree {tree * 1e3:7.2f} ms, kdtree/dense {tree / dense:.2f}")
+        print(f"  {count:5d} boids: dense {dense * 1e3:7.2f} ms, kdtree {tree * 1e3:7.2f} ms, kdtree/dense {tree / dense:.3g}")
 
 
 if __name__ == "__main__":
