@@ -35,8 +35,6 @@ UPWARD_DEBT = {
     ("charli.lsp.server", "charli"),                      # the version
     ("charli.motion.cli", "charli.kernel.animation"),     # the command line's own package (point 2)
     ("charli.motion.cli", "charli.kernel.kernel"),
-    ("charli.scene.cursor", "charli.kernel.picking"),     # the cursor is the kernel's (point 2)
-    ("charli.scene.cursor", "charli.lang.writer"),
     ("charli.scene.declare", "charli.kernel.analysis"),
     ("charli.scene.declare", "charli.lang.lexer"),
     ("charli.scene.declare", "charli.lang.resolve"),

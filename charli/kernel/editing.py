@@ -572,7 +572,7 @@ class EditingMixin:
     # -------------------------------------------------------------------- cursors
     def cursor(self, node=None, item=None):
         """A cursor at a definition (a node or its path; the script when None) or at an item."""
-        from ..scene.cursor import Cursor
+        from .cursor import Cursor
 
         node = self._as_node(node) if node is not None else None
         return Cursor(self, node, item)

@@ -30,8 +30,8 @@ to the nearest place that does.
 from __future__ import annotations
 
 from ..errors import CharliError
-from . import description as D
-from . import edit
+from ..scene import description as D
+from ..scene import edit
 
 
 class Cursor:
@@ -123,7 +123,7 @@ class Cursor:
 
     def select(self, pick) -> "Cursor":
         """Go to the statement a pick names (`k.pick(...)[0]`)."""
-        from ..kernel.picking import Pick
+        from .picking import Pick
 
         if not isinstance(pick, Pick):
             raise CharliError(f"select takes a pick (from `k.pick(...)`), not {pick!r}")
