@@ -223,7 +223,7 @@ class Stage(WorkerPlugin):
                        files=job.files, **job.settings)
         report["load"] = time.perf_counter() - t
         t = time.perf_counter()
-        renderer = renderer_for(job.renderer, kernel.registry, **job.options)
+        renderer = renderer_for(job.renderer, registry=kernel.registry, **job.options)
         report["context"] = time.perf_counter() - t
         with self._lock:
             self._scenes[key] = (kernel, renderer)

@@ -173,7 +173,7 @@ def render(kernel, output, *, frames: range | None = None, renderer: str | Rende
                                                             ground_shadows(name, options))
         if name == "mitsuba":   # its bar follows the samples of each frame when there is one frame
             options.setdefault("progress", progress if len(frames) == 1 else False)
-        rend = renderer_for(name, kernel.registry, size=size, background=background, camera=camera, **options)
+        rend = renderer_for(name, registry=kernel.registry, size=size, background=background, camera=camera, **options)
     else:
         rend = renderer
         if kind == "svg" and rend.name != "svg":
