@@ -7,6 +7,8 @@ from pathlib import Path
 import pytest
 from hypothesis import HealthCheck, settings
 
+from slow import SLOW_MODULES, SLOW_TESTS
+
 settings.register_profile("dev", max_examples=100, deadline=None)
 settings.register_profile("ci", max_examples=200, deadline=None,
                           suppress_health_check=[HealthCheck.too_slow])
@@ -37,31 +39,6 @@ def golden(request):
         assert path.exists(), f"golden {path} is missing: run pytest with --update-goldens and review it"
         assert text == path.read_text()
     return check
-
-
-# The tests over ~2 s (measured with --durations): whole modules, and single tests by name. Kept in
-# one table rather than a marker in each module, so that `pytest -m "not slow"` (the quick loop,
-# under a minute) and `make test` (everything) are decided in one place.
-SLOW_MODULES = {
-    "fuzz/test_fuzz.py",                   # the fuzzer's slice: 2,000 cases in child processes
-    "render/test_farm.py",                 # a Dask cluster of worker processes
-    "render/test_render_pov.py",           # POV-Ray
-    "render/test_render_video.py",         # video encoding
-    "export/test_real_tools.py",           # POV-Ray and the USD / glTF tools on the exports
-    "studio/test_browser.py",              # Chromium
-    "studio/test_browser_edits.py",
-    "studio/test_frontend.py",             # npm: the page's unit tests and a build
-    "notebook/test_jupyterlab.py",         # JupyterLab in Chromium
-    "notebook/test_notebook.py",           # IPython kernels
-    "lsp/test_lsp_server.py",              # the language server over stdio
-}
-SLOW_TESTS = {
-    "reference/test_docs.py::test_site_builds_strictly",            # mkdocs build
-    "export/test_export_pov.py::test_povray_renders_the_export",    # POV-Ray
-    "export/test_export_pov.py::test_povray_shows_the_colour_where_the_camera_sees_it",
-    "render/test_render_cli.py::test_render_mp4_of_the_whole_animation",   # video
-    "render/test_render_cli.py::test_png_sequence_and_gif_and_poster",
-}
 
 
 def pytest_collection_modifyitems(config, items):

@@ -5,6 +5,8 @@ tests/helpers.py, tests/strategies.py or a conftest), and none edits sys.path (p
 import ast
 from pathlib import Path
 
+from slow import SLOW_MODULES, SLOW_TESTS
+
 TESTS = Path(__file__).resolve().parent
 MODULES = sorted(TESTS.rglob("*.py"))
 
@@ -32,8 +34,6 @@ def test_no_test_module_edits_sys_path():
 
 
 def test_the_slow_table_names_modules_and_tests_that_exist():
-    from conftest import SLOW_MODULES, SLOW_TESTS
-
     for module in SLOW_MODULES:
         assert (TESTS / module).exists(), module
     for test in SLOW_TESTS:
