@@ -17,7 +17,7 @@ from charli.cli import main
 from charli.render.farm import MAX_CHUNK, chunk_size, chunks, farm, farm_source, local_cluster_options
 from charli.render.gl import GLRenderer
 from charli.render.loop import hold_camera, pictures, render
-from test_still_shadows import FIELD   # (pytest puts this directory on the path)
+from render_helpers import FIELD
 
 # an animated recursive H (every level moves), a spinning mesh read from a file beside the script
 # (the workers must find it there) and a sliding cube; no camera: the farm holds the same default

@@ -6,20 +6,8 @@ import numpy as np
 
 import charli
 from charli.render.loop import hold_camera, pictures
+from render_helpers import FIELD
 
-# a field of posts on a floor; one post slides across the field through the others' shadows and a
-# second turns, and a third starts moving only after frame 4 (the still map is drawn again then)
-FIELD = """
-def field
-    for i = 0 to 35
-        cube(0.5) scale(1, 3, 1) translate(i % 6 - 2.5, 0.75, floor(i / 6) - 2.5);
-    end;
-end;
-field;
-cube(0.6) translate({-3 at 0 sec linear 3 at 10/24 sec}, 0.3, 0.5);
-cube(0.7) rotatey({0 at 0 sec linear 90 at 10/24 sec}) translate(0.5, 2.2, -0.5);
-cube(0.4) translate(-1, {2.5 at 4/24 sec linear 0.4 at 10/24 sec}, 1.8);
-"""
 FRAMES = range(0, 11)
 
 
