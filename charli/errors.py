@@ -46,6 +46,11 @@ number is finite at any frame rate a kernel takes, and exact at up to a thousand
 MAX_FPS = 1e6
 """The highest frame rate a kernel takes."""
 
+MATH_ERRORS = (ArithmeticError, ValueError)
+"""What Python's arithmetic and `math` functions raise on numbers outside their domain or range
+(`math.fmod(inf, 1)`, `math.exp(1e308)`, `1 / 0`): compiled expressions and the helpers they call turn
+these into a `CharliEvaluationError` (`charli.kernel.codegen`), never let them out."""
+
 BOM = "\ufeff"
 _WINDOW = 120  # columns of a long source line quoted around the caret
 
@@ -166,6 +171,11 @@ class CharliError(Exception):
         """A copy of this error placed at a span (for errors raised below the traversal)."""
         return type(self)(self.message, source, start, end, hint=self.hint,
                           frame=frame if frame is not None else self.frame)
+
+    def placed(self, source: Source, start: int, end: int) -> "CharliError":
+        """This error if it has a position already, else a copy of it placed at a span: how a statement
+        places what the code below it raised without one (`raise err.placed(...) from None`)."""
+        return self if self.source is not None else self.located(source, start, end)
 
     def format(self) -> str:
         """`file:line:col: error: message`, the source line, and a caret under the span.

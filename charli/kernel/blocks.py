@@ -20,11 +20,12 @@ from __future__ import annotations
 
 import math
 
-from ..errors import CharliBudgetError, CharliEvaluationError
+from ..errors import CharliBudgetError, CharliError, CharliEvaluationError
 import numpy as np
 
 from .fragments import GEOMETRY, PLACEMENT, Builder, Entry, Fragment, Live, Site, then
 from .realisation import ATTRIBUTE, POP, PUSH, attributes_of
+from .records import expr_span
 from .statements import Piece, note_body, realise_body, realise_pieces
 
 _NO_ROWS = np.zeros((0, 4, 4))
@@ -186,7 +187,10 @@ class IfPiece(BlockPiece):
         self.setup([*then, *orelse], varies, item, span, source, env)
 
     def choose(self, F, T) -> bool:
-        v = self.cond(F, T)
+        try:
+            v = self.cond(F, T)
+        except CharliError as err:
+            raise err.placed(self.source, *expr_span(self.item.condition, self.span)) from None
         if type(v) is not float:
             raise CharliEvaluationError("an `if` condition must be a number", self.source, *self.span)
         return v != 0.0
@@ -231,7 +235,14 @@ class ForPiece(BlockPiece):
 
     def choose(self, F, T) -> tuple[int, int]:
         """The whole numbers the loop runs over, (first, last)."""
-        a, z = self.first(F, T), self.last(F, T)
+        try:
+            a = self.first(F, T)
+        except CharliError as err:
+            raise err.placed(self.source, *expr_span(self.item.first, self.span)) from None
+        try:
+            z = self.last(F, T)
+        except CharliError as err:
+            raise err.placed(self.source, *expr_span(self.item.last, self.span)) from None
         if type(a) is not float or type(z) is not float or not (math.isfinite(a) and math.isfinite(z)):
             raise CharliEvaluationError("the bounds of a `for` must be finite numbers", self.source, *self.span)
         lo, hi = math.ceil(a - 1e-9), math.floor(z + 1e-9)

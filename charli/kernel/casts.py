@@ -17,7 +17,7 @@ from ..errors import CharliError, CharliEvaluationError
 from .codegen import ModelRef
 from .fragments import IDENTITY
 from .realisation import POP, PRIMITIVE, PUSH, Record
-from .records import value_kind
+from .records import unplaced_span, value_kind
 from .settings import check_geometry
 from .statements import Piece, emit_made
 
@@ -86,7 +86,10 @@ class CastStage:
             converted = (key, geometries)
             _remember(caches, ("in", id(key)), converted)
         geometries = converted[1]
-        args = tuple(fn(F, T) + extra if fn is not None else const for _, _, fn, const, _, extra in self.ops)
+        try:
+            args = tuple(fn(F, T) + extra if fn is not None else const for _, _, fn, const, _, extra in self.ops)
+        except CharliError as err:  # (placed at the operation: the first whose arguments fail)
+            raise err.placed(self.source, *self.failing_op(F, T)) from None
         out_key = ("out", id(geometries), args)
         done = _recall(caches, out_key)
         if done is None or done[0] is not geometries:
@@ -102,6 +105,16 @@ class CastStage:
             done = (geometries, records)
             _remember(caches, out_key, done)
         return done[1]
+
+    def failing_op(self, F, T) -> tuple[int, int]:
+        """The span of the first operation whose arguments cannot be evaluated."""
+        for _, _, fn, _, span, _ in self.ops:
+            if fn is not None:
+                try:
+                    fn(F, T)
+                except CharliError:
+                    return span
+        return self.span
 
     def convert(self, pieces: dict, T) -> list:
         from ..types.casting import apply_chain, surfaces_to_mesh
@@ -208,7 +221,10 @@ class ConsumerPiece(Piece):
         self.cast = cast
 
     def realise(self, T, F, b):
-        args = self.fn(F, T) + self.defaults
+        try:
+            args = self.fn(F, T) + self.defaults
+        except CharliError as err:
+            raise err.placed(self.source, *unplaced_span(self.item, self.span)) from None
         frags = []
         for i in self.model_slots:
             ref = args[i]

@@ -9,7 +9,13 @@ at load time. Constant subexpressions are folded when they are compiled.
 
 Operations that can fail at run time (division by zero, a point where a
 number belongs, a builtin outside its domain) call helpers that raise a
-`CharliEvaluationError` at the span of the expression that failed.
+`CharliEvaluationError` at the span of the expression that failed. Whatever
+else Python's arithmetic raises inside a compiled function (`MATH_ERRORS`:
+what a plug-in's function raises, or an operation compiled inline) becomes a
+`CharliEvaluationError` without a position, which the statement evaluating
+the function places at its argument or at itself (`CharliError.placed`):
+compiled code holds no spans of its own where it needs none, so that
+expressions written alike share one function.
 
 An expression nested deeper than `DEEP` (a 100,000-term sum is a left-deep
 chain of that many operators) is compiled without recursion limits: walked
@@ -28,7 +34,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..errors import CharliEvaluationError, Source
+from ..errors import MATH_ERRORS, CharliEvaluationError, Source
 from ..lang.syntax import Binary, Cue, Number, Point, Pseudo, String, Unary
 from ..motion.interpolation import check_times, interpolate
 from ..motion.table import CueTable
@@ -71,6 +77,18 @@ class Runtime:
 
     def fail(self, message: str, start: int, end: int):
         raise CharliEvaluationError(message, self.source, start, end)
+
+    @staticmethod
+    def undefined(exc: Exception):
+        """What a compiled function raises when Python's arithmetic failed in it: an error without a
+        position, for the statement evaluating the function to place."""
+        raise CharliEvaluationError(f"this value cannot be computed ({exc or type(exc).__name__})") from None
+
+    def remainder(self, a: float, b: float, start: int, end: int) -> float:
+        """`a % b` for a constant `b` that is not zero: only an infinite `a` has no remainder."""
+        if a - a != 0.0 and a == a:
+            self.fail(f"the remainder of {a:g} cannot be computed", start, end)
+        return math.fmod(a, b)
 
     def num(self, v, start, end) -> float:
         if type(v) is float:
@@ -167,7 +185,9 @@ class Runtime:
                 try:
                     return fn(first, _Lazy(thunks, F, C, self, name, start, end))
                 except CharliEvaluationError as err:
-                    raise (err.located(self.source, start, end) if err.source is None else err) from None
+                    raise err.placed(self.source, start, end) from None
+                except MATH_ERRORS as exc:
+                    fail(f"`{name}` cannot be computed here ({exc or type(exc).__name__})", start, end)
             return call_lazy
 
         def call(*args):
@@ -178,6 +198,9 @@ class Runtime:
                 return fn(*args)
             except CharliEvaluationError as err:
                 raise err.located(self.source, start, end) from None
+            except MATH_ERRORS as exc:  # (a plug-in's builtin outside its domain)
+                fail(f"`{name}` of {', '.join(f'{a:g}' for a in args)} cannot be computed "
+                     f"({exc or type(exc).__name__})", start, end)
         return call
 
     def complete(self, fn, args: tuple, start: int, end: int) -> tuple:
@@ -192,6 +215,8 @@ class Runtime:
             return fn.complete(args)
         except CharliEvaluationError as err:
             raise err.located(self.source, start, end) from None
+        except MATH_ERRORS as exc:
+            self.fail(f"the arguments of `{fn.name}` cannot be taken ({exc or type(exc).__name__})", start, end)
 
     def channel(self, channels, name: str, channel: str, start: int, end: int) -> float:
         """The value a controller wrote into a channel, for the instant being realised."""
@@ -228,9 +253,10 @@ class Runtime:
                     self.fail(f"a cue's time must be a number, got {_kind_name(x)}", start, end)
             return interpolate(times, values, fns, t)
         except CharliEvaluationError as err:
-            if err.source is None:
-                raise err.located(self.source, start, end) from None
-            raise
+            raise err.placed(self.source, start, end) from None
+        except MATH_ERRORS as exc:  # (an interpolation function outside its domain)
+            self.fail(f"this interpolation cannot be computed at {t:g} s ({exc or type(exc).__name__})",
+                      start, end)
 
 
 class _Lazy:
@@ -378,7 +404,8 @@ class ExprCompiler:
         self.fps = fps
         self.node_index = node_index
         self.ns: dict[str, Any] = {"_rt": runtime, "_ModelRef": ModelRef, "_trk": runtime.track,
-                                   "_interp": interpolate, "_fmod": math.fmod}
+                                   "_interp": interpolate, "_fmod": math.fmod,
+                                   "_MATH": MATH_ERRORS}
         self.counter = 0
         self.names: dict = {}
         self.functions: dict[str, Callable] = {}
@@ -399,11 +426,16 @@ class ExprCompiler:
             self.ns[name] = value
         return name
 
-    def compiled(self, src: str) -> Callable:
-        """Compile generated source once: scripts repeat the same expressions (a baked track, a field)."""
+    def compiled(self, body: str, params: str = "F, C") -> Callable:
+        """The function `f(params)` returning the expression `body`, compiled once: scripts repeat
+        the same expressions (a baked track, a field). Python's arithmetic failing in it raises a
+        `CharliEvaluationError` (`Runtime.undefined`; the `try` costs nothing until then)."""
+        src = f"def _f({params}):\n    try:\n        return {body}\n    except _MATH as e:\n        _rt.undefined(e)\n"
         fn = self.functions.get(src)
         if fn is None:
-            fn = self.functions[src] = eval(src, self.ns)  # noqa: S307 - compiled from our own tree
+            scope: dict = {}
+            exec(src, self.ns, scope)  # noqa: S102 - compiled from our own tree
+            fn = self.functions[src] = scope["_f"]
         return fn
 
     # ------------------------------------------------------------------ public
@@ -413,7 +445,7 @@ class ExprCompiler:
             return self.deep_function(exprs, node, True)
         parts = [self.src(e, node)[0] for e in exprs]
         body = "(" + "".join(p + ", " for p in parts) + ")"
-        return self.compiled(f"lambda F, C: {body}")
+        return self.compiled(body)
 
     def scalar(self, e, node: D.Node) -> Callable:
         if type(e) is InterpolatorTrack:  # a constant track needs no code of its own
@@ -422,7 +454,7 @@ class ExprCompiler:
                 return table.thunk
         if too_deep(e):
             return self.deep_function([e], node, False)
-        return self.compiled(f"lambda F, C: {self.src(e, node)[0]}")
+        return self.compiled(self.src(e, node)[0])
 
     @staticmethod
     def is_constant(e) -> bool:
@@ -459,8 +491,9 @@ class ExprCompiler:
         for i in range(0, len(lines), CHUNK):
             body = "".join(f"    {line}\n" for line in lines[i:i + CHUNK])
             calls.append(f"    {self.const(self.define(f'def _deep(F, C, T):{chr(10)}{body}'))}(F, C, T)\n")
-        return self.define(f"def _deep(F, C):\n    T = [None] * {len(lines)}\n{''.join(calls)}"
-                           f"    return {value}\n")
+        inner = "".join("    " + c for c in calls)
+        return self.define(f"def _deep(F, C):\n    T = [None] * {len(lines)}\n    try:\n{inner}"
+                           f"        return {value}\n    except _MATH as e:\n        _rt.undefined(e)\n")
 
     def define(self, src: str) -> Callable:
         """The function `_deep` that `src` defines, compiled once."""
@@ -657,8 +690,13 @@ class ExprCompiler:
         if op in _INLINE_ARITH and both_numbers:
             return f"({ls} {op} {rs})", "number"
         if (op == "/" or op == "%") and both_numbers and type(e.right) is Number and float(e.right.value) != 0.0:
-            # by a constant that is not zero: nothing to check (`i % 10`, `i / 100` in a loop)
-            return (f"({ls} / {rs})" if op == "/" else f"_fmod({ls}, {rs})"), "number"
+            # by a constant that is not zero: nothing to check (`i / 100` in a loop), but that the
+            # remainder of an infinite number (`i % 10` of a loop variable, finite, inline)
+            if op == "/":
+                return f"({ls} / {rs})", "number"
+            if type(e.left) is D.VarRef and type(e.left.binding) is D.LoopVar:
+                return f"_fmod({ls}, {rs})", "number"
+            return f"_rt.remainder({ls}, {rs}, {e.start}, {e.end})", "number"
         kind = "number" if both_numbers else ("point" if "point" in (lk, rk) else None)
         if op in _INLINE_ARITH:
             return f"_rt.{_ARITH_NAMES[op]}({ls}, {rs}, {e.start}, {e.end})", kind

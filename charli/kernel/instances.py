@@ -10,12 +10,12 @@ same shape.
 
 from __future__ import annotations
 
-from ..errors import CharliEvaluationError
+from ..errors import CharliError, CharliEvaluationError
 from .casts import cast_pieces
 from .codegen import ModelRef
 from .fragments import GEOMETRY, LOOK, PLACEMENT, Entry, Site, then
 from .realisation import ATTRIBUTE, POP, PUSH, attributes_of, mark
-from .records import value_kind
+from .records import unplaced_span, value_kind
 from .statements import Piece
 
 
@@ -55,6 +55,13 @@ class InstancePiece(Piece):
         self.inline = True
         self.realise = self.realise_inline
 
+    def arguments(self, F, T) -> tuple:
+        """The evaluated arguments of an instance whose arguments are not constant."""
+        try:
+            return self.args(F, T)
+        except CharliError as err:
+            raise err.placed(self.source, *unplaced_span(self.item, self.span)) from None
+
     def static(self, F) -> list:
         """The static link of an instance of a named model: the activation record it is defined in."""
         for _ in range(self.static_up):
@@ -64,7 +71,7 @@ class InstancePiece(Piece):
     def target(self, F, T):
         """(compiled node, evaluated arguments, static link) of this instance."""
         if self.cnode is not None:
-            args = self.const_args if self.const_args is not None else self.args(F, T)
+            args = self.const_args if self.const_args is not None else self.arguments(F, T)
             static = F
             for _ in range(self.static_up):
                 static = static[0]
@@ -112,7 +119,7 @@ class InstancePiece(Piece):
             b.child = None
             b.chain = None
             return
-        args = self.const_args if self.const_args is not None else self.args(F, T)
+        args = self.const_args if self.const_args is not None else self.arguments(F, T)
         static = F
         for _ in range(self.static_up):
             static = static[0]
@@ -149,15 +156,19 @@ class InstancePiece(Piece):
         if counters[index] <= 0:
             b.child = b.chain = None
             return
-        args = self.const_args if self.const_args is not None else self.args(F, T)
+        args = self.const_args if self.const_args is not None else self.arguments(F, T)
         static = F
         for _ in range(self.static_up):
             static = static[0]
         Fc = [static, *args]
         if cn.pad:
             Fc += [0.0] * cn.pad
-        for slot, fn in cn.var_inits:
-            Fc[slot] = fn(Fc, T)
+        slot = 0
+        try:
+            for slot, fn in cn.var_inits:
+                Fc[slot] = fn(Fc, T)
+        except CharliError as err:
+            raise cn.init_failed(err, slot) from None
         out = b.records
         out.append(self.push)
         ctm, entries = b.ctm, b.entries

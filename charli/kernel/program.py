@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 from operator import itemgetter
 
-from ..errors import CharliEvaluationError
+from ..errors import CharliError, CharliEvaluationError
 from ..lang.syntax import Number, Point, Pseudo, String
 from ..scene import description as D
 from ..types.base import REQUIRED
@@ -49,6 +49,7 @@ class CNode:
         self.pad = self.nslots - 1 - self.nparams  # the slots of an activation record after its arguments
         self.source = source
         self.var_inits: list = []
+        self.var_spans: dict = {}  # slot -> where its variable's initialiser is written
         self.pieces: list = []
         self.proto: PrimPiece | None = None
         self.limit_fn = None
@@ -73,7 +74,10 @@ class CNode:
         """The recursion counter at the start of a traversal: the evaluated `limit` (default 1)."""
         if self.limit_fn is None:
             return 1
-        v = self.limit_fn(None, T)
+        try:
+            v = self.limit_fn(None, T)
+        except CharliError as err:
+            raise err.placed(self.source, *self.limit_span) from None
         if type(v) is not float or not math.isfinite(v) or v < 0:
             raise CharliEvaluationError(f"a limit must be a number of levels, 0 or more, not {v!r}",
                                         self.source, *self.limit_span)
@@ -102,9 +106,17 @@ class CNode:
         F = [static, *args]
         if len(F) < self.nslots:
             F += [0.0] * (self.nslots - len(F))
-        for slot, fn in self.var_inits:
-            F[slot] = fn(F, T)
+        slot = 0
+        try:
+            for slot, fn in self.var_inits:
+                F[slot] = fn(F, T)
+        except CharliError as err:
+            raise self.init_failed(err, slot) from None
         return F
+
+    def init_failed(self, err: CharliError, slot: int) -> CharliError:
+        """The error of a variable's initialiser, placed at it when it has no position."""
+        return err.placed(self.source, *self.var_spans.get(slot, (self.node.start, self.node.end)))
 
     def realise_leaf(self, T, F) -> "Fragment":
         """`body_generator` for a model that instances nothing (`leaf`): no piece of its body descends."""
@@ -231,6 +243,8 @@ class Program:
         facts = a.facts[node]
         for v in node.variables:
             cn.var_inits.append((a.slot[v], ec.scalar(v.init, node) if v.init is not None else None))
+            if v.init is not None:
+                cn.var_spans[a.slot[v]] = (v.init.start, v.init.end)
         cn.var_inits = [(s, f) if f is not None else (s, _zero) for s, f in cn.var_inits]
         if node.limit is not None:
             cn.limit_fn = ec.scalar(node.limit, node)
@@ -521,7 +535,7 @@ class Program:
         if t is D.Assign:
             owner = a.owner[item.target]
             up = a.facts[node].depth - a.facts[owner].depth
-            return AssignPiece(ec.scalar(item.value, node), up, a.slot[item.target])
+            return AssignPiece(ec.scalar(item.value, node), up, a.slot[item.target], item, self.source)
         if t is D.If:
             cn = self.by_node[node]
             return IfPiece(ec.scalar(item.condition, node), self.compile_body(item.then, node, loops=loops),

@@ -29,6 +29,21 @@ def _article(kind: str) -> str:
     return {"number": "a number", "point": "a point", "string": "a string", "model": "a model"}[kind]
 
 
+def expr_span(e, default: tuple[int, int]) -> tuple[int, int]:
+    """Where an expression is written, or `default` when it has no span (one made by an edit)."""
+    start = getattr(e, "start", -1)
+    return (start, e.end) if start is not None and start >= 0 else default
+
+
+def unplaced_span(at, default: tuple[int, int]) -> tuple[int, int]:
+    """Where an error without a position from evaluating a statement's or modifier's arguments goes:
+    the argument, when only one is not a constant (only such can fail), else `default`."""
+    from ..lang.resolve import is_literal
+
+    varying = [a for a in getattr(at, "args", None) or () if not is_literal(a)]
+    return expr_span(varying[0], default) if len(varying) == 1 else default
+
+
 def value_kind(v) -> str:
     """What an evaluated value is, as messages say it ("a number", "a point", ...)."""
     return {float: "a number", tuple: "a point", str: "a string", ModelRef: "a model"}.get(type(v), type(v).__name__)
@@ -77,6 +92,10 @@ class RecordMaker:
             return args[i].start, args[i].end
         return self.span
 
+    def unplaced_span(self) -> tuple[int, int]:
+        """Where an error without a position from evaluating the parameters goes (`unplaced_span`)."""
+        return unplaced_span(self.at, self.span)
+
     def record(self, F, T) -> Record:
         params = self.const
         if params is not None:
@@ -92,9 +111,9 @@ class RecordMaker:
             return rec
         try:
             params = self.fn(F, T)
-        except CharliError as err:  # (compiled code places its errors; one from a plug-in may not be)
+        except CharliError as err:  # (compiled code places most of its errors: the others here)
             if err.source is None:
-                raise err.located(self.source, *self.span) from None
+                raise err.located(self.source, *self.unplaced_span()) from None
             raise
         if self.defaults:
             params = params + self.defaults

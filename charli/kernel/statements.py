@@ -16,9 +16,10 @@ Blocks (`if`, `for`) are in `charli.kernel.blocks`, model instances in
 
 from __future__ import annotations
 
+from ..errors import CharliError
 from .fragments import GEOMETRY, LOOK, Builder, Entry, RunKey, Site, budget_error, then
 from .realisation import POP, PUSH, Record, mark
-from .records import Modified, RecordMaker
+from .records import Modified, RecordMaker, expr_span
 
 
 _new_tuple = tuple.__new__  # (a named tuple made as the tuple it is: its constructor is Python code)
@@ -223,16 +224,23 @@ class AttributePiece(Piece):
 class AssignPiece(Piece):
     """`x = expr`: writes a slot of this activation record or of an enclosing one."""
 
-    __slots__ = ("fn", "up", "slot", "entry")
+    __slots__ = ("fn", "up", "slot", "entry", "item", "source")
 
-    def __init__(self, fn, up: int, slot: int) -> None:
+    def __init__(self, fn, up: int, slot: int, item=None, source=None) -> None:
         self.fn = fn
         self.up = up
         self.slot = slot
         self.entry = True  # its effect must be repeated whenever the body is patched
+        self.item = item      # the `Assign`, and the source, to place an error of its value
+        self.source = source
 
     def realise(self, T, F, b) -> None:
-        value = self.fn(F, T)
+        try:
+            value = self.fn(F, T)
+        except CharliError as err:
+            if self.item is None:
+                raise
+            raise err.placed(self.source, *expr_span(self.item.value, (self.item.start, self.item.end))) from None
         target = F
         for _ in range(self.up):
             target = target[0]

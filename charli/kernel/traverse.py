@@ -191,8 +191,13 @@ class Traversal:
                 records, prims, world = self.arrays
                 out = Patch(records, prims, world)
                 self.stats["subtrees_skipped"] += self.live_passed
-                ok = (self.patch_body(self.live, self.root_activation(), Site(out, 0, 0))
-                      and len(out.records) <= self.settings.max_records)  # (a splice may have grown it)
+                try:
+                    ok = (self.patch_body(self.live, self.root_activation(), Site(out, 0, 0))
+                          and len(out.records) <= self.settings.max_records)  # (a splice may have grown it)
+                except CharliError as err:
+                    if err.source is not None:
+                        raise
+                    ok = False  # (an error without a position: the rebuild below meets it where it is placed)
                 if ok:
                     self.place_moved(out)
                     dirty = out.dirty
@@ -241,8 +246,12 @@ class Traversal:
     def root_activation(self) -> list:
         root = self.program.root
         F = [None] + [0.0] * (root.nslots - 1)
-        for slot, fn in root.var_inits:
-            F[slot] = fn(F, self)
+        slot = 0
+        try:
+            for slot, fn in root.var_inits:
+                F[slot] = fn(F, self)
+        except CharliError as err:
+            raise root.init_failed(err, slot) from None
         return F
 
     def patch_body(self, entries: Live, F: list, at: Site) -> bool:

@@ -173,4 +173,4 @@ def vectorise(ec, exprs: list, node: D.Node, lanes: tuple) -> Callable | None:
     for name, fn in HELPERS.items():
         ec.ns.setdefault(name, fn)
     params = "".join(f", {name}" for name in c.lanes.values())
-    return ec.compiled(f"lambda F, C{params}: ({''.join(p + ', ' for p in parts)})")
+    return ec.compiled(f"({''.join(p + ', ' for p in parts)})", "F, C" + params)

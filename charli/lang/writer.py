@@ -154,9 +154,12 @@ class _Out:
         self.lines: list[str] = []
 
     def comments(self, texts: list[str], indent: str) -> None:
+        """Each comment at the indent; a block comment's later lines as written (indenting them
+        too would move them further at each writing: `charli fmt` run twice would differ)."""
         for text in texts:
-            for line in text.splitlines() or [""]:
-                self.lines.append(f"{indent}{line}" if line else "")
+            first, *rest = text.split("\n")
+            self.lines.append(f"{indent}{first}" if first else "")
+            self.lines.extend(rest)
 
     def line(self, text: str, indent: str, comments: S.Comments | None = None) -> None:
         if comments is not None:

@@ -74,6 +74,9 @@ class Controller(ABC):
     example: ClassVar[str] = ""
     channels: ClassVar[dict[str, bool]] = {}   # channel name -> indexed (one value per item)
     item_noun: ClassVar[str] = "item"           # what an index counts, for messages
+    # the parameter that sets how many items it holds (every item's channels are captured at every
+    # frame): the kernel refuses more than its `max_records` before the controller is sized
+    count: ClassVar[str | None] = None
 
     def __init__(self, declared: str) -> None:
         self.declared = declared  # the name the script gave it

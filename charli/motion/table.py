@@ -20,6 +20,7 @@ from __future__ import annotations
 from bisect import bisect_right
 from typing import Sequence
 
+from ..errors import MATH_ERRORS, CharliEvaluationError
 from .interpolation import Interpolation, Linear, Step, check_times
 
 __all__ = ["CueTable", "segments"]
@@ -91,5 +92,11 @@ class CueTable:
         return float(fn.segment(times, values, i, t, args))
 
     def thunk(self, F, C) -> float:
-        """`at` in the form of a compiled expression, `f(F, C)`: the value at the context's time."""
-        return self.at(C.time)
+        """`at` in the form of a compiled expression, `f(F, C)`: the value at the context's time (an
+        error of Python's arithmetic in a segment function is a `CharliEvaluationError` there, for the
+        statement to place, as compiled expressions raise it)."""
+        try:
+            return self.at(C.time)
+        except MATH_ERRORS as exc:
+            raise CharliEvaluationError(f"this track cannot be computed at {C.time:g} s "
+                                        f"({exc or type(exc).__name__})") from None

@@ -9,7 +9,9 @@ either); anything else is a failure.
 
 `Pool` runs cases in worker processes, each with an address-space limit
 (`setrlimit`), its peak resident memory measured per case (`/proc/self/status`
-VmHWM, reset before each case), and its CPU time per case. A case that runs
+VmHWM, reset before each case), and its CPU time per case. A worker left
+holding more than `RETIRE_ABOVE` bytes after a case (an allocator keeps what a
+large case freed) is replaced, so that the next case's peak is its own. A case that runs
 longer than `KILL_AFTER` seconds of wall-clock time is stopped (its worker is
 killed and replaced). Outcomes:
 
@@ -38,6 +40,7 @@ MAX_DEPTH = 1_000                # the kernel's speed on large realisations (tha
 FRAMES = (0, 7, 30, 7)
 TIME_LIMIT = 5.0                 # seconds of CPU a case may take
 MEMORY_LIMIT = 1 << 30           # bytes resident at peak a case may reach
+RETIRE_ABOVE = MEMORY_LIMIT // 4  # bytes resident after a case above which its worker is replaced
 KILL_AFTER = 30.0                # seconds of wall-clock time before a case's worker is stopped
 FAILURES = ("exception", "roundtrip", "incremental", "slow", "memory", "crash")
 
@@ -109,12 +112,12 @@ def _peak_reset() -> None:
         pass
 
 
-def _peak() -> int:
-    """Bytes resident at peak since the last reset (VmHWM), or 0 when the system does not say."""
+def _peak(field: str = "VmHWM") -> int:
+    """Bytes resident at peak since the last reset (VmHWM; VmRSS: now), or 0 when the system does not say."""
     try:
         with open("/proc/self/status") as f:
             for line in f:
-                if line.startswith("VmHWM:"):
+                if line.startswith(field + ":"):
                     return int(line.split()[1]) * 1024
     except OSError:
         pass
@@ -147,7 +150,10 @@ def _worker(conn, address_space: int) -> None:
                 result.update(outcome="memory", detail=f"{result['peak'] / 2**20:.0f} MB resident at peak")
             elif result["cpu"] > TIME_LIMIT:
                 result.update(outcome="slow", detail=f"{result['cpu']:.1f} s of CPU")
+        result["retire"] = _peak("VmRSS") > RETIRE_ABOVE
         conn.send(result)
+        if result["retire"]:
+            return
 
 
 @dataclass
@@ -229,6 +235,8 @@ class Pool:
                     continue
                 self.report.add(s.case[0], s.case[1], result)
                 s.case = None
+                if result.get("retire"):
+                    self._replace(s)
             elif s.process.sentinel in ready:
                 s.process.join()
                 self._lost(s, "crash", f"the worker died (exit code {s.process.exitcode})")
@@ -239,7 +247,12 @@ class Pool:
         """Record the slot's case as failed, stop its worker and put a new one in its place."""
         index, text, started = slot.case
         self.report.add(index, text, {"outcome": outcome, "detail": detail, "cpu": time.monotonic() - started})
-        if slot.process.is_alive():
+        slot.case = None
+        self._replace(slot, kill=True)
+
+    def _replace(self, slot: _Slot, kill: bool = False) -> None:
+        """Stop the slot's worker (it has stopped itself, unless `kill`) and start a new one."""
+        if kill and slot.process.is_alive():
             slot.process.kill()
         slot.process.join()
         slot.conn.close()

@@ -50,6 +50,7 @@ end;
               Param("seed", default=1), Param("substeps", default=2, low=1, high=MAX_SUBSTEPS, unit="per frame"))
     channels = {"x": True, "y": True, "z": True, "yaw": True, "pitch": True}
     item_noun = "boid"
+    count = "count"
 
     def __init__(self, declared: str) -> None:
         super().__init__(declared)

@@ -57,6 +57,7 @@ end;
               Param("ground", default=0.0, unit="scene units"), Param("substeps", default=2, low=1, high=MAX_SUBSTEPS, unit="per frame"), Param("seed", default=1))
     channels = {ch: True for ch in ("x", "y", "z", "alive", "age", "size", "opacity", "r", "g", "b")}
     item_noun = "particle"
+    count = "capacity"
 
     def __init__(self, declared: str) -> None:
         super().__init__(declared)

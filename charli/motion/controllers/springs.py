@@ -49,6 +49,7 @@ for i = 1 to 7 lash(i); end;
               Param("direction", "point", (1.0, 0.0, 0.0)))
     channels = {"x": True, "y": True, "z": True, "energy": False}
     item_noun = "mass"
+    count = "count"
 
     def __init__(self, declared: str) -> None:
         super().__init__(declared)
