@@ -4,11 +4,12 @@ Each case runs in a child process with a time and memory limit (`tests/fuzz/harn
 load, a few frames, `to_script()` and a re-load. Goal: 0 exceptions other than CharliError,
 0 cases over 5 s of CPU, 0 over 1 GB resident, and every case that loads round-trips.
 
-    python bench/fuzz.py [--cases 100000] [--workers 2] [--seed 0] [--out DIR] [--minimise]
+    python bench/fuzz.py [--cases 100000] [--workers 2] [--seed 0] [--out DIR] [--minimise] [--minutes M]
 
 Prints the counts by outcome, the slowest case and the largest peak, the throughput, and each
 failure's outcome; with --out, writes each failing case (and with --minimise its smallest form
-that fails the same way) into DIR.
+that fails the same way) into DIR. With --minutes, the campaign stops after the round under way
+when that much time has passed (on a busy machine), and reports the cases it ran.
 """
 
 from __future__ import annotations
@@ -30,17 +31,21 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", type=Path, default=None, help="write the failing cases into this folder")
     ap.add_argument("--minimise", action="store_true", help="also write each failure's smallest form")
+    ap.add_argument("--minutes", type=float, default=None, help="stop after the round under way then")
     args = ap.parse_args()
     start = time.monotonic()
+    deadline = None if args.minutes is None else start + 60 * args.minutes
 
     def progress(report) -> None:
         rate = report.cases / max(1e-9, time.monotonic() - start)
         print(f"[{time.monotonic() - start:7.0f} s] {report.summary()} ({rate:.1f} cases/s)", flush=True)
 
-    report = campaign(args.cases, args.workers, args.seed, progress)
+    report = campaign(args.cases, args.workers, args.seed, progress,
+                      None if deadline is None else lambda: time.monotonic() > deadline)
     seconds = time.monotonic() - start
     print(f"\n{report.summary()}\n{report.cases / seconds:.1f} cases/s over {seconds:.0f} s "
-          f"with {args.workers} workers (seed {args.seed})")
+          f"with {args.workers} workers (seed {args.seed})"
+          + ("" if report.cases >= args.cases else f"; stopped at the deadline, {args.cases:,} asked for"))
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
         for name, text in (("slowest", report.slowest_case), ("largest", report.largest_case)):

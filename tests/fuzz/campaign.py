@@ -15,13 +15,14 @@ from harness import Pool, Report
 ROUND = 1000
 
 
-def campaign(n: int, workers: int = 2, seed: int = 0, progress=None) -> Report:
-    """Run `n` cases; `progress(report)` is called after each round."""
+def campaign(n: int, workers: int = 2, seed: int = 0, progress=None, stop=None) -> Report:
+    """Run `n` cases; `progress(report)` is called after each round, and the campaign ends early,
+    after a round, once `stop()` says so (a deadline)."""
     pool = Pool(workers)
     try:
         done = 0
         round_no = 0
-        while done < n:
+        while done < n and not (stop is not None and stop()):
             size = min(ROUND, n - done)
 
             @with_seed(seed * 1_000_003 + round_no)
