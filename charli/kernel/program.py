@@ -23,7 +23,7 @@ from .realisation import ATTRIBUTE, PRIMITIVE, TRANSFORM
 from .casts import CastStage, ConsumerPiece
 from .fragments import Builder, Fragment, InstanceKey
 from .instances import InstancePiece
-from .records import Modified, RecordMaker
+from .records import Modified, RecordMaker, VaryingMaker
 from .vector import vectorise
 from .blocks import ForPiece, IfPiece
 from .statements import (AssignPiece, AttributePiece, PrimPiece, RunPiece, TransformPiece,
@@ -638,7 +638,11 @@ class Program:
         if values is None and all(self.ec.is_constant(x) for x in args):
             values = self.constant(self.ec.function(list(args), node), at)
         fn = self.ec.function(list(args), node) if values is None else None
-        maker = RecordMaker(kind, stype, name, item, fn, defaults, at, self.source, self.settings, self.makers)
+        if values is not None:
+            maker = RecordMaker(kind, stype, name, item, defaults, at, self.source, self.settings, self.makers)
+        else:
+            maker = VaryingMaker(kind, stype, name, item, fn, defaults, at, self.source, self.settings,
+                                 self.makers)
         self.makers += 1
         if values is not None:
             maker.const = values + defaults if defaults else values

@@ -53,17 +53,26 @@ def value_kind(v) -> str:
 
 
 class RecordMaker:
-    """Builds the record of one type at one place, cached (in the traversal) by evaluated parameters."""
+    """Builds the record of one type at one place, cached (in the traversal) by evaluated parameters.
 
-    __slots__ = ("kind", "type", "name", "item", "fn", "const", "defaults", "at", "source", "settings",
-                 "index", "volatile", "numbers", "checked", "varies", "lanes", "vector", "reads")
+    This class is the maker of constant parameters (`const`), which a field has by the hundred
+    thousand: what only a maker of varying ones holds is `VaryingMaker`'s, and reads as these
+    class attributes here."""
 
-    def __init__(self, kind, stype, name, item, fn, defaults, at, source, settings, index: int) -> None:
+    __slots__ = ("kind", "type", "name", "item", "const", "defaults", "at", "source", "settings",
+                 "index", "volatile", "numbers", "checked")
+
+    fn = None                     # f(F, T) -> args tuple (None when constant)
+    varies = False                # its parameters can change with time (then a patch evaluates them again)
+    lanes: tuple = ()             # the loop variables' slots (`Entry.env`) its parameters read
+    vector = None                 # f(F, T, *lane arrays): its parameters in many iterations at once
+    reads = _NOTHING              # the slots of its activation record its parameters read
+
+    def __init__(self, kind, stype, name, item, defaults, at, source, settings, index: int) -> None:
         self.kind = kind
         self.type = stype
         self.name = name
         self.item = item
-        self.fn = fn              # f(F, T) -> args tuple (None when constant)
         self.const = None         # the parameters, evaluated at load, when they are constant
         self.defaults = defaults  # tuple appended to the given arguments
         self.at = at              # what the record is made for (the item or modifier): its span
@@ -74,10 +83,6 @@ class RecordMaker:
         # every parameter a plain number (rotatey, translate, colour): checked by a fast path
         self.numbers = settings.plain_numbers(stype)
         self.checked = None       # the constant parameters once checked (and -0.0 normalised)
-        self.varies = False       # its parameters can change with time (then a patch evaluates them again)
-        self.lanes: tuple = ()    # the loop variables' slots (`Entry.env`) its parameters read
-        self.vector = None        # f(F, T, *lane arrays): its parameters in many iterations at once
-        self.reads = _NOTHING     # the slots of its activation record its parameters read
 
     @property
     def span(self) -> tuple[int, int]:
@@ -203,6 +208,20 @@ class RecordMaker:
                 raise err.located(self.source, *self.span) from None
             raise
         return made_record(kind, self.name, params, self.item, stype, data)
+
+
+class VaryingMaker(RecordMaker):
+    """The maker of a record whose parameters are evaluated at each traversal (`fn`)."""
+
+    __slots__ = ("fn", "varies", "lanes", "vector", "reads")
+
+    def __init__(self, kind, stype, name, item, fn, defaults, at, source, settings, index: int) -> None:
+        super().__init__(kind, stype, name, item, defaults, at, source, settings, index)
+        self.fn = fn
+        self.varies = False
+        self.lanes = ()
+        self.vector = None
+        self.reads = _NOTHING
 
 
 def _negative_zero(params: tuple) -> bool:
