@@ -29,6 +29,21 @@ def _article(kind: str) -> str:
     return {"number": "a number", "point": "a point", "string": "a string", "model": "a model"}[kind]
 
 
+def expr_span(e, default: tuple[int, int]) -> tuple[int, int]:
+    """Where an expression is written, or `default` when it has no span (one made by an edit)."""
+    start = getattr(e, "start", -1)
+    return (start, e.end) if start is not None and start >= 0 else default
+
+
+def unplaced_span(at, default: tuple[int, int]) -> tuple[int, int]:
+    """Where an error without a position from evaluating a statement's or modifier's arguments goes:
+    the argument, when only one is not a constant (only such can fail), else `default`."""
+    from ..lang.resolve import is_literal
+
+    varying = [a for a in getattr(at, "args", None) or () if not is_literal(a)]
+    return expr_span(varying[0], default) if len(varying) == 1 else default
+
+
 def value_kind(v) -> str:
     """What an evaluated value is, as messages say it ("a number", "a point", ...)."""
     return {float: "a number", tuple: "a point", str: "a string", ModelRef: "a model"}.get(type(v), type(v).__name__)
@@ -38,17 +53,26 @@ def value_kind(v) -> str:
 
 
 class RecordMaker:
-    """Builds the record of one type at one place, cached (in the traversal) by evaluated parameters."""
+    """Builds the record of one type at one place, cached (in the traversal) by evaluated parameters.
 
-    __slots__ = ("kind", "type", "name", "item", "fn", "const", "defaults", "at", "source", "settings",
-                 "index", "volatile", "numbers", "checked", "varies", "lanes", "vector", "reads")
+    This class is the maker of constant parameters (`const`), which a field has by the hundred
+    thousand: what only a maker of varying ones holds is `VaryingMaker`'s, and reads as these
+    class attributes here."""
 
-    def __init__(self, kind, stype, name, item, fn, defaults, at, source, settings, index: int) -> None:
+    __slots__ = ("kind", "type", "name", "item", "const", "defaults", "at", "source", "settings",
+                 "index", "volatile", "numbers", "checked")
+
+    fn = None                     # f(F, T) -> args tuple (None when constant)
+    varies = False                # its parameters can change with time (then a patch evaluates them again)
+    lanes: tuple = ()             # the loop variables' slots (`Entry.env`) its parameters read
+    vector = None                 # f(F, T, *lane arrays): its parameters in many iterations at once
+    reads = _NOTHING              # the slots of its activation record its parameters read
+
+    def __init__(self, kind, stype, name, item, defaults, at, source, settings, index: int) -> None:
         self.kind = kind
         self.type = stype
         self.name = name
         self.item = item
-        self.fn = fn              # f(F, T) -> args tuple (None when constant)
         self.const = None         # the parameters, evaluated at load, when they are constant
         self.defaults = defaults  # tuple appended to the given arguments
         self.at = at              # what the record is made for (the item or modifier): its span
@@ -59,10 +83,6 @@ class RecordMaker:
         # every parameter a plain number (rotatey, translate, colour): checked by a fast path
         self.numbers = settings.plain_numbers(stype)
         self.checked = None       # the constant parameters once checked (and -0.0 normalised)
-        self.varies = False       # its parameters can change with time (then a patch evaluates them again)
-        self.lanes: tuple = ()    # the loop variables' slots (`Entry.env`) its parameters read
-        self.vector = None        # f(F, T, *lane arrays): its parameters in many iterations at once
-        self.reads = _NOTHING     # the slots of its activation record its parameters read
 
     @property
     def span(self) -> tuple[int, int]:
@@ -76,6 +96,10 @@ class RecordMaker:
         if args and i < len(args) and getattr(args[i], "start", -1) >= 0:
             return args[i].start, args[i].end
         return self.span
+
+    def unplaced_span(self) -> tuple[int, int]:
+        """Where an error without a position from evaluating the parameters goes (`unplaced_span`)."""
+        return unplaced_span(self.at, self.span)
 
     def record(self, F, T) -> Record:
         params = self.const
@@ -92,9 +116,9 @@ class RecordMaker:
             return rec
         try:
             params = self.fn(F, T)
-        except CharliError as err:  # (compiled code places its errors; one from a plug-in may not be)
+        except CharliError as err:  # (compiled code places most of its errors: the others here)
             if err.source is None:
-                raise err.located(self.source, *self.span) from None
+                raise err.located(self.source, *self.unplaced_span()) from None
             raise
         if self.defaults:
             params = params + self.defaults
@@ -184,6 +208,20 @@ class RecordMaker:
                 raise err.located(self.source, *self.span) from None
             raise
         return made_record(kind, self.name, params, self.item, stype, data)
+
+
+class VaryingMaker(RecordMaker):
+    """The maker of a record whose parameters are evaluated at each traversal (`fn`)."""
+
+    __slots__ = ("fn", "varies", "lanes", "vector", "reads")
+
+    def __init__(self, kind, stype, name, item, fn, defaults, at, source, settings, index: int) -> None:
+        super().__init__(kind, stype, name, item, defaults, at, source, settings, index)
+        self.fn = fn
+        self.varies = False
+        self.lanes = ()
+        self.vector = None
+        self.reads = _NOTHING
 
 
 def _negative_zero(params: tuple) -> bool:
