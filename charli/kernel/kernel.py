@@ -26,7 +26,7 @@ from .editing import EditingMixin
 from .extent import check_extent
 from .program import Program
 from .collector import paused_collector
-from .realisation import Realisation
+from .realisation import Changes, Realisation
 from .registry import Registry
 from .settings import Settings, check_fps
 from .textedit import UNPLACED
@@ -51,6 +51,7 @@ class Kernel(EditingMixin):
         self._edited: set = set()        # nodes whose bodies were edited since the last update
         self._edited_items: set = set()  # items changed by those edits (compiled afresh)
         self._realisation: Realisation | None = None
+        self._superseded: Realisation | None = None  # the realisation a dropped cache last showed
         self._motion: MotionControl | None = None  # the script's controllers, when it declares any
         self._time = 0.0                            # the instant asked for (goto_time, goto_frame)
         self._frame = 0
@@ -96,6 +97,8 @@ class Kernel(EditingMixin):
         """Forget the compiled program and every cache: the next update is a fresh traversal."""
         self._program = None
         self._traversal = None
+        if self._realisation is not None:  # the next realisation's change report is against it
+            self._superseded = self._realisation
         self._realisation = None
         self._autocaster = None
         self._motion = None  # captures are per frame: a new frame rate or binding starts them again
@@ -171,6 +174,8 @@ class Kernel(EditingMixin):
         controllers realise other instants through here while the kernel moves to its own."""
         traversal = self._traversal
         previous = self._realisation
+        if previous is None:  # (after the caches were dropped: still what the last update showed)
+            previous, self._superseded = self._superseded, None
         replay = traversal.frames.get(instant) if instant.key is not None else None
         if replay is not None:
             records, prims, world = replay
@@ -185,6 +190,11 @@ class Kernel(EditingMixin):
         if patched:
             realisation = Realisation(records, prims, world, previous=previous, dirty=traversal.dirty,
                                       changes=traversal.spliced)
+        elif previous is not None and replay is None and traversal.patch_failed:
+            # a patch that failed part way wrote into the previous realisation's lists and world:
+            # compared with it, changes would go unreported; every primitive is reported replaced
+            realisation = Realisation(records, prims, world, changes=Changes(
+                True, {}, tuple(range(len(prims))), tuple(range(len(previous.prims)))))
         else:
             if previous is not None and replay is None:
                 # a rebuild may reuse arrays the previous one reads: keep what a diff against it needs

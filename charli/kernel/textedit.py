@@ -90,16 +90,23 @@ def update_source(kernel, text: str) -> SourceUpdate:
     if items is None:
         return _whole(kernel, text)
     old_items = node.items[splice.first:splice.last]
+    head, tail = _unchanged(old, text, region.delta, old_items, items, spans)
+    first, last = splice.first + head, splice.last - tail
+    gone, made = old_items[head:len(old_items) - tail], items[head:len(items) - tail]
+    # the old offset from which every span moves: the first kept statement after the change (kept
+    # statements after it are the old objects, moved), else the end of the run
+    boundary = old_items[len(old_items) - tail].start if tail else splice.boundary
+    lo = gone[0].start if gone else boundary
     index = _index(kernel)
-    stale = index.held_after(splice.boundary)
+    stale = index.held_after(boundary)
     # everything is checked: make the edit
-    index.splice(old_items[0].start, splice.boundary, region.delta, node, items)
-    changes = [edit.Delete(node=node, items=(it,), container=node.items, index=splice.first, element=it)
-               for it in old_items]
-    changes += [edit.Insert(node=node, items=(it,), container=node.items, index=splice.first + k, element=it)
-                for k, it in enumerate(items)]
+    index.splice(lo, boundary, region.delta, node, made)
+    changes = [edit.Delete(node=node, items=(it,), container=node.items, index=first, element=it)
+               for it in gone]
+    changes += [edit.Insert(node=node, items=(it,), container=node.items, index=first + k, element=it)
+                for k, it in enumerate(made)]
     if splice.end_comments is not None:
-        changes.append(edit.SetField(node=node, items=tuple(items[-1:]), obj=node, attr="end_comments",
+        changes.append(edit.SetField(node=node, items=tuple(made[-1:] or old_items[-1:]), obj=node, attr="end_comments",
                                      old=node.end_comments, new=list(splice.end_comments)))
     edit.apply_changes(changes)
     old_lines = source.line_starts
@@ -116,7 +123,7 @@ def update_source(kernel, text: str) -> SourceUpdate:
     except CharliError:
         # put everything back (the spans first, while the new statements stand where they moved to),
         # then let a whole reading of the text raise what loading raises
-        reparse.shift(description, splice.boundary + region.delta, -region.delta)
+        reparse.shift(description, boundary + region.delta, -region.delta)
         kernel.__dict__.pop("_spans", None)
         for c in reversed(changes):
             c.revert()
@@ -127,7 +134,36 @@ def update_source(kernel, text: str) -> SourceUpdate:
         kernel.__dict__["_unsynced"] = spans
         return _whole(kernel, text)
     _text_given(kernel)
-    return SourceUpdate(False, len(items))
+    return SourceUpdate(False, len(made))
+
+
+def _unchanged(old: str, new: str, delta: int, old_items: list, items: list, cover=()) -> tuple[int, int]:
+    """How many statements at the head and at the tail of a re-parsed run read as they did (the same
+    text and comments, at the same place or moved by the change in length): those stay the old objects,
+    with their compiled pieces and records, so that the edit (and its change report) names only the
+    statements that changed. A statement's resolution depends only on its text and its body's scope,
+    which a run of statements cannot change (`_resolved` refuses a run that would). A statement the
+    API edited since the last text (its old span in `cover`) says what the text does not: never kept."""
+    n = min(len(old_items), len(items))
+
+    def edited(a) -> bool:
+        return any(s <= a.end and a.start <= e for s, e in cover)
+
+    head = 0
+    while head < n:
+        a, b = old_items[head], items[head]
+        if a.start != b.start or a.end != b.end or old[a.start:a.end] != new[b.start:b.end] \
+                or a.comments != b.comments or edited(a):
+            break
+        head += 1
+    tail = 0
+    while tail < n - head:
+        a, b = old_items[-1 - tail], items[-1 - tail]
+        if a.start + delta != b.start or a.end + delta != b.end or old[a.start:a.end] != new[b.start:b.end] \
+                or a.comments != b.comments or edited(a):
+            break
+        tail += 1
+    return head, tail
 
 
 def _index(kernel) -> SpanIndex:

@@ -80,6 +80,7 @@ class Traversal:
         self.arrays = None                    # (records, prims, world) of the live realisation
         self.dirty: dict | None = None        # what the last update changed, when it was a patch
         self.spliced = None                   # its change report, when that patch spliced blocks
+        self.patch_failed = False             # the last run began a patch that failed, then rebuilt
         self.frames: dict = {}                # instant -> realised arrays, for replay
         self.kept = 0                         # records held by `cache`
         self.largest = 0                      # records of the largest fragment made
@@ -179,6 +180,7 @@ class Traversal:
 
     def _run(self, instant: Instant, channels: dict):
         self.instant = instant
+        self.patch_failed = False
         self.time, self.frame, self.channels = instant.time, float(instant.frame), channels
         self.stats = {"records_evaluated": 0, "records_rebuilt": 0, "subtrees_skipped": 0,
                       "instances": 0, "casts_performed": 0, "patched": 0,
@@ -214,6 +216,9 @@ class Traversal:
                     return records, prims, world, True
                 for cn in self.program.cnodes:  # a failed patch may have left counters mid-way
                     counters[cn.index] = cn.initial_counter(self)
+                # ... and the live realisation's lists and world array written in part: a diff against
+                # the previous realisation would compare with what the patch wrote
+                self.patch_failed = True
             self.live = None
             frag = self.drive(self.program.root.body_generator(self, self.root_activation()))
         except CharliError as err:

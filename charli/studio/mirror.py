@@ -257,7 +257,7 @@ class Mirror:
         self._walk = None
         if first:
             self._rebuild(realisation, delta)
-        elif follows:
+        elif follows and not _replaced(realisation.changes, len(self.ids), len(realisation.prims)):
             self._follow(realisation, realisation.changes, delta)
             if realisation.changes.rebuilt:   # an edit: statements may be new objects (see `labels`)
                 self.stale = True
@@ -404,6 +404,16 @@ class Mirror:
                 delta.looks.append((iid, look))
         return iid
 
+    def _reuse(self, realisation, i: int, iid: int, delta: "_Delta") -> int:
+        """Primitive i (drawable) mirrored as the instance iid, which stood for a removed one: its
+        geometry, matrix, look and label sent where they differ."""
+        iid = self._refresh(realisation, i, iid, ("geometry", "transform", "attributes"), delta)
+        label = self._label(realisation, i, delta, delta.claimed)
+        if label != self.labels[iid]:
+            self.labels[iid] = label
+            delta.relabelled.append((iid, label))
+        return iid
+
     def _follow(self, realisation, changes, delta: "_Delta") -> None:
         """The realisation follows the one mirrored: send what its change report names."""
         if changes.empty:
@@ -411,11 +421,20 @@ class Mirror:
         if changes.added or changes.removed:
             removed, added = set(changes.removed), set(changes.added)
             kept = iter([iid for j, iid in enumerate(self.ids) if j not in removed])
-            for j in changes.removed:
-                self._remove(self.ids[j], delta)
+            # a removed instance's id is given to an added primitive, in order: what differs between
+            # the two is sent (an edited statement's new records stand where the old ones stood)
+            spare = [iid for iid in (self.ids[j] for j in sorted(removed)) if iid != NONE][::-1]
+            prims = realisation.prims
             ids = []
-            for i in range(len(realisation.prims)):
-                ids.append(self._add(realisation, i, delta) if i in added else next(kept))
+            for i in range(len(prims)):
+                if i not in added:
+                    ids.append(next(kept))
+                elif spare and drawable(prims[i]):
+                    ids.append(self._reuse(realisation, i, spare.pop(), delta))
+                else:
+                    ids.append(self._add(realisation, i, delta))
+            for iid in spare:
+                self._remove(iid, delta)
             self.ids = ids
         for i, aspects in changes.dirtied.items():
             self.ids[i] = self._refresh(realisation, i, self.ids[i], aspects, delta)
@@ -562,6 +581,12 @@ class _Delta:
             p.add("relabelled.statement", "u32", [a[1][0] for a in self.relabelled])
             p.add("relabelled.context", "u32", [a[1][1] for a in self.relabelled])
         return p
+
+
+def _replaced(changes, before: int, now: int) -> bool:
+    """Whether a change report says every primitive was replaced (a text read whole, a patch that
+    failed part way): compared by value instead, the page is sent only what differs."""
+    return bool(changes.rebuilt and before and len(changes.removed) == before and len(changes.added) == now)
 
 
 def _column_major(m: np.ndarray) -> np.ndarray:

@@ -90,12 +90,11 @@ class SceneView:
     def _update_source(self, k: Kernel, text: str) -> None:
         """Bring the kernel to `text` through its incremental path; an error leaves it at the old text."""
         old = self.text
-        k.update_source(text)   # raises positioned CharliErrors, leaving the kernel as it was
-        # the next packet compares by value: the statements beside an edit are parsed again (new
-        # records in their old places), which the kernel reports as removed and added; compared by
-        # value, the page is sent only what differs (a mirror that followed the report drew a wrong
-        # picture after a later splice: tests/studio/test_mirror.py)
-        self.mirror.distrust()
+        done = k.update_source(text)   # raises positioned CharliErrors, leaving the kernel as it was
+        if done.whole:
+            # a text read whole has every record new: the kernel reports all removed and all added,
+            # while compared by value the page is sent only what differs
+            self.mirror.distrust()
         try:
             k.goto_frame(self.frame)
             k.realisation_for(DRAWN)

@@ -27,7 +27,7 @@ from charli.motion.track import InterpFn
 from charli.scene import description as D
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from strategies import scripts  # noqa: E402
+from strategies import loop_scripts, scripts  # noqa: E402
 
 NUMBER = re.compile(r"(?<![\w.])\d+(\.\d+)?")
 FRAMES = (0, 7, 30)
@@ -223,3 +223,104 @@ def test_edits_at_the_ends_of_a_definition_body_are_read_alone(old, new):
     done = k.update_source(edited)
     assert not done.whole
     assert state(k) == state(charli.loads(edited))
+
+
+# ---------------------------------------------------------------- the change report of a text edit
+
+
+def _shown(r) -> list:
+    """Per primitive of a realisation: (its record, its world matrix, its attributes), as values (the
+    world compared as numbers, -0 equal to 0, as the change report and the studio's mirror compare it)."""
+    attrs = r.attributes()
+    return [((p.name, p.params), np.asarray(r.world[i]).tolist(), sorted(attrs[i].items()))
+            for i, p in enumerate(r.prims)]
+
+
+def _followed(shown: list, changes, r) -> list:
+    """What a viewer that trusts the change report holds after applying it to `shown`: removed and
+    added primitives, and only the aspects it names of the dirtied ones."""
+    now = _shown(r)
+    if changes.added or changes.removed:
+        removed, added = set(changes.removed), set(changes.added)
+        kept = iter([v for j, v in enumerate(shown) if j not in removed])
+        shown = [now[i] if i in added else next(kept) for i in range(len(r.prims))]
+    else:
+        shown = list(shown)
+    for i, aspects in changes.dirtied.items():
+        g, m, a = shown[i]
+        shown[i] = (now[i][0] if "geometry" in aspects else g, now[i][1] if "transform" in aspects else m,
+                    now[i][2] if "attributes" in aspects or "geometry" in aspects else a)
+    return shown
+
+
+def _edit_and_follow(k, new: str, frame: int, want=None) -> None:
+    """Edit the text and realise `frame`: the change report, applied to what was shown, gives the new
+    realisation (nothing changed unreported), which is a fresh load's (`want`)."""
+    want = _shown(charli.loads(new).goto_frame(frame)) if want is None else want
+    shown, update = _shown(k.realisation), k.realisation.update
+    k.update_source(new)
+    r = k.goto_frame(frame)
+    assert r.update == update + 1
+    assert _followed(shown, r.changes, r) == _shown(r)
+    assert _shown(r) == want
+
+
+@settings(max_examples=120, deadline=None, suppress_health_check=list(HealthCheck))
+@given(st.one_of(scripts(), loop_scripts()), st.data())
+def test_a_text_edits_change_report_is_exact(text, data):
+    """What the studio relies on to follow an edit without comparing the scene by value."""
+    k = charli.loads(text)
+    k.goto_frame(data.draw(st.sampled_from(FRAMES)))
+    current = text
+    for _ in range(data.draw(st.integers(1, 4))):
+        new = edits(data.draw, current)
+        frame = data.draw(st.sampled_from(FRAMES))
+        try:
+            want = _shown(charli.loads(new).goto_frame(frame))
+        except CharliError:
+            continue
+        _edit_and_follow(k, new, frame, want)
+        current = new
+
+
+def test_an_edit_reports_only_the_statement_that_changed():
+    """The statements parsed again beside an edit stay the objects they were: the report names one."""
+    text = field()
+    k = charli.loads(text)
+    k.goto_frame(3)
+    at = text.index("translate(7, 0, 5)") + len("translate(")
+    new = text[:at] + "7.25" + text[at + 1:]
+    _edit_and_follow(k, new, 3)
+    c = k.realisation.changes
+    assert (len(c.removed), len(c.added), len(c.dirtied)) == (0, 0, 1)   # the cube retyped, in its place
+    # a statement inserted: one added, nothing removed
+    at = new.index("    cube(0.8) translate(3, 0, 4);")
+    newer = new[:at] + "    sphere(0.3) translate(3, 1, 4);\n" + new[at:]
+    _edit_and_follow(k, newer, 3)
+    c = k.realisation.changes
+    assert (len(c.removed), len(c.added), len(c.dirtied)) == (0, 1, 0)
+
+
+def test_edits_in_an_included_script_and_after_splices(tmp_path):
+    """An including script edited around its include, with a loop whose bound varies (spliced in and
+    out as frames pass) before and after the edits."""
+    (tmp_path / "lib.charli").write_text("def post(h) cylinder(0.1, h) translatey(h / 2); end;\n")
+    text = ('include "lib.charli";\n'
+            "def row\n    for i = 1 to {1 at 0 sec linear 6 at 1 sec}\n        post(i / 2) translatex(i);\n"
+            "    end;\nend;\nrow;\ncube(1) translatez(-2);\npost(1) translatez(2);\n")
+    path = tmp_path / "s.charli"
+    path.write_text(text)
+    k = charli.load(path)
+    for f in (0, 12, 24, 6):
+        k.goto_frame(f)
+    steps = [("translatez(-2)", "translatez(-2.5)", 12), ("post(1)", "post(1.5)", 24),
+             ("post(i / 2)", "post(i / 3)", 6), ("row;\n", "row;\nrow translatey(3);\n", 18),
+             ("linear 6", "linear 4", 24), ("cube(1)", "sphere(1)", 2)]
+    for old, new, frame in steps:
+        edited = text.replace(old, new)
+        shown, update = _shown(k.realisation), k.realisation.update
+        k.update_source(edited)
+        r = k.goto_frame(frame)
+        assert r.update == update + 1
+        assert _followed(shown, r.changes, r) == _shown(r) == _shown(charli.loads(edited, str(path)).goto_frame(frame))
+        text = edited

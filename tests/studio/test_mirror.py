@@ -46,7 +46,16 @@ def play(view: SceneView, client: Client, frames) -> None:
         assert not diags
         client.apply(packet.encode())
         assert client.picture() == expected_picture(view.drawn), f"frame {f}"
-        assert client.labelled(view.mirror) == expected_labelled(view.drawn), f"frame {f}"
+        check_labels(view, client, f"frame {f}")
+
+
+def check_labels(view: SceneView, client: Client, where: str = "") -> None:
+    """The labels the client holds once the view brought them up to date (as the server does before a
+    highlight or a pick names statements)."""
+    packet = view.labels()
+    if packet is not None:
+        client.apply(packet.encode())
+    assert client.labelled(view.mirror) == expected_labelled(view.drawn), where
 
 
 @pytest.mark.parametrize("name", sorted(SCENES))
@@ -67,16 +76,18 @@ def test_a_reparsed_script_sends_only_what_differs(tmp_path):
     client = Client()
     client.apply(view.sync().encode())
     play(view, client, [6])
-    # an edit that moves one object: a new kernel, compared by value
+    # an edit that moves one object: the kernel's change report names its statement alone (the
+    # statements parsed again beside it are kept), and its instance is moved
     assert view.load(text.replace("translatez(-3)", "translatez(-4)")) == []
     data = view.sync().encode()
     header = client.apply(data)
     assert (header["moved"], header["added"], header["removed"], header["geometries"]) == (1, 0, 0, [])
     assert client.picture() == expected_picture(view.drawn)
-    # an edit that adds a statement: one instance added, the cube geometry not sent again
+    # an edit that adds a statement (and moves the cube back): one instance added, the cube geometry
+    # not sent again
     assert view.load(text + "cube(1) translatey(-2);\n") == []
     header = client.apply(view.sync().encode())
-    assert header["added"] == 1 and header["geometries"] == []
+    assert (header["added"], header["removed"], header["moved"], header["geometries"]) == (1, 0, 1, [])
     assert client.picture() == expected_picture(view.drawn)
     # an edit that colours the row's cubes (their attributes one dict, shared): each gets its new look
     assert view.load(text.replace("cube(0.5) translatex(i);", "cube(0.5) colour(1, 0, 0) translatex(i);")
@@ -230,12 +241,12 @@ def test_statement_ids_survive_a_reparse(tmp_path):
     view.load(text.replace("translatex(-1)", "translatex(-1.5)"))
     header = client.apply(view.sync().encode())
     assert header["moved"] == 2 and header["relabelled"] == 0 and header["contexts"] == 0
+    check_labels(view, client)
     assert {i: inst["label"] for i, inst in client.instances.items()} == before
-    assert client.labelled(view.mirror) == expected_labelled(view.drawn)
     view.load(text.replace("pair;\n", "pair;\ncone(1, 1);\n"))
     header = client.apply(view.sync().encode())
     assert header["added"] == 1
-    assert client.labelled(view.mirror) == expected_labelled(view.drawn)
+    check_labels(view, client)
 
 
 def test_outline_lists_the_definitions(tmp_path):
