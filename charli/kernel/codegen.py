@@ -364,8 +364,14 @@ def holds_spans(e) -> bool:
     if is_literal(e):
         return False
     if type(e) is InterpolatorTrack:
-        return not ((e.plain or all(is_literal(c.value) and is_literal(c.time) for c in e.cues))
-                    and all(is_literal(a) for f in e.fns for a in f.args))
+        # a track of constant cues compiles to its cue table (`ExprCompiler.cue_table`: constant
+        # expressions such as `100/24` evaluated at load), unless its values mix points and numbers
+        constant = ExprCompiler.is_constant
+        if e.plain:
+            return False
+        points = {type(c.value) is Point for c in e.cues}
+        return not (len(points) == 1 and all(constant(c.value) and constant(c.time) for c in e.cues)
+                    and all(constant(a) for f in e.fns for a in f.args))
     return True
 
 

@@ -324,3 +324,21 @@ def test_edits_in_an_included_script_and_after_splices(tmp_path):
         assert r.update == update + 1
         assert _followed(shown, r.changes, r) == _shown(r) == _shown(charli.loads(edited, str(path)).goto_frame(frame))
         text = edited
+
+
+def test_tracks_of_constant_cues_move_without_compiling_again():
+    """W2's turning cubes (`360 at 100/24 sec`: a constant expression, a cue table) hold no spans in
+    their code: an edit that moves them recompiles and rebuilds the edited statement alone."""
+    lines = ["def field"]
+    for i in range(200):
+        spin = " rotatey({0 at 0 sec linear 360 at 100/24 sec})" if i % 10 == 0 else ""
+        lines.append(f"    cube(0.8){spin} translate({i % 20}, 0, {i // 20});")
+    text = "\n".join(lines + ["end;", "field;", ""])
+    k = charli.loads(text)
+    k.goto_frame(3)
+    at = text.index("translate(7, 0, 0)") + len("translate(")
+    new = text[:at] + "7.25" + text[at + 1:]   # three characters longer: the spans after it move
+    k.update_source(new)
+    k.goto_frame(3)
+    assert k.stats["records_rebuilt"] <= 4
+    assert state(k) == state(charli.loads(new))
