@@ -3,6 +3,8 @@
 Workloads (10,000 cubes each, 100 of them turning, as bench/update.py's W2):
   W2        the field written as 10,000 statements in one definition
   W2-flat   the field written as one `for` loop (issue 14's example)
+  W2-nested the field as two nested loops and an `if` (bench/idioms.py); its text edits change a
+            number of the turning branch (100 cubes) and of the still branch (9,900 cubes)
 
 For each, the median over `--edits` edits of (the edit, then `goto_frame` of
 the frame shown), each edit a different place and value:
@@ -11,8 +13,9 @@ the frame shown), each edit a different place and value:
   insert    `update_source` of the text with one statement inserted in the middle
 and, in the same run, the median of `--loads` fresh loads of the text, each
 with its first realisation (`charli.loads(text)` then `goto_frame`): the
-ratio says how many edits a fresh load costs. Goal (W2): every edit <= 20 ms.
-Also printed: the statements parsed again and the records rebuilt per edit.
+ratio says how many edits a fresh load costs, and the ratio of each median to W2's one-number
+text edit of the same run. Goal (W2): every edit <= 20 ms. Also printed: the statements parsed
+again and the records rebuilt per edit. Figures are taken with whatever else runs on the machine.
 
     python bench/edit.py [--edits 21] [--loads 3]
 """
@@ -32,6 +35,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import charli  # noqa: E402
 
 from update import SPIN, grid_script  # noqa: E402
+from idioms import NESTED  # noqa: E402
 
 GOAL = 0.020
 
@@ -80,7 +84,7 @@ def w2_edits(text: str, n: int, frame: int) -> dict:
         row = 1 + (e * 997 + 500) % 10_000  # line of the statement (line 0 is `def field`)
         line = lines[row]
         at = line.index("cube(") + len("cube(")
-        value = "0.75" if e % 2 == 0 else "0.8"  # the number's length changes with each edit
+        value = "0.75" if e % 2 == 0 else "0.875"  # another number, of another length, each edit
         edited = lines[:row] + [line[:at] + value + line[line.index(")", at):]] + lines[row + 1:]
         lines = edited
         current = "\n".join(edited)
@@ -109,7 +113,7 @@ def flat_edits(text: str, n: int, frame: int) -> dict:
     k.goto_frame(frame)
     current = text
     for e in range(n):
-        value = "0.75" if e % 2 == 0 else "0.8"
+        value = "0.75" if e % 2 == 0 else "0.8"   # (0.8 and 0.75 in turn: each edit changes the text)
         head, tail = current.split("        else\n", 1)
         tail = tail.replace("cube(0.8)" if value == "0.75" else "cube(0.75)", f"cube({value})", 1)
         current = head + "        else\n" + tail
@@ -123,15 +127,45 @@ def flat_edits(text: str, n: int, frame: int) -> dict:
     return {"times": results, "parsed": parsed, "rebuilt": rebuilt, "final": current}
 
 
-def report(name: str, text: str, out: dict, load: float) -> None:
+def nested_edits(text: str, n: int, frame: int) -> dict:
+    """Text edits of a number in each branch of W2-nested's `if` (the turning cubes' size, then the
+    still cubes'), and an API edit of the turning cubes' size."""
+    results = {"api": [], "turning": [], "still": []}
+    rebuilt = {"turning": [], "still": []}
+    parsed = []
+    k = charli.loads(text, "bench.charli")
+    k.goto_frame(frame)
+    branch = k.node("field").items[0].body[0].body[0]
+    for e in range(n):
+        results["api"].append(timed(lambda: (k.set_argument(branch.then[0], 0, 0.5 + e / 1000),
+                                             k.goto_frame(frame))))
+    k = charli.loads(text, "bench.charli")
+    k.goto_frame(frame)
+    current = text
+    for kind, marker in (("turning", "cube(%s) rotatey"), ("still", "cube(%s) translate")):
+        for e in range(n):
+            old, new = ("0.8", "0.75") if e % 2 == 0 else ("0.75", "0.8")
+            current = current.replace(marker % old, marker % new, 1)
+            done = []
+            results[kind].append(timed(lambda: (done.append(k.update_source(current)), k.goto_frame(frame))))
+            parsed.append(done[0].statements)
+            rebuilt[kind].append(k.stats["records_rebuilt"])
+    return {"times": results, "parsed": parsed, "rebuilt": rebuilt["turning"], "rebuilt_still": rebuilt["still"],
+            "final": current}
+
+
+def report(name: str, text: str, out: dict, load: float, baseline: float | None) -> None:
     print(f"{name}: {len(text) / 1e3:.0f} KB; a fresh load with its first realisation: {load * 1e3:.0f} ms")
     for kind, times in out["times"].items():
         med = statistics.median(times)
         goal = f"  (goal <= {GOAL * 1e3:.0f} ms: {'ok' if med <= GOAL else 'MISSED'})" if name == "W2" else ""
+        ratio = f"  {med / baseline:6.2f}x W2's number edit" if baseline else ""
         print(f"  {kind:7s} median {med * 1e3:8.2f} ms  max {max(times) * 1e3:8.2f} ms  "
-              f"{load / med:7.1f}x a fresh load{goal}")
-    print(f"  one-number text edits: statements parsed again median {statistics.median(out['parsed']):.0f}, "
-          f"records rebuilt median {statistics.median(out['rebuilt']):.0f}")
+              f"{load / med:7.1f}x a fresh load{ratio}{goal}")
+    print(f"  text edits: statements parsed again median {statistics.median(out['parsed']):.0f}, "
+          f"records rebuilt median {statistics.median(out['rebuilt']):.0f}"
+          + (f" (turning branch; still branch {statistics.median(out['rebuilt_still']):.0f})"
+             if "rebuilt_still" in out else ""))
 
 
 def main() -> None:
@@ -143,10 +177,12 @@ def main() -> None:
     assert SPIN in grid_script(100, 2)
     w2 = grid_script()
     out = w2_edits(w2, args.edits, args.frame)
-    report("W2", w2, out, fresh(w2, args.frame, args.loads))
-    assert charli.loads(out["final"]).to_script() == charli.loads(out["final"]).to_script()
+    report("W2", w2, out, fresh(w2, args.frame, args.loads), None)
+    baseline = statistics.median(out["times"]["number"])
     out = flat_edits(FLAT, args.edits, args.frame)
-    report("W2-flat", FLAT, out, fresh(FLAT, args.frame, args.loads))
+    report("W2-flat", FLAT, out, fresh(FLAT, args.frame, args.loads), baseline)
+    out = nested_edits(NESTED, args.edits, args.frame)
+    report("W2-nested", NESTED, out, fresh(NESTED, args.frame, args.loads), baseline)
     print(f"load average {os.getloadavg()[0]:.2f}")
 
 
