@@ -26,6 +26,7 @@ text: `update_source` clears the kernel's undo and redo.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 
 from ..errors import CharliError, Source
@@ -111,7 +112,10 @@ def update_source(kernel, text: str) -> SourceUpdate:
     edit.apply_changes(changes)
     old_lines = source.line_starts
     source.move_to(text, moved.line_starts)
+    kept = kernel.__dict__.get("_facts_kept", not kernel._edited)
     kernel._mark(changes)
+    if kept and len(gone) == len(made) and all(_numbers_apart(old, text, a, b) for a, b in zip(gone, made)):
+        kernel.__dict__["_facts_kept"] = True   # (the analysis stands: see _numbers_apart)
     for owner, item in stale:
         kernel._edited.add(owner)
         if item is not None:
@@ -164,6 +168,22 @@ def _unchanged(old: str, new: str, delta: int, old_items: list, items: list, cov
             break
         tail += 1
     return head, tail
+
+
+_NUMBER = re.compile(r"(?<![\w.])(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?")
+
+
+def _numbers_apart(old: str, new: str, a, b) -> bool:
+    """Whether two statements (primitives, transforms, attributes or references) differ in the digits
+    of their numbers alone (a spin's `360` retyped): the load-time analysis, of what reads, writes and
+    varies by what, is the same for both, so it need not run again over the whole description."""
+    if type(a) not in _FLAT or type(b) is not type(a):
+        return False  # (a `for` declares its variable, an assignment is noted by the analysis: new objects)
+    x, y = old[a.start:a.end], new[b.start:b.end]
+    return x == y or _NUMBER.sub("0", x) == _NUMBER.sub("0", y)
+
+
+_FLAT = frozenset({D.PrimitiveItem, D.TransformItem, D.AttributeItem, D.Instance})
 
 
 def _index(kernel) -> SpanIndex:

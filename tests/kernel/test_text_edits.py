@@ -342,3 +342,21 @@ def test_tracks_of_constant_cues_move_without_compiling_again():
     k.goto_frame(3)
     assert k.stats["records_rebuilt"] <= 4
     assert state(k) == state(charli.loads(new))
+
+
+def test_a_cue_value_retyped_keeps_the_analysis():
+    """The studio's keystroke on a spin's `360`: a statement whose text differs in a number's digits
+    alone is compiled again without the whole description being analysed again."""
+    text = field()
+    k = charli.loads(text)
+    k.goto_frame(12)
+    analysis = k._program.analysis
+    at = text.index("360") + 1
+    for digit in "5675":
+        text = text[:at] + digit + text[at + 1:]
+        _edit_and_follow(k, text, 12)
+        assert k._program.analysis is analysis
+    # a statement that gains an expression is analysed again
+    text = text.replace("translate(3, 0, 0)", "translate(3, time, 0)")
+    _edit_and_follow(k, text, 12)
+    assert k._program.analysis is not analysis
