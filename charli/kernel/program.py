@@ -355,12 +355,18 @@ class Program:
         ids_old, ids_new = list(map(id, old)), list(map(id, items))
         p = _common(ids_old, ids_new)
         q = _common(ids_old[::-1], ids_new[::-1], min(n_old, n_new) - p)
-        for changed in edited_items:  # (and those edited in place)
-            try:
-                i = ids_new.index(changed)
-            except ValueError:
-                continue
-            p, q = min(p, i), min(q, n_new - 1 - i)
+        if p == n_old == n_new:  # the same items, some edited in place: those bound the window (the
+            # common prefix took them all, leaving no suffix to narrow)
+            at = [i for i, x in enumerate(ids_new) if x in edited_items]
+            if at:
+                p, q = at[0], n_new - 1 - at[-1]
+        else:
+            for changed in edited_items:  # (and those edited in place)
+                try:
+                    i = ids_new.index(changed)
+                except ValueError:
+                    continue
+                p, q = min(p, i), min(q, n_new - 1 - i)
         # the pieces standing for the changed items and one item on each side (runs may join or part)
         lo_i, hi_i = max(0, p - 1), min(n_old, n_old - q + 1)
         a = 0

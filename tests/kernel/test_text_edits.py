@@ -360,3 +360,20 @@ def test_a_cue_value_retyped_keeps_the_analysis():
     text = text.replace("translate(3, 0, 0)", "translate(3, time, 0)")
     _edit_and_follow(k, text, 12)
     assert k._program.analysis is not analysis
+
+
+def test_an_api_edit_in_a_long_body_realises_its_run_alone():
+    """`set_argument` edits a statement in place (the body's items the same objects): the statements
+    compiled and realised again are those beside it, not every one after it."""
+    lines = ["def field"]
+    for i in range(2000):
+        spin = " rotatey({0 at 0 sec linear 360 at 2 sec})" if i % 100 == 0 else ""
+        lines.append(f"    cube(0.8){spin} translate({i % 50}, 0, {i // 50});")
+    k = charli.loads("\n".join(lines + ["end;", "field;", ""]))
+    k.goto_frame(3)
+    item = k.node("field").items[150]
+    k.set_argument(item, 0, 0.5)
+    k.goto_frame(3)
+    assert k.stats["records_rebuilt"] <= 4
+    assert k.stats["records_evaluated"] <= 4 * 200   # its run of 99 statements and the turning cubes
+    assert k.realisation.listing() == charli.loads(k.to_script()).goto_frame(3).listing()
