@@ -3,13 +3,18 @@ description made that text's, by re-reading only the statements that changed.
 
 The new text is compared with the text the description was read from
 (`charli.lang.reparse`): the run of statements around the change is parsed
-and resolved again, in the scope of its body, and put in place of the old
-run, as one edit of that body; the spans after it move by the change in
+and resolved again, in the scope of its body; the statements of the run that
+read as they did stay the old objects (with their compiled pieces and
+records), and the others are put in place of the old ones, as one edit of
+that body, so that the kernel's change report names only what changed (the
+studio follows it); the spans after it move by the change in
 length, and the description's `Source` moves on to the new text in place, so
 that what stays compiled reports its errors in the new text. The next update
 then recompiles the new statements alone (`Program.recompile`), with the
 statements after the change whose compiled code holds their spans (those with
-expressions to evaluate; plain numbers hold none).
+expressions to evaluate; plain numbers and tracks of constant cues hold none),
+without analysing the description again when the new statements differ from
+the old in their numbers' digits alone.
 
 Whatever the run cannot cover — declarations, a definition's end, a text with
 errors, edits made through the API since the text was last given that the
