@@ -3,13 +3,18 @@ description made that text's, by re-reading only the statements that changed.
 
 The new text is compared with the text the description was read from
 (`charli.lang.reparse`): the run of statements around the change is parsed
-and resolved again, in the scope of its body, and put in place of the old
-run, as one edit of that body; the spans after it move by the change in
+and resolved again, in the scope of its body; the statements of the run that
+read as they did stay the old objects (with their compiled pieces and
+records), and the others are put in place of the old ones, as one edit of
+that body, so that the kernel's change report names only what changed (the
+studio follows it); the spans after it move by the change in
 length, and the description's `Source` moves on to the new text in place, so
 that what stays compiled reports its errors in the new text. The next update
 then recompiles the new statements alone (`Program.recompile`), with the
 statements after the change whose compiled code holds their spans (those with
-expressions to evaluate; plain numbers hold none).
+expressions to evaluate; plain numbers and tracks of constant cues hold none),
+without analysing the description again when the new statements differ from
+the old in their numbers' digits alone.
 
 Whatever the run cannot cover — declarations, a definition's end, a text with
 errors, edits made through the API since the text was last given that the
@@ -26,6 +31,7 @@ text: `update_source` clears the kernel's undo and redo.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 
 from ..errors import CharliError, Source
@@ -90,21 +96,31 @@ def update_source(kernel, text: str) -> SourceUpdate:
     if items is None:
         return _whole(kernel, text)
     old_items = node.items[splice.first:splice.last]
+    head, tail = _unchanged(old, text, region.delta, old_items, items, spans)
+    first, last = splice.first + head, splice.last - tail
+    gone, made = old_items[head:len(old_items) - tail], items[head:len(items) - tail]
+    # the old offset from which every span moves: the first kept statement after the change (kept
+    # statements after it are the old objects, moved), else the end of the run
+    boundary = old_items[len(old_items) - tail].start if tail else splice.boundary
+    lo = gone[0].start if gone else boundary
     index = _index(kernel)
-    stale = index.held_after(splice.boundary)
+    stale = index.held_after(boundary)
     # everything is checked: make the edit
-    index.splice(old_items[0].start, splice.boundary, region.delta, node, items)
-    changes = [edit.Delete(node=node, items=(it,), container=node.items, index=splice.first, element=it)
-               for it in old_items]
-    changes += [edit.Insert(node=node, items=(it,), container=node.items, index=splice.first + k, element=it)
-                for k, it in enumerate(items)]
+    index.splice(lo, boundary, region.delta, node, made)
+    changes = [edit.Delete(node=node, items=(it,), container=node.items, index=first, element=it)
+               for it in gone]
+    changes += [edit.Insert(node=node, items=(it,), container=node.items, index=first + k, element=it)
+                for k, it in enumerate(made)]
     if splice.end_comments is not None:
-        changes.append(edit.SetField(node=node, items=tuple(items[-1:]), obj=node, attr="end_comments",
+        changes.append(edit.SetField(node=node, items=tuple(made[-1:] or old_items[-1:]), obj=node, attr="end_comments",
                                      old=node.end_comments, new=list(splice.end_comments)))
     edit.apply_changes(changes)
     old_lines = source.line_starts
     source.move_to(text, moved.line_starts)
+    kept = kernel.__dict__.get("_facts_kept", not kernel._edited)
     kernel._mark(changes)
+    if kept and len(gone) == len(made) and all(_numbers_apart(old, text, a, b) for a, b in zip(gone, made)):
+        kernel.__dict__["_facts_kept"] = True   # (the analysis stands: see _numbers_apart)
     for owner, item in stale:
         kernel._edited.add(owner)
         if item is not None:
@@ -116,7 +132,7 @@ def update_source(kernel, text: str) -> SourceUpdate:
     except CharliError:
         # put everything back (the spans first, while the new statements stand where they moved to),
         # then let a whole reading of the text raise what loading raises
-        reparse.shift(description, splice.boundary + region.delta, -region.delta)
+        reparse.shift(description, boundary + region.delta, -region.delta)
         kernel.__dict__.pop("_spans", None)
         for c in reversed(changes):
             c.revert()
@@ -127,7 +143,52 @@ def update_source(kernel, text: str) -> SourceUpdate:
         kernel.__dict__["_unsynced"] = spans
         return _whole(kernel, text)
     _text_given(kernel)
-    return SourceUpdate(False, len(items))
+    return SourceUpdate(False, len(made))
+
+
+def _unchanged(old: str, new: str, delta: int, old_items: list, items: list, cover=()) -> tuple[int, int]:
+    """How many statements at the head and at the tail of a re-parsed run read as they did (the same
+    text and comments, at the same place or moved by the change in length): those stay the old objects,
+    with their compiled pieces and records, so that the edit (and its change report) names only the
+    statements that changed. A statement's resolution depends only on its text and its body's scope,
+    which a run of statements cannot change (`_resolved` refuses a run that would). A statement the
+    API edited since the last text (its old span in `cover`) says what the text does not: never kept."""
+    n = min(len(old_items), len(items))
+
+    def edited(a) -> bool:
+        return any(s <= a.end and a.start <= e for s, e in cover)
+
+    head = 0
+    while head < n:
+        a, b = old_items[head], items[head]
+        if a.start != b.start or a.end != b.end or old[a.start:a.end] != new[b.start:b.end] \
+                or a.comments != b.comments or edited(a):
+            break
+        head += 1
+    tail = 0
+    while tail < n - head:
+        a, b = old_items[-1 - tail], items[-1 - tail]
+        if a.start + delta != b.start or a.end + delta != b.end or old[a.start:a.end] != new[b.start:b.end] \
+                or a.comments != b.comments or edited(a):
+            break
+        tail += 1
+    return head, tail
+
+
+_NUMBER = re.compile(r"(?<![\w.])(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?")
+
+
+def _numbers_apart(old: str, new: str, a, b) -> bool:
+    """Whether two statements (primitives, transforms, attributes or references) differ in the digits
+    of their numbers alone (a spin's `360` retyped): the load-time analysis, of what reads, writes and
+    varies by what, is the same for both, so it need not run again over the whole description."""
+    if type(a) not in _FLAT or type(b) is not type(a):
+        return False  # (a `for` declares its variable, an assignment is noted by the analysis: new objects)
+    x, y = old[a.start:a.end], new[b.start:b.end]
+    return x == y or _NUMBER.sub("0", x) == _NUMBER.sub("0", y)
+
+
+_FLAT = frozenset({D.PrimitiveItem, D.TransformItem, D.AttributeItem, D.Instance})
 
 
 def _index(kernel) -> SpanIndex:
