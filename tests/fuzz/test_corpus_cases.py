@@ -2,12 +2,10 @@
 case: load, frames, the incremental update, `to_script()` and a re-load realising alike, within the
 time and memory limits, with nothing but CharliErrors on the way."""
 
-import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from campaign import describe  # noqa: E402
-from harness import Pool  # noqa: E402
+from campaign import describe
+from harness import Pool
 
 CORPUS = Path(__file__).resolve().parent.parent / "corpus"
 SCRIPTS = sorted(CORPUS.glob("*/*.charli"))
