@@ -349,25 +349,33 @@ class SceneView:
 
     def _animation_points(self) -> np.ndarray | None:
         """The points deciding the framing over the animation's frames, or None for a still scene
-        (or one whose motion could not be run). They are found on a kernel of their own, loaded from
-        the text shown, so the live kernel stays at its frame; an animation longer than
-        `FRAMING_SAMPLES` frames is sampled at that many evenly spaced frames, the last included."""
+        (or one whose motion fails to run). The live kernel is taken through the frames and back to
+        the frame shown (no second kernel: a big script's memory is not doubled), and the mirror
+        then compares by value, since the kernel's next change report is against another frame. An
+        animation longer than `FRAMING_SAMPLES` frames is sampled at that many evenly spaced
+        frames, the last included."""
         from ..kernel.animation import animation_frames
         from ..render.look import animation_points
 
-        if self.text is None or self.preview is not None:
+        k = self.kernel
+        if k is None or self.preview is not None:
             return None
         try:
-            frames = animation_frames(self.kernel)
-            if len(frames) <= 1:
-                return None
-            if len(frames) > FRAMING_SAMPLES:
-                step = (len(frames) - 1) / (FRAMING_SAMPLES - 1)
-                frames = sorted({frames[round(i * step)] for i in range(FRAMING_SAMPLES)})
-            side = loads(self.text, self.path, include_dirs=self.include_dirs)
-            pts = animation_points(side, list(frames))
+            frames = animation_frames(k)
         except CharliError:
             return None
+        if len(frames) <= 1:
+            return None
+        if len(frames) > FRAMING_SAMPLES:
+            step = (len(frames) - 1) / (FRAMING_SAMPLES - 1)
+            frames = sorted({frames[round(i * step)] for i in range(FRAMING_SAMPLES)})
+        self.mirror.distrust()
+        try:
+            pts = animation_points(k, list(frames))
+        except CharliError:
+            pts = None
+        finally:
+            k.goto_frame(self.frame)
         return pts if pts is not None and len(pts) else None
 
 
