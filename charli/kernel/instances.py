@@ -163,12 +163,8 @@ class InstancePiece(Piece):
         Fc = [static, *args]
         if cn.pad:
             Fc += [0.0] * cn.pad
-        slot = 0
-        try:
-            for slot, fn in cn.var_inits:
-                Fc[slot] = fn(Fc, T)
-        except CharliError as err:
-            raise cn.init_failed(err, slot) from None
+        if cn.var_inits:
+            cn.init_variables(Fc, T)
         out = b.records
         out.append(self.push)
         ctm, entries = b.ctm, b.entries

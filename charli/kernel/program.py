@@ -106,17 +106,19 @@ class CNode:
         F = [static, *args]
         if len(F) < self.nslots:
             F += [0.0] * (self.nslots - len(F))
+        if self.var_inits:
+            self.init_variables(F, T)
+        return F
+
+    def init_variables(self, F: list, T) -> None:
+        """Evaluate the variables' initialisers into an activation record, in order; an error
+        without a position is placed at the initialiser that raised it."""
         slot = 0
         try:
             for slot, fn in self.var_inits:
                 F[slot] = fn(F, T)
         except CharliError as err:
-            raise self.init_failed(err, slot) from None
-        return F
-
-    def init_failed(self, err: CharliError, slot: int) -> CharliError:
-        """The error of a variable's initialiser, placed at it when it has no position."""
-        return err.placed(self.source, *self.var_spans.get(slot, (self.node.start, self.node.end)))
+            raise err.placed(self.source, *self.var_spans.get(slot, (self.node.start, self.node.end))) from None
 
     def realise_leaf(self, T, F) -> "Fragment":
         """`body_generator` for a model that instances nothing (`leaf`): no piece of its body descends."""

@@ -249,15 +249,7 @@ class Traversal:
     cache_floor = 1000
 
     def root_activation(self) -> list:
-        root = self.program.root
-        F = [None] + [0.0] * (root.nslots - 1)
-        slot = 0
-        try:
-            for slot, fn in root.var_inits:
-                F[slot] = fn(F, self)
-        except CharliError as err:
-            raise root.init_failed(err, slot) from None
-        return F
+        return self.program.root.activation(None, (), self)
 
     def patch_body(self, entries: Live, F: list, at: Site) -> bool:
         """Re-evaluate a body's entries in place, following its plan (the animated primitive
