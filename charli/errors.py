@@ -51,6 +51,11 @@ MATH_ERRORS = (ArithmeticError, ValueError)
 (`math.fmod(inf, 1)`, `math.exp(1e308)`, `1 / 0`): compiled expressions and the helpers they call turn
 these into a `CharliEvaluationError` (`charli.kernel.codegen`), never let them out."""
 
+
+def math_reason(exc: BaseException) -> str:
+    """What one of the `MATH_ERRORS` says, for a message: its text, else its class's name."""
+    return str(exc) or type(exc).__name__
+
 BOM = "\ufeff"
 _WINDOW = 120  # columns of a long source line quoted around the caret
 

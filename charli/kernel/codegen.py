@@ -34,7 +34,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..errors import MATH_ERRORS, CharliEvaluationError, Source
+from ..errors import MATH_ERRORS, CharliEvaluationError, Source, math_reason
 from ..lang.syntax import Binary, Cue, Number, Point, Pseudo, String, Unary
 from ..motion.interpolation import check_times, interpolate
 from ..motion.table import CueTable
@@ -82,7 +82,7 @@ class Runtime:
     def undefined(exc: Exception):
         """What a compiled function raises when Python's arithmetic failed in it: an error without a
         position, for the statement evaluating the function to place."""
-        raise CharliEvaluationError(f"this value cannot be computed ({exc or type(exc).__name__})") from None
+        raise CharliEvaluationError(f"this value cannot be computed ({math_reason(exc)})") from None
 
     def remainder(self, a: float, b: float, start: int, end: int) -> float:
         """`a % b` for a constant `b` that is not zero: only an infinite `a` has no remainder."""
@@ -187,7 +187,7 @@ class Runtime:
                 except CharliEvaluationError as err:
                     raise err.placed(self.source, start, end) from None
                 except MATH_ERRORS as exc:
-                    fail(f"`{name}` cannot be computed here ({exc or type(exc).__name__})", start, end)
+                    fail(f"`{name}` cannot be computed here ({math_reason(exc)})", start, end)
             return call_lazy
 
         def call(*args):
@@ -200,7 +200,7 @@ class Runtime:
                 raise err.located(self.source, start, end) from None
             except MATH_ERRORS as exc:  # (a plug-in's builtin outside its domain)
                 fail(f"`{name}` of {', '.join(f'{a:g}' for a in args)} cannot be computed "
-                     f"({exc or type(exc).__name__})", start, end)
+                     f"({math_reason(exc)})", start, end)
         return call
 
     def complete(self, fn, args: tuple, start: int, end: int) -> tuple:
@@ -216,7 +216,7 @@ class Runtime:
         except CharliEvaluationError as err:
             raise err.located(self.source, start, end) from None
         except MATH_ERRORS as exc:
-            self.fail(f"the arguments of `{fn.name}` cannot be taken ({exc or type(exc).__name__})", start, end)
+            self.fail(f"the arguments of `{fn.name}` cannot be taken ({math_reason(exc)})", start, end)
 
     def channel(self, channels, name: str, channel: str, start: int, end: int) -> float:
         """The value a controller wrote into a channel, for the instant being realised."""
@@ -255,7 +255,7 @@ class Runtime:
         except CharliEvaluationError as err:
             raise err.placed(self.source, start, end) from None
         except MATH_ERRORS as exc:  # (an interpolation function outside its domain)
-            self.fail(f"this interpolation cannot be computed at {t:g} s ({exc or type(exc).__name__})",
+            self.fail(f"this interpolation cannot be computed at {t:g} s ({math_reason(exc)})",
                       start, end)
 
 

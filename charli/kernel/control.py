@@ -29,7 +29,7 @@ from ..motion.controller import Controller, check_arguments, snapshot
 from ..motion.events import CONTROLLER, FRAME, EventList
 from ..scene import description as D
 from .codegen import ExprCompiler, Runtime
-from .records import unplaced_span
+from .records import expr_span, unplaced_span
 from .fragments import Instant
 
 
@@ -54,31 +54,32 @@ class _Context:
     def args(self) -> tuple:
         """The declaration's arguments evaluated now, with the defaults of those left out."""
         t = self.time
+        c = self.motion.controls[self.name]
+        source = self.motion.kernel.description.source
         try:
             given = self._args_fn(None, _ArgsContext(t, math.floor(t * self.fps + 1e-9)))
         except CharliError as err:
-            c = self.motion.controls[self.name]
-            raise err.placed(self.motion.kernel.description.source, *unplaced_span(c, (c.start, c.end))) from None
-        params = self.motion.controls[self.name].kind.params
+            raise err.placed(source, *unplaced_span(c, (c.start, c.end))) from None
+        params = c.kind.params
         if len(given) < len(params) and not params[-1].variadic:
             given += tuple(float(p.default) if isinstance(p.default, (int, float)) else p.default
                            for p in params[len(given):])
-        return self.within_budget(check_arguments(self.motion.controls[self.name].kind, given))
+        return self.within_budget(c, source, check_arguments(c.kind, given))
 
-    def within_budget(self, args: tuple) -> tuple:
-        """The arguments, refused (at the argument) when they ask for more items than `max_records`:
-        the items' channels are captured at every frame, so this is checked before any is made."""
-        c = self.motion.controls[self.name]
+    def within_budget(self, c, source, args: tuple) -> tuple:
+        """The arguments of declaration `c`, refused (at the argument) when they ask for more items
+        than `max_records`: the items' channels are captured at every frame, so this is checked
+        before any is made."""
         kind = c.kind
         if kind.count is None:
             return args
         i = next(i for i, p in enumerate(kind.params) if p.name == kind.count)
         limit = self.motion.kernel.settings.max_records
         if i < len(args) and type(args[i]) is float and args[i] > limit:
-            at = c.args[i] if i < len(c.args) and getattr(c.args[i], "start", -1) >= 0 else c
+            at = expr_span(c.args[i], (c.start, c.end)) if i < len(c.args) else (c.start, c.end)
             raise CharliBudgetError(f"argument {i + 1} of `{kind.name}` ({kind.count}) asks for "
                                     f"{args[i]:,.0f} {kind.item_noun}s, more than max_records ({limit:,})",
-                                    self.motion.kernel.description.source, at.start, at.end)
+                                    source, *at)
         return args
 
     def schedule(self, time: float, action: Callable[[], Any], priority: int = CONTROLLER,

@@ -226,7 +226,7 @@ class AssignPiece(Piece):
 
     __slots__ = ("fn", "up", "slot", "entry", "item", "source")
 
-    def __init__(self, fn, up: int, slot: int, item=None, source=None) -> None:
+    def __init__(self, fn, up: int, slot: int, item, source) -> None:
         self.fn = fn
         self.up = up
         self.slot = slot
@@ -238,8 +238,6 @@ class AssignPiece(Piece):
         try:
             value = self.fn(F, T)
         except CharliError as err:
-            if self.item is None:
-                raise
             raise err.placed(self.source, *expr_span(self.item.value, (self.item.start, self.item.end))) from None
         target = F
         for _ in range(self.up):

@@ -155,22 +155,15 @@ def _unchanged(old: str, new: str, delta: int, old_items: list, items: list, cov
     API edited since the last text (its old span in `cover`) says what the text does not: never kept."""
     n = min(len(old_items), len(items))
 
-    def edited(a) -> bool:
-        return any(s <= a.end and a.start <= e for s, e in cover)
+    def same(a, b, shift: int) -> bool:
+        return (a.start + shift == b.start and a.end + shift == b.end and old[a.start:a.end] == new[b.start:b.end]
+                and a.comments == b.comments and not any(s <= a.end and a.start <= e for s, e in cover))
 
     head = 0
-    while head < n:
-        a, b = old_items[head], items[head]
-        if a.start != b.start or a.end != b.end or old[a.start:a.end] != new[b.start:b.end] \
-                or a.comments != b.comments or edited(a):
-            break
+    while head < n and same(old_items[head], items[head], 0):
         head += 1
     tail = 0
-    while tail < n - head:
-        a, b = old_items[-1 - tail], items[-1 - tail]
-        if a.start + delta != b.start or a.end + delta != b.end or old[a.start:a.end] != new[b.start:b.end] \
-                or a.comments != b.comments or edited(a):
-            break
+    while tail < n - head and same(old_items[-1 - tail], items[-1 - tail], delta):
         tail += 1
     return head, tail
 

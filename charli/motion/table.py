@@ -20,7 +20,7 @@ from __future__ import annotations
 from bisect import bisect_right
 from typing import Sequence
 
-from ..errors import MATH_ERRORS, CharliEvaluationError
+from ..errors import MATH_ERRORS, CharliEvaluationError, math_reason
 from .interpolation import Interpolation, Linear, Step, check_times
 
 __all__ = ["CueTable", "segments"]
@@ -99,4 +99,4 @@ class CueTable:
             return self.at(C.time)
         except MATH_ERRORS as exc:
             raise CharliEvaluationError(f"this track cannot be computed at {C.time:g} s "
-                                        f"({exc or type(exc).__name__})") from None
+                                        f"({math_reason(exc)})") from None
