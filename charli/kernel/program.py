@@ -537,11 +537,6 @@ class Program:
                                  self.cast_stage(item, node))
         if t is D.PrimitiveItem:
             maker = self.maker(PRIMITIVE, item.type, item.name, item, item.args, node, item)
-            if item.cast is None:  # (most statements: their modifiers' categories read once, here)
-                mods = item.modifiers
-                cats = [m.type.category for m in mods]
-                if "operation" not in cats:
-                    return PrimPiece(maker, self.modified(item, node, cats) if mods else None, item, None)
             return PrimPiece(maker, self.modified(item, node), item, self.cast_stage(item, node))
         if t is D.TransformItem:
             return TransformPiece(self.maker(TRANSFORM, item.type, item.name, item, item.args, node, item))
@@ -593,8 +588,10 @@ class Program:
     def cast_stage(self, item, node: D.Node) -> CastStage | None:
         """The casts of a statement and the operations after them (operations written straight
         after a primitive of their own type form a stage that converts nothing)."""
+        direct = [m for m in item.modifiers if m.type.category == "operation"]
+        if item.cast is None and not direct:   # (most statements)
+            return None
         stages = []
-        direct = [m for m in item.modifiers if m.category == "operation"]
         if direct:
             stages.append((None, item.type, direct, item))
         c = item.cast
@@ -618,27 +615,26 @@ class Program:
                             self.source, self.registry, self.settings)
         return nxt
 
-    def modified(self, item, node: D.Node, categories: list | None = None) -> Modified | None:
-        """The transforms and attributes of a statement, wherever they stand among its casts
-        (`categories`: those of its modifiers, when it has no cast and no operation)."""
-        if categories is None:
-            mods = list(item.modifiers)
+    def modified(self, item, node: D.Node) -> Modified | None:
+        """The transforms and attributes of a statement, wherever they stand among its casts."""
+        mods = item.modifiers
+        if item.cast is not None:
+            mods = list(mods)
             c = item.cast
             while c is not None:
                 mods += c.modifiers
                 c = c.next
-            mods = [m for m in mods if m.category != "operation"]
-            if not mods:
-                return None
-            categories = [m.type.category for m in mods]
-        else:
-            mods = item.modifiers
+        if not mods:
+            return None
         trs, ats = [], []
-        for m, category in zip(mods, categories):
+        for m in mods:   # (operations are the cast stages')
+            category = m.type.category
             if category == "transform":
                 trs.append(self.maker(TRANSFORM, m.type, m.name, item, m.args, node, m))
             elif category == "attribute":
                 ats.append(self.maker(ATTRIBUTE, m.type, m.name, item, m.args, node, m))
+        if not (trs or ats):
+            return None
         self.modifieds += 1
         return Modified(trs, ats, self.modifieds - 1)
 
