@@ -54,16 +54,8 @@ SCENES = {
     "sun": BASE + "dirlight(1) lookat(<1, 3, 2>, <0, 0, 0>);\n",
 }
 
-BLENDER = """
-import bpy
-bpy.ops.wm.read_factory_settings(use_empty=True)
-bpy.ops.import_scene.gltf(filepath={glb!r}, import_shading="FLAT")  # (flat, as Charli draws; see below)
-scene = bpy.context.scene
-cams = [o for o in scene.objects if o.type == "CAMERA"]
-scene.camera = cams[0]
-scene.world = bpy.data.worlds.new("black")
-scene.world.color = (0, 0, 0)
-scene.render.engine = "CYCLES"
+# Cycles, CPU, no denoising, the picture as sRGB with its coverage in alpha (both scripts end so)
+RENDER = """scene.render.engine = "CYCLES"
 scene.cycles.device = "CPU"
 scene.cycles.samples = {samples}
 scene.cycles.use_denoising = False
@@ -77,6 +69,17 @@ scene.render.image_settings.color_mode = "RGBA"
 scene.render.filepath = {png!r}
 bpy.ops.render.render(write_still=True)
 """
+
+BLENDER = """
+import bpy
+bpy.ops.wm.read_factory_settings(use_empty=True)
+bpy.ops.import_scene.gltf(filepath={glb!r}, import_shading="FLAT")  # (flat, as Charli draws; see below)
+scene = bpy.context.scene
+cams = [o for o in scene.objects if o.type == "CAMERA"]
+scene.camera = cams[0]
+scene.world = bpy.data.worlds.new("black")
+scene.world.color = (0, 0, 0)
+""" + RENDER
 
 
 # the same render, of a USD file, by a Python with the `bpy` module (Blender 4 and later: the world
@@ -97,7 +100,8 @@ if scene.world is None:
             if node.type == "BACKGROUND":
                 node.inputs["Strength"].default_value = 0.0
     scene.world = world
-print("LIGHTS world", [(n.type, [round(float(getattr(i, "default_value", 0) if not hasattr(getattr(i, "default_value", 0), "__len__") else 0), 4) for i in n.inputs]) for n in scene.world.node_tree.nodes] if scene.world.node_tree else None)
+print("LIGHTS world", [(n.type, round(n.inputs["Strength"].default_value, 4)) for n in scene.world.node_tree.nodes
+                      if n.type == "BACKGROUND"] if scene.world.node_tree else None)
 # USD carries looks as displayColor, which the importer keeps as a colour attribute and binds to no
 # material: each mesh gets a diffuse material reading it, as Charli shades (Lambert)
 for o in scene.objects:
@@ -119,20 +123,7 @@ for o in scene.objects:
     o.data.materials.clear()
     o.data.materials.append(mat)
 print("LIGHTS", [(o.name, o.data.type, round(o.data.energy, 4)) for o in scene.objects if o.type == "LIGHT"])
-scene.render.engine = "CYCLES"
-scene.cycles.device = "CPU"
-scene.cycles.samples = {samples}
-scene.cycles.use_denoising = False
-scene.render.film_transparent = True
-scene.view_settings.view_transform = "Standard"
-scene.view_settings.look = "None"
-scene.render.resolution_x, scene.render.resolution_y = {w}, {h}
-scene.render.resolution_percentage = 100
-scene.render.image_settings.file_format = "PNG"
-scene.render.image_settings.color_mode = "RGBA"
-scene.render.filepath = {png!r}
-bpy.ops.render.render(write_still=True)
-"""
+""" + RENDER
 
 
 def srgb_to_linear(c: np.ndarray) -> np.ndarray:
