@@ -192,7 +192,8 @@ class Connection:
         elif kind == "framing":
             self.aspect = float(msg["aspect"])
             if view.loaded:
-                out.append(encode_json({"type": "framing", **view.framing(self.aspect)}))
+                # (the page's `ask` comes back: it drops an answer the user has moved the camera since)
+                out.append(encode_json({"type": "framing", "ask": msg["ask"], **view.framing(self.aspect)}))
         elif kind == "pose":
             if self.in_step(msg, out):
                 out.append(encode_json({"type": "proposal", "of": "pose", "version": msg["version"],

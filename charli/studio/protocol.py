@@ -47,7 +47,7 @@ CLIENT_MESSAGES: dict[str, dict[str, type | tuple]] = {
     "resolve": {"action": str},
     "open": {"name": str},
     "include": {"file": str},
-    "framing": {"aspect": (int, float)},
+    "framing": {"aspect": (int, float), "ask": int},
     "pose": {"version": int, "frame": int, "index": int, "from": int, "to": int, "mode": str, "matrix": list},
     "cue": {"version": int, "frame": int, "from": int, "to": int, "cue": int, "time": (int, float)},
 }

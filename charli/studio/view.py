@@ -51,6 +51,9 @@ class Drag:
     valuator: Any = None
 
 
+FRAMING_SAMPLES = 240   # frames sampled, at most, to frame the scene over its animation
+
+
 class SceneView:
     """The scene one client sees: a kernel for the last text that parsed, and what was sent of it."""
 
@@ -66,6 +69,7 @@ class SceneView:
         self.drawn = None                     # the realisation the mirror holds (cast for drawing)
         self.drag: Drag | None = None
         self.preview: Kernel | None = None    # a kernel parsed with a dragged number replaced
+        self._framed: tuple | None = None     # (text, kernel, points): the framing's points for them
 
     # ---------------------------------------------------------------- text
     def load(self, text: str, version: int | None = None) -> list[dict]:
@@ -321,20 +325,74 @@ class SceneView:
 
     def framing(self, aspect: float) -> dict:
         """The default camera (charli.render.camera.frame) for a picture of this aspect: eye,
-        target, up and field of view."""
+        target, up and field of view, and `box`, the world box it was fitted to ([min, max], or
+        None for an empty scene). It is fitted as `charli render` fits it: to the union of the
+        scene's extent over the animation (render.look.animation_points), so what moves stays in
+        the picture; a still scene is fitted to the frame shown."""
         from ..render.camera import frame
-        from ..render.scene import GeometryCache, layout, world_points
 
-        r = (self.preview or self.kernel).realisation_for(DRAWN)
         aspect = aspect if math.isfinite(aspect) and 0.05 < aspect < 20 else 16 / 9
-        lay = layout(r.prims, r.attributes(), GeometryCache())
-        pts = world_points(lay.batches, r.world)
+        pts = self._framing_points()
         cam = frame(pts, aspect)
         eye = cam.eye
         forward = -cam.matrix[:3, 2]
         centre = (pts.min(axis=0) + pts.max(axis=0)) / 2 if len(pts) else np.zeros(3)
         target = eye + forward * max(float(np.dot(centre - eye, forward)), 1e-3)
-        return {"eye": eye.tolist(), "target": target.tolist(), "up": cam.matrix[:3, 1].tolist(), "fov": cam.fov}
+        box = [pts.min(axis=0).tolist(), pts.max(axis=0).tolist()] if len(pts) else None
+        return {"eye": eye.tolist(), "target": target.tolist(), "up": cam.matrix[:3, 1].tolist(), "fov": cam.fov,
+                "box": box}
+
+    def _framing_points(self) -> np.ndarray:
+        """The points the framing is fitted to. Over the animation they depend on the text alone,
+        so they are found once per text (a second *Frame all* costs no sweep); a drag's preview is
+        framed as shown and not kept."""
+        if self.preview is not None:
+            return self._shown_points()
+        key = (self.text, self.kernel)
+        if self._framed is not None and self._framed[0] is key[0] and self._framed[1] is key[1]:
+            return self._framed[2]
+        pts = self._animation_points()
+        if pts is None:
+            pts = self._shown_points()
+        self._framed = (*key, pts)
+        return pts
+
+    def _shown_points(self) -> np.ndarray:
+        """The world corners of what the viewport draws now."""
+        from ..render.scene import GeometryCache, layout, world_points
+
+        r = (self.preview or self.kernel).realisation_for(DRAWN)
+        return world_points(layout(r.prims, r.attributes(), GeometryCache()).batches, r.world)
+
+    def _animation_points(self) -> np.ndarray | None:
+        """The points deciding the framing over the animation's frames, or None for a still scene
+        (or one whose motion fails to run). The live kernel is taken through the frames and back to
+        the frame shown (no second kernel: a big script's memory is not doubled), and the mirror
+        then compares by value, since the kernel's next change report is against another frame. An
+        animation longer than `FRAMING_SAMPLES` frames is sampled at that many evenly spaced
+        frames, the last included."""
+        from ..kernel.animation import animation_frames
+        from ..render.look import animation_points
+
+        k = self.kernel
+        try:
+            frames = animation_frames(k)
+        except CharliError:
+            return None
+        if len(frames) <= 1:
+            return None
+        if len(frames) > FRAMING_SAMPLES:
+            step = (len(frames) - 1) / (FRAMING_SAMPLES - 1)
+            frames = sorted({frames[round(i * step)] for i in range(FRAMING_SAMPLES)})
+        self.mirror.distrust()
+        try:
+            pts = animation_points(k, list(frames))
+        except CharliError:
+            pts = None
+        finally:
+            k.goto_frame(self.frame)
+            k.realisation_for(DRAWN)
+        return pts if pts is not None and len(pts) else None
 
 
 # -------------------------------------------------------------------- finding things by position

@@ -221,7 +221,14 @@ const handlers = {
     included.show(msg, from, to);
   },
   frames(msg) { state.frames = { first: msg.first, last: msg.last, fps: msg.fps }; showRange(); },
-  framing(msg) { if (!(viewport.useSceneCamera && viewport.sceneCamera)) viewport.setFraming(msg); },
+  framing(msg) {
+    viewport.stats.framingAnswers += 1;
+    // an answer to a request made before the user last moved the camera is theirs to drop (a framing
+    // over a long animation takes a while); the framing the server sends with a new scene has no `ask`
+    if (msg.ask !== undefined && msg.ask !== framingAsked) return;
+    if (!(viewport.useSceneCamera && viewport.sceneCamera)) viewport.setFraming(msg);
+    viewport.stats.framings += 1;   // (applied)
+  },
   picked(msg) {
     requests.done("pick");
     if (!msg.hit) { viewport.highlightStatements([]); posing.select(null); status("nothing there"); return; }
@@ -284,8 +291,16 @@ function reframe() {
   // the automatic framing follows a scene whose text grew it out of the picture (until the user moves
   // the camera; playing does not move it, nor posing: the user is looking at what they pose)
   if (!viewport.auto || (viewport.useSceneCamera && viewport.sceneCamera) || posing.target) return;
-  if (viewport.cutOff()) channel.send({ type: "framing", aspect: viewport.aspect });
+  if (viewport.cutOff()) askFraming();
 }
+
+// the number of the last framing asked for; the user moving the camera withdraws it
+let framingAsks = 0, framingAsked = 0;
+function askFraming() {
+  framingAsked = ++framingAsks;
+  channel.send({ type: "framing", aspect: viewport.aspect, ask: framingAsked });
+}
+viewport.onUserMove = () => { framingAsked = 0; };
 
 // ------------------------------------------------------------------ saving and conflicts
 function save() {
@@ -311,7 +326,7 @@ $("wrap").addEventListener("change", (ev) => { editor.setWrap(ev.target.checked)
 $("scene-camera").addEventListener("change", (ev) => viewport.setSceneCamera(ev.target.checked));
 $("frame-all").addEventListener("click", () => {
   viewport.setSceneCamera(false); $("scene-camera").checked = false;
-  channel.send({ type: "framing", aspect: viewport.aspect });
+  askFraming();
 });
 $("files").addEventListener("change", (ev) => channel.send({ type: "open", name: ev.target.value }));
 window.addEventListener("keydown", (ev) => {

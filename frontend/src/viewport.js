@@ -48,7 +48,7 @@ export class Viewport {
     this.useSceneCamera = true;
     this.onPick = onPick;
     this.frame = 0;
-    this.stats = { packets: 0, bytes: 0, renders: 0, frameRenders: 0, lastBytes: 0, renderTimes: [], log: [] };
+    this.stats = { packets: 0, bytes: 0, renders: 0, framings: 0, framingAnswers: 0, frameRenders: 0, lastBytes: 0, renderTimes: [], log: [] };
     this.pendingRender = false;
     this.newFrame = false;
     this.raycaster = new THREE.Raycaster();
@@ -84,6 +84,7 @@ export class Viewport {
     this.controls.addEventListener("change", () => {
       if (this.orbiting) {
         this.auto = false;
+        this.onUserMove?.();
         if (this.useSceneCamera) { this.useSceneCamera = false; this.onCameraMode?.(false); }
       }
       this.requestRender();
@@ -250,7 +251,7 @@ export class Viewport {
   }
 
   // ---------------------------------------------------------------- camera
-  setFraming({ eye, target, up, fov }) {
+  setFraming({ eye, target, up, fov, box }) {
     this.camera.up.set(...up);
     this.camera.position.set(...eye);
     this.camera.fov = fov;
@@ -258,7 +259,11 @@ export class Viewport {
     this.controls.target.set(...target);
     this.makeControls();
     this.auto = true;
-    this.framed = this.bounds() || "pending";   // what the framing was made for (known with the next packet)
+    // what the framing was made for: the server's box over the animation (grown by what is drawn), or
+    // what is drawn (known with the next packet)
+    const drawn = this.bounds();
+    const over = box ? new THREE.Box3(new THREE.Vector3(...box[0]), new THREE.Vector3(...box[1])) : null;
+    this.framed = over ? (drawn ? over.union(drawn) : over) : (drawn || "pending");
     this.requestRender();
   }
 

@@ -5,6 +5,8 @@ sees: the objects drawn where they are, a slider drag moving one, a click select
 typo's diagnostic, a save. The tests named after issue 16's bugs failed before their fixes.
 """
 
+import json
+import re
 
 import numpy as np
 import pytest
@@ -312,8 +314,9 @@ def test_orbiting_works_on_a_top_down_scene(open_studio):
     with open(f"{ROOT}/examples/thesis/h_animated.charli") as f:
         s = open_studio(f.read(), name="h_animated.charli")
     s.page.uncheck("#scene-camera")
+    answered = s.js("() => window.charliStudio.viewport.stats.framingAnswers")
     s.page.click("#frame-all")
-    s.page.wait_for_timeout(500)
+    s.wait(f"() => window.charliStudio.viewport.stats.framingAnswers > {answered}")
     box = s.canvas.bounding_box()
     cx, cy = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
     for dx, dy in ((120, 0), (0, 80)):
@@ -324,6 +327,63 @@ def test_orbiting_works_on_a_top_down_scene(open_studio):
         s.page.mouse.up()
         after = s.js("() => window.charliStudio.viewport.camera.position.toArray()")
         assert np.linalg.norm(np.subtract(after, before)) > 0.05, (dx, dy)
+
+
+def test_a_framing_that_arrives_after_the_user_orbits_leaves_the_camera_alone(open_studio):
+    """Bug: Frame all over a long animation answered after the user had started orbiting, and the
+    late answer threw the camera back. The page drops an answer it asked for before the user
+    moved the camera; one it still waits for is applied."""
+    from studio_browser import ROOT
+
+    net = {"holding": False, "held": []}
+
+    def hold(route):   # the server's framing answers can be held back
+        server = route.connect_to_server()
+        net["route"] = route
+
+        def down(m):
+            if net["holding"] and isinstance(m, str) and json.loads(m).get("type") == "framing":
+                net["held"].append(m)
+            else:
+                route.send(m)
+        server.on_message(down)
+        route.on_message(server.send)
+
+    with open(f"{ROOT}/examples/thesis/h_animated.charli") as f:
+        s = open_studio(f.read(), name="h_animated.charli")
+    s.pages[0].page.close()
+    s.pages[0] = page = s.open(before=lambda p: p.route_web_socket(re.compile(r".*/ws$"), hold))
+    s.pages.pop()
+    page.page.uncheck("#scene-camera")
+    camera = "() => window.charliStudio.viewport.camera.position.toArray()"
+
+    # asked for and not overtaken: applied
+    net["holding"] = True
+    page.page.click("#frame-all")
+    page.page.wait_for_timeout(200)
+    assert len(net["held"]) == 1
+    page.js("() => { const c = window.charliStudio.viewport.camera; c.position.multiplyScalar(3); }")
+    applied = page.js("() => window.charliStudio.viewport.stats.framings")
+    net["route"].send(net["held"].pop())
+    page.wait(f"() => window.charliStudio.viewport.stats.framings > {applied}")
+    framed = page.js(camera)
+
+    # asked for, then the user orbits before the answer comes: dropped
+    page.page.click("#frame-all")
+    page.page.wait_for_timeout(200)
+    assert len(net["held"]) == 1
+    box = page.canvas.bounding_box()
+    cx, cy = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+    page.page.mouse.move(cx, cy)
+    page.page.mouse.down()
+    page.page.mouse.move(cx + 120, cy, steps=8)
+    page.page.mouse.up()
+    moved = page.js(camera)
+    assert np.linalg.norm(np.subtract(moved, framed)) > 0.05
+    answered = page.js("() => window.charliStudio.viewport.stats.framingAnswers")
+    net["route"].send(net["held"].pop())
+    page.wait(f"() => window.charliStudio.viewport.stats.framingAnswers > {answered}")
+    assert page.js(camera) == moved
 
 
 def test_the_view_frames_again_when_the_scene_grows_out_of_it(studio):

@@ -69,6 +69,19 @@ def test_client_holds_the_realisation_at_every_frame(name, tmp_path):
     play(view, client, [1, 5, 12, 13, 24, 30, 3, 0, 18])   # forwards, backwards, past the end
 
 
+def test_framing_over_the_animation_keeps_the_client_true(tmp_path):
+    """Framing takes the kernel through the animation and back: the page is still sent the frame
+    it shows, and every packet after it keeps it equal to a fresh realisation."""
+    view = SceneView(str(tmp_path / "s.charli"))
+    assert view.load(SCENES["growing if and for"]) == []
+    client = Client()
+    client.apply(view.sync().encode())
+    play(view, client, [6])
+    view.framing(1.5)
+    assert view.kernel.frame == 6
+    play(view, client, [6, 7, 20, 3])
+
+
 def test_a_reparsed_script_sends_only_what_differs(tmp_path):
     view = SceneView(str(tmp_path / "s.charli"))
     text = SCENES["growing if and for"]
