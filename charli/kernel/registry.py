@@ -14,8 +14,11 @@ name space; builtins (`sin`, `noise(x)`) and interpolation functions
 
 from __future__ import annotations
 
+import functools
 import os
+import stat
 import sys
+import time
 from typing import Any
 
 from ..errors import CharliError
@@ -50,26 +53,48 @@ def _may_declare_plugins() -> bool:
     for finder in sys.meta_path:
         if finder is not importlib.machinery.PathFinder and hasattr(finder, "find_distributions"):
             return True
-    group = ENTRY_POINT_GROUP.encode()
     for entry in sys.path:
         folder = os.fspath(entry) or "."
         if folder.endswith(".egg"):
             return True
         try:
-            with os.scandir(folder) as found:
-                infos = [e.name for e in found if e.name.endswith((".dist-info", ".egg-info"))]
-        except NotADirectoryError:
-            return True  # a zip file: let the library read it
+            st = os.stat(folder)
         except OSError:
             continue  # (a folder that is not there: the library passes over it too)
-        for name in infos:
-            try:
-                with open(os.path.join(folder, name, "entry_points.txt"), "rb") as f:
-                    if group in f.read():
-                        return True
-            except OSError:
-                pass
+        if not stat.S_ISDIR(st.st_mode):
+            return True  # a zip file: let the library read it
+        # a folder changed in the last two seconds is read afresh: the clock that stamps it is coarse,
+        # and a change in the same tick as a kept reading would leave its time the same ("racy git")
+        if time.time_ns() - st.st_mtime_ns < 2_000_000_000:
+            if _folder_declares.__wrapped__(folder, st.st_mtime_ns):
+                return True
+        elif _folder_declares(folder, st.st_mtime_ns):
+            return True
     return False
+
+
+@functools.lru_cache(maxsize=256)
+def _folder_declares(folder: str, mtime_ns: int) -> bool:
+    """Whether a distribution in `folder` names the group. Kept per folder and modification time,
+    as Python's own path finder keeps a folder's listing: installing or removing a distribution
+    adds or removes its `*-info` folder and so changes the time, and every `charli.loads` would
+    otherwise open every entry_points.txt on the path (about 160 files here; a third of a small
+    script's load)."""
+    group = ENTRY_POINT_GROUP.encode()
+    try:
+        with os.scandir(folder) as found:
+            infos = [e.name for e in found if e.name.endswith((".dist-info", ".egg-info"))]
+    except OSError:
+        return False
+    for name in infos:
+        try:
+            with open(os.path.join(folder, name, "entry_points.txt"), "rb") as f:
+                if group in f.read():
+                    return True
+        except OSError:
+            pass
+    return False
+
 
 _CATEGORY = {Primitive: "primitives", Transform: "transforms", Attribute: "attributes", Operation: "operations"}
 

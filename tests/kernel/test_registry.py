@@ -143,3 +143,43 @@ def test_unregistering_a_used_type_is_reported_at_the_next_update():
     reg.unregister("shear")
     with pytest.raises(CharliError, match="unknown transform, attribute or operation `shear`"):
         k.goto_frame(0)
+
+
+def test_a_plugin_installed_while_the_process_runs_is_found_at_the_next_load(tmp_path):
+    """The scan for plug-in declarations is kept per folder, so each load does not open every
+    entry_points.txt on the path; installing a distribution changes its folder, and the next load
+    finds it (as a reinstalled or removed one is dropped)."""
+    (tmp_path / "charli_shear.py").write_text(SHEAR_PLUGIN)
+    probe = f"""
+import pathlib, charli
+from charli.errors import CharliError
+folder = pathlib.Path({str(tmp_path)!r})
+def loads_shear():
+    try:
+        charli.loads('cube(1) shear(0.5);')
+        return "found"
+    except CharliError:
+        return "unknown"
+print(loads_shear())
+info = folder / "charli_shear-1.0.dist-info"
+info.mkdir()
+(info / "METADATA").write_text("Metadata-Version: 2.1\\nName: charli-shear\\nVersion: 1.0\\n")
+(info / "entry_points.txt").write_text("[charli.plugins]\\nshear = charli_shear:register\\n")
+print(loads_shear())
+"""
+    assert fresh_process(probe, tmp_path) == ["unknown", "found"]
+
+
+def test_a_second_load_reads_no_entry_points_file(tmp_path):
+    """Each `charli.loads` asks which plug-ins are installed; after the first, the answer for the
+    folders on the path that have not changed is kept (it opened every entry_points.txt on the
+    path, about 160 files here, at every load)."""
+    probe = """
+import sys, charli
+charli.loads('cube(1);')
+opened = []
+sys.addaudithook(lambda event, args: opened.append(str(args[0])) if event == "open" else None)
+charli.loads('cube(1);')
+print(sum(name.endswith("entry_points.txt") for name in opened))
+"""
+    assert fresh_process(probe, tmp_path) == ["0"]
