@@ -77,29 +77,12 @@ from .look import DEFAULT, Look, line_pixels
 from .scene import CHUNK, FILL, WIRE, GeometryCache, contrast, handedness, layout, rows, touch, world_bounds
 from .shadows import ground_plane, poisson_taps, shadow_view
 from .glcalls import gl_functions
+from .glresources import GPUGeometry, create_context, light_uniforms, set_uniforms  # noqa: F401
 from .still import StillCasters
 
-SPECULAR = 0.5            # the strength of a white highlight
 SLOTS = 2                 # frames in flight
 FLOATS = 21               # per instance: 16 model matrix, 4 colour, 1 shininess or line width (84 bytes)
-DEBIAN_PACKAGES = "libegl1 libegl-mesa0 libgl1 libgl1-mesa-dri"
 SPIRAL = 12               # occlusion samples a pixel at most (glsl.MAX_KERNEL)
-
-
-def create_context():
-    """A headless OpenGL 3.3 context (EGL), or a CharliError saying what to install."""
-    try:
-        import moderngl
-    except ImportError as exc:
-        raise CharliError(f"the gl renderer needs the moderngl package ({exc})",
-                          hint="pip install moderngl") from None
-    try:
-        return moderngl.create_standalone_context(backend="egl", require=330)
-    except Exception as exc:  # moderngl and glcontext raise plain Exceptions
-        raise CharliError(
-            f"cannot create an OpenGL context for the gl renderer: {exc}",
-            hint=f"install EGL and Mesa's software rasteriser: apt-get install {DEBIAN_PACKAGES}"
-                 " (or use --renderer svg)") from None
 
 
 class _Job(NamedTuple):
@@ -113,66 +96,6 @@ class _Job(NamedTuple):
     dropped: list
     bounds: tuple | None      # (lo, hi): the box the shadows and the ground are fitted to
     still: int | None         # the still casters' version (`still.StillCasters`), or None: the map drawn whole
-
-
-class _GPUGeometry:
-    """One geometry's buffers, made when first drawn so: its vertices with the triangles of its
-    polygons' fans (FILL); each edge or segment as a quad of four corners (WIRE, LINE)."""
-
-    __slots__ = ("info", "buffers", "vaos")
-
-    def __init__(self, info) -> None:
-        self.info = info
-        self.buffers: dict[str, tuple] = {}   # kind -> (vertex buffer, index buffer, count)
-        self.vaos: dict[tuple, object] = {}
-
-    def buffers_for(self, ctx, kind: str):
-        got = self.buffers.get(kind)
-        if got is None:
-            v = np.asarray(self.info.geometry.vertices, dtype=np.float64)
-            if kind == FILL:
-                tris = [np.stack([np.broadcast_to(a[:, :1], (len(a), a.shape[1] - 2)), a[:, 1:-1], a[:, 2:]],
-                                 axis=-1).reshape(-1) for a in self.info.faces if a.shape[1] >= 3]
-                ib = np.concatenate(tris) if tris else np.zeros(0)
-                vb = np.ascontiguousarray(v if len(v) else np.zeros((1, 3)), dtype=np.float32)
-            else:
-                idx = self.info.edges if kind == WIRE else self.info.segments
-                idx = np.asarray(idx, dtype=np.int64).reshape(-1, 2)
-                s = len(idx)
-                corner = np.array([[0.0, -1.0], [0.0, 1.0], [1.0, 1.0], [1.0, -1.0]])
-                data = np.empty((s, 4, 8))
-                data[:, :, 0:3] = v[idx[:, 0]][:, None, :] if s else 0.0
-                data[:, :, 3:6] = v[idx[:, 1]][:, None, :] if s else 0.0
-                data[:, :, 6:8] = corner
-                vb = np.ascontiguousarray(data.reshape(-1, 8) if s else np.zeros((1, 8)), dtype=np.float32)
-                ib = (np.arange(s)[:, None] * 4 + np.array([0, 1, 2, 0, 2, 3])).reshape(-1)
-            ib = np.ascontiguousarray(ib, dtype=np.uint32)
-            got = (ctx.buffer(vb.tobytes()), ctx.buffer(ib.tobytes() if ib.size else b"\0" * 4), len(ib))
-            self.buffers[kind] = got
-        return got
-
-    def release(self) -> None:
-        for vao in self.vaos.values():
-            vao.release()
-        for vb, ib, _ in self.buffers.values():
-            vb.release()
-            ib.release()
-        self.vaos.clear()
-        self.buffers.clear()
-
-
-def _uniforms(program, values: dict) -> None:
-    """Set the uniforms a program has (the compiler drops those it does not use, and the unused end
-    of an array: an array, given as rows of a numpy array, is cut to the length the program keeps)."""
-    for name, value in values.items():
-        if name in program:
-            u = program[name]
-            if isinstance(value, np.ndarray):
-                u.write(np.ascontiguousarray(value[:u.array_length], dtype=np.float32).tobytes())
-            elif isinstance(value, (bytes, bytearray)):
-                u.write(value)
-            else:
-                u.value = value
 
 
 class GLRenderer(Renderer):
@@ -286,7 +209,7 @@ class GLRenderer(Renderer):
         self._still_drawn: tuple | None = None    # what the still map holds: (version, light's view)
         self._cast = self._still_redrawn = 0
         self._last_vp: bytes | None = None        # the light's view of the last shadow pass
-        self._gpu: dict[int, _GPUGeometry] = {}
+        self._gpu: dict[int, GPUGeometry] = {}
         self._instances: list = [None] * SLOTS    # the instance buffer of each slot
         self._capacity = [0] * SLOTS              # instances it holds
         self._slot = 0                            # the slot the next frame is drawn into
@@ -334,12 +257,12 @@ class GLRenderer(Renderer):
         self._linear = linear
         return lay, True
 
-    def _gpu_geometry(self, info) -> _GPUGeometry:
+    def _gpu_geometry(self, info) -> GPUGeometry:
         g = self._gpu.get(id(info.geometry))
         if g is None or g.info is not info:
             if g is not None:
                 g.release()
-            g = self._gpu[id(info.geometry)] = _GPUGeometry(info)
+            g = self._gpu[id(info.geometry)] = GPUGeometry(info)
         return g
 
     def _ensure_capacity(self, slot: int, n: int) -> bool:
@@ -356,7 +279,7 @@ class GLRenderer(Renderer):
                 g.vaos.pop(key).release()
         return True
 
-    def _vao(self, g: _GPUGeometry, slot: int, kind: str, first: int, program):
+    def _vao(self, g: GPUGeometry, slot: int, kind: str, first: int, program):
         instances = self._instances[slot]
         key = (slot, kind, first, id(program))
         vao = g.vaos.get(key)
@@ -604,7 +527,7 @@ class GLRenderer(Renderer):
         self._fills(slot, job.draws, self._depth)
         if self.look.ground is not None and job.bounds is not None:
             centre, half = self._ground_at(job)
-            _uniforms(self._ground_depth, {"u_vp": vp, "u_centre": tuple(centre), "u_half": half})
+            set_uniforms(self._ground_depth, {"u_vp": vp, "u_centre": tuple(centre), "u_half": half})
             self._ground_depth_vao.render(mgl.TRIANGLE_STRIP)
         self._ao_fbo.use()
         ctx.disable(mgl.DEPTH_TEST)
@@ -614,7 +537,7 @@ class GLRenderer(Renderer):
             else max(view.far - view.near, 1e-6) / 4
         kernel = np.zeros((glsl.MAX_KERNEL, 2), dtype=np.float32)
         kernel[:SPIRAL] = poisson_taps(SPIRAL, 1.0)
-        _uniforms(self._occlusion, {
+        set_uniforms(self._occlusion, {
             "u_depth": 3, "u_viewport": tuple(float(x) for x in self.size),
             "u_unproject": np.ascontiguousarray(np.linalg.inv(flip @ view.projection).T, dtype=np.float32).tobytes(),
             "u_radius": occ.radius * size, "u_focal": view.focal * self.size[1] / 2.0,
@@ -640,11 +563,11 @@ class GLRenderer(Renderer):
         ctx.blend_func = mgl.SRC_ALPHA, mgl.ONE_MINUS_SRC_ALPHA
         (self._shadow_maps[slot] if shadow is not None else self._no_shadow).use(location=1)
         (self._ao if occluded else self._no_ao).use(location=2)
-        common, kinds, shadowed = self._light_uniforms(view, job.lights, shadow)
+        common, kinds, shadowed = light_uniforms(view, job.lights, shadow, self.look.shadows)
         common.update({"u_vp": vp, "u_viewport": tuple(float(x) for x in self.size), "u_shadow_map": 1,
                        "u_ao": 2, "u_scale": line_pixels(1.0, self.size)})
         self._frame_uniforms, self._set = common, set()
-        _uniforms(self._line, common)
+        set_uniforms(self._line, common)
         taps = min(self.look.shadows.taps, glsl.MAX_TAPS) if shadow is not None else 0
         fbo.depth_mask = True
         ground_drawn = self.look.ground is None or job.bounds is None
@@ -694,7 +617,7 @@ class GLRenderer(Renderer):
         ctx.viewport = (0, 0, *self.size)
         ctx.disable(mgl.DEPTH_TEST | mgl.CULL_FACE | mgl.BLEND)
         self._images[slot].use(location=4)
-        _uniforms(self._fxaa, {"u_image": 4, "u_texel": (1.0 / self.size[0], 1.0 / self.size[1])})
+        set_uniforms(self._fxaa, {"u_image": 4, "u_texel": (1.0 / self.size[0], 1.0 / self.size[1])})
         self._fxaa_vao.render(mgl.TRIANGLE_STRIP)
         if self._flush is not None:
             self._flush()
@@ -714,7 +637,7 @@ class GLRenderer(Renderer):
             self._programs[key] = got
         program = got if what == "surface" else got[0]
         if key not in self._set:
-            _uniforms(program, self._frame_uniforms)
+            set_uniforms(program, self._frame_uniforms)
             self._set.add(key)
         return got
 
@@ -729,52 +652,12 @@ class GLRenderer(Renderer):
             return
         ctx, mgl = self.ctx, self._mgl
         program, vao = self._program("ground", taps if lit_from_above else 0, occluded)
-        _uniforms(program, {"u_centre": tuple(centre), "u_half": half, "u_darkness": self.look.ground.darkness,
+        set_uniforms(program, {"u_centre": tuple(centre), "u_half": half, "u_darkness": self.look.ground.darkness,
                             "u_background": tuple(float(x) for x in srgb_to_linear(self.background))})
         ctx.disable(mgl.CULL_FACE | mgl.BLEND)
         ctx.depth_mask = False
         vao.render(mgl.TRIANGLE_STRIP)
         ctx.depth_mask = True
-
-    def _light_uniforms(self, view, lights, shadow) -> tuple[dict, tuple, int]:
-        """The light and shadow uniforms (positions, colours, ambient, the shadowed light's map), the
-        kinds of the lights in the uniforms' order and the index of the shadowed one (-1: none)."""
-        ambient, sky, below = np.zeros(3), np.zeros(3), np.zeros(3)
-        pos = np.zeros((glsl.MAX_LIGHTS, 4), dtype=np.float32)
-        col = np.zeros((glsl.MAX_LIGHTS, 3), dtype=np.float32)
-        n, shadowed, kinds = 0, -1, []
-        for i, light in enumerate(lights):
-            if light.kind == "ambient":
-                ambient += light.colour
-                continue
-            if light.kind == "hemisphere":
-                sky += light.colour
-                below += light.ground
-                continue
-            if n == glsl.MAX_LIGHTS:
-                continue
-            if light.kind == "point":
-                pos[n] = (*light.position, 1.0)
-            else:
-                pos[n] = (*(-np.asarray(light.direction)), 0.0)
-            col[n] = light.colour
-            kinds.append(light.kind)
-            if shadow is not None and i == shadow[1]:
-                shadowed = n
-            n += 1
-        values = {"u_eye": tuple(float(x) for x in view.eye), "u_lpos": pos,
-                  "u_lcol": col, "u_ambient": tuple(ambient), "u_sky": tuple(sky),
-                  "u_below": tuple(below), "u_specular": SPECULAR}
-        if shadow is not None:
-            sh = self.look.shadows
-            texel = 1.0 / sh.size
-            taps = np.zeros((glsl.MAX_TAPS, 2), dtype=np.float32)
-            n_taps = min(sh.taps, glsl.MAX_TAPS)
-            taps[:n_taps] = poisson_taps(n_taps, sh.softness * texel)
-            values.update({"u_shadow_vp": np.ascontiguousarray(shadow[0].matrix.T, dtype=np.float32).tobytes(),
-                           "u_taps": taps[:n_taps], "u_bias": sh.bias * texel * 0.5,
-                           "u_offset": shadow[0].texel * sh.bias})
-        return values, tuple(kinds), shadowed
 
     def _read(self, fbo) -> np.ndarray:
         w, h = self.size
