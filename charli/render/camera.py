@@ -24,6 +24,7 @@ from ..types.transforms import look_at
 DEFAULT_FOV = 45.0
 MARGIN = 1.08            # the default camera leaves this much room around the scene's box
 AZIMUTH, ELEVATION = 30.0, 25.0
+RANGE_STEPS = 8          # depth ranges are rounded outwards to 2^(1/8) steps (`depth_range`)
 
 
 @dataclass(frozen=True)
@@ -239,7 +240,8 @@ class View:
 
 def depth_range(extent: tuple[float, float] | None) -> tuple[float, float]:
     """(near, far) clip distances around the (nearest, farthest) distances bounding spheres reach
-    (`scene.depth_extent`), keeping 1:10,000 precision at worst."""
+    (`scene.depth_extent`), keeping 1:10,000 precision at worst, rounded outwards to steps of
+    2^(1/8) (about 9%)."""
     if extent is None:
         return 0.1, 100.0
     far = extent[1]
@@ -250,6 +252,11 @@ def depth_range(extent: tuple[float, float] | None) -> tuple[float, float]:
     near = max(near, far * 1e-4)
     if near >= far:
         near = far * 0.5
+    # rounded outwards to steps of an eighth of a power of two: a range that does not change in
+    # substance (a cube turning in place at the scene's edge) gives the same projection every frame,
+    # so that a renderer can tell that the view stayed the same
+    near = 2.0 ** (math.floor(math.log2(near) * RANGE_STEPS) / RANGE_STEPS)
+    far = 2.0 ** (math.ceil(math.log2(far) * RANGE_STEPS) / RANGE_STEPS)
     return near, far
 
 

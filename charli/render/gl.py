@@ -41,7 +41,11 @@ hidden fragments fail the depth test before they are shaded), one write of
 the instance buffer, the shadow map's depth pass, a draw call per geometry,
 and the read-back. The shadow map's depth of the casters that keep still is
 kept between frames (`still.py`): a frame copies it and draws only the
-casters that moved over it; each frame in flight has a map of its own. Vertices carry only positions: llvmpipe shades vertices
+casters that moved over it; each frame in flight has a map of its own. Likewise
+the picture of what keeps still is kept (`glkept.py`): with a view that
+stays the same, a frame draws again only the tiles where a moving instance
+or its shadow can be (`damage.py`), with the instances that reach them, and
+reads back only those. Vertices carry only positions: llvmpipe shades vertices
 on one thread, so a cube is 8 vertex runs an instance, not 24, and lighting
 is done per pixel, where llvmpipe's threads share the work. Back faces of
 closed, consistently outward surfaces are culled.
@@ -77,10 +81,12 @@ from .look import DEFAULT, Look, line_pixels
 from .scene import CHUNK, FILL, WIRE, GeometryCache, contrast, handedness, layout, rows, touch, world_bounds
 from .shadows import ground_plane, poisson_taps, shadow_view
 from .glcalls import gl_functions
+from .glkept import KeptPicture
 from .glresources import GPUGeometry, create_context, light_uniforms, set_uniforms  # noqa: F401
 from .still import StillCasters
 
 SLOTS = 2                 # frames in flight
+FLIP = np.diag([1.0, -1.0, 1.0, 1.0])   # the picture is drawn upside down: rows read back top first
 FLOATS = 21               # per instance: 16 model matrix, 4 colour, 1 shininess or line width (84 bytes)
 SPIRAL = 12               # occlusion samples a pixel at most (glsl.MAX_KERNEL)
 
@@ -96,6 +102,9 @@ class _Job(NamedTuple):
     dropped: list
     bounds: tuple | None      # (lo, hi): the box the shadows and the ground are fitted to
     still: int | None         # the still casters' version (`still.StillCasters`), or None: the map drawn whole
+    shadow: tuple | None      # (the shadow map's `ShadowView`, the index of the light casting), or None
+    vp: bytes                 # the view-projection matrix, as the programs read it
+    kept: object              # how the kept picture is used (`glkept.KeptFrame`), or None: drawn whole
 
 
 class GLRenderer(Renderer):
@@ -110,8 +119,11 @@ class GLRenderer(Renderer):
     at 720 lines) over the look's; keep_still: keep the shadow map's depth of
     the casters that keep still between frames (`still.py`; the same pictures,
     drawn faster where most things keep still; on by default), or draw the map
-    whole every frame. A frame gives the same bytes either way, first in a farm's
-    chunk or after others (tests/render/test_still_shadows.py, test_farm.py).
+    whole every frame; keep_picture: keep the picture of what keeps still and draw
+    a frame again only where it changed (`glkept.py`; needs keep_still; not under
+    multisampling or SSAO), or draw every frame whole. A frame gives the same bytes
+    either way, first in a farm's chunk or after others (tests/render/
+    test_still_shadows.py, test_kept_picture.py, test_farm.py).
     """
 
     name = "gl"
@@ -120,7 +132,7 @@ class GLRenderer(Renderer):
     def __init__(self, size=DEFAULT_SIZE, background=DEFAULT_BACKGROUND, *, samples: int = 0,
                  fxaa: bool = True, camera: Camera | None = None, look: Look = DEFAULT, shadows: bool | None = None,
                  ssao: bool | None = None, ground: bool | None = None, line_width: float | None = None,
-                 keep_still: bool = True) -> None:
+                 keep_still: bool = True, keep_picture: bool = True) -> None:
         super().__init__(size, background)
         import moderngl
 
@@ -129,6 +141,7 @@ class GLRenderer(Renderer):
         self.line_width = float(line_width) if line_width is not None else self.look.linewidth
         self.ctx = create_context()
         ctx = self.ctx
+        ctx.depth_func = "<"     # (GL's initial one, said: the kept picture sets another and back)
         self.camera = camera
         self.samples = max(0, min(int(samples), int(ctx.max_samples))) if samples and samples > 1 else 0
         program = ctx.program
@@ -185,6 +198,9 @@ class GLRenderer(Renderer):
                 self._shadow_fbos.append(ctx.framebuffer(depth_attachment=shadow_map))
             # the depth of the casters that keep still, copied into the frame's map (see still.py)
             self._still_map = ctx.depth_texture((sh.size, sh.size))
+            self._still_map.compare_func = "<="     # (the kept picture's shadow map)
+            self._still_map.filter = (moderngl.LINEAR, moderngl.LINEAR)
+            self._still_map.repeat_x = self._still_map.repeat_y = False
             self._still_fbo = ctx.framebuffer(depth_attachment=self._still_map)
         self._ao_depth = self._ao_depth_fbo = self._ao = self._ao_fbo = None
         if self.look.occlusion is not None:
@@ -205,13 +221,24 @@ class GLRenderer(Renderer):
         self._cache = GeometryCache()
         self._flush, self._copy_depth = gl_functions()
         self.keep_still = bool(keep_still) and self._copy_depth is not None
+        # the kept picture: not under multisampling (the frames share one target) nor occlusion
+        # (a screen-space pass: it reads beyond the damaged tiles)
+        self.keep_picture = (bool(keep_picture) and self.keep_still and not self.samples
+                             and self.look.occlusion is None)
+        self._kept = KeptPicture(ctx, self.size, self.background, self._fxaa, self.look, self.fxaa) \
+            if self.keep_picture else None
+        self._kept_finish: dict[int, np.ndarray] = {}   # slot -> the quads its anti-aliasing draws
+        self._shown: dict[int, tuple | None] = {}       # slot -> the pixels read back over the kept picture
+        self._drawn = self._kept_redrawn = 0
         self._still = StillCasters()
         self._still_drawn: tuple | None = None    # what the still map holds: (version, light's view)
         self._cast = self._still_redrawn = 0
         self._last_vp: bytes | None = None        # the light's view of the last shadow pass
         self._gpu: dict[int, GPUGeometry] = {}
-        self._instances: list = [None] * SLOTS    # the instance buffer of each slot
-        self._capacity = [0] * SLOTS              # instances it holds
+        # instance buffers: ("frame", slot) every instance of a slot's frame, ("part", slot) those
+        # drawn in its damaged tiles, "kept" those of the kept picture
+        self._instances: dict = {}
+        self._capacity: dict = {}                 # instances each holds
         self._slot = 0                            # the slot the next frame is drawn into
         self._in_flight: list[int] = []           # slots submitted and not fetched, oldest first
         self._unfinished: list[int] = []          # slots drawn whose anti-aliasing pass is not yet submitted
@@ -221,6 +248,7 @@ class GLRenderer(Renderer):
         self._drawn_update = -2  # the kernel update of the realisation laid out last
         self._follows = False
         self._layout = None
+        self._layout_serial = 0   # counts the layouts made
         self._closed = False
         self.stats: dict[str, int] = {}
 
@@ -250,6 +278,7 @@ class GLRenderer(Renderer):
         lay = layout(prims, attrs, self._cache, line_default=contrast(self.background),
                      width_default=self.line_width)
         self._layout, self._layout_key = lay, (list(prims), list(attrs))
+        self._layout_serial += 1
         # shading is in linear light: the colours as written (sRGB) converted once a layout
         linear = np.empty_like(lay.colours)
         linear[:, :3] = srgb_to_linear(lay.colours[:, :3]) if len(linear) else 0.0
@@ -265,23 +294,36 @@ class GLRenderer(Renderer):
             g = self._gpu[id(info.geometry)] = GPUGeometry(info)
         return g
 
-    def _ensure_capacity(self, slot: int, n: int) -> bool:
-        """Grow a slot's instance buffer to hold n instances; True when it was reallocated."""
-        if n <= self._capacity[slot] and self._instances[slot] is not None:
+    def _ensure_capacity(self, tag, n: int) -> bool:
+        """Grow an instance buffer to hold n instances; True when it was reallocated."""
+        if n <= self._capacity.get(tag, 0):
             return False
         cap = max(64, 1 << (max(n, 1) - 1).bit_length())
-        if self._instances[slot] is not None:
-            self._instances[slot].release()
-        self._instances[slot] = self.ctx.buffer(reserve=cap * FLOATS * 4, dynamic=True)
-        self._capacity[slot] = cap
+        if tag in self._instances:
+            self._instances[tag].release()
+        self._instances[tag] = self.ctx.buffer(reserve=cap * FLOATS * 4, dynamic=True)
+        self._capacity[tag] = cap
         for g in self._gpu.values():   # their vertex arrays point into the old buffer
-            for key in [k for k in g.vaos if k[0] == slot]:
+            for key in [k for k in g.vaos if k[0] == tag]:
                 g.vaos.pop(key).release()
         return True
 
-    def _vao(self, g: GPUGeometry, slot: int, kind: str, first: int, program):
-        instances = self._instances[slot]
-        key = (slot, kind, first, id(program))
+    def _upload(self, tag, draws, rows: np.ndarray) -> int:
+        """The instance data of `rows` (a mask of the frame's rows) into buffer `tag`, each of the
+        frame's `draws` at the place it has in the frame's buffer (so that vertex arrays are kept
+        across frames); the number of instances written."""
+        self._ensure_capacity(tag, len(rows))
+        buf, stride, n = self._instances[tag], FLOATS * 4, 0
+        for _, first, k, _, _, _ in draws:
+            chosen = self._data[first:first + k][rows[first:first + k]]
+            if len(chosen):
+                buf.write(chosen.tobytes(), offset=first * stride)
+                n += len(chosen)
+        return n
+
+    def _vao(self, g: GPUGeometry, tag, kind: str, first: int, program):
+        instances = self._instances[tag]
+        key = (tag, kind, first, id(program))
         vao = g.vaos.get(key)
         if vao is None:
             vb, ib, _ = g.buffers_for(self.ctx, kind)
@@ -334,9 +376,10 @@ class GLRenderer(Renderer):
         # where each batch's instances go in the buffer, opaque first, transparent last
         order = [b for b in batches if not b.transparent] + [b for b in batches if b.transparent]
         moving = None
-        if self.look.shadows is not None and self.keep_still:
+        shadows = self.look.shadows is not None
+        if self.keep_still and (shadows or self.keep_picture):
             moving = self._still.follow(realisation, self._follows, changed)
-        draws = []
+        draws, placed = [], []
         first = 0
         for b in order:
             idx = b.indices
@@ -352,7 +395,7 @@ class GLRenderer(Renderer):
                     np.negative(d, out=d)
                 idx = idx[np.argsort(d, kind="stable")]
                 del d
-            if moving is not None and b.kind == FILL and not b.transparent:
+            if moving is not None and shadows and b.kind == FILL and not b.transparent:
                 # the casters that keep still first, those that moved after them: the shadow pass
                 # draws the first into the still map, the others over its copy
                 moves = moving[idx]
@@ -376,13 +419,34 @@ class GLRenderer(Renderer):
             cull = b.info.orientation * (sides.pop() if len(sides) == 1 else 0) if b.kind == FILL else 0
             specular = b.kind == FILL and bool((block[:, 20] >= 0.0).any())   # (a highlight costs a pow)
             draws.append((b, first, k, cull, specular, still))
+            placed.append(idx)
             first += k
         dropped = self._cache.prune()   # geometries the last two frames did not use
         bounds = None
-        if self.look.shadows is not None or self.look.ground is not None:
+        if shadows or self.look.ground is not None:
             bounds = self._bounds(view, batches, world)
-        return _Job(view, scene_lights(realisation, view), draws, total, changed, dropped, bounds,
-                    None if moving is None else self._still.version)
+        lights = scene_lights(realisation, view)
+        shadow = self._shadow_view(lights, bounds)
+        # drawn upside down, so that the rows read back come top row first: no flip to copy
+        vp = np.ascontiguousarray((FLIP @ view.view_projection).T, dtype=np.float32).tobytes()
+        job = _Job(view, lights, draws, total, changed, dropped, bounds,
+                   None if moving is None else self._still.version, shadow, vp, None)
+        if moving is not None and self.keep_picture:
+            job = job._replace(kept=self._kept.plan(job, lay, world, moving, placed, self._layout_serial))
+        return job
+
+    def _shadow_view(self, lights, bounds):
+        """(the shadow map's view, the index of the light casting), or None: no shadows."""
+        sh = self.look.shadows
+        if sh is None or bounds is None:
+            return None
+        casters = [i for i, light in enumerate(lights) if light.shadows]
+        if not casters:
+            return None
+        ground_y = ground_plane(bounds[0], bounds[1], self.look.ground.reach)[0][1] \
+            if self.look.ground is not None else None
+        sv = shadow_view(lights[casters[0]], bounds[0], bounds[1], sh.size, ground_y)
+        return None if sv is None else (sv, casters[0])
 
     @staticmethod
     def _bounds(view, batches, world):
@@ -413,10 +477,16 @@ class GLRenderer(Renderer):
             self._finish(s)
         self._unfinished.clear()
         slot = self._slot
-        self._ensure_capacity(slot, job.total)
+        self._ensure_capacity(("frame", slot), job.total)
         if job.total:
-            self._instances[slot].write(memoryview(self._data[:job.total]).cast("B"))
-        self._cast, self._still_redrawn = 0, 0
+            self._instances[("frame", slot)].write(memoryview(self._data[:job.total]).cast("B"))
+        uploaded = job.total
+        kept = job.kept
+        if kept is not None:
+            if kept.key != self._kept.drawn:
+                uploaded += self._upload("kept", job.draws, kept.still_rows)
+            uploaded += self._upload(("part", slot), job.draws, kept.rows)
+        self._cast, self._still_redrawn, self._kept_redrawn = 0, 0, 0
         shadowed = self._draw(slot, job)
         if job.changed:
             give_back()   # what laying out and first drawing a new set of batches freed (see give_back)
@@ -424,7 +494,10 @@ class GLRenderer(Renderer):
         self._slot = (slot + 1) % SLOTS
         self.stats = {"instances": job.total, "draw_calls": len(job.draws), "geometries": len(self._gpu),
                       "layout_rebuilt": int(job.changed), "shadow_casters": int(shadowed),
-                      "shadow_instances_drawn": self._cast, "still_map_drawn": self._still_redrawn}
+                      "shadow_instances_drawn": self._cast, "still_map_drawn": self._still_redrawn,
+                      "instances_uploaded": uploaded, "picture_instances_drawn": self._drawn,
+                      "kept_picture_drawn": self._kept_redrawn,
+                      "damaged_tiles": kept.tiles if kept is not None else -1}
 
     def fetch(self) -> np.ndarray:
         """The picture of the oldest frame in flight (waits for it to be drawn)."""
@@ -434,10 +507,18 @@ class GLRenderer(Renderer):
         if slot in self._unfinished:
             self._unfinished.remove(slot)
             self._finish(slot)
-        return self._read(self._targets[slot])
+        shown = self._shown.pop(slot, None)
+        if shown is None:
+            return self._read(self._targets[slot])
+        # over the kept picture: its pixels, but where this frame drew again
+        (x0, y0, x1, y1), mask = shown
+        out = self._kept.pixels.copy()
+        np.copyto(out[y0:y1, x0:x1], self._read(self._targets[slot], (x0, y0, x1 - x0, y1 - y0)),
+                  where=mask[:, :, None])
+        return out
 
     # ---------------------------------------------------------------- drawing
-    def _fills(self, slot, draws, program, cull: bool = False, part: str = "all") -> int:
+    def _fills(self, tag, draws, program, cull: bool = False, part: str = "all") -> int:
         """Every opaque filled batch with `program` (the depth passes), back faces culled where they
         can be when `cull` (the picture is not flipped there: counter-clockwise is front); `part`
         "still" or "moving" draws only the instances that keep still or those that moved. Returns
@@ -461,23 +542,16 @@ class GLRenderer(Renderer):
             g = self._gpu_geometry(b.info)
             _, _, count = g.buffers_for(self.ctx, FILL)
             if count:
-                self._vao(g, slot, FILL, first, program).render(self._mgl.TRIANGLES, vertices=count, instances=k)
+                self._vao(g, tag, FILL, first, program).render(self._mgl.TRIANGLES, vertices=count, instances=k)
                 drawn += k
         return drawn
 
     def _shadow_pass(self, slot, job):
         """Draw the shadow map of the light that casts shadows; its view and index, or None."""
-        sh = self.look.shadows
-        if sh is None or job.bounds is None:
+        if job.shadow is None:
             return None
-        casters = [i for i, light in enumerate(self._placed) if light.shadows]
-        if not casters:
-            return None
-        light = self._placed[casters[0]]
-        ground_y = self._ground_at(job)[0][1] if self.look.ground is not None else None
-        sv = shadow_view(light, job.bounds[0], job.bounds[1], sh.size, ground_y)
-        if sv is None:
-            return None
+        sh, sv = self.look.shadows, job.shadow[0]
+        tag = ("frame", slot)
         ctx = self.ctx
         target = self._shadow_fbos[slot]
         vp = np.ascontiguousarray(sv.matrix.T, dtype=np.float32).tobytes()
@@ -491,7 +565,7 @@ class GLRenderer(Renderer):
             target.use()
             ctx.viewport = (0, 0, sh.size, sh.size)
             target.clear(depth=1.0)
-            self._cast = self._fills(slot, job.draws, self._depth, cull=True)   # (open surfaces cast from both sides)
+            self._cast = self._fills(tag, job.draws, self._depth, cull=True)   # (open surfaces cast from both sides)
         else:
             # the still casters' depth, drawn when they or the light's view changed, copied into the
             # frame's map; the casters that moved drawn over it
@@ -499,15 +573,15 @@ class GLRenderer(Renderer):
                 self._still_fbo.use()
                 ctx.viewport = (0, 0, sh.size, sh.size)
                 self._still_fbo.clear(depth=1.0)
-                self._cast = self._fills(slot, job.draws, self._depth, cull=True, part="still")
+                self._cast = self._fills(tag, job.draws, self._depth, cull=True, part="still")
                 self._still_drawn, self._still_redrawn = (job.still, vp), 1
             self._copy_depth(target, self._still_fbo, sh.size)
             target.use()
             ctx.viewport = (0, 0, sh.size, sh.size)
-            self._cast += self._fills(slot, job.draws, self._depth, cull=True, part="moving")
+            self._cast += self._fills(tag, job.draws, self._depth, cull=True, part="moving")
         ctx.polygon_offset = (0.0, 0.0)
         ctx.disable(self._mgl.CULL_FACE)
-        return sv, casters[0]
+        return job.shadow
 
     def _ground_at(self, job):
         return ground_plane(job.bounds[0], job.bounds[1], self.look.ground.reach)
@@ -524,7 +598,7 @@ class GLRenderer(Renderer):
         ctx.enable(mgl.DEPTH_TEST)
         ctx.disable(mgl.CULL_FACE)
         self._depth["u_vp"].write(vp)
-        self._fills(slot, job.draws, self._depth)
+        self._fills(("frame", slot), job.draws, self._depth)
         if self.look.ground is not None and job.bounds is not None:
             centre, half = self._ground_at(job)
             set_uniforms(self._ground_depth, {"u_vp": vp, "u_centre": tuple(centre), "u_half": half})
@@ -549,19 +623,9 @@ class GLRenderer(Renderer):
         """Draw a frame into its slot's picture; True when a shadow map was drawn."""
         mgl, ctx = self._mgl, self.ctx
         view = job.view
-        self._placed = job.lights
         shadow = self._shadow_pass(slot, job)
-        # drawn upside down, so that the rows read back come top row first: no flip to copy
-        flip = np.diag([1.0, -1.0, 1.0, 1.0])
-        vp = np.ascontiguousarray((flip @ view.view_projection).T, dtype=np.float32).tobytes()
-        occluded = self._occlusion_pass(slot, job, vp, flip)
-        fbo = self._canvases[slot]
-        fbo.use()
-        ctx.viewport = (0, 0, *self.size)
-        ctx.clear(*self.background, 1.0, depth=1.0)
-        ctx.enable(mgl.DEPTH_TEST)
-        ctx.blend_func = mgl.SRC_ALPHA, mgl.ONE_MINUS_SRC_ALPHA
-        (self._shadow_maps[slot] if shadow is not None else self._no_shadow).use(location=1)
+        vp = job.vp
+        occluded = self._occlusion_pass(slot, job, vp, FLIP)
         (self._ao if occluded else self._no_ao).use(location=2)
         common, kinds, shadowed = light_uniforms(view, job.lights, shadow, self.look.shadows)
         common.update({"u_vp": vp, "u_viewport": tuple(float(x) for x in self.size), "u_shadow_map": 1,
@@ -569,9 +633,52 @@ class GLRenderer(Renderer):
         self._frame_uniforms, self._set = common, set()
         set_uniforms(self._line, common)
         taps = min(self.look.shadows.taps, glsl.MAX_TAPS) if shadow is not None else 0
+        look = (kinds, shadowed, taps, occluded)
+        fbo, kept = self._canvases[slot], job.kept
+        if kept is None:
+            fbo.use()
+            ctx.viewport = (0, 0, *self.size)
+            ctx.clear(*self.background, 1.0, depth=1.0)
+            (self._shadow_maps[slot] if shadow is not None else self._no_shadow).use(location=1)
+            self._drawn = self._scene(fbo, ("frame", slot), job, job.draws, shadow, look)
+        else:
+            if kept.key != self._kept.drawn:
+                # the instances that keep still, with the still casters' shadows (and anti-aliased)
+                canvas = self._kept.canvas
+                canvas.use()
+                ctx.viewport = (0, 0, *self.size)
+                ctx.clear(*self.background, 1.0, depth=1.0)
+                (self._still_map if shadow is not None else self._no_shadow).use(location=1)
+                self._scene(canvas, "kept", job, kept.still_draws, shadow, look)
+                if self.fxaa:
+                    self._smooth(self._kept.smooth, self._kept.image)
+                    self._fxaa_vao.render(mgl.TRIANGLE_STRIP)
+                self._kept.pixels = self._read(self._kept.smooth if self.fxaa else canvas)
+                self._kept.drawn, self._kept_redrawn = kept.key, 1
+            self._kept.begin(fbo, slot, kept.reset)
+            (self._shadow_maps[slot] if shadow is not None else self._no_shadow).use(location=1)
+            self._drawn = self._scene(fbo, ("part", slot), job, kept.draws, shadow, look)
+        self._shown[slot] = None if kept is None else kept.shown
+        if self.fxaa:
+            self._unfinished.append(slot)   # anti-aliased by `_finish`
+            self._kept_finish[slot] = kept.smooth if kept is not None else None
+        elif self._msaa is not None:
+            ctx.copy_framebuffer(self._targets[slot], self._msaa)   # resolve the samples
+        if self._flush is not None:
+            self._flush()   # Mesa's threads start drawing now, while the caller goes on
+        return shadow is not None
+
+    def _scene(self, fbo, tag, job, draws, shadow, look) -> int:
+        """The draws of instance buffer `tag` and the ground into `fbo` (its depth and colour as they
+        are); the number of instances drawn."""
+        mgl, ctx = self._mgl, self.ctx
+        kinds, shadowed, taps, occluded = look
+        ctx.enable(mgl.DEPTH_TEST)
+        ctx.blend_func = mgl.SRC_ALPHA, mgl.ONE_MINUS_SRC_ALPHA
         fbo.depth_mask = True
+        drawn = 0
         ground_drawn = self.look.ground is None or job.bounds is None
-        for b, first, k, cull, specular, _ in job.draws:
+        for b, first, k, cull, specular, _ in draws:
             if not ground_drawn and b.transparent:
                 self._draw_ground(job, shadow, taps, occluded)
                 ground_drawn = True
@@ -596,29 +703,33 @@ class GLRenderer(Renderer):
             fbo.depth_mask = not b.transparent
             program = self._program("surface", kinds, shadowed, specular, taps, occluded) if b.kind == FILL \
                 else self._line
-            self._vao(g, slot, b.kind, first, program).render(mgl.TRIANGLES, vertices=count, instances=k)
+            self._vao(g, tag, b.kind, first, program).render(mgl.TRIANGLES, vertices=count, instances=k)
+            drawn += k
         if not ground_drawn:
             self._draw_ground(job, shadow, taps, occluded)
         fbo.depth_mask = True
         ctx.disable(mgl.CULL_FACE | mgl.BLEND)
         ctx.front_face = "ccw"
-        if self.fxaa:
-            self._unfinished.append(slot)   # anti-aliased by `_finish`
-        elif self._msaa is not None:
-            ctx.copy_framebuffer(self._targets[slot], self._msaa)   # resolve the samples
-        if self._flush is not None:
-            self._flush()   # Mesa's threads start drawing now, while the caller goes on
-        return shadow is not None
+        return drawn
 
-    def _finish(self, slot: int) -> None:
-        """Anti-alias a slot's drawn picture into its target (FXAA), and flush."""
+    def _smooth(self, target, image) -> None:
+        """Ready FXAA to read `image` into `target`."""
         ctx, mgl = self.ctx, self._mgl
-        self._targets[slot].use()
+        target.use()
         ctx.viewport = (0, 0, *self.size)
         ctx.disable(mgl.DEPTH_TEST | mgl.CULL_FACE | mgl.BLEND)
-        self._images[slot].use(location=4)
+        image.use(location=4)
         set_uniforms(self._fxaa, {"u_image": 4, "u_texel": (1.0 / self.size[0], 1.0 / self.size[1])})
-        self._fxaa_vao.render(mgl.TRIANGLE_STRIP)
+
+    def _finish(self, slot: int) -> None:
+        """Anti-alias a slot's drawn picture into its target (FXAA; over a kept picture, only around
+        the damaged tiles), and flush."""
+        quads = self._kept_finish.pop(slot, None)
+        self._smooth(self._targets[slot], self._images[slot])
+        if quads is None:
+            self._fxaa_vao.render(self._mgl.TRIANGLE_STRIP)
+        else:
+            self._kept.finish(self._targets[slot], slot, quads)
         if self._flush is not None:
             self._flush()
 
@@ -659,10 +770,11 @@ class GLRenderer(Renderer):
         vao.render(mgl.TRIANGLE_STRIP)
         ctx.depth_mask = True
 
-    def _read(self, fbo) -> np.ndarray:
-        w, h = self.size
+    def _read(self, fbo, box=None) -> np.ndarray:
+        """The pixels of `fbo` (of the box (x, y, w, h) of it), top row first."""
+        w, h = self.size if box is None else box[2:]
         buf = bytearray(w * h * 3)
-        fbo.read_into(buf, components=3, alignment=1)
+        fbo.read_into(buf, components=3, alignment=1, viewport=box)
         return np.frombuffer(buf, dtype=np.uint8).reshape(h, w, 3)
 
     def close(self) -> None:
@@ -672,6 +784,8 @@ class GLRenderer(Renderer):
         for g in self._gpu.values():
             g.release()
         self._gpu.clear()
+        if self._kept is not None:
+            self._kept.release()
         try:
             self.ctx.release()
         except Exception:

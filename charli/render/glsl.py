@@ -6,7 +6,8 @@ made for each combination of lights, as straight-line code), `LINE` (lines
 and wireframe edges as screen-space quads with anti-aliased edges), `DEPTH`
 (the shadow map's and the occlusion pre-pass's depth only), the ground
 (`ground_fragment`: the plane that only catches shadows) and `OCCLUSION`
-(screen-space ambient occlusion from the pre-pass's depth). `encode` is the sRGB transfer function of
+(screen-space ambient occlusion from the pre-pass's depth), `FXAA` (anti-aliasing) and `RESET`
+(the kept picture's damaged tiles cleared for drawing again). `encode` is the sRGB transfer function of
 IEC 61966-2-1, the same curve as `charli.colour.linear_to_srgb` (a test
 compares the two).
 """
@@ -309,3 +310,22 @@ void main() {
 }
 """
 
+
+# the kept picture's damaged tiles made ready for drawing again: the background's colour (read from
+# a texel cleared to it, so that the bytes are the clear's) and the far depth, whatever was there
+RESET_VERTEX = """
+#version 330
+in vec2 in_pos;
+void main() {
+    gl_Position = vec4(in_pos, 1.0, 1.0);
+}
+"""
+
+RESET_FRAGMENT = """
+#version 330
+uniform sampler2D u_background;
+out vec4 f_colour;
+void main() {
+    f_colour = texelFetch(u_background, ivec2(0), 0);
+}
+"""

@@ -161,7 +161,7 @@ def animation_points(kernel, frames) -> np.ndarray | None:
 
     cache = GeometryCache(keep=1 << 30)
     kept: list[np.ndarray] = []
-    pending = 0
+    pending = reduced = 0
     seen = False
     for f in (frames if len(frames) else [0]):
         r = kernel.goto_frame(f)
@@ -181,10 +181,13 @@ def animation_points(kernel, frames) -> np.ndarray | None:
             continue
         kept.append(pts[hull_points(pts)])
         pending += len(kept[-1])
-        if pending > _REDUCE_AT and len(kept) > 1:
+        # cut down once the points gathered since outnumber those the last cut kept (a hull that
+        # keeps every point, as for fewer than `camera.HULL_FROM`, is then not taken again and
+        # again over a growing set: the work stays in proportion to the points)
+        if pending > max(_REDUCE_AT, reduced) and len(kept) > 1:
             both = np.concatenate(kept)
-            kept, pending = [both[hull_points(both)]], 0
-            pending = len(kept[0])
+            kept = [both[hull_points(both)]]
+            pending, reduced = 0, len(kept[0])
     if not kept:
         return np.zeros((0, 3))
     pts = np.concatenate(kept)
@@ -192,15 +195,20 @@ def animation_points(kernel, frames) -> np.ndarray | None:
 
 
 def _instance_points(r, indices, cache) -> np.ndarray:
-    """The world corners of the boxes of the drawable primitives at `indices` of a realisation."""
+    """The world corners of the boxes of the drawable primitives at `indices` of a realisation
+    (worked out a geometry at a time)."""
     world, prims = r.world, r.prims
-    parts = []
+    by_geometry: dict[int, tuple] = {}
     for i in indices:
         rec = prims[i]
         if rec.role not in ("surface", "line") or rec.data is None:
             continue
-        c = cache.info(rec.data).corners()
-        parts.append(c @ world[i][:3, :].T)
+        got = by_geometry.get(id(rec.data))
+        if got is None:
+            got = by_geometry[id(rec.data)] = (rec.data, [])
+        got[1].append(i)
+    parts = [np.einsum("kij,cj->kci", world[np.asarray(at)][:, :3, :], cache.info(g).corners()).reshape(-1, 3)
+             for g, at in by_geometry.values()]
     if not parts:
         return np.zeros((0, 3))
     pts = np.concatenate(parts)
