@@ -19,8 +19,8 @@ damaged tiles is, byte for byte, the kept picture's:
 `Grid.mask` marks the damaged tiles; `widened` adds the tiles around them
 (anti-aliasing reads a few pixels away); `touching` says which instances
 (the still ones the kept picture already holds) reach marked tiles and must
-be drawn again there; `runs` and `quads` are marked tiles as rectangles,
-for drawing; `pixels` are their pixels, for reading back.
+be drawn again there; `runs` are marked tiles as rectangles (to read back),
+`quads` rectangles as triangles (to draw).
 """
 
 from __future__ import annotations
@@ -153,19 +153,6 @@ def widened(tiles: np.ndarray, reach: int) -> np.ndarray:
         g[:, :-1] |= g[:, 1:].copy()
         m = g
     return m
-
-
-def pixels(grid: Grid, tiles: np.ndarray) -> tuple[tuple[int, int, int, int], np.ndarray] | None:
-    """The pixel box (x0, y0, x1, y1) around the marked tiles and the mask of their pixels in it,
-    or None when no tile is marked."""
-    ys, xs = np.nonzero(tiles)
-    if not len(ys):
-        return None
-    w, h = grid.size
-    ty0, ty1, tx0, tx1 = int(ys.min()), int(ys.max()) + 1, int(xs.min()), int(xs.max()) + 1
-    box = (tx0 * TILE, ty0 * TILE, min(tx1 * TILE, w), min(ty1 * TILE, h))
-    m = np.repeat(np.repeat(tiles[ty0:ty1, tx0:tx1], TILE, axis=0), TILE, axis=1)
-    return box, m[:box[3] - box[1], :box[2] - box[0]]
 
 
 def runs(grid: Grid, tiles: np.ndarray) -> np.ndarray:

@@ -75,10 +75,11 @@ from ..errors import CharliError
 from ..kernel.collector import give_back
 from . import glsl
 from .base import CAMERAS_AND_LIGHTS, DEFAULT_BACKGROUND, DEFAULT_SIZE, LINES, SURFACES, Renderer
-from .camera import Camera, view_for
+from .camera import Camera, View, depth_range, view_for
 from .lights import scene_lights
 from .look import DEFAULT, Look, line_pixels
-from .scene import CHUNK, FILL, WIRE, GeometryCache, contrast, handedness, layout, rows, touch, world_bounds
+from .scene import (CHUNK, FILL, WIRE, GeometryCache, contrast, depth_extent, handedness, layout, rows, touch,
+                    world_bounds)
 from .shadows import ground_plane, poisson_taps, shadow_view
 from .glcalls import gl_functions
 from .glkept import KeptPicture
@@ -105,6 +106,7 @@ class _Job(NamedTuple):
     shadow: tuple | None      # (the shadow map's `ShadowView`, the index of the light casting), or None
     vp: bytes                 # the view-projection matrix, as the programs read it
     kept: object              # how the kept picture is used (`glkept.KeptFrame`), or None: drawn whole
+    written: int              # the rows of instance data written (the others are the last frame's)
 
 
 class GLRenderer(Renderer):
@@ -228,7 +230,7 @@ class GLRenderer(Renderer):
         self._kept = KeptPicture(ctx, self.size, self.background, self._fxaa, self.look, self.fxaa) \
             if self.keep_picture else None
         self._kept_finish: dict[int, np.ndarray] = {}   # slot -> the quads its anti-aliasing draws
-        self._shown: dict[int, tuple | None] = {}       # slot -> the pixels read back over the kept picture
+        self._shown: dict[int, np.ndarray | None] = {}  # slot -> the rectangles read back over the kept picture
         self._drawn = self._kept_redrawn = 0
         self._still = StillCasters()
         self._still_drawn: tuple | None = None    # what the still map holds: (version, light's view)
@@ -249,6 +251,7 @@ class GLRenderer(Renderer):
         self._follows = False
         self._layout = None
         self._layout_serial = 0   # counts the layouts made
+        self._known = None        # what a frame reuses of the last for the still instances (`prepare`)
         self._closed = False
         self.stats: dict[str, int] = {}
 
@@ -367,7 +370,6 @@ class GLRenderer(Renderer):
         self.check_types(realisation)
         lay, changed = self._layout_for(realisation)
         world = realisation.world
-        view = view_for(realisation, self.size, lay.batches, self.camera, chunk=CHUNK)
         batches = lay.batches
         total = sum(len(b.indices) for b in batches)
         if changed or len(self._data) < total:
@@ -375,65 +377,107 @@ class GLRenderer(Renderer):
         data = self._data
         # where each batch's instances go in the buffer, opaque first, transparent last
         order = [b for b in batches if not b.transparent] + [b for b in batches if b.transparent]
-        moving = None
-        shadows = self.look.shadows is not None
-        if self.keep_still and (shadows or self.keep_picture):
-            moving = self._still.follow(realisation, self._follows, changed)
-        draws, placed = [], []
-        first = 0
+        moving = self._still.follow(realisation, self._follows, changed) if self.keep_still else None
+        # with the instances that keep still known and a camera fixed, a frame after one seen with
+        # that camera reuses what it worked out for them: their order, their rows of instance data,
+        # their depth range; only the moving ones are placed again
+        camera = Camera.of(realisation) or self.camera
+        key = None if moving is None or camera is None else \
+            (self._layout_serial, self._still.version, camera.matrix.tobytes(), camera.fov)
+        known = self._known if self._known is not None and self._known[0] == key else None
+        if known is None:
+            view = view_for(realisation, self.size, batches, self.camera, chunk=CHUNK)
+        else:
+            probe = View(camera, self.size)
+            again = [b for b in batches if id(b) not in known[1]]
+            movers = [b._replace(indices=b.indices[moving[b.indices]]) for b in batches if id(b) in known[1]]
+            extent = [e for e in (known[2], depth_extent(again + movers, world, probe, CHUNK)) if e is not None]
+            view = View(camera, self.size, *depth_range(
+                (min(e[0] for e in extent), max(e[1] for e in extent)) if extent else None))
+        draws, placed, keep = [], [], {}
+        first, written = 0, total
         for b in order:
             idx = b.indices
             k = len(idx)
             still = k
-            if k > 1 and (b.transparent or b.kind == FILL):
-                # opaque surfaces near to far, so that hidden fragments fail the depth test before
-                # they are shaded; transparent ones far to near, so that they blend in order
-                d = np.empty(k)
-                for s in range(0, k, CHUNK):
-                    d[s:s + CHUNK] = view.depth(world[idx[s:s + CHUNK], :3, 3])
-                if b.transparent:
-                    np.negative(d, out=d)
-                idx = idx[np.argsort(d, kind="stable")]
-                del d
-            if moving is not None and shadows and b.kind == FILL and not b.transparent:
-                # the casters that keep still first, those that moved after them: the shadow pass
-                # draws the first into the still map, the others over its copy
-                moves = moving[idx]
-                if moves.any():
-                    idx = np.concatenate([idx[~moves], idx[moves]])
-                    still = k - int(np.count_nonzero(moves))
-            block = data[first:first + k]
-            # gathered a chunk at a time: a million instances' float64 matrices would be a
-            # temporary of 128 MB, a chunk's is 4 MB
-            sides = set()
-            per = lay.shininess if b.kind == FILL else lay.widths
-            for s in range(0, k, CHUNK):
-                part = idx[s:s + CHUNK]
-                m = rows(world, part)   # (a view, when the chunk is one run of the primitives)
-                if b.kind == FILL:
-                    sides.add(handedness(m))
-                out = block[s:s + len(part)]
-                out[:, :16].reshape(len(part), 4, 4)[...] = m.transpose(0, 2, 1)  # (column-major, cast in one pass)
-                out[:, 16:20] = self._linear[part]
-                out[:, 20] = per[part]
-            cull = b.info.orientation * (sides.pop() if len(sides) == 1 else 0) if b.kind == FILL else 0
-            specular = b.kind == FILL and bool((block[:, 20] >= 0.0).any())   # (a highlight costs a pow)
+            kept = known[1].get(id(b)) if known is not None else None
+            if kept is not None:
+                # the still ones as last frame, the moving ones near to far after them
+                movers = idx[moving[idx]]
+                if len(movers) > 1:
+                    movers = movers[np.argsort(view.depth(world[movers, :3, 3]), kind="stable")]
+                still = len(kept[0])
+                written -= still
+                idx = np.concatenate([kept[0], movers])
+                sides = kept[1] | self._gather(data[first + still:first + k], b, movers, world, lay)
+            else:
+                if k > 1 and (b.transparent or b.kind == FILL):
+                    # opaque surfaces near to far, so that hidden fragments fail the depth test before
+                    # they are shaded; transparent ones far to near, so that they blend in order
+                    d = np.empty(k)
+                    for s in range(0, k, CHUNK):
+                        d[s:s + CHUNK] = view.depth(world[idx[s:s + CHUNK], :3, 3])
+                    if b.transparent:
+                        np.negative(d, out=d)
+                    idx = idx[np.argsort(d, kind="stable")]
+                    del d
+                if moving is not None and b.kind == FILL and not b.transparent:
+                    # the casters that keep still first, those that moved after them: the shadow pass
+                    # draws the first into the still map, the others over its copy
+                    moves = moving[idx]
+                    if moves.any():
+                        idx = np.concatenate([idx[~moves], idx[moves]])
+                        still = k - int(np.count_nonzero(moves))
+                    if key is not None:
+                        keep[id(b)] = (idx[:still], self._gather(data[first:first + still], b, idx[:still],
+                                                                 world, lay))
+                        sides = keep[id(b)][1] | self._gather(data[first + still:first + k], b, idx[still:],
+                                                              world, lay)
+                    else:
+                        sides = self._gather(data[first:first + k], b, idx, world, lay)
+                else:
+                    sides = self._gather(data[first:first + k], b, idx, world, lay)
+            cull = b.info.orientation * (next(iter(sides)) if len(sides) == 1 else 0) if b.kind == FILL else 0
+            specular = b.kind == FILL and bool((data[first:first + k, 20] >= 0.0).any())   # (a highlight costs a pow)
             draws.append((b, first, k, cull, specular, still))
             placed.append(idx)
             first += k
+        if key is None:
+            self._known = None    # (this frame's rows are not what it held)
+        elif known is None:
+            still_part = [b._replace(indices=keep[id(b)][0]) for b in batches if id(b) in keep]
+            self._known = (key, keep, depth_extent(still_part, world, View(camera, self.size), CHUNK))
         dropped = self._cache.prune()   # geometries the last two frames did not use
         bounds = None
-        if shadows or self.look.ground is not None:
+        if self.look.shadows is not None or self.look.ground is not None:
             bounds = self._bounds(view, batches, world)
         lights = scene_lights(realisation, view)
         shadow = self._shadow_view(lights, bounds)
         # drawn upside down, so that the rows read back come top row first: no flip to copy
         vp = np.ascontiguousarray((FLIP @ view.view_projection).T, dtype=np.float32).tobytes()
         job = _Job(view, lights, draws, total, changed, dropped, bounds,
-                   None if moving is None else self._still.version, shadow, vp, None)
+                   None if moving is None else self._still.version, shadow, vp, None, written)
         if moving is not None and self.keep_picture:
             job = job._replace(kept=self._kept.plan(job, lay, world, moving, placed, self._layout_serial))
         return job
+
+    def _gather(self, block, b, idx, world, lay) -> set:
+        """Write the instance data of a batch's instances `idx` into `block` (its rows); the
+        handedness of their matrices (`scene.handedness`), for a filled batch."""
+        # gathered a chunk at a time: a million instances' float64 matrices would be a temporary of
+        # 128 MB, a chunk's is 4 MB
+        sides = set()
+        per = lay.shininess if b.kind == FILL else lay.widths
+        for s in range(0, len(idx), CHUNK):
+            part = idx[s:s + CHUNK]
+            m = rows(world, part)   # (a view, when the chunk is one run of the primitives)
+            if b.kind == FILL:
+                sides.add(handedness(m))
+            out = block[s:s + len(part)]
+            out[:, :16].reshape(len(part), 4, 4)[...] = m.transpose(0, 2, 1)  # (column-major, cast in one pass)
+            out[:, 16:20] = self._linear[part]
+            out[:, 20] = per[part]
+        return sides
 
     def _shadow_view(self, lights, bounds):
         """(the shadow map's view, the index of the light casting), or None: no shadows."""
@@ -495,7 +539,8 @@ class GLRenderer(Renderer):
         self.stats = {"instances": job.total, "draw_calls": len(job.draws), "geometries": len(self._gpu),
                       "layout_rebuilt": int(job.changed), "shadow_casters": int(shadowed),
                       "shadow_instances_drawn": self._cast, "still_map_drawn": self._still_redrawn,
-                      "instances_uploaded": uploaded, "picture_instances_drawn": self._drawn,
+                      "instances_placed": job.written, "instances_uploaded": uploaded,
+                      "picture_instances_drawn": self._drawn,
                       "kept_picture_drawn": self._kept_redrawn,
                       "damaged_tiles": kept.tiles if kept is not None else -1}
 
@@ -510,11 +555,15 @@ class GLRenderer(Renderer):
         shown = self._shown.pop(slot, None)
         if shown is None:
             return self._read(self._targets[slot])
-        # over the kept picture: its pixels, but where this frame drew again
-        (x0, y0, x1, y1), mask = shown
+        # over the kept picture: its pixels, but where this frame drew again (one read of the box
+        # around those rectangles, laid over a copy a rectangle at a time)
         out = self._kept.pixels.copy()
-        np.copyto(out[y0:y1, x0:x1], self._read(self._targets[slot], (x0, y0, x1 - x0, y1 - y0)),
-                  where=mask[:, :, None])
+        if len(shown):
+            x0, y0 = shown[:, :2].min(axis=0).tolist()
+            x1, y1 = shown[:, 2:].max(axis=0).tolist()
+            part = self._read(self._targets[slot], (x0, y0, x1 - x0, y1 - y0))
+            for a, b, c, d in (shown - (x0, y0, x0, y0)).tolist():
+                out[y0 + b:y0 + d, x0 + a:x0 + c] = part[b:d, a:c]
         return out
 
     # ---------------------------------------------------------------- drawing

@@ -41,7 +41,7 @@ from typing import NamedTuple
 import numpy as np
 
 from . import glsl
-from .damage import LOOKUP, MARGIN, Grid, boxes, pixels, quads, runs, shadow_boxes, touching, widened
+from .damage import LOOKUP, MARGIN, Grid, boxes, quads, runs, shadow_boxes, touching, widened
 from .look import line_pixels
 from .scene import FILL, rows
 from .shadows import ground_plane
@@ -59,7 +59,7 @@ class KeptFrame(NamedTuple):
     rows: np.ndarray          # ... their rows
     reset: np.ndarray         # the tiles drawn again, as quads
     smooth: np.ndarray        # the tiles anti-aliased again, as quads
-    shown: tuple | None       # the pixels read back: (box, mask) (`damage.pixels`)
+    shown: np.ndarray         # the rectangles (x0, y0, x1, y1) read back (`damage.runs`)
     tiles: int                # how many tiles are damaged
 
 
@@ -134,10 +134,10 @@ class KeptPicture:
             return None
         chosen = row_moving | touching(fresh, self._tiles[1][prims])
         still_rows = ~row_moving
-        smooth = quads(runs(grid, shown), self.size) if self.fxaa else np.zeros((0, 2), np.float32)
+        read = runs(grid, shown)
+        smooth = quads(read, self.size) if self.fxaa else np.zeros((0, 2), np.float32)
         return KeptFrame(key, _chosen(job.draws, still_rows), still_rows, _chosen(job.draws, chosen), chosen,
-                         quads(runs(grid, fresh), self.size), smooth, pixels(grid, shown),
-                         int(np.count_nonzero(hit)))
+                         quads(runs(grid, fresh), self.size), smooth, read, int(np.count_nonzero(hit)))
 
     def _boxes(self, b, world, idx, lay):
         """World boxes (lo, hi) of a batch's instances, with their margins in pixels (a line's half

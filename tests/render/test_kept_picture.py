@@ -80,6 +80,18 @@ def test_frames_over_the_kept_picture_are_the_frames_drawn_whole(gl, options):
             s["instances_uploaded"] > drawn_again + total / 2
 
 
+def test_a_frame_after_one_with_the_same_view_places_only_the_moving_instances(gl):
+    # the instance data of what keeps still is written once a view and a set of still instances
+    _, stats = run(gl)
+    placed = [s["instances_placed"] for s in stats]
+    total = stats[0]["instances"]
+    assert placed[:2] == [total, total]         # (nothing known to keep still, then the first of a view)
+    assert placed[2:5] == [2, 2, 2]             # the turning and the sliding cube
+    assert placed[5] == total and placed[6:] == [3, 3, 3]   # (the rising cube joins them)
+    _, whole = run(gl, keep=False)              # (the same without the kept picture)
+    assert [s["instances_placed"] for s in whole] == placed
+
+
 def test_lines_wireframes_and_transparent_surfaces_over_the_kept_picture(gl):
     kept, stats = run(gl, MIXED)
     whole, _ = run(gl, MIXED, keep=False)
@@ -138,17 +150,14 @@ def test_a_box_is_the_tiles_its_picture_covers():
     assert not grid.mask(grid.tile_boxes(v, aside - 0.1, aside + 0.1, np.zeros(1))).any()
 
 
-def test_marked_tiles_as_runs_quads_and_pixels():
+def test_marked_tiles_as_runs_and_quads():
     grid = damage.Grid((20, 12))         # 3 x 2 tiles, the last ones cut
     tiles = np.array([[True, False, True], [True, True, True]])
     rects = damage.runs(grid, tiles)
     assert rects.tolist() == [[0, 0, 8, 8], [16, 0, 20, 8], [0, 8, 20, 12]]
     q = damage.quads(rects, grid.size)
     assert q.shape == (18, 2) and q.min() == -1.0 and q.max() == 1.0
-    box, mask = damage.pixels(grid, tiles)
-    assert box == (0, 0, 20, 12) and mask.shape == (12, 20)
-    assert mask.sum() == 8 * 8 + 4 * 8 + 20 * 4
-    assert damage.pixels(grid, np.zeros((2, 3), bool)) is None
+    assert len(damage.runs(grid, np.zeros((2, 3), bool))) == 0
     grown = damage.widened(np.pad([[True]], 2), 1)
     assert grown.sum() == 9 and grown[1:4, 1:4].all()
     assert damage.touching(tiles, np.array([[1, 0, 1, 0], [2, 0, 2, 0], [0, 0, -1, -1]])).tolist() == \

@@ -165,7 +165,8 @@ def test_instances_share_geometry_and_the_layout_is_reused_between_frames(gl):
     a = r.render(k.goto_frame(0))
     assert r.stats == {"instances": 100, "draw_calls": 1, "geometries": 1, "layout_rebuilt": 1,
                        "shadow_casters": 1, "shadow_instances_drawn": 100, "still_map_drawn": 0,
-                       "instances_uploaded": 100, "picture_instances_drawn": 100, "kept_picture_drawn": 0,
+                       "instances_placed": 100, "instances_uploaded": 100, "picture_instances_drawn": 100,
+                       "kept_picture_drawn": 0,
                        "damaged_tiles": -1}
     b = r.render(k.goto_frame(3))
     assert r.stats["layout_rebuilt"] == 0 and r.stats["geometries"] == 1
