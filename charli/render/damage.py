@@ -42,6 +42,14 @@ def boxes(matrices: np.ndarray, corners: np.ndarray) -> tuple[np.ndarray, np.nda
     return pts.min(axis=1), pts.max(axis=1)
 
 
+def radii(matrices: np.ndarray, corners: np.ndarray) -> np.ndarray:
+    """The radii (K,) of spheres about the centres of instances' boxes holding them: the local box's
+    half-diagonal stretched by each matrix's largest singular value (tighter than the world box's
+    half-diagonal for a turned box)."""
+    half = float(np.linalg.norm(corners[7, :3] - corners[0, :3])) / 2.0
+    return half * np.linalg.norm(matrices[:, :3, :3], ord=2, axis=(1, 2))
+
+
 class Grid(NamedTuple):
     """The tiles of a picture of `size` (w, h) pixels."""
 
@@ -99,15 +107,21 @@ class Grid(NamedTuple):
 
 
 def shadow_boxes(lo: np.ndarray, hi: np.ndarray, towards: np.ndarray, widen: float, rlo: np.ndarray,
-                 rhi: np.ndarray, pieces: int = PIECES):
+                 rhi: np.ndarray, radii: np.ndarray | None = None, pieces: int = PIECES):
     """World boxes (lo, hi) (N * pieces, 3) around the shadows of boxes (lo, hi) (N, 3): the cylinder
     along the rays of a directional light (`towards` the light, a unit vector) through each box's
-    bounding sphere, `widen` world units wider, cut to the box (rlo, rhi) where receivers are, in
-    `pieces` boxes along its length (one box around a long slanting cylinder would hold much that
-    it does not)."""
+    bounding sphere (centred in the box; of the radii given where they are smaller than its
+    half-diagonal), `widen` world units wider, from the sphere on away from the light, cut to the
+    box (rlo, rhi) where receivers are, in `pieces` boxes along its length (one box around a long
+    slanting cylinder would hold much that it does not).
+
+    Nothing nearer the light than the sphere (by more than `widen`, which holds the lookups' normal
+    offset) can be shadowed by it: its depth in the map is nearer than the caster's, so the map's
+    least depth there is what it was without the caster."""
     d = -np.asarray(towards, dtype=np.float64)
     c = (lo + hi) / 2.0
-    rho = np.linalg.norm(hi - lo, axis=1) / 2.0 + widen
+    r = np.linalg.norm(hi - lo, axis=1) / 2.0
+    rho = (r if radii is None else np.minimum(r, radii)) + widen
     t0 = np.full(len(c), -np.inf)
     t1 = np.full(len(c), np.inf)
     for axis in range(3):
@@ -119,6 +133,7 @@ def shadow_boxes(lo: np.ndarray, hi: np.ndarray, towards: np.ndarray, widen: flo
         ta, tb = (a - c[:, axis]) / d[axis], (b - c[:, axis]) / d[axis]
         t0 = np.maximum(t0, np.minimum(ta, tb))
         t1 = np.minimum(t1, np.maximum(ta, tb))
+    t0 = np.maximum(t0, 0.0)                            # (from the sphere's centre on)
     missed = ~(t0 <= t1)
     t0, t1 = np.where(missed, 0.0, t0), np.where(missed, 0.0, t1)   # (then the sphere alone)
     f = np.arange(pieces + 1) / pieces

@@ -230,7 +230,7 @@ class GLRenderer(Renderer):
         self._kept = KeptPicture(ctx, self.size, self.background, self._fxaa, self.look, self.fxaa) \
             if self.keep_picture else None
         self._kept_finish: dict[int, np.ndarray] = {}   # slot -> the quads its anti-aliasing draws
-        self._shown: dict[int, np.ndarray | None] = {}  # slot -> the rectangles read back over the kept picture
+        self._shown: dict[int, tuple | None] = {}  # slot -> (the rectangles read back, the kept picture's pixels)
         self._drawn = self._kept_redrawn = 0
         self._still = StillCasters()
         self._still_drawn: tuple | None = None    # what the still map holds: (version, light's view)
@@ -557,7 +557,8 @@ class GLRenderer(Renderer):
             return self._read(self._targets[slot])
         # over the kept picture: its pixels, but where this frame drew again (one read of the box
         # around those rectangles, laid over a copy a rectangle at a time)
-        out = self._kept.pixels.copy()
+        shown, kept = shown
+        out = kept.copy()            # (the kept picture this frame was drawn over)
         if len(shown):
             x0, y0 = shown[:, :2].min(axis=0).tolist()
             x1, y1 = shown[:, 2:].max(axis=0).tolist()
@@ -707,7 +708,7 @@ class GLRenderer(Renderer):
             self._kept.begin(fbo, slot, kept.reset)
             (self._shadow_maps[slot] if shadow is not None else self._no_shadow).use(location=1)
             self._drawn = self._scene(fbo, ("part", slot), job, kept.draws, shadow, look)
-        self._shown[slot] = None if kept is None else kept.shown
+        self._shown[slot] = None if kept is None else (kept.shown, self._kept.pixels)
         if self.fxaa:
             self._unfinished.append(slot)   # anti-aliased by `_finish`
             self._kept_finish[slot] = kept.smooth if kept is not None else None

@@ -10,8 +10,9 @@ the kept picture (or None: it is drawn whole), and the GL side of drawing it:
   changed), `smooth` its anti-aliased picture, and `pixels` that picture
   read back;
 - `begin(canvas, slot, quads)`: a frame's canvas made ready for the tiles
-  drawn again: the background and the far depth there, a depth the test
-  refuses everywhere else;
+  drawn again: the background and the far depth there (what is drawn
+  elsewhere is never read: neither anti-aliasing nor the read-back reach
+  beyond those tiles, so the rest of the canvas is left as it was);
 - `finish(target, slot, quads)`: the renderer's FXAA drawn over the tiles
   anti-aliased again.
 
@@ -41,7 +42,7 @@ from typing import NamedTuple
 import numpy as np
 
 from . import glsl
-from .damage import LOOKUP, MARGIN, Grid, boxes, quads, runs, shadow_boxes, touching, widened
+from .damage import LOOKUP, MARGIN, Grid, boxes, quads, radii, runs, shadow_boxes, touching, widened
 from .look import line_pixels
 from .scene import FILL, rows
 from .shadows import ground_plane
@@ -125,7 +126,8 @@ class KeptPicture:
             if shadow is not None and b.kind == FILL and not b.transparent:
                 sh, sv = self.look.shadows, shadow[0]
                 slo, shi = shadow_boxes(lo, hi, sv.towards, (sh.softness + sh.bias + LOOKUP) * sv.texel,
-                                        *self._receivers(job.bounds))
+                                        *self._receivers(job.bounds),
+                                        radii=radii(rows(world, movers), b.info.corners()))
                 hits.append(grid.tile_boxes(job.view, slo, shi, np.full(len(slo), float(MARGIN))))
         hit = grid.mask(np.concatenate(hits) if hits else np.zeros((0, 4), dtype=np.int64))
         shown = widened(hit, 1) if self.fxaa else hit
@@ -178,16 +180,13 @@ class KeptPicture:
         import moderngl
 
         ctx = self.ctx
-        canvas.color_mask = (False, False, False, False)
-        canvas.clear(depth=0.0)            # the depth test refuses everything ...
-        canvas.color_mask = (True, True, True, True)
-        canvas.use()                       # (which sets the colour mask again)
+        canvas.use()
         ctx.viewport = (0, 0, *self.size)
         vao, n = self._vertex_array("reset", slot, corners, self._reset)
         if n:
             ctx.disable(moderngl.CULL_FACE | moderngl.BLEND)
             ctx.enable(moderngl.DEPTH_TEST)
-            ctx.depth_func = "1"            # ... but in the tiles drawn again, reset to the far depth
+            ctx.depth_func = "1"            # (whatever depth was there)
             self._background.use(location=5)
             self._reset["u_background"].value = 5
             canvas.depth_mask = True

@@ -172,6 +172,19 @@ def test_a_shadow_reaches_from_the_caster_to_the_ground_along_the_light():
                                  np.array([10.0, 3.0, 10.0]))
     assert lo.shape == (damage.PIECES, 3)
     # together the boxes hold the caster and its shadow on the ground at (-2, 0, 0), the cylinder
-    # widened by the sphere's radius and 0.25, and cut to the box where receivers are (also widened)
+    # widened by the sphere's radius and 0.25, from the caster on away from the light, and cut to the
+    # box where receivers are (also widened)
     assert lo.min(axis=0) == pytest.approx([-3.5, -1.5, -0.75])
-    assert hi.max(axis=0) == pytest.approx([2.5, 4.5, 0.75])
+    assert hi.max(axis=0) == pytest.approx([0.75, 2.75, 0.75])
+    # a sphere's radius given smaller than the box's half-diagonal narrows the cylinder
+    lo2, hi2 = damage.shadow_boxes(centre - half, centre + half, towards, 0.25, np.array([-10.0, 0.0, -10.0]),
+                                   np.array([10.0, 3.0, 10.0]), radii=np.array([0.25]))
+    assert hi2.max(axis=0) == pytest.approx([0.5, 2.5, 0.5])
+
+
+def test_a_turned_box_is_held_by_a_sphere_tighter_than_its_world_box():
+    corners = np.array([[x, y, z, 1.0] for z in (-0.5, 0.5) for y in (-0.5, 0.5) for x in (-0.5, 0.5)])
+    c = s = np.sqrt(0.5)
+    m = np.array([[[2 * c, 0, 2 * s, 0], [0, 2, 0, 0], [-2 * s, 0, 2 * c, 0], [0, 0, 0, 1.0]]])   # turned, twice the size
+    lo, hi = damage.boxes(m, corners)
+    assert np.linalg.norm(hi - lo) / 2 > damage.radii(m, corners)[0] == pytest.approx(np.sqrt(3.0))
