@@ -55,5 +55,6 @@ nav:
       - The frame farm: farm.md
       - Renderers side by side: compare.md
       - Path tracers on the W3 frame: pbr.md
+      - How fast the gl renderer draws W3: gl-speed.md
       - Bad input, limits and the fuzzer: robustness.md
   - Gallery: gallery.md
