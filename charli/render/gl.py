@@ -36,8 +36,9 @@ triangles of its polygons' fans; segments as quads), kept while frames use it,
 and all instances of it are drawn in one instanced call, each instance's
 model matrix, colour and shininess (a line's width) read from one instance
 buffer. A frame's work is re-gathering the instance data from the
-realisation's world matrices (opaque instances sorted near to far, so that
-hidden fragments fail the depth test before they are shaded), one write of
+realisation's world matrices (`instancing.py`: opaque instances sorted near
+to far, so that hidden fragments fail the depth test before they are shaded;
+with the camera and what keeps still unchanged, only the moving ones), one write of
 the instance buffer, the shadow map's depth pass, a draw call per geometry,
 and the read-back. The shadow map's depth of the casters that keep still is
 kept between frames (`still.py`): a frame copies it and draws only the
@@ -75,20 +76,19 @@ from ..errors import CharliError
 from ..kernel.collector import give_back
 from . import glsl
 from .base import CAMERAS_AND_LIGHTS, DEFAULT_BACKGROUND, DEFAULT_SIZE, LINES, SURFACES, Renderer
-from .camera import Camera, View, depth_range, view_for
+from .camera import Camera, View, view_for
 from .lights import scene_lights
 from .look import DEFAULT, Look, line_pixels
-from .scene import (CHUNK, FILL, WIRE, GeometryCache, contrast, depth_extent, handedness, layout, rows, touch,
-                    world_bounds)
+from .scene import CHUNK, FILL, WIRE, GeometryCache, contrast, depth_extent, layout, touch, world_bounds
 from .shadows import ground_plane, poisson_taps, shadow_view
 from .glcalls import gl_functions
 from .glkept import KeptPicture
+from .instancing import FLOATS, known_view, place
 from .glresources import GPUGeometry, create_context, light_uniforms, set_uniforms  # noqa: F401
 from .still import StillCasters
 
 SLOTS = 2                 # frames in flight
 FLIP = np.diag([1.0, -1.0, 1.0, 1.0])   # the picture is drawn upside down: rows read back top first
-FLOATS = 21               # per instance: 16 model matrix, 4 colour, 1 shininess or line width (84 bytes)
 SPIRAL = 12               # occlusion samples a pixel at most (glsl.MAX_KERNEL)
 
 
@@ -388,55 +388,15 @@ class GLRenderer(Renderer):
         if known is None:
             view = view_for(realisation, self.size, batches, self.camera, chunk=CHUNK)
         else:
-            probe = View(camera, self.size)
-            again = [b for b in batches if id(b) not in known[1]]
-            movers = [b._replace(indices=b.indices[moving[b.indices]]) for b in batches if id(b) in known[1]]
-            extent = [e for e in (known[2], depth_extent(again + movers, world, probe, CHUNK)) if e is not None]
-            view = View(camera, self.size, *depth_range(
-                (min(e[0] for e in extent), max(e[1] for e in extent)) if extent else None))
+            view = known_view(camera, self.size, batches, world, moving, known)
         draws, placed, keep = [], [], {}
-        first, written = 0, total
+        first, written = 0, 0
         for b in order:
-            idx = b.indices
-            k = len(idx)
-            still = k
-            kept = known[1].get(id(b)) if known is not None else None
-            if kept is not None:
-                # the still ones as last frame, the moving ones near to far after them
-                movers = idx[moving[idx]]
-                if len(movers) > 1:
-                    movers = movers[np.argsort(view.depth(world[movers, :3, 3]), kind="stable")]
-                still = len(kept[0])
-                written -= still
-                idx = np.concatenate([kept[0], movers])
-                sides = kept[1] | self._gather(data[first + still:first + k], b, movers, world, lay)
-            else:
-                if k > 1 and (b.transparent or b.kind == FILL):
-                    # opaque surfaces near to far, so that hidden fragments fail the depth test before
-                    # they are shaded; transparent ones far to near, so that they blend in order
-                    d = np.empty(k)
-                    for s in range(0, k, CHUNK):
-                        d[s:s + CHUNK] = view.depth(world[idx[s:s + CHUNK], :3, 3])
-                    if b.transparent:
-                        np.negative(d, out=d)
-                    idx = idx[np.argsort(d, kind="stable")]
-                    del d
-                if moving is not None and b.kind == FILL and not b.transparent:
-                    # the casters that keep still first, those that moved after them: the shadow pass
-                    # draws the first into the still map, the others over its copy
-                    moves = moving[idx]
-                    if moves.any():
-                        idx = np.concatenate([idx[~moves], idx[moves]])
-                        still = k - int(np.count_nonzero(moves))
-                    if key is not None:
-                        keep[id(b)] = (idx[:still], self._gather(data[first:first + still], b, idx[:still],
-                                                                 world, lay))
-                        sides = keep[id(b)][1] | self._gather(data[first + still:first + k], b, idx[still:],
-                                                              world, lay)
-                    else:
-                        sides = self._gather(data[first:first + k], b, idx, world, lay)
-                else:
-                    sides = self._gather(data[first:first + k], b, idx, world, lay)
+            k = len(b.indices)
+            idx, still, sides, wrote = place(b, data[first:first + k], world, lay, self._linear, view, moving,
+                                             None if known is None else known[1].get(id(b)),
+                                             None if key is None else keep)
+            written += wrote
             cull = b.info.orientation * (next(iter(sides)) if len(sides) == 1 else 0) if b.kind == FILL else 0
             specular = b.kind == FILL and bool((data[first:first + k, 20] >= 0.0).any())   # (a highlight costs a pow)
             draws.append((b, first, k, cull, specular, still))
@@ -460,24 +420,6 @@ class GLRenderer(Renderer):
         if moving is not None and self.keep_picture:
             job = job._replace(kept=self._kept.plan(job, lay, world, moving, placed, self._layout_serial))
         return job
-
-    def _gather(self, block, b, idx, world, lay) -> set:
-        """Write the instance data of a batch's instances `idx` into `block` (its rows); the
-        handedness of their matrices (`scene.handedness`), for a filled batch."""
-        # gathered a chunk at a time: a million instances' float64 matrices would be a temporary of
-        # 128 MB, a chunk's is 4 MB
-        sides = set()
-        per = lay.shininess if b.kind == FILL else lay.widths
-        for s in range(0, len(idx), CHUNK):
-            part = idx[s:s + CHUNK]
-            m = rows(world, part)   # (a view, when the chunk is one run of the primitives)
-            if b.kind == FILL:
-                sides.add(handedness(m))
-            out = block[s:s + len(part)]
-            out[:, :16].reshape(len(part), 4, 4)[...] = m.transpose(0, 2, 1)  # (column-major, cast in one pass)
-            out[:, 16:20] = self._linear[part]
-            out[:, 20] = per[part]
-        return sides
 
     def _shadow_view(self, lights, bounds):
         """(the shadow map's view, the index of the light casting), or None: no shadows."""
