@@ -38,6 +38,7 @@ import numpy as np
 from ..errors import CharliError
 from .fragments import PLACEMENT, Site, then
 from .records import RECORD_CACHE_LIMIT
+from .blocks import LoopMark
 from .instances import InstancePiece
 from .statements import PrimPiece
 from .vector import Unvectorised
@@ -218,6 +219,8 @@ def make_plan(entries, R: list, rbase: int, prefix) -> Plan:
         stretch.clear()
 
     for e in entries:
+        if type(e.piece) is LoopMark:
+            continue  # (nothing to patch: where a loop starts, for edits inside it)
         key = batchable(e)
         if key is None:
             key = instance_batchable(e)
@@ -467,6 +470,8 @@ def instance_batch(piece, members: list, R: list, rbase: int, prefix) -> Instanc
         passed += e.child.passed
         lead = then(e.ctm, e.chain)
         for c in e.child_live():
+            if type(c.piece) is LoopMark:
+                continue
             key = batchable(c)
             if type(key) is not tuple:
                 return None

@@ -45,7 +45,7 @@ class BlockPiece(Piece):
     fragment when they are the same, and realises the block again when not.
     """
 
-    __slots__ = ("varies", "descends", "realise", "item", "span", "source", "entry", "env")
+    __slots__ = ("varies", "descends", "realise", "item", "span", "source", "entry", "env", "mark", "header")
 
     def setup(self, pieces: list, varies: bool, item, span, source, env: tuple) -> None:
         self.varies = varies
@@ -56,6 +56,7 @@ class BlockPiece(Piece):
         self.span = span
         self.source = source
         self.entry = False
+        self.mark = None  # (a `for`'s `LoopMark`, when it notes where it was realised)
 
     def realise_flat(self, T, F, b: Builder) -> None:
         choice = self.choose(F, T)
@@ -64,6 +65,8 @@ class BlockPiece(Piece):
             self.fill_flat(T, F, sub, choice)
             self.keep(b, sub, choice)
         else:
+            if self.mark is not None and b.entries is not None:
+                self.note_mark(F, b)
             self.fill_flat(T, F, b, choice)
 
     def realise_nested(self, T, F, b: Builder):
@@ -73,7 +76,15 @@ class BlockPiece(Piece):
             yield from self.fill(T, F, sub, choice)
             self.keep(b, sub, choice)
         else:
+            if self.mark is not None and b.entries is not None:
+                self.note_mark(F, b)
             yield from self.fill(T, F, b, choice)
+
+    def note_mark(self, F, b: Builder) -> None:
+        """Note where this block starts in its body, with the current matrix and the body's `env`
+        there (`LoopMark`): an edit inside it is written into its iterations in place."""
+        b.entries.append(Entry(self.mark, len(b.records), len(b.prims), b.ctm,
+                               b.env(F) if b.env is not None else None))
 
     def keep(self, b: Builder, sub: Builder, choice) -> None:
         """Place the block's own fragment in the body, and note it for the block's entry."""
@@ -138,7 +149,7 @@ class BlockPiece(Piece):
 def patch_inside(T, e: Entry, F: list, at: Site) -> bool:
     """Patch the entries of a block's (or an iteration's) own fragment, at its place in the body."""
     live = e.child_live()
-    if not live:
+    if not live_work(live):
         T.stats["subtrees_skipped"] += 1
         return True
     T.stats["subtrees_skipped"] += e.child.passed
@@ -185,6 +196,7 @@ class IfPiece(BlockPiece):
         self.then = then
         self.orelse = orelse
         self.setup([*then, *orelse], varies, item, span, source, env)
+        self.header = (item.condition,)  # (what it was compiled from: an edit of it is not one inside)
 
     def choose(self, F, T) -> bool:
         try:
@@ -224,14 +236,17 @@ class ForPiece(BlockPiece):
     __slots__ = ("first", "last", "slot", "body", "separable", "iteration")
 
     def __init__(self, first, last, slot: int, body: list, span, source, varies: bool, item, env: tuple,
-                 separable: bool = False) -> None:
+                 separable: bool = False, outermost: bool = False) -> None:
         self.first = first
         self.last = last
         self.slot = slot
         self.body = body
         self.setup(body, varies, item, span, source, env)
+        self.header = (item.first, item.last)
         self.separable = varies and separable
         self.iteration = Iteration()
+        if outermost and separable and not varies and not self.descends:
+            self.mark = LoopMark(self)
 
     def choose(self, F, T) -> tuple[int, int]:
         """The whole numbers the loop runs over, (first, last)."""
@@ -369,6 +384,30 @@ class ForPiece(BlockPiece):
         dr, dp = e.rec_len - before[0], e.prim_len - before[1]
         out.resized = (dr, dp) if dr or dp else None
         return True
+
+
+class LoopMark(Piece):
+    """The entry a `for` whose bounds cannot change with time notes where it starts in its body
+    (`Entry.ctm`, `Entry.env` there): what an edit of a statement in its body finds its iterations
+    by (`charli.kernel.loopedit`). A patch passes over it (`live_work`).
+
+    Noted by the outermost `for` of a body that leaves nothing behind (no assignment, bare
+    transform or bare attribute in it) and instances no model that descends."""
+
+    __slots__ = ("loop",)
+
+    def __init__(self, loop: "ForPiece") -> None:
+        self.loop = loop
+
+    def patch(self, T, e: Entry, F: list, at: Site) -> bool:
+        return True
+
+
+def live_work(live) -> bool:
+    """Whether a body's live entries hold anything a patch re-evaluates (not only `LoopMark`s)."""
+    if not live:
+        return False
+    return len(live) > 1 or type(live[0].piece) is not LoopMark
 
 
 class Iteration(Piece):

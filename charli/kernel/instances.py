@@ -23,7 +23,7 @@ class InstancePiece(Piece):
     """A reference to a model (by name, or through a parameter holding a model)."""
 
     __slots__ = ("cnode", "param", "args", "const_args", "mods", "static_up", "push", "pop", "item",
-                 "span", "source", "entry", "cast", "vary", "descends", "realise", "inline")
+                 "source", "entry", "cast", "vary", "descends", "realise", "inline")
 
     def __init__(self, cnode, param, args, const_args, mods, static_up, item, source, cast=None) -> None:
         self.cast = cast              # `model cast to ...`: the model's realisation is converted
@@ -36,7 +36,6 @@ class InstancePiece(Piece):
         self.push = mark(PUSH, item)
         self.pop = mark(POP, item)
         self.item = item
-        self.span = (item.start, item.end)
         self.source = source
         self.entry = False
         # (positions of the model's parameters that vary, f(F, T) -> the arguments there, the loop
@@ -49,6 +48,11 @@ class InstancePiece(Piece):
         # realised into the body instancing it when a patch never re-evaluates it (`inline`): set for a
         # small model that instances nothing, instanced in a loop (a tile of a field)
         self.inline = False
+
+    @property
+    def span(self) -> tuple[int, int]:
+        """Where the statement is written (read from it: a text edit moves it without compiling it)."""
+        return self.item.start, self.item.end
 
     def make_inline(self) -> None:
         """Realise the instances of this statement in line (`realise_inline`)."""

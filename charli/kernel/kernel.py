@@ -24,6 +24,7 @@ from .control import MotionControl
 from .fragments import Instant
 from .editing import EditingMixin
 from .extent import check_extent
+from .loopedit import add_swaps
 from .program import Program
 from .collector import paused_collector
 from .realisation import Changes, Realisation
@@ -253,6 +254,10 @@ class Kernel(EditingMixin):
             self._compiled[1] += self._program.statements_compiled - before
             if affected is None:
                 self._invalidate()
+            elif self._program.swaps is not None and self._traversal.live is not None:
+                # statements swapped inside loops: written into the live realisation at the next update
+                self._traversal.invalidate(affected, keep_live=True)
+                add_swaps(self._traversal.swaps, self._program.swaps)
             else:
                 self._traversal.invalidate(affected)
         self._edited.clear()

@@ -25,6 +25,7 @@ from .fragments import Builder, Fragment, InstanceKey
 from .instances import InstancePiece
 from .records import Modified, RecordMaker, VaryingMaker
 from .vector import vectorise
+from .loopedit import plan_nested
 from .blocks import ForPiece, IfPiece
 from .statements import (AssignPiece, AttributePiece, PrimPiece, RunPiece, TransformPiece,
                          note_body, realise_body)
@@ -171,6 +172,9 @@ class Program:
         self.casts = 0        # cast stages, each with a cache of conversions in the traversal
         self.modifieds = 0    # modifier lists, each with a chain cache in the traversal
         self.statements_compiled = 0  # compile_item calls, counted for the kernel's stats
+        # the last recompile's statements swapped inside loops (`charli.kernel.loopedit`), when that was
+        # all it did: the live realisation follows them in place; None when it is to be rebuilt
+        self.swaps: list | None = None
         for cn in self.cnodes:
             self.compile_node(cn)
 
@@ -207,10 +211,25 @@ class Program:
         self.analysis = new
         self.ec.analysis = new
         self.kept_runs = set()
+        # edits inside loops, with the analysis standing: the statements compiled again in place in
+        # their blocks (`charli.kernel.loopedit`), which the live realisation follows without a rebuild
+        self.swaps = None
+        nested: set = set()
+        if new is old and not (changed - set(edited)) and not whole:
+            swaps: list = []
+            for node in edited:
+                made = plan_nested(self, self.by_node[node], edited_items)
+                if made is None:
+                    break
+                nested.add(node)
+                swaps += made
+            else:
+                self.swaps = swaps
         # an edited node whose facts stand has only its changed statements compiled again
-        patched = {node for node in changed if node in edited and node not in whole and node not in flipped_nodes
-                   and not self.facts_changed(node, old, new) and not new.facts[node].direct_calls & flipped_nodes
-                   and self.patch_body(self.by_node[node], edited_items)}
+        patched = nested | {node for node in changed if node in edited and node not in whole
+                            and node not in flipped_nodes and node not in nested
+                            and not self.facts_changed(node, old, new) and not new.facts[node].direct_calls & flipped_nodes
+                            and self.patch_body(self.by_node[node], edited_items)}
         # the others are compiled whole, keeping the pieces of their untouched items (and so their
         # records), and the runs of items all untouched (and so their cached fragments); a node whose
         # analysed facts changed is compiled afresh, and so are the `if`s and `for`s of one that instances
@@ -557,7 +576,7 @@ class Program:
             return ForPiece(ec.scalar(item.first, node), ec.scalar(item.last, node), a.slot[item.var],
                             self.compile_body(item.body, node, loops=loops | {item.var}), (item.start, item.end),
                             self.source, a.control_varies(item), item, (cn.env_get, cn.env_slots),
-                            self.is_pure(item) and _leaves_nothing(item.body))
+                            self.is_pure(item) and _leaves_nothing(item.body), not loops)
         if t is D.Instance:
             mods = self.modified(item, node)
             cast = self.cast_stage(item, node)
@@ -665,6 +684,7 @@ class Program:
         if values is not None:
             maker.const = values + defaults if defaults else values
         else:
+            maker.exprs = tuple(args)  # (what an edit compares its new arguments with: `loopedit`)
             a = self.analysis
             maker.varies = any(a.expr_varying(x) for x in args)
             maker.lanes = self.lanes(args, node)

@@ -213,10 +213,11 @@ class RecordMaker:
 class VaryingMaker(RecordMaker):
     """The maker of a record whose parameters are evaluated at each traversal (`fn`)."""
 
-    __slots__ = ("fn", "varies", "lanes", "vector", "reads")
+    __slots__ = ("fn", "varies", "lanes", "vector", "reads", "exprs")
 
     def __init__(self, kind, stype, name, item, fn, defaults, at, source, settings, index: int) -> None:
         super().__init__(kind, stype, name, item, defaults, at, source, settings, index)
+        self.exprs: tuple = ()  # the argument expressions it was compiled from
         self.fn = fn
         self.varies = False
         self.lanes = ()

@@ -39,7 +39,7 @@ from ..lang import reparse
 from ..lang import syntax as S
 from ..lang.spans import SpanIndex
 from ..lang.load import read_description
-from ..lang.resolve import Resolver, scope_for
+from ..lang.resolve import Resolver, scope_for, walk_expr
 from ..scene import description as D
 from ..scene import edit
 from .analysis import plain_statement
@@ -105,21 +105,39 @@ def update_source(kernel, text: str) -> SourceUpdate:
     lo = gone[0].start if gone else boundary
     index = _index(kernel)
     stale = index.held_after(boundary)
+    grafted = _graft(old, text, region, node, gone, made) if len(gone) == len(made) == 1 else None
     # everything is checked: make the edit
+    if grafted is not None:  # a statement inside a block retyped: the block stays, the statement changes
+        changes, shifted = grafted
+        edit.apply_changes(changes)
+        for it in shifted:
+            reparse.shift_item(it, region.delta)
+        made = gone
+        changes_applied = True
+    else:
+        shifted = ()
+        changes_applied = False
+        changes = [edit.Delete(node=node, items=(it,), container=node.items, index=first, element=it)
+                   for it in gone]
+        changes += [edit.Insert(node=node, items=(it,), container=node.items, index=first + k, element=it)
+                    for k, it in enumerate(made)]
     index.splice(lo, boundary, region.delta, node, made)
-    changes = [edit.Delete(node=node, items=(it,), container=node.items, index=first, element=it)
-               for it in gone]
-    changes += [edit.Insert(node=node, items=(it,), container=node.items, index=first + k, element=it)
-                for k, it in enumerate(made)]
     if splice.end_comments is not None:
         changes.append(edit.SetField(node=node, items=tuple(made[-1:] or old_items[-1:]), obj=node, attr="end_comments",
                                      old=node.end_comments, new=list(splice.end_comments)))
-    edit.apply_changes(changes)
+    if changes_applied:
+        edit.apply_changes(changes[len(changes) - (splice.end_comments is not None):])
+    else:
+        edit.apply_changes(changes)
     old_lines = source.line_starts
     source.move_to(text, moved.line_starts)
     kept = kernel.__dict__.get("_facts_kept", not kernel._edited)
     kernel._mark(changes)
-    if kept and len(gone) == len(made) and all(_numbers_apart(old, text, a, b) for a, b in zip(gone, made)):
+    for it in shifted:  # (moved inside the blocks kept: compiled again where their code holds spans)
+        if _holds(it):
+            kernel._edited_items.add(id(it))
+    if kept and (grafted is not None or (len(gone) == len(made)
+                                         and all(_numbers_apart(old, text, a, b) for a, b in zip(gone, made)))):
         kernel.__dict__["_facts_kept"] = True   # (the analysis stands: see _numbers_apart)
     for owner, item in stale:
         kernel._edited.add(owner)
@@ -133,6 +151,8 @@ def update_source(kernel, text: str) -> SourceUpdate:
         # put everything back (the spans first, while the new statements stand where they moved to),
         # then let a whole reading of the text raise what loading raises
         reparse.shift(description, boundary + region.delta, -region.delta)
+        for it in shifted:
+            reparse.shift_item(it, -region.delta)
         kernel.__dict__.pop("_spans", None)
         for c in reversed(changes):
             c.revert()
@@ -182,6 +202,78 @@ def _numbers_apart(old: str, new: str, a, b) -> bool:
 
 
 _FLAT = frozenset({D.PrimitiveItem, D.TransformItem, D.AttributeItem, D.Instance})
+_COPIED = {D.PrimitiveItem: ("args", "modifiers", "cast", "start", "end"),
+           D.Instance: ("args", "modifiers", "cast", "start", "end"),
+           D.TransformItem: ("args", "start", "end"), D.AttributeItem: ("args", "start", "end")}
+
+
+def _graft(old: str, new: str, region: reparse.Region, node: D.Node, gone: list, made: list):
+    """A change inside one statement of an `if`'s or a `for`'s body (at any depth) that differs from
+    the old in its numbers' digits alone: (the changes that give the old statement the new one's
+    arguments, modifiers and spans, with its block's end moved; the statements after it in the
+    blocks, whose spans are to move by the change in length), or None. The blocks and the statement
+    stay the objects they were, so that the kernel compiles the statement again in place
+    (`charli.kernel.loopedit`) and the live realisation's iterations follow it."""
+    g, m = gone[0], made[0]
+    delta = region.delta
+    if type(g) not in (D.If, D.For) or g.start != m.start or g.end + delta != m.end:
+        return None
+    rebind: dict = {}
+    ends: list = []
+    shifted: list = []
+    while True:  # down the blocks that hold the change, in step in both
+        t = type(g)
+        if t is not type(m) or g.comments != m.comments or g.end_comments != m.end_comments:
+            return None
+        if t is D.For:
+            if g.name != m.name or g.first != m.first or g.last != m.last:
+                return None
+            rebind[id(m.var)] = g.var
+            bodies = [(g.body, m.body)]
+        else:
+            if g.condition != m.condition or (g.orelse is None) != (m.orelse is None):
+                return None
+            bodies = [(g.then, m.then), (g.orelse or [], m.orelse or [])]
+        ends.append(g)
+        inner = None
+        for a_list, b_list in bodies:
+            if len(a_list) != len(b_list):
+                return None
+            for a, b in zip(a_list, b_list):
+                if a.end < region.start:  # before the change: the same
+                    if a != b or a.start != b.start:
+                        return None
+                elif a.start > region.old_end:  # after it: the same, moved
+                    if a != b or a.start + delta != b.start:
+                        return None
+                    shifted.append(a)
+                elif inner is None and a.start <= region.start and region.old_end <= a.end:
+                    inner = (a, b)
+                else:
+                    return None
+        if inner is None:
+            return None
+        a, b = inner
+        if type(a) in (D.If, D.For):
+            if a.start != b.start or a.end + delta != b.end:
+                return None
+            g, m = a, b
+            continue
+        if a.start != b.start or a.end + delta != b.end or a.comments != b.comments \
+                or not _numbers_apart(old, new, a, b) or any(_holds(x) for x in shifted if type(x) not in _FLAT):
+            return None
+        break
+    for x in (b.args or ()), *((md.args or ()) for md in getattr(b, "modifiers", ())):
+        for e in x:
+            for sub in walk_expr(e):
+                if type(sub) is D.VarRef and id(sub.binding) in rebind:
+                    sub.binding = rebind[id(sub.binding)]
+    around = (*ends, a)
+    changes = [edit.SetField(node=node, items=around, obj=a, attr=f, old=getattr(a, f), new=getattr(b, f))
+               for f in _COPIED[type(a)]]
+    changes += [edit.SetField(node=node, items=around, obj=blk, attr="end", old=blk.end, new=blk.end + delta)
+                for blk in ends]
+    return changes, shifted
 
 
 def _index(kernel) -> SpanIndex:
@@ -298,6 +390,9 @@ def _span_free(item) -> bool:
     t = type(item)
     if t is D.PrimitiveItem:
         if item.cast is not None or any(m.category == "operation" for m in item.modifiers):
+            return False
+    elif t is D.Instance:  # (an instance's piece reads its span from it)
+        if item.cast is not None:
             return False
     elif t is not D.TransformItem and t is not D.AttributeItem:
         return False

@@ -49,6 +49,7 @@ from ..errors import CharliBudgetError, CharliError
 from .batch import Batch, InstanceBatch, VectorBatch, make_plan
 from .collector import paused_collector
 from .fragments import PLACEMENT, Fragment, Instant, Live, Patch, RunKey, Site, first_not_finite
+from .loopedit import apply_swaps
 from .realisation import Changes
 
 
@@ -85,10 +86,15 @@ class Traversal:
         self.kept = 0                         # records held by `cache`
         self.largest = 0                      # records of the largest fragment made
         self.frames_held = 0                  # records held by `frames`
+        # statements swapped inside loops since the last update, to write into the live realisation
+        # before it is patched (`charli.kernel.loopedit`)
+        self.swaps: list = []
 
     # -------------------------------------------------------------------- caches
-    def invalidate(self, nodes: set[int]) -> None:
-        """Drop what may depend on these nodes: their cached bodies, and runs that reach or hold them."""
+    def invalidate(self, nodes: set[int], keep_live: bool = False) -> None:
+        """Drop what may depend on these nodes: their cached bodies, and runs that reach or hold them.
+        `keep_live`: the shape of the live realisation stands (only statements inside loops were
+        swapped, `swaps`): the next update patches it."""
         info = self.program.run_info
         kept = self.program.kept_runs  # (runs of untouched items a recompile kept: their fragments stand)
 
@@ -108,7 +114,9 @@ class Traversal:
         self.const_records += [None] * (program.makers - len(self.const_records))
         self.const_mods += [None] * (program.modifieds - len(self.const_mods))
         self.cast_caches += [{} for _ in range(program.casts - len(self.cast_caches))]
-        self.live = None  # the shape may have changed: the next update rebuilds
+        if not keep_live:
+            self.live = None  # the shape may have changed: the next update rebuilds
+            self.swaps = []
 
     FRAMES_BUDGET = 4_000_000
     """How many records the replay memo may hold (references to shared records, plus world matrices)."""
@@ -193,8 +201,10 @@ class Traversal:
                 records, prims, world = self.arrays
                 out = Patch(records, prims, world)
                 self.stats["subtrees_skipped"] += self.live_passed
+                # (statements swapped inside loops are written first; when they cannot be, nothing was)
+                untouched = bool(self.swaps) and not apply_swaps(self, out)
                 try:
-                    ok = (self.patch_body(self.live, self.root_activation(), Site(out, 0, 0))
+                    ok = (not untouched and self.patch_body(self.live, self.root_activation(), Site(out, 0, 0))
                           and len(out.records) <= self.settings.max_records)  # (a splice may have grown it)
                 except CharliError as err:
                     if err.source is not None:
@@ -223,8 +233,9 @@ class Traversal:
                     counters[cn.index] = cn.initial_counter(self)
                 # ... and the live realisation's lists and world array written in part: a diff against
                 # the previous realisation would compare with what the patch wrote
-                self.patch_failed = True
+                self.patch_failed = not untouched
             self.live = None
+            self.swaps = []
             frag = self.drive(self.program.root.body_generator(self, self.root_activation()))
         except CharliError as err:
             self.live = None  # a patch that failed half way leaves nothing to patch from
