@@ -298,7 +298,8 @@ class LoopGen(Gen):
                 kinds.append("acc")
             if depth < 2:
                 kinds += ["for", "if", "if_time"]
-            kinds.append("bare")
+            if not self.plain:
+                kinds.append("bare")
             kind = d(st.sampled_from(kinds))
             inner = indent + "    "
             if kind == "cube":
@@ -341,6 +342,8 @@ class LoopGen(Gen):
                 out += f"{indent}end;\n"
         return out
 
+    plain = False  # no bare transforms and no accumulators (an edit inside the loops is followed in place)
+
     def loop_script(self) -> str:
         d = self.draw
         text = ""
@@ -356,7 +359,7 @@ class LoopGen(Gen):
                      f"        branch(n + k) rotatey(k * 120 + time * {d(st.integers(0, 40))}) scalexyz(0.5);\n"
                      "    end;\n    limit 2;\nend;\n")
             models.append(("branch", 1))
-        acc = [self.fresh("acc") for _ in range(d(st.integers(0, 1)))]
+        acc = [self.fresh("acc") for _ in range(d(st.integers(0, 0 if self.plain else 1)))]
         text += "def field\n" + "".join(f"    var {v} = 0;\n" for v in acc)
         i = self.fresh("i")
         last = d(st.sampled_from(["3", "5", "{ 1 at 0 sec step 4 at 1 sec }", "2 + floor(time * 3) % 3"]))
@@ -372,6 +375,9 @@ class LoopGen(Gen):
 
 
 @st.composite
-def loop_scripts(draw) -> str:
-    """A random valid script whose animation is inside `for` loops (see `LoopGen`)."""
-    return LoopGen(draw, True).loop_script()
+def loop_scripts(draw, plain: bool = False) -> str:
+    """A random valid script whose animation is inside `for` loops (see `LoopGen`); `plain`: without
+    bare transforms and accumulators."""
+    gen = LoopGen(draw, True)
+    gen.plain = plain
+    return gen.loop_script()
