@@ -38,15 +38,16 @@ from .blocks import ForPiece, IfPiece, Iteration, LoopMark
 from .fragments import GEOMETRY, LOOK, then
 from .instances import InstancePiece
 from .records import RECORD_CACHE_LIMIT
-from .statements import PrimPiece
+from .statements import PrimPiece, RunPiece
 from .vector import Unvectorised, vectorise
 
 _item = attrgetter("item")
 
 
 class Swap:
-    """One statement's piece put in place of another inside a loop: `path` is the chain of
-    (block piece, branch) from the `for` that notes the `LoopMark` to the body holding it."""
+    """One statement's piece put in place of another: `path` is the chain of (block piece, branch)
+    from the `for` that notes the `LoopMark` to the body holding it (None for a statement of the
+    body itself, whose changed records need no place)."""
 
     __slots__ = ("old", "new", "path", "node")
 
@@ -61,8 +62,11 @@ class Swap:
 
 
 def plan_nested(program, cn, edited_items: set) -> list[Swap] | None:
-    """Compile again the edited statements inside the blocks of a body, in place (see the module);
-    None when that cannot be done (nothing is changed then)."""
+    """Compile again the edited statements of a body in place (see the module): inside its blocks,
+    or a primitive statement of the body itself whose changed records are constants that no other
+    record depends on (its geometry or an attribute: written wherever they stand, whatever their
+    place) or that a patch evaluates anyway (its entry's varying records); None when that cannot be
+    done (nothing is changed then)."""
     node = cn.node
     layout = program.layouts.get(node)
     compiled = program.compiled.get(node)
@@ -70,47 +74,101 @@ def plan_nested(program, cn, edited_items: set) -> list[Swap] | None:
         return None
     old, out, bounds = layout
     items = node.items
-    if len(old) != len(items) or list(map(id, old)) != list(map(id, items)):
+    if len(old) != len(items) or not all(map(is_, old, items)):
         return None
-    tops = [k for k, it in enumerate(items) if id(it) in edited_items]
-    if not tops or any(type(items[k]) not in (D.If, D.For) for k in tops):
+    ids = list(map(id, items))
+    tops = []
+    for i in edited_items:  # (a few: the statements edited and the blocks around them)
+        try:
+            tops.append(ids.index(i))
+        except ValueError:
+            pass  # (inside a block)
+    tops.sort()
+    if not tops or any(type(items[k]) not in _TOPS for k in tops):
         return None
     facts = program.analysis.facts
     if node in facts[node].reach or node in _consumed(program):
         return None
-    pieces = dict(zip(map(id, compiled[0]), compiled[1]))
     starts = [b[0] for b in bounds]
-    work = _Work(program, node, edited_items, pieces)
+    work = _Work(program, node, edited_items, compiled)
+    touched_runs = set()
     for k in tops:
         j = bisect_right(starts, k) - 1
-        if j < 0 or bounds[j] != (k, k + 1):
-            return None  # (a block inside a run)
-        if not work.block(out[j], items[k], frozenset(), []):
+        if j < 0:
             return None
+        item, piece = items[k], out[j]
+        if type(item) is D.PrimitiveItem:
+            if bounds[j] == (k, k + 1) and type(piece) is PrimPiece:
+                container, at = out, j
+            elif type(piece) is RunPiece and bounds[j][0] <= k < bounds[j][1]:
+                container, at = piece.pieces, k - bounds[j][0]
+                touched_runs.add(piece.ident)
+            else:
+                return None
+            if not work.flat(container, at, item):
+                return None
+        elif bounds[j] != (k, k + 1) or not work.block(piece, item, frozenset(), []):
+            return None  # (a block inside a run, or one that cannot be followed in place)
     # everything checked: the new pieces in place, and in the node's table of what was compiled
     for container, at, piece in work.replace:
         container[at] = piece
-    where = {id(it): i for i, it in enumerate(compiled[0])}
+    where = {id(it): i for i, it in enumerate(compiled[0])} if len(work.made) > 8 else None
     for it, piece in work.made:
-        i = where.get(id(it))
+        i = where.get(id(it)) if where is not None else _index_of(compiled[0], it)
         if i is not None:
             compiled[1][i] = piece
     for _, run in program.runs_of.get(node, {}).values():
-        program.kept_runs.add(run.ident)
+        if run.ident not in touched_runs:  # (a run holding a new piece: its cached fragments go)
+            program.kept_runs.add(run.ident)
     return work.swaps
+
+
+_TOPS = (D.If, D.For, D.PrimitiveItem)
+
+
+def _index_of(items: list, item) -> int | None:
+    try:
+        return list(map(id, items)).index(id(item))
+    except ValueError:
+        return None
 
 
 class _Work:
     """What `plan_nested` collects before it changes anything."""
 
-    def __init__(self, program, node, edited: set, pieces: dict) -> None:
+    def __init__(self, program, node, edited: set, compiled: tuple) -> None:
         self.program = program
         self.node = node
         self.edited = edited
-        self.pieces = pieces
+        self.compiled = compiled
+        self._pieces = None
         self.replace: list = []   # (piece list, index, new piece)
         self.made: list = []      # (item, new piece) for the node's table
         self.swaps: list[Swap] = []
+
+    @property
+    def pieces(self) -> dict:
+        """id(item) -> its piece, of every item compiled in the node (made when first needed)."""
+        if self._pieces is None:
+            self._pieces = dict(zip(map(id, self.compiled[0]), self.compiled[1]))
+        return self._pieces
+
+    def flat(self, container: list, at: int, item) -> bool:
+        """A primitive statement of the body itself: its new piece, when the records it changes need
+        no place (constants other than transforms) or are its entry's, which a patch evaluates."""
+        a = container[at]
+        b = self.program.compile_item(item, self.node)
+        b.entry = a.entry
+        if not _compatible(a, b):
+            return False
+        for _, maker, kind in _changed(a, b):
+            if not (_patched(b, maker) or (maker.const is not None and kind != "transform")):
+                return False
+        b.push, b.pop = a.push, a.pop
+        self.replace.append((container, at, b))
+        self.made.append((item, b))
+        self.swaps.append(Swap(a, b, None, self.program.by_node[self.node]))
+        return True
 
     def block(self, piece, item, loops: frozenset, chain: list) -> bool:
         t = type(item)
@@ -235,7 +293,8 @@ def apply_swaps(T, out) -> bool:
     by_loop: dict = {}
     olds: dict = {}
     for s in swaps:
-        by_loop.setdefault(id(s.path[0][0]), []).append(s)
+        if s.path is not None:
+            by_loop.setdefault(id(s.path[0][0]), []).append(s)
         olds[id(s.old)] = s
     targets = {s.node.index for s in swaps}
     found: dict = {id(s): [] for s in swaps}
@@ -373,6 +432,39 @@ def _changed(a, b) -> list:
     return out
 
 
+_FEW = 64
+
+
+def _positions(L: list, x) -> list:
+    """The positions of an object in L: by `list.index` when it stands in a few places, else by one
+    comparison of identity per element (both in C)."""
+    n = L.count(x)  # (by identity: records define no equality)
+    if n <= _FEW:
+        return _following(L, repeat(x, n)) or []
+    return list(compress(count(), map(is_, L, repeat(x))))
+
+
+def _following(L: list, objects) -> list | None:
+    """The positions in L of the objects, each found after the one before (`list.index`: compared by
+    identity in C, records defining no equality); None when one is not there."""
+    out = []
+    at = 0
+    index = L.index
+    try:
+        for x in objects:
+            at = index(x, at)
+            out.append(at)
+            at += 1
+    except ValueError:
+        return None
+    return out
+
+
+def _patched(piece, maker) -> bool:
+    """Whether a patch of the piece's entries evaluates the maker's record anyway (it varies)."""
+    return piece.entry and (maker.varies or maker.volatile)
+
+
 def _differs(x, y) -> bool:
     if x.type is not y.type or x.defaults != y.defaults or x.volatile or y.volatile:
         return True
@@ -421,20 +513,34 @@ def _records(T, maker, groups: list, node, n: int) -> list:
 def _stage(T, swap: Swap, groups: list, out):
     """The writes of one swap (a function), checked against the realisation; None when the
     occurrences found there are not those enumerated."""
-    changed = _changed(swap.old, swap.new)
+    changed = [c for c in _changed(swap.old, swap.new) if not _patched(swap.new, c[1])]
     if not changed:
-        return lambda: None  # (its expressions read as they did: its records stand)
-    n = sum(g[2][2] for g in groups)
+        return lambda: None  # (its expressions read as they did, or its entries' patch evaluates them)
     R, P = out.records, out.prims
     old = swap.old
     item = old.push.item
-    prims = list(compress(count(), map(is_, map(_item, P), repeat(item))))
-    if old.mods is None:
-        anchors = list(compress(count(), map(is_, map(_item, R), repeat(item))))
+    if old.mods is None:  # the statement's records are its primitives
+        rec = T.const_records[old.maker.index] if old.maker.const is not None else None
+        if rec is not None:
+            prims = _positions(P, rec)
+        else:
+            prims = list(compress(count(), map(is_, map(_item, P), repeat(item))))
+        anchors = _positions(R, rec) if rec is not None else _following(R, [P[p] for p in prims])
         head = 0
-    else:
-        anchors = list(compress(count(), map(is_, R, repeat(old.push))))
+    else:  # each stands after its push, which is its piece's own
+        anchors = _positions(R, old.push)
         head = old.mods.count + 1
+        if len(anchors) <= _FEW:
+            prims = _following(P, [R[a + head] for a in anchors])
+        else:
+            prims = list(compress(count(), map(is_, map(_item, P), repeat(item))))
+    if anchors is None or prims is None:
+        return None
+    if swap.path is None:  # (constant records other than transforms: the same wherever they stand)
+        n = len(anchors)
+        groups = [(None, None, ((), [], n))]
+    else:
+        n = sum(g[2][2] for g in groups)
     if len(anchors) != n or len(prims) != n:
         return None
     if not all(map(is_, [R[a + head] for a in anchors], [P[p] for p in prims])):

@@ -216,7 +216,14 @@ def _graft(old: str, new: str, region: reparse.Region, node: D.Node, gone: list,
     (`charli.kernel.loopedit`) and the live realisation's iterations follow it."""
     g, m = gone[0], made[0]
     delta = region.delta
-    if type(g) not in (D.If, D.For) or g.start != m.start or g.end + delta != m.end:
+    if g.start != m.start or g.end + delta != m.end:
+        return None
+    if type(g) is D.PrimitiveItem:  # a statement of the body itself: it stays the object it was
+        if type(m) is not D.PrimitiveItem or g.comments != m.comments or not _numbers_apart(old, new, g, m):
+            return None
+        return [edit.SetField(node=node, items=(g,), obj=g, attr=f, old=getattr(g, f), new=getattr(m, f))
+                for f in _COPIED[D.PrimitiveItem]], []
+    if type(g) not in (D.If, D.For):
         return None
     rebind: dict = {}
     ends: list = []

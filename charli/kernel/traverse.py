@@ -202,10 +202,13 @@ class Traversal:
                 out = Patch(records, prims, world)
                 self.stats["subtrees_skipped"] += self.live_passed
                 # (statements swapped inside loops are written first; when they cannot be, nothing was)
-                untouched = bool(self.swaps) and not apply_swaps(self, out)
+                swapped = bool(self.swaps)
+                untouched = swapped and not apply_swaps(self, out)
                 try:
                     ok = (not untouched and self.patch_body(self.live, self.root_activation(), Site(out, 0, 0))
-                          and len(out.records) <= self.settings.max_records)  # (a splice may have grown it)
+                          and len(out.records) <= self.settings.max_records  # (a splice may have grown it)
+                          # (what the swaps reported stands where they wrote it, which a splice after moves)
+                          and not (swapped and out.added is not None))
                 except CharliError as err:
                     if err.source is not None:
                         raise

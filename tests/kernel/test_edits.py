@@ -24,7 +24,7 @@ def test_set_argument_changes_the_realisation_and_the_script():
     k.goto_frame(0)
     assert [r.params for r in k.realisation if r.name == "cube"][3] == (2.5,)
     assert "    cube(2.5) translate(3, 0, 0);" in k.to_script()
-    assert k.stats["records_rebuilt"] == 2  # the edited statement is compiled afresh: its cube and translate
+    assert k.stats["records_rebuilt"] == 1  # the edited statement is compiled afresh: its cube written in place
 
 
 def test_an_edit_compiles_only_the_statements_it_touches():

@@ -204,7 +204,7 @@ def test_undo_follows_the_incremental_update():
     k.refresh()
     assert k.stats["programs_compiled"] == 0  # recompiled in place: only the edited statement compiled afresh
     assert k.stats["statements_compiled"] == 1
-    assert k.stats["records_rebuilt"] == 2  # its cube and its translate
+    assert k.stats["records_rebuilt"] == 1  # its cube (written in place: its translate stands)
     assert [r.params for r in k.realisation if r.name == "cube"][7] == (1.0,)
 
 
