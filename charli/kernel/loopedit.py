@@ -553,21 +553,35 @@ def _stage(T, swap: Swap, groups: list, out):
 
     def write() -> None:
         moved = set()
-        mark = out.mark
+        dirty = out.dirty
         for off, kind, recs in made:
+            same: dict = {}  # id(old record) -> whether the new one says the same (few distinct pairs)
+            changed = []
             for k, (a, rec) in enumerate(zip(anchors, recs)):
                 pos = a + off
                 was = R[pos]
-                if was is rec or (was.params == rec.params and was.type is rec.type):
+                if was is rec:
+                    continue
+                key = (id(was), id(rec))
+                hit = same.get(key)
+                if hit is None:
+                    hit = same[key] = was.params == rec.params and was.type is rec.type
+                if hit:
                     continue
                 R[pos] = rec
+                changed.append(k)
+            if kind is GEOMETRY or kind is LOOK:
+                ps = [prims[k] for k in changed]
                 if kind is GEOMETRY:
-                    P[prims[k]] = rec
-                    mark(prims[k], GEOMETRY)
-                elif kind is LOOK:
-                    mark(prims[k], LOOK)
+                    for k, p in zip(changed, ps):
+                        P[p] = recs[k]
+                if dirty.keys().isdisjoint(ps):  # (the first aspect reported of each: one set each)
+                    dirty.update({p: {kind} for p in ps})
                 else:
-                    moved.add(k)
+                    for p in ps:
+                        dirty.setdefault(p, set()).add(kind)
+            else:
+                moved.update(changed)
         for k in sorted(moved):
             base = anchors[k] + 1
             out.moved.append((prims[k], prefixes[k], R[base:base + ntr]))
