@@ -1,5 +1,5 @@
-"""Edits inside loops: statements of `for` bodies compiled again in place, and their iterations
-rewritten in the live realisation instead of realising the loop again.
+"""Edits in place: a statement of a `for` body (or of a body itself) compiled again where it stands,
+and its records rewritten in the live realisation, in every iteration, instead of realising it again.
 
 In: the edited items of a definition whose analysis stands (`Program.recompile` with its facts
 kept), and, at the next update, the live realisation. Out:
@@ -16,10 +16,14 @@ kept), and, at the next update, the live realisation. Out:
   (the update then rebuilds, which reports errors as a fresh traversal does).
 
 A swap is made only for a primitive statement with the same record layout as before (no cast, the
-same number of transforms and attributes), inside a `for` that notes a `LoopMark` (the outermost
-of its body, bounds not varying, leaving nothing behind, descending into no model), through
-blocks whose conditions and bounds do not vary, in a definition that neither recurses nor feeds a
-cast or a model consumer (their outputs would not follow a record written in place).
+same number of transforms and attributes), in a definition that neither recurses nor feeds a cast
+or a model consumer (their outputs would not follow a record written in place), and either inside
+a `for` that notes a `LoopMark` (the outermost of its body, bounds not varying, leaving nothing
+behind, descending into no model), through blocks whose conditions and bounds do not vary, or in
+the body itself when the records it changes need no place: constants other than transforms (a
+cube's size, a colour: the same record wherever it stands), or the varying records of its entries,
+which the patch that follows evaluates anyway (a spin's cue retyped). A swap whose update also
+splices a block rebuilds (what it reported would have moved).
 """
 
 from __future__ import annotations

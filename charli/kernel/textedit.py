@@ -16,6 +16,14 @@ expressions to evaluate; plain numbers and tracks of constant cues hold none),
 without analysing the description again when the new statements differ from
 the old in their numbers' digits alone.
 
+A change inside one primitive statement that differs from the old in its
+numbers' digits alone — in a body, or inside an `if`'s or a `for`'s body at
+any depth — is *grafted* (`_graft`): the old statement takes the new one's
+arguments, modifiers and spans (its loop variables bound to the old blocks'),
+and it and the blocks around it stay the objects they were, so that the kernel
+compiles it again in place and writes only its changed records into the live
+realisation, in every iteration of its loops (`charli.kernel.loopedit`).
+
 Whatever the run cannot cover — declarations, a definition's end, a text with
 errors, edits made through the API since the text was last given that the
 text cannot place — is read whole, as a fresh load reads it (`read_description`),
