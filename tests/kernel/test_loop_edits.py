@@ -201,3 +201,30 @@ def _walk(items):
         yield it
         for attr in ("body", "then", "orelse"):
             yield from _walk(getattr(it, attr, None) or ())
+
+
+def _long_body(n: int = 300) -> str:
+    lines = ["def field"]
+    for i in range(n):
+        spin = " rotatey({0 at 0 sec linear 360 at 2 sec})" if i % 10 == 0 else ""
+        lines.append(f"    cube(0.8){spin} translate({i % 20}, 0, {i // 20});")
+    return "\n".join(lines + ["end;", "field;", ""])
+
+
+def test_a_number_typed_in_a_statement_of_a_long_body_patches_it_in_place():
+    """Outside loops too: a cube's size retyped (a statement inside a run of constant ones) and a
+    spin's cue retyped (a statement the patch evaluates) keep the realisation, which is patched: the
+    one cube record made, nothing realised again, the report naming the one instance."""
+    text = _long_body()
+    k = charli.loads(text)
+    k.goto_frame(6)
+    for old, new in (("cube(0.8) translate(7, 0, 7)", "cube(0.75) translate(7, 0, 7)"), ("360", "350")):
+        before = _shown(k.realisation)
+        text = text.replace(old, new, 1)
+        k.update_source(text)
+        r = k.goto_frame(6)
+        assert k.stats["patched"] == 1 and k.stats["statements_compiled"] == 1
+        assert k.stats["records_rebuilt"] <= 1
+        assert len(r.changes.dirtied) == 1
+        assert _followed(before, r.changes, r) == _shown(r)
+        assert snapshot(k) == _fresh(text, 6)
