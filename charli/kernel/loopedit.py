@@ -464,6 +464,54 @@ def _following(L: list, objects) -> list | None:
     return out
 
 
+def _one(recs: list) -> bool:
+    """Whether every record of the list is one object (a constant's)."""
+    first = recs[0]
+    return all(map(is_, recs, repeat(first)))
+
+
+def _says_same(was, rec) -> bool:
+    return was is rec or (was.params == rec.params and was.type is rec.type)
+
+
+def _replace_all(R: list, positions: list, rec) -> list:
+    """`rec` written at the positions where what stands says something else; the indices (into
+    `positions`) of those written. The records standing there are few distinct objects (a
+    constant's): each is compared once."""
+    olds = [R[p] for p in positions]
+    distinct = {id(x): x for x in olds}
+    stale = {i for i, x in distinct.items() if not _says_same(x, rec)}
+    if not stale:
+        return []
+    if len(stale) == len(distinct):
+        changed = range(len(positions))
+    else:
+        changed = [k for k, i in enumerate(map(id, olds)) if i in stale]
+    for k in changed:
+        R[positions[k]] = rec
+    return list(changed)
+
+
+def _replace(R: list, anchors: list, off: int, recs: list) -> list:
+    """Each record written where what stands says something else; the indices of those written."""
+    same: dict = {}  # (id(old), id(new)) -> whether they say the same (few distinct pairs)
+    changed = []
+    for k, (a, rec) in enumerate(zip(anchors, recs)):
+        pos = a + off
+        was = R[pos]
+        if was is rec:
+            continue
+        key = (id(was), id(rec))
+        hit = same.get(key)
+        if hit is None:
+            hit = same[key] = _says_same(was, rec)
+        if hit:
+            continue
+        R[pos] = rec
+        changed.append(k)
+    return changed
+
+
 def _patched(piece, maker) -> bool:
     """Whether a patch of the piece's entries evaluates the maker's record anyway (it varies)."""
     return piece.entry and (maker.varies or maker.volatile)
@@ -559,21 +607,10 @@ def _stage(T, swap: Swap, groups: list, out):
         moved = set()
         dirty = out.dirty
         for off, kind, recs in made:
-            same: dict = {}  # id(old record) -> whether the new one says the same (few distinct pairs)
-            changed = []
-            for k, (a, rec) in enumerate(zip(anchors, recs)):
-                pos = a + off
-                was = R[pos]
-                if was is rec:
-                    continue
-                key = (id(was), id(rec))
-                hit = same.get(key)
-                if hit is None:
-                    hit = same[key] = was.params == rec.params and was.type is rec.type
-                if hit:
-                    continue
-                R[pos] = rec
-                changed.append(k)
+            if recs and recs[0] is recs[-1] and _one(recs):  # (a constant's record, in every iteration)
+                changed = _replace_all(R, [a + off for a in anchors], recs[0])
+            else:
+                changed = _replace(R, anchors, off, recs)
             if kind is GEOMETRY or kind is LOOK:
                 ps = [prims[k] for k in changed]
                 if kind is GEOMETRY:
