@@ -28,10 +28,6 @@ ORDER = [
 UPWARD_DEBT = {
     ("charli.kernel.kernel", "charli.render"),            # Kernel.render(), a convenience
     ("charli.lang.load", "charli.kernel.registry"),       # the default registry of read_description
-    ("charli.lang.reparse", "charli.motion.track"),       # tracks are expressions (issue 17 point 1)
-    ("charli.lang.resolve", "charli.motion.track"),
-    ("charli.lang.spans", "charli.motion.track"),
-    ("charli.lang.writer", "charli.motion.track"),
     ("charli.lsp.server", "charli"),                      # the version
     ("charli.motion.cli", "charli.kernel.animation"),     # the command line's own package (point 2)
     ("charli.motion.cli", "charli.kernel.kernel"),
@@ -39,14 +35,10 @@ UPWARD_DEBT = {
     ("charli.scene.declare", "charli.lang.lexer"),
     ("charli.scene.declare", "charli.lang.resolve"),
     ("charli.scene.declare", "charli.lang.syntax"),
-    ("charli.scene.description", "charli.lang.syntax"),   # expressions' one home (point 1)
     ("charli.scene.edit", "charli.lang.resolve"),
-    ("charli.scene.edit", "charli.lang.syntax"),
     ("charli.scene.edit", "charli.lang.writer"),
-    ("charli.scene.edit", "charli.motion.track"),
 }
 CYCLE_DEBT = [
-    {"charli.lang.syntax", "charli.lang.writer", "charli.motion.track", "charli.scene.description"},
     {"charli.lang.include", "charli.lang.resolve", "charli.scene.edit"},
 ]
 

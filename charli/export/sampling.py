@@ -62,12 +62,11 @@ import numpy as np
 
 from ..colour import srgb_to_linear_rgb
 from ..kernel.extent import check_extent
-from ..lang.resolve import walk_expr
-from ..lang.syntax import Pseudo
-from ..motion.track import InterpolatorTrack, Track
+from ..scene.expr import InterpolatorTrack, Pseudo, Track, walk_expr
 from ..kernel.animation import animation_frames, parse_frames  # noqa: F401  (the kernel's, re-exported)
 from ..render.lights import Light, default_rig, placed_lights, without_hemisphere
 from ..scene import description as D
+from ..scene import expr as E
 
 DEFAULT_SURFACE = (0.8, 0.8, 0.8)
 DEFAULT_LINE = (0.08, 0.08, 0.08)
@@ -346,12 +345,12 @@ class Samples:
                         return "LINEAR"
                     if x.id == "frame":
                         found = True
-                elif t is D.VarRef:
+                elif t is E.VarRef:
                     b = x.binding
                     if id(b) not in seen:
                         seen.add(id(b))
                         todo.extend(self._sources.get(id(b), ()))
-                elif t is D.ModelValue and type(x.model) is D.Parameter and id(x.model) not in seen:
+                elif t is E.ModelValue and type(x.model) is D.Parameter and id(x.model) not in seen:
                     seen.add(id(x.model))
                     todo.extend(self._sources.get(id(x.model), ()))
         return "STEP" if found else "LINEAR"
@@ -362,7 +361,7 @@ def _item_exprs(item):
 
     yield from item_exprs(item)
     if type(item) is D.Instance and type(item.model) is D.Parameter:
-        yield D.VarRef(item.model.name, item.model)
+        yield E.VarRef(item.model.name, item.model)
 
 
 def _binding_sources(description) -> dict[int, list]:
@@ -380,7 +379,7 @@ def _binding_sources(description) -> dict[int, list]:
 
     def exprs(e) -> None:
         for x in walk_expr(e):
-            if type(x) is D.ModelValue:
+            if type(x) is E.ModelValue:
                 call(x.model, x.args)
 
     def items(its) -> None:

@@ -23,11 +23,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from ..lang.resolve import is_literal, walk_expr
-from ..lang.syntax import Number, Pseudo
-from ..motion.track import Track
-from ..motion.track import ValuatorTrack
+from ..scene.expr import Number, Pseudo, Track, ValuatorTrack, is_literal, walk_expr
 from ..scene import description as D
+from ..scene import expr as E
 
 
 @dataclass(slots=True, eq=False)
@@ -82,10 +80,10 @@ class Analysis:
                     return True
             elif isinstance(sub, Track):
                 return True
-            elif t is D.VarRef:
+            elif t is E.VarRef:
                 if sub.binding in self.varying:
                     return True
-            elif t is D.ModelValue:
+            elif t is E.ModelValue:
                 if type(sub.model) is D.Node and self.facts[sub.model].varying:
                     return True
                 if type(sub.model) is D.Parameter and sub.model in self.varying:
@@ -227,9 +225,9 @@ def _reads(a: Analysis, facts: NodeFacts, e) -> None:
         return
     for sub in walk_expr(e):
         t = type(sub)
-        if t is D.VarRef:
+        if t is E.VarRef:
             facts.direct_reads.add(sub.binding)
-        elif t is D.ModelValue:
+        elif t is E.ModelValue:
             if type(sub.model) is D.Node:
                 facts.direct_calls.add(sub.model)
                 a._calls.append((sub.model, sub.args or [], facts.node))

@@ -15,23 +15,22 @@ from __future__ import annotations
 import math
 
 from ..errors import CharliError
+from ..scene import expr as E
 
 
 def _constant(e) -> float | None:
     """The value of an expression of numbers and arithmetic, or None when it is not constant
     (a left-deep chain such as a 100,000-term sum is walked down its left operands, not recursed)."""
-    from ..lang import syntax as S
-
     t = type(e)
-    if t is S.Number:
+    if t is E.Number:
         return float(e.value)
-    if t is S.Unary and e.op == "-":
+    if t is E.Unary and e.op == "-":
         v = _constant(e.operand)
         return None if v is None else -v
-    if t is not S.Binary or e.op not in _ARITH:
+    if t is not E.Binary or e.op not in _ARITH:
         return None
     spine = []
-    while type(e) is S.Binary and e.op in _ARITH:
+    while type(e) is E.Binary and e.op in _ARITH:
         spine.append(e)
         e = e.left
     a = _constant(e)
@@ -55,8 +54,8 @@ _ARITH = {"+": lambda a, b: a + b, "-": lambda a, b: a - b, "*": lambda a, b: a 
 def last_cue_time(description, fps: float) -> float | None:
     """The latest constant cue time (seconds) of any interpolation in a description, or None."""
     from .analysis import item_exprs
-    from ..lang.resolve import walk_expr
-    from ..motion.track import InterpolatorTrack
+    from ..scene.expr import walk_expr
+    from ..scene.expr import InterpolatorTrack
     from ..scene.edit import walk_items
 
     last = None

@@ -35,12 +35,11 @@ from typing import Any, Callable
 import numpy as np
 
 from ..errors import MATH_ERRORS, CharliEvaluationError, Source, math_reason
-from ..lang.syntax import Binary, Cue, Number, Point, Pseudo, String, Unary
+from ..scene.expr import Binary, ControllerTrack, Cue, InterpFn, InterpolatorTrack, Number, Point, Pseudo, String, Track, Unary, ValuatorTrack
 from ..motion.interpolation import check_times, interpolate
 from ..motion.table import CueTable
-from ..motion.track import ControllerTrack, InterpFn, InterpolatorTrack, Track
-from ..motion.track import ValuatorTrack
 from ..scene import description as D
+from ..scene import expr as E
 
 
 class ModelRef:
@@ -297,7 +296,7 @@ class Hoisted:
         self.start, self.end = start, end
 
 
-_PURE = (Number, String, D.VarRef, Pseudo)
+_PURE = (Number, String, E.VarRef, Pseudo)
 CHUNK = 64
 """Assignments a generated function holds at most: CPython compiles a long function with many
 jumps in more than linear time, so a deep expression's assignments go into several."""
@@ -316,9 +315,9 @@ def _parts(e) -> list:
         return [e.operand]
     if t is Point:
         return [e.x, e.y, e.z]
-    if t is D.BuiltinCall:
+    if t is E.BuiltinCall:
         return [e.args[0]] if e.builtin.lazy else list(e.args)
-    if t is D.ModelValue:
+    if t is E.ModelValue:
         return list(e.args) if e.args and type(e.model) is not D.Parameter else []
     if t is ControllerTrack:
         return [] if e.index is None else [e.index]
@@ -336,9 +335,9 @@ def _rebuild(e, p: list):
         return Unary(e.op, p[0], e.start, e.end)
     if t is Point:
         return Point(p[0], p[1], p[2], e.start, e.end)
-    if t is D.BuiltinCall:
+    if t is E.BuiltinCall:
         return replace(e, args=[p[0], *e.args[1:]] if e.builtin.lazy else list(p))
-    if t is D.ModelValue:
+    if t is E.ModelValue:
         return replace(e, args=list(p))
     if t is ControllerTrack:
         return replace(e, index=p[0])
@@ -354,7 +353,7 @@ def too_deep(e, limit: int | None = None) -> bool:
     """Whether an expression is nested more than `limit` (`DEEP`) levels deep (found without recursion)."""
     limit = DEEP if limit is None else limit
     t = type(e)
-    if t is Number or t is String or t is D.VarRef:
+    if t is Number or t is String or t is E.VarRef:
         return False
     stack = [(e, 1)]
     while stack:
@@ -385,7 +384,7 @@ def holds_spans(e) -> bool:
     """Whether the compiled code of an expression holds source offsets of its own (to place its errors):
     a plain value's holds none, nor does a constant track's (a cue table, checked at load), so moving
     their spans in the text (`Kernel.update_source`) needs no recompiling."""
-    from ..lang.resolve import is_literal
+    from ..scene.expr import is_literal
 
     if is_literal(e):
         return False
@@ -464,13 +463,13 @@ class ExprCompiler:
 
     @staticmethod
     def is_constant(e) -> bool:
-        from ..lang.resolve import is_literal, walk_expr
+        from ..scene.expr import is_literal, walk_expr
 
         if is_literal(e):
             return True
         for sub in walk_expr(e):
             t = type(sub)
-            if t is D.VarRef or t is Pseudo or t is D.ModelValue or t is Hoisted or isinstance(sub, Track):
+            if t is E.VarRef or t is Pseudo or t is E.ModelValue or t is Hoisted or isinstance(sub, Track):
                 return False
         return True
 
@@ -617,7 +616,7 @@ class ExprCompiler:
             return repr(float(e.value)), "number"
         if t is String:
             return repr(e.value), "string"
-        if t is D.VarRef:
+        if t is E.VarRef:
             b = e.binding
             kind = "number" if type(b) is D.LoopVar else None
             return self.access(b, node), kind
@@ -643,12 +642,12 @@ class ExprCompiler:
             return f"_rt.neg({s}, {e.start}, {e.end})", k
         if t is Binary:
             return self.binary(e, node)
-        if t is D.BuiltinCall and e.builtin.lazy:
+        if t is E.BuiltinCall and e.builtin.lazy:
             fn = self.const(self.rt.builtin(e.builtin.fn, e.name, e.start, e.end, lazy=True))
             first = self.src(e.args[0], node)[0]
             thunks = self.const(tuple(self.scalar(a, node) for a in e.args[1:]))
             return f"{fn}({first}, {thunks}, F, C)", "number"
-        if t is D.BuiltinCall:
+        if t is E.BuiltinCall:
             parts = [self.src(a, node) for a in e.args]
             args = ", ".join(s for s, _ in parts)
             if e.builtin.fn in _total_builtins() and all(k == "number" for _, k in parts):
@@ -656,7 +655,7 @@ class ExprCompiler:
                 return f"{self.const(e.builtin.fn)}({args})", "number"
             fn = self.const(self.rt.builtin(e.builtin.fn, e.name, e.start, e.end))
             return f"{fn}({args})", "number"
-        if t is D.ModelValue:
+        if t is E.ModelValue:
             return self.model_value(e, node), "model"
         if t is ControllerTrack:
             name, channel = repr(e.name), repr(e.channel)
@@ -700,7 +699,7 @@ class ExprCompiler:
             # remainder of an infinite number (`i % 10` of a loop variable, finite, inline)
             if op == "/":
                 return f"({ls} / {rs})", "number"
-            if type(e.left) is D.VarRef and type(e.left.binding) is D.LoopVar:
+            if type(e.left) is E.VarRef and type(e.left.binding) is D.LoopVar:
                 return f"_fmod({ls}, {rs})", "number"
             return f"_rt.remainder({ls}, {rs}, {e.start}, {e.end})", "number"
         kind = "number" if both_numbers else ("point" if "point" in (lk, rk) else None)
@@ -708,7 +707,7 @@ class ExprCompiler:
             return f"_rt.{_ARITH_NAMES[op]}({ls}, {rs}, {e.start}, {e.end})", kind
         return f"_rt.arith({op!r}, {ls}, {rs}, {e.start}, {e.end})", kind
 
-    def model_value(self, e: D.ModelValue, node: D.Node) -> str:
+    def model_value(self, e: E.ModelValue, node: D.Node) -> str:
         args = "(" + "".join(self.src(a, node)[0] + ", " for a in e.args or ()) + ")"
         if type(e.model) is D.Parameter:
             return self.access(e.model, node)  # a parameter already holding a model

@@ -37,10 +37,9 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 from ..errors import CharliError
-from ..lang import syntax as S
-from ..lang.resolve import is_literal
+from ..scene import expr as E
+from ..scene.expr import ValuatorTrack, is_literal
 from ..lang.writer import write_expr
-from ..motion.track import ValuatorTrack
 from ..scene import description as D
 from ..scene import declare, edit
 from .analysis import plain_statement
@@ -140,7 +139,7 @@ def keeps_facts(change) -> bool:
 
 
 def _plain_args(args) -> bool:
-    return args is None or all(type(a) is S.Number or is_literal(a) for a in args)
+    return args is None or all(type(a) is E.Number or is_literal(a) for a in args)
 
 
 class EditingMixin:
@@ -419,7 +418,7 @@ class EditingMixin:
         old = edit.get_at(root, steps)
         if type(old) is ValuatorTrack:
             raise CharliError("that number is already bound to a valuator")
-        if type(old) is not S.Number:
+        if type(old) is not E.Number:
             raise CharliError(f"a valuator replaces a number, and `{write_expr(old)}` is not one: address a "
                               "number inside it (part=, cue=) or set the expression")
         key = (id(slot.holder), slot.attr)
@@ -451,7 +450,7 @@ class EditingMixin:
         current = getattr(session.holder, session.attr)
         final = list(current) if isinstance(current, list) else current
         for v in session.valuators:
-            number = S.Number(v.track.value, v.track.start, v.track.end)
+            number = E.Number(v.track.value, v.track.start, v.track.end)
             if v._index is None:
                 final = edit.replace_at(final, v._steps, number)
             else:

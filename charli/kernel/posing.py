@@ -35,9 +35,9 @@ from typing import Any
 import numpy as np
 
 from ..errors import CharliError
-from ..lang import syntax as S
+from ..scene import expr as E
 from ..lang.writer import fmt_number, write_expr
-from ..motion.track import InterpolatorTrack
+from ..scene.expr import InterpolatorTrack
 from ..scene import description as D
 from ..scene import edit
 from .realisation import PRIMITIVE, PUSH, TRANSFORM
@@ -356,38 +356,38 @@ def _set(address: Address, steps: tuple, new, old) -> SetExpression:
 def _shifted(expr, now: float, delta: float, instant: Instant) -> tuple[tuple, Any, Any]:
     """(steps, new part, old part): the part of an argument a move or turn by `delta` rewrites."""
     t = type(expr)
-    if t is S.Number:
+    if t is E.Number:
         return (), _number(expr.value + delta), expr
     if t is InterpolatorTrack:
         keyed = _keyed(expr, now + delta, instant)
         if keyed is not None:
             return keyed
-    if t is S.Binary and expr.op in "+-" and type(expr.right) is S.Number:
+    if t is E.Binary and expr.op in "+-" and type(expr.right) is E.Number:
         sign = 1 if expr.op == "+" else -1
         return (("right", 0),), _number(expr.right.value + sign * delta), expr.right
     op = "+" if delta > 0 else "-"
-    return (), S.Binary(op, expr, _number(abs(delta))), expr
+    return (), E.Binary(op, expr, _number(abs(delta))), expr
 
 
 def _factored(expr, now: float, f: float, instant: Instant) -> tuple[tuple, Any, Any]:
     """(steps, new part, old part): the part of an argument a scale by `f` rewrites."""
     t = type(expr)
-    if t is S.Number:
+    if t is E.Number:
         return (), _number(expr.value * f), expr
     if t is InterpolatorTrack:
         keyed = _keyed(expr, now * f, instant)
         if keyed is not None:
             return keyed
-    if t is S.Binary and expr.op == "*" and type(expr.right) is S.Number:
+    if t is E.Binary and expr.op == "*" and type(expr.right) is E.Number:
         return (("right", 0),), _number(expr.right.value * f), expr.right
-    return (), S.Binary("*", expr, _number(f)), expr
+    return (), E.Binary("*", expr, _number(f)), expr
 
 
 def _keyed(track, value: float, instant: Instant) -> tuple[tuple, Any, Any] | None:
     """A cue at the instant taking `value`: the cue there gets it, else one is inserted (None when the
     cues' times or values are not plain: the argument is offset instead)."""
     times = [cue_seconds(c, instant.fps) for c in track.cues]
-    if any(t is None for t in times) or any(type(c.value) is not S.Number for c in track.cues):
+    if any(t is None for t in times) or any(type(c.value) is not E.Number for c in track.cues):
         return None
     for i, (c, t) in enumerate(zip(track.cues, times)):
         same = (round(constant_value(c.time)) == instant.frame if c.unit == "frame"
@@ -396,8 +396,8 @@ def _keyed(track, value: float, instant: Instant) -> tuple[tuple, Any, Any] | No
             return (("cue", i),), _number(value), c.value
     i = sum(1 for t in times if t < instant.time)
     unit = track.cues[max(0, i - 1)].unit
-    when = S.Number(float(instant.frame) if unit == "frame" else round(instant.time, DIGITS))
-    cue = S.Cue(_number(value), when, unit)
+    when = E.Number(float(instant.frame) if unit == "frame" else round(instant.time, DIGITS))
+    cue = E.Cue(_number(value), when, unit)
     cues = [*track.cues[:i], cue, *track.cues[i:]]
     fns = list(track.fns)
     if i == 0:
@@ -422,12 +422,12 @@ def constant_value(expr, given: dict | None = None) -> float | None:
     """The value of an expression of numbers and variables (read from their initialisers, or `given`:
     variable -> value), or None when it reads anything else (a parameter, a loop variable, `time`)."""
     t = type(expr)
-    if t is S.Number:
+    if t is E.Number:
         return float(expr.value)
-    if t is S.Unary and expr.op == "-":
+    if t is E.Unary and expr.op == "-":
         v = constant_value(expr.operand, given)
         return None if v is None else -v
-    if t is S.Binary and expr.op in "+-*/%^":
+    if t is E.Binary and expr.op in "+-*/%^":
         a, b = constant_value(expr.left, given), constant_value(expr.right, given)
         if a is None or b is None:
             return None
@@ -438,12 +438,12 @@ def constant_value(expr, given: dict | None = None) -> float | None:
         except (ZeroDivisionError, OverflowError, ValueError):
             return None
         return v if isinstance(v, float) and math.isfinite(v) else None
-    if t is D.VarRef and type(expr.binding) is D.Variable:
+    if t is E.VarRef and type(expr.binding) is D.Variable:
         var = expr.binding
         if given is not None and var in given:
             return given[var]
         return constant_value(var.init, given) if var.init is not None else None
-    if t is D.BuiltinCall and not getattr(expr.builtin, "lazy", False):
+    if t is E.BuiltinCall and not getattr(expr.builtin, "lazy", False):
         args = [constant_value(a, given) for a in expr.args]
         if any(a is None for a in args):
             return None
@@ -458,7 +458,7 @@ def constant_value(expr, given: dict | None = None) -> float | None:
 def _variables(expr, out: list) -> list:
     """The variables an expression reads, directly or through initialisers, in the order written."""
     for sub in walk(expr):
-        if type(sub) is D.VarRef and type(sub.binding) is D.Variable and sub.binding not in out:
+        if type(sub) is E.VarRef and type(sub.binding) is D.Variable and sub.binding not in out:
             out.append(sub.binding)
             if sub.binding.init is not None:
                 _variables(sub.binding.init, out)
@@ -481,7 +481,7 @@ def assigned(description) -> set:
 def cue_handle(description, cue, fps: float) -> dict:
     """How a cue's time can be moved: "number" (its time is written as one), "variable" (its time is an
     expression of a variable, which moves it: `variable` names it), or "fixed" (neither)."""
-    if type(cue.time) is S.Number:
+    if type(cue.time) is E.Number:
         return {"kind": "number"}
     if cue_seconds(cue, fps) is None:
         return {"kind": "fixed"}
@@ -492,7 +492,7 @@ def cue_handle(description, cue, fps: float) -> dict:
 def _solvable(description, expr) -> D.Variable | None:
     busy = assigned(description)
     for var in _variables(expr, []):
-        if type(var.init) is S.Number and id(var) not in busy:
+        if type(var.init) is E.Number and id(var) not in busy:
             return var
     return None
 
@@ -505,7 +505,7 @@ def plan_cue_time(description, address: Address, cue_index: int, seconds: float,
         raise CharliError("there is no such cue here")
     cue = track.cues[cue_index]
     wanted = float(round(seconds * fps)) if cue.unit == "frame" else _on_frame(seconds, fps)
-    if type(cue.time) is S.Number:
+    if type(cue.time) is E.Number:
         op = SetExpression(address.inside(("time", cue_index)), _number(wanted), cue.time.start, cue.time.end)
         given = None
         times = [wanted if k == cue_index else constant_value(c.time) for k, c in enumerate(track.cues)]
@@ -609,9 +609,9 @@ def cues_of(description, track: InterpolatorTrack, fps: float) -> list[dict]:
 
 
 # ---------------------------------------------------------------------------- writing numbers
-def _number(v: float) -> S.Number:
+def _number(v: float) -> E.Number:
     v = round(float(v), DIGITS)
-    return S.Number(0.0 if v == 0 else v)
+    return E.Number(0.0 if v == 0 else v)
 
 
 def _plain(v: float) -> str:

@@ -14,8 +14,9 @@ import math
 from operator import itemgetter
 
 from ..errors import CharliError, CharliEvaluationError
-from ..lang.syntax import Number, Point, Pseudo, String
+from ..scene.expr import Number, Point, Pseudo, String
 from ..scene import description as D
+from ..scene import expr as E
 from ..types.base import REQUIRED
 from .analysis import Analysis, analyse, item_exprs, plain_statement
 from .codegen import ExprCompiler, ModelRef, Runtime
@@ -462,13 +463,13 @@ class Program:
         if t is D.Instance:
             if type(item.model) is not D.Node or facts[item.model].writes_outer:
                 return False
-        from ..lang.resolve import is_literal, walk_expr
+        from ..scene.expr import is_literal, walk_expr
 
         for e in item_exprs(item):
             if is_literal(e):
                 continue
             for sub in walk_expr(e):
-                if type(sub) is D.ModelValue and type(sub.model) is D.Node and facts[sub.model].writes_outer:
+                if type(sub) is E.ModelValue and type(sub.model) is D.Node and facts[sub.model].writes_outer:
                     return False
         return True
 
@@ -498,7 +499,7 @@ class Program:
             ancestors.add(n)
             n = n.parent
 
-        from ..lang.resolve import is_literal, walk_expr
+        from ..scene.expr import is_literal, walk_expr
 
         def visit(its: list[D.Item]) -> None:
             for it in its:
@@ -509,11 +510,11 @@ class Program:
                     if is_literal(e):
                         continue
                     for sub in walk_expr(e):
-                        if type(sub) is D.VarRef:
+                        if type(sub) is E.VarRef:
                             reads[sub.binding] = True
                         elif type(sub) is Pseudo and sub.id == "limit":
                             reach.add(node)  # the run reads this node's recursion counter
-                        elif type(sub) is D.ModelValue and type(sub.model) is D.Node:
+                        elif type(sub) is E.ModelValue and type(sub.model) is D.Node:
                             reach.add(sub.model)
                             reach.update(a.facts[sub.model].reach)
                 if t is D.Instance and type(it.model) is D.Node:
@@ -695,7 +696,7 @@ class Program:
 
     def reads(self, exprs, node: D.Node) -> frozenset:
         """The slots of the node's own activation record that expressions read."""
-        from ..lang.resolve import is_literal, walk_expr
+        from ..scene.expr import is_literal, walk_expr
 
         a = self.analysis
         found = set()
@@ -703,9 +704,9 @@ class Program:
             if is_literal(e):
                 continue
             for sub in walk_expr(e):
-                if type(sub) is D.VarRef and a.owner.get(sub.binding) is node:
+                if type(sub) is E.VarRef and a.owner.get(sub.binding) is node:
                     found.add(a.slot[sub.binding])
-                elif type(sub) is D.ModelValue and type(sub.model) is D.Parameter:
+                elif type(sub) is E.ModelValue and type(sub.model) is D.Parameter:
                     found.add(a.slot[sub.model])
         return frozenset(found)
 
@@ -715,14 +716,14 @@ class Program:
         env = self.analysis.facts[node].env
         if not env:
             return ()
-        from ..lang.resolve import is_literal, walk_expr
+        from ..scene.expr import is_literal, walk_expr
 
         found = set()
         for e in exprs:
             if is_literal(e):
                 continue
             for sub in walk_expr(e):
-                if type(sub) is D.VarRef and sub.binding in env:
+                if type(sub) is E.VarRef and sub.binding in env:
                     found.add(self.analysis.slot[sub.binding])
         return tuple(sorted(found))
 

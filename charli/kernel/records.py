@@ -38,7 +38,7 @@ def expr_span(e, default: tuple[int, int]) -> tuple[int, int]:
 def unplaced_span(at, default: tuple[int, int]) -> tuple[int, int]:
     """Where an error without a position from evaluating a statement's or modifier's arguments goes:
     the argument, when only one is not a constant (only such can fail), else `default`."""
-    from ..lang.resolve import is_literal
+    from ..scene.expr import is_literal
 
     varying = [a for a in getattr(at, "args", None) or () if not is_literal(a)]
     return expr_span(varying[0], default) if len(varying) == 1 else default

@@ -44,7 +44,7 @@ from dataclasses import dataclass
 
 from ..errors import CharliError, Source
 from ..lang import reparse
-from ..lang import syntax as S
+from ..scene import expr as E
 from ..lang.spans import SpanIndex
 from ..lang.load import read_description
 from ..lang.resolve import Resolver, scope_for, walk_expr
@@ -301,7 +301,7 @@ def _index(kernel) -> SpanIndex:
 
 def _holds(x) -> bool:
     """Whether the compiled code of a statement (or an expression) holds its spans."""
-    return holds_spans(x) if isinstance(x, S.Expr) else not _span_free(x)
+    return holds_spans(x) if isinstance(x, E.Expr) else not _span_free(x)
 
 
 def _read(kernel, text: str):

@@ -25,8 +25,9 @@ from typing import Callable
 
 import numpy as np
 
-from ..lang.syntax import Binary, Number, Unary
+from ..scene.expr import Binary, Number, Unary
 from ..scene import description as D
+from ..scene import expr as E
 
 MAX_NODES = 200
 """Expressions larger than this are evaluated iteration by iteration (and a walk of them stays shallow)."""
@@ -79,27 +80,27 @@ class _Compiler:
 
     def reads_lane(self, e) -> bool:
         """Whether the expression reads a lane (remembered for each node walked)."""
-        from ..lang.resolve import walk_expr
+        from ..scene.expr import walk_expr
 
         hit = self.memo.get(id(e))
         if hit is None:
             hit = False
             for sub in walk_expr(e):
-                if type(sub) is D.VarRef and self.lane_of(sub) is not None:
+                if type(sub) is E.VarRef and self.lane_of(sub) is not None:
                     hit = True
                     break
             self.memo[id(e)] = hit
         return hit
 
     def count(self, e) -> None:
-        from ..lang.resolve import walk_expr
+        from ..scene.expr import walk_expr
 
         for _ in walk_expr(e):
             self.nodes += 1
             if self.nodes > MAX_NODES:
                 raise _Refused
 
-    def lane_of(self, ref: D.VarRef) -> str | None:
+    def lane_of(self, ref: E.VarRef) -> str | None:
         a = self.ec.analysis
         if a.owner.get(ref.binding) is not self.node:
             return None
@@ -117,7 +118,7 @@ class _Compiler:
         t = type(e)
         if t is Number:
             return repr(float(e.value))
-        if t is D.VarRef:
+        if t is E.VarRef:
             lane = self.lane_of(e)
             if lane is not None:
                 return lane
@@ -148,7 +149,7 @@ class _Compiler:
             if op == "|":
                 return f"((({a}) != 0.0) | (({b}) != 0.0)) * 1.0"
             raise _Refused  # ^: NumPy's power is not the scalar one to the bit
-        if t is D.BuiltinCall and not e.builtin.lazy:
+        if t is E.BuiltinCall and not e.builtin.lazy:
             name = self.builtins.get(e.builtin.fn)
             if name is None or len(e.args) != 1:
                 raise _Refused

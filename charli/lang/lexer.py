@@ -35,6 +35,7 @@ from itertools import compress
 import numpy as np
 
 from ..errors import MAX_ERRORS, CharliSyntaxError, ErrorList, Source
+from ..scene.expr import quote  # noqa: F401  (the inverse of unquote)
 
 KEYWORDS = frozenset(
     "def end var control include limit if else for to cast prototype at sec frame time eq neq leq geq".split()
@@ -218,8 +219,3 @@ def unquote(token: str) -> str:
     if "\\" not in body:
         return body
     return re.sub(r"\\(.)", r"\1", body)
-
-
-def quote(value: str) -> str:
-    """A string literal for `value` (the inverse of `unquote`)."""
-    return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 from ..errors import MAX_ERRORS, CharliErrors, CharliSyntaxError, ErrorList, Source
 from . import syntax as S
+from ..scene import expr as E
 import re
 
 from .lexer import EOF, NAME, NUMBER, STATEMENT, STRING, Tokens, tokenize, unquote
@@ -416,7 +417,7 @@ class Parser:
         from its text, with what reading it token by token would give."""
         text = self.texts[i]
         base = self.starts[i]
-        names, values, Number = self.names, self.values, S.Number
+        names, values, Number = self.names, self.values, E.Number
         match = _PLAIN_CALL.match
         calls = []
         pos = 0
@@ -509,10 +510,10 @@ class Parser:
         nxt = self.cast() if self.kinds[self.i] == "cast" else None
         return S.CastSpec(self.texts[target], modifiers, nxt, start, self.end_of(self.i - 1))
 
-    def args(self) -> list[S.Expr]:
+    def args(self) -> list[E.Expr]:
         kinds = self.kinds
         i = self.i + 1  # (
-        out: list[S.Expr] = []
+        out: list[E.Expr] = []
         if kinds[i] != ")":
             ends = _ARG_END
             while True:
@@ -541,7 +542,7 @@ class Parser:
         return out
 
     # -------------------------------------------------------------------- expressions
-    def number(self, i: int) -> S.Number:
+    def number(self, i: int) -> E.Number:
         text = self.texts[i]
         start = self.starts[i]
         value = self.values.get(text)
@@ -551,7 +552,7 @@ class Parser:
                 self.error(f"the number {text} is too large", i)
             else:
                 self.values[text] = value
-        return S.Number(value, start, start + len(text))
+        return E.Number(value, start, start + len(text))
 
     def known(self, i: int) -> bool:
         """Whether number token `i` has a value (it has, unless it is too large: `number` reports it)."""
@@ -573,7 +574,7 @@ class Parser:
             neg = self.negated[value] = -value
         return neg
 
-    def expr(self, min_prec: int = 1) -> S.Expr:
+    def expr(self, min_prec: int = 1) -> E.Expr:
         kinds = self.kinds
         i = self.i
         # fast path: a lone number (the commonest expression in baked captures)
@@ -589,9 +590,9 @@ class Parser:
                 return left
             self.i += 1
             right = self.expr(prec + 1)
-            left = S.Binary("=" if op == "eq" else op, left, right, left.start, right.end)
+            left = E.Binary("=" if op == "eq" else op, left, right, left.start, right.end)
 
-    def unary(self) -> S.Expr:
+    def unary(self) -> E.Expr:
         k = self.kinds[self.i]
         if k == "-" or k == "!":
             start = self.starts[self.i]
@@ -599,19 +600,19 @@ class Parser:
             self.nest()
             operand = self.unary()
             self.depth -= 1
-            if k == "-" and type(operand) is S.Number:
-                return S.Number(self.negate(operand.value), start, operand.end)
-            return S.Unary(k, operand, start, operand.end)
+            if k == "-" and type(operand) is E.Number:
+                return E.Number(self.negate(operand.value), start, operand.end)
+            return E.Unary(k, operand, start, operand.end)
         base = self.primary()
         if self.kinds[self.i] == "^":
             self.i += 1
             self.nest()
             exponent = self.unary()
             self.depth -= 1
-            return S.Binary("^", base, exponent, base.start, exponent.end)
+            return E.Binary("^", base, exponent, base.start, exponent.end)
         return base
 
-    def primary(self) -> S.Expr:
+    def primary(self) -> E.Expr:
         i = self.i
         k = self.kinds[i]
         text = self.texts[i]
@@ -625,16 +626,16 @@ class Parser:
                 self.nest()
                 args = self.args()
                 self.depth -= 1
-                return S.CallExpr(text, args, start, self.end_of(self.i - 1))
+                return E.CallExpr(text, args, start, self.end_of(self.i - 1))
             if self.kinds[i + 1] == ".":
                 return self.channel(text, start)
-            return S.Name(text, start, start + len(text))
+            return E.Name(text, start, start + len(text))
         if k == STRING:
             self.i = i + 1
-            return S.String(unquote(text), start, start + len(text))
+            return E.String(unquote(text), start, start + len(text))
         if k in ("time", "frame", "limit"):
             self.i = i + 1
-            return S.Pseudo(k, start, start + len(text))
+            return E.Pseudo(k, start, start + len(text))
         if k == "(":
             self.i = i + 1
             self.nest()
@@ -648,7 +649,7 @@ class Parser:
             return self.interp()
         raise self.error(f"expected an expression, found {describe(k, text)}")
 
-    def channel(self, controller: str, start: int) -> S.ChannelRef:
+    def channel(self, controller: str, start: int) -> E.ChannelRef:
         """`controller.channel` or `controller.channel[index]` (the controller's name is read)."""
         self.i += 1  # the `.`
         ch_i = self.expect(NAME, f"the name of a channel of `{controller}` after `.`")
@@ -660,9 +661,9 @@ class Parser:
             index = self.expr()
             self.depth -= 1
             end = self.end_of(self.expect("]", "`]` to close the index"))
-        return S.ChannelRef(controller, self.texts[ch_i], index, start, end)
+        return E.ChannelRef(controller, self.texts[ch_i], index, start, end)
 
-    def point(self) -> S.Point:
+    def point(self) -> E.Point:
         start = self.starts[self.i]
         self.i += 1
         self.nest()
@@ -678,17 +679,17 @@ class Parser:
             raise self.error(f"expected `>` to close the point, found "
                              f"{describe(self.kinds[self.i], self.texts[self.i])}", hint=hint)
         self.i += 1
-        return S.Point(x, y, z, start, self.end_of(self.i - 1))
+        return E.Point(x, y, z, start, self.end_of(self.i - 1))
 
-    def interp(self) -> S.Interp:
+    def interp(self) -> E.Interp:
         start = self.starts[self.i]
         self.i += 1
         self.nest()
         cues = [self.cue()]
-        fns: list[S.FnSpec] = []
+        fns: list[E.FnSpec] = []
         kinds, texts, starts = self.kinds, self.texts, self.starts
         values, names, operators = self.values, self.names, _OPERATORS
-        Number, Cue, FnSpec = S.Number, S.Cue, S.FnSpec
+        Number, Cue, FnSpec = E.Number, E.Cue, E.FnSpec
         while kinds[self.i] != "}":
             i = self.i
             if kinds[i] == NAME and kinds[i + 1] != "(":
@@ -731,17 +732,17 @@ class Parser:
             raise self.error("an interpolation needs at least two cues", self.i,
                              hint="write { 0 at 0 sec linear 1 at 2 sec }")
         self.i += 1
-        return S.Interp(cues, fns, start, self.end_of(self.i - 1))
+        return E.Interp(cues, fns, start, self.end_of(self.i - 1))
 
-    def fn_spec(self) -> S.FnSpec:
+    def fn_spec(self) -> E.FnSpec:
         i = self.i
         self.i += 1
         text = self.texts[i]
         name = self.names.setdefault(text, text)
-        args: list[S.Expr] = []
+        args: list[E.Expr] = []
         if self.kinds[self.i] != "(":
             start = self.starts[i]
-            return S.FnSpec(name, args, start, start + len(text))
+            return E.FnSpec(name, args, start, start + len(text))
         if self.kinds[self.i] == "(":
             save = self.i
             saved_errors = len(self.errors)
@@ -754,13 +755,13 @@ class Parser:
                 del self.errors[saved_errors:]
                 self.i = save
                 args = []
-        return S.FnSpec(name, args, self.starts[i], self.end_of(self.i - 1))
+        return E.FnSpec(name, args, self.starts[i], self.end_of(self.i - 1))
 
-    def cue(self) -> S.Cue:
+    def cue(self) -> E.Cue:
         kinds = self.kinds
         i = self.i
         if kinds[i] == NUMBER and kinds[i + 1] == "at":  # fast paths: a number, as baked cues are
-            value: S.Expr = self.number(i)
+            value: E.Expr = self.number(i)
             i += 2
         elif kinds[i] == "-" and kinds[i + 1] == NUMBER and kinds[i + 2] == "at":
             value = self.number(i + 1)
@@ -791,7 +792,7 @@ class Parser:
                 self.expect("sec", "`sec` after the cue's time (or write `at frame N`)")
             unit = "sec"
         j = self.i - 1
-        return S.Cue(value, time, unit, value.start, self.starts[j] + len(self.texts[j]))
+        return E.Cue(value, time, unit, value.start, self.starts[j] + len(self.texts[j]))
 
 
 def parse(source: Source, errors: list | None = None) -> S.Script:

@@ -31,9 +31,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import CharliError, Source
-from ..motion.track import ControllerTrack, InterpolatorTrack, ValuatorTrack
+from ..scene.expr import ControllerTrack, InterpolatorTrack, ValuatorTrack
 from ..scene import description as D
-from . import syntax as S
+from ..scene import expr as E
 from .lexer import EOF, tokenize
 from .parser import Parser, _Bail
 
@@ -323,18 +323,18 @@ def shift_expr(e, delta: int) -> None:
         x = stack.pop()
         t = type(x)
         x.start += delta
-        if t is S.Number:
+        if t is E.Number:
             continue
         x.end += delta
-        if t is S.Binary:
+        if t is E.Binary:
             stack += (x.left, x.right)
-        elif t is S.Unary:
+        elif t is E.Unary:
             stack.append(x.operand)
-        elif t is S.Point:
+        elif t is E.Point:
             stack += (x.x, x.y, x.z)
-        elif t is D.BuiltinCall:
+        elif t is E.BuiltinCall:
             stack += x.args
-        elif t is D.ModelValue:
+        elif t is E.ModelValue:
             stack += x.args or ()
         elif t is ControllerTrack:
             if x.index is not None:
@@ -346,5 +346,5 @@ def shift_expr(e, delta: int) -> None:
                 stack += (c.value, c.time)
             for f in x.fns:  # (a function's own span is its first use's: not moved, see the resolver)
                 stack += f.args
-        elif t is ValuatorTrack or t is S.String or t is S.Pseudo or t is D.VarRef:
+        elif t is ValuatorTrack or t is E.String or t is E.Pseudo or t is E.VarRef:
             pass

@@ -18,12 +18,11 @@ so one run reports them all.
 from __future__ import annotations
 
 from ..errors import CharliArityError, CharliError, CharliNameError, Source, did_you_mean
-from ..motion.track import ControllerTrack, InterpFn, InterpolatorTrack
 from ..scene import description as D
+from ..scene import expr as E
+from ..scene.expr import ControllerTrack, InterpFn, InterpolatorTrack, fmt_number, kind_of, quote, walk_expr, write_expr
 from ..types.base import Param, arity
 from . import syntax as S
-from .lexer import quote
-from .writer import fmt_number, write_expr
 
 _CATEGORY_NOUN = {"primitive": "a primitive", "transform": "a transform", "attribute": "an attribute",
                   "operation": "an operation"}
@@ -57,42 +56,6 @@ class Scope:
         return out
 
 
-def kind_of(expr: S.Expr) -> str | None:
-    """The kind of value an expression evidently has ("number", "point", "string", "model"), or None."""
-    t = type(expr)
-    if t is S.Number or t is S.Pseudo or t is D.BuiltinCall or t is S.Unary:
-        return "number"
-    if t is S.Point:
-        return "point"
-    if t is S.String:
-        return "string"
-    if t is D.ModelValue:
-        return "model"
-    if t is S.Binary:
-        # arithmetic: the kinds of the operands, from the innermost left one out (no recursion
-        # down a 100,000-term sum)
-        spine = []
-        while type(expr) is S.Binary and expr.op in ("+", "-", "*", "/"):
-            spine.append(expr)
-            expr = expr.left
-        if not spine:
-            return "number"
-        kind = kind_of(expr)
-        for b in reversed(spine):
-            kinds = {kind, kind_of(b.right)}
-            kind = "point" if "point" in kinds else "number" if kinds == {"number"} else None
-        return kind
-    if t is InterpolatorTrack:
-        for c in expr.cues:
-            if type(c.value) is not S.Number:
-                break
-        else:
-            return "number"
-        kinds = {kind_of(c.value) for c in expr.cues}
-        return kinds.pop() if len(kinds) == 1 else None
-    return None
-
-
 def signature_text(params: tuple[Param, ...]) -> str:
     parts = []
     for p in params:
@@ -123,7 +86,7 @@ class Resolver:
         self.consume = consume
         self.includer = includer
         self.found_files: dict[int, str] = {}  # id of an include statement -> the file it named
-        self.model_uses: list[tuple[D.Instance | D.ModelValue, D.Node]] = []
+        self.model_uses: list[tuple[D.Instance | E.ModelValue, D.Node]] = []
         self.signatures: dict = {}  # type -> (fewest, most, whether any number fits every parameter)
         self.plain_fns: dict[str, InterpFn] = {}  # interpolation functions used without arguments
 
@@ -343,12 +306,12 @@ class Resolver:
         return D.Cast(spec.target, modifiers, nxt, spec.start, spec.end)
 
     # -------------------------------------------------------------------- arguments
-    def args(self, args: list[S.Expr] | None, scope: Scope) -> list[S.Expr] | None:
+    def args(self, args: list[E.Expr] | None, scope: Scope) -> list[E.Expr] | None:
         """The resolved arguments: the syntax tree's own list when each resolves to itself (numbers,
         strings, points of them), as the nodes are shared; else a new list."""
         if args is None:
             return None
-        Number = S.Number
+        Number = E.Number
         for a in args:
             if type(a) is not Number:
                 break
@@ -365,7 +328,7 @@ class Resolver:
                 out.append(r)
         return args if out is None else out
 
-    def check_args(self, stype, name: str, args: list[S.Expr] | None, start: int, end: int) -> None:
+    def check_args(self, stype, name: str, args: list[E.Expr] | None, start: int, end: int) -> None:
         params = stype.params
         sig = self.signatures.get(stype)
         if sig is None:
@@ -375,7 +338,7 @@ class Resolver:
         n = len(args) if args else 0
         if numbers and lo <= n and (hi is None or n <= hi):  # (numbers, the commonest arguments, fit)
             for arg in args or ():
-                if type(arg) is not S.Number:
+                if type(arg) is not E.Number:
                     break
             else:
                 return
@@ -390,7 +353,7 @@ class Resolver:
             if k is not None and k != p.kind:
                 self.error(CharliArityError, f"argument {i + 1} of `{name}` ({p.name}) must be "
                            f"{_article(p.kind)}, not {_article(k)}", arg.start, arg.end)
-            elif p.choices and type(arg) is S.String and arg.value not in p.choices:
+            elif p.choices and type(arg) is E.String and arg.value not in p.choices:
                 self.error(CharliArityError, f"argument {i + 1} of `{name}` must be one of "
                            + ", ".join(f'"{c}"' for c in p.choices) + f', not "{arg.value}"',
                            arg.start, arg.end, hint=did_you_mean(arg.value, p.choices))
@@ -414,55 +377,55 @@ class Resolver:
                                    f"model, not {_article(k)}", arg.start, arg.end)
 
     # -------------------------------------------------------------------- expressions
-    def expr(self, e: S.Expr, scope: Scope) -> S.Expr:
+    def expr(self, e: E.Expr, scope: Scope) -> E.Expr:
         t = type(e)
-        if t is S.Number or t is S.String:
+        if t is E.Number or t is E.String:
             return e
-        if t is S.Name:
+        if t is E.Name:
             return self.name(e, scope)
-        if t is S.Binary:
+        if t is E.Binary:
             return self.binary(e, scope)
-        if t is S.Unary:
+        if t is E.Unary:
             operand = self.expr(e.operand, scope)
-            return e if operand is e.operand else S.Unary(e.op, operand, e.start, e.end)
-        if t is S.Point:
+            return e if operand is e.operand else E.Unary(e.op, operand, e.start, e.end)
+        if t is E.Point:
             x, y, z = self.expr(e.x, scope), self.expr(e.y, scope), self.expr(e.z, scope)
             if x is e.x and y is e.y and z is e.z:
                 return e
-            return S.Point(x, y, z, e.start, e.end)
-        if t is S.Pseudo:
+            return E.Point(x, y, z, e.start, e.end)
+        if t is E.Pseudo:
             if e.id == "limit" and scope.node.parent is None:
                 self.error(CharliNameError, "`limit` is the recursion counter of a definition: it has no "
                            "value outside one", e.start, e.end)
             return e
-        if t is S.CallExpr:
+        if t is E.CallExpr:
             return self.call_expr(e, scope)
-        if t is S.ChannelRef:
+        if t is E.ChannelRef:
             return self.channel(e, scope)
-        if t is S.Interp:
+        if t is E.Interp:
             return self.interp(e, scope)
         raise TypeError(f"unknown expression {e!r}")  # a bug in the parser, not user input
 
-    def binary(self, e: S.Binary, scope: Scope) -> S.Expr:
+    def binary(self, e: E.Binary, scope: Scope) -> E.Expr:
         """`a op b`, a left-deep chain (`1 + 2 + ... + n`) walked down its left operands and
         resolved from the innermost out, so that a 100,000-term sum needs no deep recursion."""
         spine = []
-        while type(e) is S.Binary:
+        while type(e) is E.Binary:
             spine.append(e)
             e = e.left
         left = self.expr(e, scope)
         for b in reversed(spine):
             right = self.expr(b.right, scope)
-            left = b if left is b.left and right is b.right else S.Binary(b.op, left, right, b.start, b.end)
+            left = b if left is b.left and right is b.right else E.Binary(b.op, left, right, b.start, b.end)
         return left
 
-    def name(self, e: S.Name, scope: Scope) -> S.Expr:
+    def name(self, e: E.Name, scope: Scope) -> E.Expr:
         binding = scope.lookup(e.id)
         t = type(binding)
         if t is D.Variable or t is D.Parameter or t is D.LoopVar:
-            return D.VarRef(e.id, binding, e.start, e.end)
+            return E.VarRef(e.id, binding, e.start, e.end)
         if t is D.Node:
-            value = D.ModelValue(e.id, binding, None, e.start, e.end)
+            value = E.ModelValue(e.id, binding, None, e.start, e.end)
             self.check_model_arity(binding, None, e.start, e.end)
             return value
         reg = self.registry
@@ -476,12 +439,12 @@ class Resolver:
             self.unknown(e.id, e.start, e.end, scope, "variable")
         return e
 
-    def call_expr(self, e: S.CallExpr, scope: Scope) -> S.Expr:
+    def call_expr(self, e: E.CallExpr, scope: Scope) -> E.Expr:
         args = [self.expr(a, scope) for a in e.args]
         binding = scope.lookup(e.name)
         if type(binding) is D.Node:
             self.check_model_arity(binding, args, e.start, e.end)
-            value = D.ModelValue(e.name, binding, args, e.start, e.end)
+            value = E.ModelValue(e.name, binding, args, e.start, e.end)
             self.model_uses.append((value, binding))
             return value
         if binding is not None:
@@ -501,7 +464,7 @@ class Resolver:
                 k = kind_of(a)
                 if k is not None and k != "number":
                     self.error(CharliArityError, f"`{e.name}` takes numbers, not {_article(k)}", a.start, a.end)
-            return D.BuiltinCall(e.name, builtin, args, e.start, e.end)
+            return E.BuiltinCall(e.name, builtin, args, e.start, e.end)
         stype = self.registry.statement_type(e.name)
         if stype is not None:
             self.error(CharliNameError, f"`{e.name}` is {_CATEGORY_NOUN[stype.category]}: it is a statement, "
@@ -511,9 +474,9 @@ class Resolver:
                          extra_names=self.registry.builtins)
         return e
 
-    def interp(self, e: S.Interp, scope: Scope) -> InterpolatorTrack:
+    def interp(self, e: E.Interp, scope: Scope) -> InterpolatorTrack:
         cues = e.cues
-        Number = S.Number
+        Number = E.Number
         plain = True
         for k, c in enumerate(cues):
             if type(c.value) is Number and type(c.time) is Number:  # (baked cues: nothing to resolve)
@@ -524,7 +487,7 @@ class Resolver:
             if value is not c.value or time is not c.time:
                 if cues is e.cues:
                     cues = list(cues)
-                cues[k] = S.Cue(value, time, c.unit, c.start, c.end)
+                cues[k] = E.Cue(value, time, c.unit, c.start, c.end)
         fns = []
         shared_fns = self.plain_fns
         for f in e.fns:
@@ -561,13 +524,13 @@ class Resolver:
         self.check_args(kind, c.kind, args, c.kind_start, c.end if not c.args else c.args[-1].end + 1)
         for a in args:
             for sub in walk_expr(a):
-                if type(sub) is D.VarRef or type(sub) is ControllerTrack:
+                if type(sub) is E.VarRef or type(sub) is ControllerTrack:
                     self.error(CharliNameError, "a controller's arguments are evaluated as it steps, so they "
                                "may use numbers, strings, points, interpolations, `time` and `frame`, but not "
                                f"`{write_expr(sub)}`", sub.start, sub.end)
         return D.Control(c.name, c.kind, kind, args, c.comments, c.start, c.end)
 
-    def channel(self, e: S.ChannelRef, scope: Scope) -> S.Expr:
+    def channel(self, e: E.ChannelRef, scope: Scope) -> E.Expr:
         """`name.channel[index]`: a value a declared controller writes."""
         binding = scope.lookup(e.controller)
         name_end = e.start + len(e.controller)
@@ -599,11 +562,11 @@ class Resolver:
             self.error(CharliArityError, "an index must be a number", index.start, index.end)
         return ControllerTrack(binding, e.controller, e.channel, index, e.start, e.end)
 
-    def limit_expr(self, e: S.Expr, scope: Scope) -> S.Expr:
+    def limit_expr(self, e: E.Expr, scope: Scope) -> E.Expr:
         resolved = self.expr(e, scope)
         for sub in walk_expr(resolved):
-            if type(sub) is D.VarRef or (type(sub) is S.Pseudo and sub.id == "limit"):
-                name = sub.name if type(sub) is D.VarRef else "limit"
+            if type(sub) is E.VarRef or (type(sub) is E.Pseudo and sub.id == "limit"):
+                name = sub.name if type(sub) is E.VarRef else "limit"
                 self.error(CharliNameError, f"a limit is evaluated when a traversal starts, so it may use "
                            f"numbers, interpolations, `time` and `frame`, but not `{name}`",
                            sub.start, sub.end)
@@ -623,52 +586,6 @@ class Resolver:
 
 def _article(kind: str) -> str:
     return {"number": "a number", "point": "a point", "string": "a string", "model": "a model"}.get(kind, kind)
-
-
-def is_literal(e) -> bool:
-    """A number, a string, or a point of numbers: an expression with nothing inside to resolve or vary."""
-    t = type(e)
-    return t is S.Number or t is S.String or (
-        t is S.Point and type(e.x) is S.Number and type(e.y) is S.Number and type(e.z) is S.Number)
-
-
-def walk_expr(e):
-    """Every expression node in `e`, depth first (tracks' cues and function arguments included, but
-    the plain numbers of their cues: nothing walks for those, and a baked track has thousands)."""
-    if type(e) is S.Number or type(e) is S.String:
-        return (e,)
-    return _walk(e)
-
-
-def _walk(e):
-    stack = [e]
-    while stack:
-        x = stack.pop()
-        yield x
-        t = type(x)
-        if t is S.Binary:
-            stack += (x.left, x.right)
-        elif t is S.Unary:
-            stack.append(x.operand)
-        elif t is S.Point:
-            stack += (x.x, x.y, x.z)
-        elif t is D.BuiltinCall or t is S.CallExpr:
-            stack += x.args
-        elif t is D.ModelValue:
-            stack += x.args or ()
-        elif t is ControllerTrack or t is S.ChannelRef:
-            if x.index is not None:
-                stack.append(x.index)
-        elif t is InterpolatorTrack or t is S.Interp:
-            Number = S.Number
-            for c in () if t is InterpolatorTrack and x.plain else x.cues:
-                if type(c.value) is not Number:
-                    stack.append(c.value)
-                if type(c.time) is not Number:
-                    stack.append(c.time)
-            for f in x.fns:
-                if f.args:
-                    stack += f.args
 
 
 def scope_for(node: D.Node, loop_vars=()) -> Scope:
@@ -734,7 +651,7 @@ def resolve_statement(text: str, node: D.Node, registry, loop_vars=(), filename:
                             resolve_it)
 
 
-def resolve_expression(text: str, node: D.Node, registry, loop_vars=(), filename: str = "<edit>") -> S.Expr:
+def resolve_expression(text: str, node: D.Node, registry, loop_vars=(), filename: str = "<edit>") -> E.Expr:
     """One expression, written as Charli, resolved in the scope of a node's body."""
     def resolve_it(r: Resolver, expr):
         return r.expr(expr, scope_for(node, loop_vars))

@@ -20,9 +20,9 @@ from typing import Callable
 
 import numpy as np
 
-from ..motion.track import ControllerTrack, InterpolatorTrack, ValuatorTrack
+from ..scene.expr import ControllerTrack, InterpolatorTrack, ValuatorTrack
 from ..scene import description as D
-from . import syntax as S
+from ..scene import expr as E
 
 __all__ = ["SpanIndex"]
 
@@ -80,7 +80,7 @@ class SpanIndex:
         if delta:
             for o in moved:
                 o.start += delta
-                if type(o) is not S.Number:
+                if type(o) is not E.Number:
                     o.end += delta
         new: list = []
         for it in items:
@@ -146,7 +146,7 @@ def _modifier(m: D.Modifier, out: list) -> None:
 def _expr(e, out: list) -> None:
     """Every node of an expression with a span (a function's own span is its first use's, not moved:
     see the resolver)."""
-    if type(e) is S.Number:
+    if type(e) is E.Number:
         out.append(e)
         return
     stack = [e]
@@ -154,17 +154,17 @@ def _expr(e, out: list) -> None:
         x = stack.pop()
         out.append(x)
         t = type(x)
-        if t is S.Number or t is ValuatorTrack or t is S.String or t is S.Pseudo or t is D.VarRef:
+        if t is E.Number or t is ValuatorTrack or t is E.String or t is E.Pseudo or t is E.VarRef:
             continue
-        if t is S.Binary:
+        if t is E.Binary:
             stack += (x.left, x.right)
-        elif t is S.Unary:
+        elif t is E.Unary:
             stack.append(x.operand)
-        elif t is S.Point:
+        elif t is E.Point:
             stack += (x.x, x.y, x.z)
-        elif t is D.BuiltinCall:
+        elif t is E.BuiltinCall:
             stack += x.args
-        elif t is D.ModelValue:
+        elif t is E.ModelValue:
             stack += x.args or ()
         elif t is ControllerTrack:
             if x.index is not None:

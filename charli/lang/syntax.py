@@ -6,178 +6,19 @@ Names are not yet classified here: `cube(1)` and `H` are a `Call` and a
 
 Every node has `start` and `end` character offsets into its `Source`; they are
 left out of equality, so two trees compare equal when they say the same thing.
-Expression nodes are shared with the scene description (numbers, strings,
-points and operators need no resolving) and are treated as immutable: an edit
-replaces a node, it never changes one. They are plain slotted dataclasses
-rather than frozen ones because a frozen dataclass costs three times as much
-to build, and a 5 MB script has a million of them.
+The expressions inside statements are `charli.scene.expr`'s nodes, shared with
+the scene description (numbers, strings, points and operators need no
+resolving); the comments are `charli.scene.description.Comments`.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-# ---------------------------------------------------------------------------- expressions
-
-
-@dataclass(slots=True, repr=False)
-class Expr:
-    """Base of expression nodes."""
-
-    def __repr__(self) -> str:
-        from .writer import write_expr
-
-        return f"<{type(self).__name__} {write_expr(self)}>"
-
-
-class Number(Expr):
-    """A number, the commonest node (a 700 x 700 field holds two million): its span is kept as the
-    start and the length of its text, a small int shared by every node of that length, so the end
-    costs no int object of its own. Otherwise as the dataclasses here: equal by value, not hashable."""
-
-    __slots__ = ("value", "start", "_length")
-    __match_args__ = ("value",)
-    __hash__ = None
-
-    def __init__(self, value: float, start: int = -1, end: int = -1) -> None:
-        self.value = value
-        self.start = start
-        self._length = end - start
-
-    @property
-    def end(self) -> int:
-        return self.start + self._length
-
-    @end.setter
-    def end(self, end: int) -> None:
-        self._length = end - self.start
-
-    def __eq__(self, other: object):
-        if other.__class__ is self.__class__:
-            return self.value == other.value
-        return NotImplemented
-
-
-@dataclass(slots=True, repr=False)
-class String(Expr):
-    value: str
-    start: int = field(default=-1, compare=False)
-    end: int = field(default=-1, compare=False)
-
-
-@dataclass(slots=True, repr=False)
-class Name(Expr):
-    """A name not yet resolved (the resolver replaces it)."""
-
-    id: str
-    start: int = field(default=-1, compare=False)
-    end: int = field(default=-1, compare=False)
-
-
-@dataclass(slots=True, repr=False)
-class Pseudo(Expr):
-    """A pseudo-variable: `time` (seconds), `frame` (integer) or `limit` (recursion counter)."""
-
-    id: str
-    start: int = field(default=-1, compare=False)
-    end: int = field(default=-1, compare=False)
-
-
-@dataclass(slots=True, repr=False)
-class Point(Expr):
-    """`<x, y, z>`; each part is an expression."""
-
-    x: Expr
-    y: Expr
-    z: Expr
-    start: int = field(default=-1, compare=False)
-    end: int = field(default=-1, compare=False)
-
-
-@dataclass(slots=True, repr=False)
-class Unary(Expr):
-    op: str  # "-" or "!"
-    operand: Expr
-    start: int = field(default=-1, compare=False)
-    end: int = field(default=-1, compare=False)
-
-
-@dataclass(slots=True, repr=False)
-class Binary(Expr):
-    """`left op right`; op is one of | & = neq < > leq geq + - * / % ^ (`eq` is stored as `=`)."""
-
-    op: str
-    left: Expr
-    right: Expr
-    start: int = field(default=-1, compare=False)
-    end: int = field(default=-1, compare=False)
-
-
-@dataclass(slots=True, repr=False)
-class CallExpr(Expr):
-    """`name(args)` in an expression: a builtin call, or a model passed as a value."""
-
-    name: str
-    args: list[Expr]
-    start: int = field(default=-1, compare=False)
-    end: int = field(default=-1, compare=False)
-
-
-@dataclass(slots=True, repr=False)
-class ChannelRef(Expr):
-    """`name.channel` or `name.channel[index]`: a value a controller writes (resolved to a track)."""
-
-    controller: str
-    channel: str
-    index: Expr | None
-    start: int = field(default=-1, compare=False)
-    end: int = field(default=-1, compare=False)
-
-
-@dataclass(slots=True, repr=False)
-class Cue(Expr):
-    """`value at time sec` or `value at frame n`: one key of an interpolation."""
-
-    value: Expr
-    time: Expr
-    unit: str  # "sec" or "frame"
-    start: int = field(default=-1, compare=False)
-    end: int = field(default=-1, compare=False)
-
-
-@dataclass(slots=True, repr=False)
-class FnSpec:
-    """The interpolation function named between two cues, with its arguments."""
-
-    name: str
-    args: list[Expr]
-    start: int = field(default=-1, compare=False)
-    end: int = field(default=-1, compare=False)
-
-
-@dataclass(slots=True, repr=False)
-class Interp(Expr):
-    """`{ v0 at t0 fn1 v1 at t1 ... }`: `fns[i]` governs the segment ending at `cues[i+1]`.
-
-    In the syntax tree `fns` hold `FnSpec`s; the resolver turns the node into an
-    interpolator track (`charli.motion.track.InterpolatorTrack`).
-    """
-
-    cues: list[Cue]
-    fns: list
-    start: int = field(default=-1, compare=False)
-    end: int = field(default=-1, compare=False)
-
+from ..scene.description import Comments
+from ..scene.expr import Expr
 
 # ---------------------------------------------------------------------------- statements
-
-
-@dataclass(slots=True)
-class Comments:
-    """Comments attached to a statement: whole lines before it, and one after it on its line."""
-
-    leading: list[str] = field(default_factory=list)
-    trailing: str | None = None
 
 
 @dataclass(slots=True)

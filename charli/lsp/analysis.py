@@ -19,9 +19,10 @@ from ..errors import CharliError, Source
 from ..kernel.analysis import item_exprs
 from ..lang.lexer import KEYWORDS, NAME, NUMBER, STRING, tokenize
 from ..lang.parser import parse
-from ..lang.resolve import resolve, scope_for, walk_expr
-from ..motion.track import ControllerTrack, InterpolatorTrack
+from ..lang.resolve import resolve, scope_for
+from ..scene.expr import ControllerTrack, InterpolatorTrack, walk_expr
 from ..scene import description as D
+from ..scene import expr as E
 
 USER = (D.Node, D.Parameter, D.Variable, D.LoopVar, D.Control)
 """The kinds of binding a script declares (and so may rename)."""
@@ -175,11 +176,11 @@ def _exprs(a: Analysis, exprs) -> None:
             continue
         for e in walk_expr(top):
             t = type(e)
-            if t is D.VarRef:
+            if t is E.VarRef:
                 a._add(e.start, e.start + len(e.name), e.binding)
-            elif t is D.ModelValue:
+            elif t is E.ModelValue:
                 a._add(e.start, e.start + len(e.name), e.model)
-            elif t is D.BuiltinCall:
+            elif t is E.BuiltinCall:
                 a._add(e.start, e.start + len(e.name), EntryRef("builtin", e.name))
             elif t is ControllerTrack:
                 a._add(e.start, e.start + len(e.controller), e.control)

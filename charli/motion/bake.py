@@ -29,10 +29,10 @@ import numpy as np
 
 from ..errors import CharliEvaluationError
 from ..lang.load import read_description
-from ..lang.syntax import Cue, Number
+from ..scene.expr import ControllerTrack, Cue, InterpFn, InterpolatorTrack, Number
 from ..lang.writer import write
 from ..scene import description as D
-from .track import ControllerTrack, InterpFn, InterpolatorTrack
+from ..scene import expr as E
 
 TOLERANCE = 1e-4
 
@@ -165,7 +165,7 @@ def bake(kernel, frames: range, tolerance: float = TOLERANCE, exact: bool = Fals
         if key not in memo:
             memo[key] = [_track(order, data[:, j], tolerance, linear, stats) for j in range(data.shape[1])]
         choose = kernel.registry.builtins["choose"]
-        return D.BuiltinCall("choose", choose, [rewrite(e.index), *memo[key]])
+        return E.BuiltinCall("choose", choose, [rewrite(e.index), *memo[key]])
 
     def rewrite(obj):
         if isinstance(obj, ControllerTrack):

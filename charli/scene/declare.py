@@ -15,8 +15,10 @@ import re
 
 from ..errors import CharliError, CharliNameError
 from ..lang import syntax as S
+from . import expr as E
 from ..lang.lexer import KEYWORDS
-from ..lang.resolve import Resolver, Scope, resolve_snippet, scope_for, walk_expr
+from ..lang.resolve import Resolver, Scope, resolve_snippet, scope_for
+from .expr import walk_expr
 from . import description as D
 from .edit import Change, Delete, Insert, as_index, as_text, as_expression, require_member, stages
 
@@ -93,7 +95,7 @@ def plan_insert_variable(description, registry, node: D.Node, name: str, init=No
         var.init = as_expression(init, node, registry)
         before = node.variables[:index]
         for sub in walk_expr(var.init):
-            if type(sub) is D.VarRef and type(sub.binding) is D.Variable and sub.binding.node is node \
+            if type(sub) is E.VarRef and type(sub.binding) is D.Variable and sub.binding.node is node \
                     and not any(sub.binding is v for v in before):
                 raise CharliNameError(f"`{name}` would be declared before `{sub.name}`, so its initialiser cannot "
                                       "read it")
@@ -108,7 +110,7 @@ def _uses(description: D.Description, thing, skip: D.Node | None = None) -> list
 
     def exprs(e, at) -> None:
         for sub in walk_expr(e):
-            if (type(sub) is D.VarRef and sub.binding is thing) or (type(sub) is D.ModelValue and sub.model is thing):
+            if (type(sub) is E.VarRef and sub.binding is thing) or (type(sub) is E.ModelValue and sub.model is thing):
                 found.append(at)
 
     def items(its, n) -> None:

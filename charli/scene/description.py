@@ -14,7 +14,7 @@ and leaves out positions and the links back to parents, so a description
 equals the one parsed from its own written form.
 
 Items and nodes are mutable (editing changes them in place); expression nodes
-are treated as immutable and are replaced, never changed.
+(`charli.scene.expr`) are treated as immutable and are replaced, never changed.
 """
 
 from __future__ import annotations
@@ -23,9 +23,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ..errors import FILE_SHIFT
-from ..lang.syntax import (  # noqa: F401  (re-exported: the description's expressions)
-    Binary, Comments, Cue, Expr, Number, Point, Pseudo, String, Unary,
-)
+from .expr import Expr
 
 def file_index(offset: int) -> int:
     """Which file of a load an offset points into: 0 for the script, n for its n-th include
@@ -34,6 +32,14 @@ def file_index(offset: int) -> int:
 
 
 # ---------------------------------------------------------------------------- bindings
+
+
+@dataclass(slots=True)
+class Comments:
+    """Comments attached to a statement: whole lines before it, and one after it on its line."""
+
+    leading: list[str] = field(default_factory=list)
+    trailing: str | None = None
 
 
 @dataclass(slots=True, eq=False)
@@ -70,39 +76,6 @@ class LoopVar:
     name: str
     start: int = -1
     end: int = -1
-
-
-# ---------------------------------------------------------------------------- resolved expressions
-
-
-@dataclass(slots=True, repr=False)
-class VarRef(Expr):
-    """A use of a variable, parameter or loop variable (`binding` is what the name means)."""
-
-    name: str
-    binding: Any = field(compare=False)  # Variable | Parameter | LoopVar
-    start: int = field(default=-1, compare=False)
-    end: int = field(default=-1, compare=False)
-
-
-@dataclass(slots=True, repr=False)
-class BuiltinCall(Expr):
-    name: str
-    builtin: Any = field(compare=False)
-    args: list[Expr] = field(default_factory=list)
-    start: int = field(default=-1, compare=False)
-    end: int = field(default=-1, compare=False)
-
-
-@dataclass(slots=True, repr=False)
-class ModelValue(Expr):
-    """A model passed as an argument: the model (a `Node`, or a parameter holding a model) and its arguments."""
-
-    name: str
-    model: Any = field(compare=False)  # Node | Parameter
-    args: list[Expr] | None = None
-    start: int = field(default=-1, compare=False)
-    end: int = field(default=-1, compare=False)
 
 
 # ---------------------------------------------------------------------------- items

@@ -27,13 +27,12 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..errors import CharliArityError, CharliError, CharliNameError
-from ..lang import syntax as S
 from ..lang.writer import write_expr
-from ..lang.resolve import Resolver, resolve_snippet, kind_of, resolve_expression, resolve_statement, scope_for, \
-    walk_expr
-from ..motion.track import InterpolatorTrack
+from ..lang.resolve import Resolver, resolve_snippet, resolve_expression, resolve_statement, scope_for
 from ..types.base import arity
 from . import description as D
+from . import expr as E
+from .expr import InterpolatorTrack, kind_of, walk_expr
 
 _CALL_ITEMS = (D.Instance, D.PrimitiveItem, D.TransformItem, D.AttributeItem)
 _PARTS = {"x": 0, "y": 1, "z": 2, 0: 0, 1: 1, 2: 2}
@@ -193,18 +192,18 @@ def require_member(description, thing, cls) -> None:
         raise CharliError(f"that is not a {what} of this scene description: {thing!r}")
 
 
-def as_expression(value, node: D.Node, registry, loops: tuple = ()) -> S.Expr:
+def as_expression(value, node: D.Node, registry, loops: tuple = ()) -> E.Expr:
     """An expression node for a Python number, an (x, y, z) tuple, or Charli source text."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, tuple, str, S.Expr)):
+    if isinstance(value, bool) or not isinstance(value, (int, float, tuple, str, E.Expr)):
         raise CharliError(f"cannot use {value!r} as a Charli value")
-    if isinstance(value, S.Expr):
+    if isinstance(value, E.Expr):
         return value
     if isinstance(value, (int, float)):
-        return S.Number(_finite(value))
+        return E.Number(_finite(value))
     if isinstance(value, tuple):
         if len(value) != 3:
             raise CharliError(f"a point has three parts, not {len(value)}")
-        return S.Point(*(S.Number(_finite(v)) for v in value))
+        return E.Point(*(E.Number(_finite(v)) for v in value))
     return resolve_expression(value, node, registry, loops)
 
 
@@ -263,7 +262,7 @@ class Slot:
     attr: str
     index: int | None = None
 
-    def get(self) -> S.Expr | None:
+    def get(self) -> E.Expr | None:
         value = getattr(self.holder, self.attr)
         return value if self.index is None else value[self.index]
 
@@ -343,7 +342,7 @@ def path_in(expr, part=None, cue: int | None = None, path=None) -> tuple:
     want_part, want_cue = part is not None, cue is not None
     e = expr
     while want_part or want_cue:
-        if want_part and type(e) is S.Point:
+        if want_part and type(e) is E.Point:
             k = _PARTS[part]
             steps.append(("part", k))
             e = (e.x, e.y, e.z)[k]
@@ -363,16 +362,16 @@ def path_in(expr, part=None, cue: int | None = None, path=None) -> tuple:
 def _children(e) -> list[tuple[tuple, object]]:
     """The sub-expressions of an expression node, each with its step."""
     t = type(e)
-    if t is S.Point:
+    if t is E.Point:
         return [(("part", 0), e.x), (("part", 1), e.y), (("part", 2), e.z)]
     if t is InterpolatorTrack:
         return ([(("cue", k), c.value) for k, c in enumerate(e.cues)]
                 + [(("time", k), c.time) for k, c in enumerate(e.cues)])
-    if t is S.Binary:
+    if t is E.Binary:
         return [(("left", 0), e.left), (("right", 0), e.right)]
-    if t is S.Unary:
+    if t is E.Unary:
         return [(("operand", 0), e.operand)]
-    if t is D.BuiltinCall or t is D.ModelValue:
+    if t is E.BuiltinCall or t is E.ModelValue:
         return [(("arg", k), a) for k, a in enumerate(e.args or ())]
     return []
 
@@ -515,7 +514,7 @@ def plan_replace_number(description, registry, target, index: int | None, value,
         raise CharliError(f"{_what(target)} has no expression there")
     steps = path_in(root, part, cue, path)
     old = get_at(root, steps)
-    if type(old) is not S.Number:
+    if type(old) is not E.Number:
         raise CharliError(f"there is no number there but `{write_expr(old)}`: set the whole expression instead")
     expr = as_expression(value, node, registry, loops)
     k = kind_of(expr)
@@ -536,10 +535,10 @@ def plan_set_expression(description, registry, target, value, field: str | None 
     if isinstance(target, D.Node):
         expr = as_expression(value, target, registry)
         for sub in walk_expr(expr):
-            if type(sub) is D.VarRef or (type(sub) is S.Pseudo and sub.id == "limit"):
+            if type(sub) is E.VarRef or (type(sub) is E.Pseudo and sub.id == "limit"):
                 raise CharliNameError("a limit is evaluated when a traversal starts, so it may use numbers, "
                                       "interpolations, `time` and `frame`, but not "
-                                      f"`{sub.name if type(sub) is D.VarRef else 'limit'}`")
+                                      f"`{sub.name if type(sub) is E.VarRef else 'limit'}`")
     elif isinstance(target, D.Variable):
         expr = as_expression(value, node, registry)
         _check_declared_before(target, expr)
@@ -553,7 +552,7 @@ def _check_declared_before(var: D.Variable, expr) -> None:
     before = var.node.variables[:next((i for i, v in enumerate(var.node.variables) if v is var),
                                       len(var.node.variables))]
     for sub in walk_expr(expr):
-        if type(sub) is D.VarRef and type(sub.binding) is D.Variable and sub.binding.node is var.node \
+        if type(sub) is E.VarRef and type(sub.binding) is D.Variable and sub.binding.node is var.node \
                 and not any(sub.binding is v for v in before):
             raise CharliNameError(f"`{var.name}` is declared before `{sub.name}`, so its initialiser cannot "
                                   f"read it")
@@ -770,7 +769,7 @@ def _places_in(expr, target, index, modifier) -> list[NumberPlace]:
     out: list[NumberPlace] = []
 
     def visit(e, path: tuple) -> None:
-        if type(e) is S.Number:
+        if type(e) is E.Number:
             out.append(NumberPlace(target, index, modifier, path, e.value, e.start, e.end))
             return
         kids = _children(e)

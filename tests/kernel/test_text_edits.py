@@ -21,8 +21,9 @@ from hypothesis import strategies as st
 import charli
 from charli.errors import CharliError
 from charli.lang import syntax as S
-from charli.motion.track import InterpFn
 from charli.scene import description as D
+from charli.scene import expr as E
+from charli.scene.expr import InterpFn
 
 from strategies import loop_scripts, scripts
 
@@ -43,7 +44,7 @@ def spans(x, out=None) -> list:
         spans(x.args, out)
         return out
     cls = type(x)
-    if cls.__module__ not in (S.__name__, D.__name__, "charli.motion.track"):
+    if cls.__module__ not in (S.__name__, D.__name__, E.__name__):
         return out
     if hasattr(x, "start"):
         out.append((cls.__name__, x.start, x.end))

@@ -8,8 +8,8 @@ from hypothesis import event, given, settings, strategies as st
 
 import charli
 from charli.errors import CharliError
-from charli.lang import syntax as S
 from charli.scene import description as D
+from charli.scene import expr as E
 
 from strategies import scripts
 from helpers import snapshot
@@ -46,11 +46,11 @@ def items_of(node: D.Node) -> list:
 
 def numbers(item) -> list:
     """(index, modifier) of the plain-number arguments of an item and of its modifiers."""
-    out = [(i, None) for i, a in enumerate(getattr(item, "args", None) or ()) if type(a) is S.Number]
+    out = [(i, None) for i, a in enumerate(getattr(item, "args", None) or ()) if type(a) is E.Number]
     mods = [m for s in ([item] + ([item.cast] if getattr(item, "cast", None) else [])) for m in s.modifiers] \
         if isinstance(item, (D.PrimitiveItem, D.Instance)) else []
     for m, mod in enumerate(mods):
-        out += [(i, m) for i, a in enumerate(mod.args or ()) if type(a) is S.Number]
+        out += [(i, m) for i, a in enumerate(mod.args or ()) if type(a) is E.Number]
     return out
 
 

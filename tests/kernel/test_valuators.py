@@ -11,8 +11,8 @@ from hypothesis import given, settings, strategies as st
 import charli
 from charli.errors import CharliError
 from charli.kernel.analysis import item_exprs
-from charli.lang import syntax as S
-from charli.motion.track import InterpolatorTrack, ValuatorTrack
+from charli.scene import expr as E
+from charli.scene.expr import InterpolatorTrack, ValuatorTrack
 
 from strategies import scripts
 from helpers import snapshot
@@ -57,7 +57,7 @@ def test_to_script_shows_the_current_value_and_release_writes_it():
     v.value = 4.5
     assert "    cube(1) translate(4.5, 0, 0);" in k.to_script()
     assert v.release() == 4.5 and v.released
-    assert type(item.modifiers[0].args[0]) is S.Number and item.modifiers[0].args[0].value == 4.5
+    assert type(item.modifiers[0].args[0]) is E.Number and item.modifiers[0].args[0].value == 4.5
     assert k.valuators == []
     k.refresh()
     assert cubes_x(k)[2] == 4.5
@@ -89,7 +89,7 @@ def test_a_variable_initialiser_drives_everything_that_reads_it():
     assert k.stats["records_rebuilt"] == 2  # cube(w), shared by both rows, and sphere(w)
     assert k.to_script().startswith("var w = 0.5;")
     v.release()
-    assert k.node().variables[0].init == S.Number(0.5)
+    assert k.node().variables[0].init == E.Number(0.5)
 
 
 def test_a_cue_value_and_a_point_part():

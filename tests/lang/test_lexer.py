@@ -9,6 +9,7 @@ from hypothesis import strategies as st
 
 from charli.errors import CharliError, Source
 from charli.lang import syntax as S
+from charli.scene import description as D, expr as E
 from charli.lang.lexer import EOF, KEYWORDS, NAME, NUMBER, STATEMENT, STRING, tokenize
 from charli.lang.parser import Parser
 
@@ -73,7 +74,7 @@ def dump(x):
     if isinstance(x, list):
         return [dump(y) for y in x]
     cls = type(x)
-    if cls.__module__ != S.__name__:
+    if cls.__module__ not in (S.__name__, E.__name__, D.__name__):  # (D: the comments)
         return x.hex() if isinstance(x, float) else x
     names = [n for c in cls.__mro__ for n in getattr(c, "__slots__", ())]
     return (cls.__name__, *(dump(getattr(x, n)) for n in dict.fromkeys(names) if hasattr(x, n)))

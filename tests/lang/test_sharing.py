@@ -9,10 +9,10 @@ import pytest
 
 import charli
 from charli.errors import Source
-from charli.lang import syntax as S
 from charli.lang.lexer import tokenize
 from charli.lang.load import read_description
 from charli.lang.writer import write
+from charli.scene import expr as E
 
 FIELD = "def field\n" + "".join(f"    cube(0.8) translate({i % 3 - 1}, -0.5, -{i % 2});\n" for i in range(12)) \
         + "end;\nfield;\n"
@@ -46,8 +46,8 @@ def test_a_shared_value_keeps_its_sign_and_an_edit_changes_one_statement():
 
 
 def test_a_number_keeps_its_span_as_a_start_and_a_length():
-    n = S.Number(2.5, 1000, 1003)
-    assert (n.start, n.end) == (1000, 1003) and n == S.Number(2.5) and n != S.Number(2.0)
+    n = E.Number(2.5, 1000, 1003)
+    assert (n.start, n.end) == (1000, 1003) and n == E.Number(2.5) and n != E.Number(2.0)
     assert n._length is (1003 - 1000)                             # a shared small int, not an end of its own
     n.end = 1010
     assert (n.start, n.end) == (1000, 1010)
@@ -82,7 +82,7 @@ def test_arguments_that_resolve_to_themselves_keep_the_trees_list_and_others_mak
     d = resolve(tree, source, charli.Registry.default(), [])
     (literal, named), (s1, s2) = d.root.items, tree.body.stmts
     assert literal.args is s1.head.args and literal.modifiers[0].args is s1.modifiers[0].args
-    assert named.args is not s2.head.args and type(s2.head.args[0]) is S.Name   # the tree left as it was
+    assert named.args is not s2.head.args and type(s2.head.args[0]) is E.Name   # the tree left as it was
     assert [type(a).__name__ for a in named.modifiers[0].args] == ["VarRef", "Number", "Number"]
     assert named.modifiers[0].args[1] is s2.modifiers[0].args[1]
 
