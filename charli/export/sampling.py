@@ -66,6 +66,7 @@ from ..scene.expr import InterpolatorTrack, Pseudo, Track, walk_expr
 from ..kernel.animation import animation_frames, parse_frames  # noqa: F401  (the kernel's, re-exported)
 from ..render.lights import Light, default_rig, placed_lights, without_hemisphere
 from ..scene import description as D
+from ..scene.description import item_exprs
 from ..scene import expr as E
 
 DEFAULT_SURFACE = (0.8, 0.8, 0.8)
@@ -357,8 +358,6 @@ class Samples:
 
 
 def _item_exprs(item):
-    from ..kernel.analysis import item_exprs
-
     yield from item_exprs(item)
     if type(item) is D.Instance and type(item.model) is D.Parameter:
         yield E.VarRef(item.model.name, item.model)
@@ -382,8 +381,10 @@ def _binding_sources(description) -> dict[int, list]:
             if type(x) is E.ModelValue:
                 call(x.model, x.args)
 
-    def items(its) -> None:
-        for item in its:
+    for node in description.nodes():
+        for v in node.variables:
+            add(v, v.init)
+        for item in node.walk_items():
             t = type(item)
             if t is D.Instance:
                 call(item.model, item.args)
@@ -392,25 +393,8 @@ def _binding_sources(description) -> dict[int, list]:
             elif t is D.For:
                 add(item.var, item.first)
                 add(item.var, item.last)
-                items(item.body)
-            elif t is D.If:
-                items(item.then)
-                items(item.orelse or ())
-            elif t is D.Prototype:
-                items([item.item])
-            from ..kernel.analysis import item_exprs
-
-            for e in item_exprs(item):
-                exprs(e)
-
-    for node in description.nodes():
-        for v in node.variables:
-            add(v, v.init)
-            if v.init is not None:
-                exprs(v.init)
-        if node.limit is not None:
-            exprs(node.limit)
-        items(node.items)
+        for _, e in node.exprs():
+            exprs(e)
     return src
 
 

@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 
 from ..scene.expr import Number, Pseudo, Track, ValuatorTrack, is_literal, walk_expr
 from ..scene import description as D
+from ..scene.description import item_exprs
 from ..scene import expr as E
 
 
@@ -154,31 +155,6 @@ def plain_statement(item: D.Item) -> bool:
             if type(a) is not Number and not is_literal(a):
                 return False
     return True
-
-
-def item_exprs(item: D.Item):
-    """The expressions written directly in an item (not in the items nested in `if`/`for`)."""
-    t = type(item)
-    if t in (D.Instance, D.PrimitiveItem):
-        yield from item.args or ()
-        for m in item.modifiers:
-            yield from m.args or ()
-        c = item.cast
-        while c is not None:
-            for m in c.modifiers:
-                yield from m.args or ()
-            c = c.next
-    elif t in (D.TransformItem, D.AttributeItem):
-        yield from item.args or ()
-    elif t is D.Assign:
-        yield item.value
-    elif t is D.If:
-        yield item.condition
-    elif t is D.For:
-        yield item.first
-        yield item.last
-    elif t is D.Prototype:
-        yield from item_exprs(item.item)
 
 
 def analyse(description: D.Description) -> Analysis:

@@ -16,6 +16,7 @@ import math
 
 from ..errors import CharliError
 from ..scene import expr as E
+from ..scene.expr import InterpolatorTrack, walk_expr
 
 
 def _constant(e) -> float | None:
@@ -53,29 +54,17 @@ _ARITH = {"+": lambda a, b: a + b, "-": lambda a, b: a - b, "*": lambda a, b: a 
 
 def last_cue_time(description, fps: float) -> float | None:
     """The latest constant cue time (seconds) of any interpolation in a description, or None."""
-    from .analysis import item_exprs
-    from ..scene.expr import walk_expr
-    from ..scene.expr import InterpolatorTrack
-    from ..scene.edit import walk_items
-
     last = None
-    for node in description.nodes():
-        exprs = [v.init for v in node.variables if v.init is not None]
-        exprs += [a for c in node.controls for a in c.args]
-        if node.limit is not None:
-            exprs.append(node.limit)
-        for item in walk_items(node.items):   # (a prototype's primitive twice: the same cues)
-            exprs.extend(item_exprs(item))
-        for e in exprs:
-            for x in walk_expr(e):
-                if type(x) is not InterpolatorTrack:
+    for _, _, e in description.exprs():
+        for x in walk_expr(e):
+            if type(x) is not InterpolatorTrack:
+                continue
+            for cue in x.cues:
+                v = _constant(cue.time)
+                if v is None or not math.isfinite(v):
                     continue
-                for cue in x.cues:
-                    v = _constant(cue.time)
-                    if v is None or not math.isfinite(v):
-                        continue
-                    seconds = v / fps if cue.unit == "frame" else v
-                    last = seconds if last is None else max(last, seconds)
+                seconds = v / fps if cue.unit == "frame" else v
+                last = seconds if last is None else max(last, seconds)
     return last
 
 

@@ -515,22 +515,7 @@ class EditingMixin:
     def instances_of(self, item) -> list[int]:
         """Indices (in `k.realisation.prims`) of the primitives a statement made, directly or inside the
         instances it made (an `if` or `for`: everything its bodies made)."""
-        nested = []
-
-        def walk(it) -> None:
-            nested.append(it)
-            t = type(it)
-            if t is D.If:
-                for x in (*it.then, *(it.orelse or ())):
-                    walk(x)
-            elif t is D.For:
-                for x in it.body:
-                    walk(x)
-            elif t is D.Prototype:
-                nested.append(it.item)
-
-        walk(item)
-        return made_by(self.realisation, nested)
+        return made_by(self.realisation, list(D.walk_items([item])))
 
     # -------------------------------------------------------------------- posing (charli.kernel.posing)
     def plan_pose(self, index: int, target, mode: str = "translate"):
@@ -583,21 +568,9 @@ class EditingMixin:
         if cached is not None and cached[0] == (st.edits, id(self.description)):
             return cached[1]
         table: dict[int, D.Node] = {}
-
-        def items(its, node) -> None:
-            for it in its:
-                table[id(it)] = node
-                t = type(it)
-                if t is D.If:
-                    items(it.then, node)
-                    items(it.orelse or (), node)
-                elif t is D.For:
-                    items(it.body, node)
-                elif t is D.Prototype:
-                    table[id(it.item)] = node
-
         for node in self.description.nodes():
-            items(node.items, node)
+            for it in node.walk_items():
+                table[id(it)] = node
         self.__dict__["_item_node_table"] = ((st.edits, id(self.description)), table)
         return table
 

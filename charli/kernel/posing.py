@@ -474,7 +474,7 @@ def walk(expr):
 
 def assigned(description) -> set:
     """The variables some statement assigns (their value is not their initialiser's), by id."""
-    return {id(it.target) for node in description.nodes() for it in edit.walk_items(node.items)
+    return {id(it.target) for node in description.nodes() for it in D.walk_items(node.items)
             if type(it) is D.Assign}
 
 

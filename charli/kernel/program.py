@@ -18,7 +18,8 @@ from ..scene.expr import Number, Point, Pseudo, String
 from ..scene import description as D
 from ..scene import expr as E
 from ..types.base import REQUIRED
-from .analysis import Analysis, analyse, item_exprs, plain_statement
+from ..scene.description import item_exprs
+from .analysis import Analysis, analyse, plain_statement
 from .codegen import ExprCompiler, ModelRef, Runtime
 from .realisation import ATTRIBUTE, PRIMITIVE, TRANSFORM
 from .casts import CastStage, ConsumerPiece
@@ -750,15 +751,7 @@ def _common(a: list, b: list, most: int | None = None) -> int:
 def _leaves_nothing(items: list) -> bool:
     """True when realising the items changes nothing for what follows them: no bare transform or
     attribute, in them or in the `if`s and `for`s among them."""
-    for item in items:
-        t = type(item)
-        if t is D.TransformItem or t is D.AttributeItem:
-            return False
-        if t is D.If and not _leaves_nothing([*item.then, *(item.orelse or ())]):
-            return False
-        if t is D.For and not _leaves_nothing(item.body):
-            return False
-    return True
+    return not any(type(it) is D.TransformItem or type(it) is D.AttributeItem for it in D.walk_items(items))
 
 
 def _zero(F, T) -> float:

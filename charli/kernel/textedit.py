@@ -362,38 +362,23 @@ def _chain(node: D.Node):
 
 def _instances(items, param) -> bool:
     """Whether any of `items` (nested bodies included) instances the parameter as a model."""
-    return any(type(it) is D.Instance and it.model is param for it in _walk(items))
+    return any(type(it) is D.Instance and it.model is param for it in D.walk_items(items))
 
 
 def _used_elsewhere(node: D.Node, old_items, param) -> bool:
     """Whether the parameter is instanced outside `old_items` where it is visible."""
-    gone = {id(it) for it in _walk(old_items)}
+    gone = {id(it) for it in D.walk_items(old_items)}
     owner = param.node
     for n in owner.walk():
-        for it in _walk(n.items):
+        for it in D.walk_items(n.items):
             if id(it) not in gone and type(it) is D.Instance and it.model is param:
                 return True
     return False
 
 
-def _walk(items):
-    stack = list(items)
-    while stack:
-        it = stack.pop()
-        yield it
-        t = type(it)
-        if t is D.If:
-            stack += it.then
-            stack += it.orelse or ()
-        elif t is D.For:
-            stack += it.body
-        elif t is D.Prototype:
-            stack.append(it.item)
-
-
 def _all_items(description: D.Description):
     for n in description.nodes():
-        yield from _walk(n.items)
+        yield from D.walk_items(n.items)
 
 
 def _span_free(item) -> bool:

@@ -16,12 +16,12 @@ import re
 from dataclasses import dataclass, field
 
 from ..errors import CharliError, Source
-from ..kernel.analysis import item_exprs
 from ..lang.lexer import KEYWORDS, NAME, NUMBER, STRING, tokenize
 from ..lang.parser import parse
 from ..lang.resolve import resolve, scope_for
 from ..scene.expr import ControllerTrack, InterpolatorTrack, walk_expr
 from ..scene import description as D
+from ..scene.description import item_exprs, walk_items
 from ..scene import expr as E
 
 USER = (D.Node, D.Parameter, D.Variable, D.LoopVar, D.Control)
@@ -149,21 +149,6 @@ def declaration_elsewhere(a: Analysis, target) -> Elsewhere | None:
         if m.group() not in _DECLARING:
             return Elsewhere(src.filename, src.text, m.start(), m.end())
     return None
-
-
-def walk_items(items):
-    """Every item of a body, with those nested in `if`, `for` and `prototype`, in text order."""
-    stack = list(reversed(items))
-    while stack:
-        item = stack.pop()
-        yield item
-        t = type(item)
-        if t is D.If:
-            stack.extend(reversed([*item.then, *(item.orelse or ())]))
-        elif t is D.For:
-            stack.extend(reversed(item.body))
-        elif t is D.Prototype:
-            stack.append(item.item)
 
 
 def _entry(stype) -> EntryRef:

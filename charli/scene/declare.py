@@ -26,42 +26,22 @@ from .edit import Change, Delete, Insert, as_index, as_text, as_expression, requ
 def names_used(node: D.Node) -> set[str]:
     """Every name written in a node's body and the bodies nested in it (statements, modifiers, values)."""
     out: set[str] = set()
-
-    def exprs(e) -> None:
-        for sub in walk_expr(e):
-            name = getattr(sub, "name", None)
-            if isinstance(name, str):
-                out.add(name)
-            for f in getattr(sub, "fns", ()):
-                out.add(f.name)
-
-    def items(its) -> None:
-        from ..kernel.analysis import item_exprs
-
-        for it in its:
+    for n in node.walk():
+        for it in n.walk_items():
             name = getattr(it, "name", None)
             if isinstance(name, str):
                 out.add(name)
             for s in stages(it) if isinstance(it, (D.Instance, D.PrimitiveItem)) else ():
                 out.update(m.name for m in s.modifiers)
-            for e in item_exprs(it):
-                exprs(e)
-            t = type(it)
-            if t is D.If:
-                items(it.then)
-                items(it.orelse or ())
-            elif t is D.For:
-                items(it.body)
-            elif t is D.Prototype:
-                items([it.item])
-
-    for n in node.walk():
-        for v in n.variables:
-            if v.init is not None:
-                exprs(v.init)
-        if n.limit is not None:
-            exprs(n.limit)
-        items(n.items)
+        for where, e in n.exprs():
+            if type(where) is D.Control:  # (a controller's arguments are its own, not the body's)
+                continue
+            for sub in walk_expr(e):
+                name = getattr(sub, "name", None)
+                if isinstance(name, str):
+                    out.add(name)
+                for f in getattr(sub, "fns", ()):
+                    out.add(f.name)
     return out
 
 
@@ -104,37 +84,19 @@ def plan_insert_variable(description, registry, node: D.Node, name: str, init=No
 
 def _uses(description: D.Description, thing, skip: D.Node | None = None) -> list:
     """Where a variable or a definition is used (outside `skip`, the definition itself)."""
-    from ..kernel.analysis import item_exprs
-
     found: list = []
-
-    def exprs(e, at) -> None:
-        for sub in walk_expr(e):
-            if (type(sub) is E.VarRef and sub.binding is thing) or (type(sub) is E.ModelValue and sub.model is thing):
-                found.append(at)
-
-    def items(its, n) -> None:
-        for it in its:
-            if (type(it) is D.Instance and it.model is thing) or (type(it) is D.Assign and it.target is thing):
-                found.append(it)
-            for e in item_exprs(it):
-                exprs(e, it)
-            t = type(it)
-            if t is D.If:
-                items(it.then, n)
-                items(it.orelse or (), n)
-            elif t is D.For:
-                items(it.body, n)
-
     for n in description.nodes():
         if skip is not None and _inside(n, skip):
             continue
-        for v in n.variables:
-            if v.init is not None:
-                exprs(v.init, v)
-        if n.limit is not None:
-            exprs(n.limit, n)
-        items(n.items, n)
+        for it in n.walk_items():
+            if (type(it) is D.Instance and it.model is thing) or (type(it) is D.Assign and it.target is thing):
+                found.append(it)
+        for where, e in n.exprs():
+            if type(where) is D.Control:  # (a controller's arguments are its own, not the body's)
+                continue
+            for sub in walk_expr(e):
+                if (type(sub) is E.VarRef and sub.binding is thing) or (type(sub) is E.ModelValue and sub.model is thing):
+                    found.append(where)
     return found
 
 

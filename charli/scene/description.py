@@ -303,6 +303,29 @@ class Node:
         for d in self.definitions:
             yield from d.walk()
 
+    def walk_items(self):
+        """Every item of this node's body and of the bodies inside it (`walk_items`); the items of
+        nested definitions are theirs."""
+        return walk_items(self.items)
+
+    def exprs(self):
+        """(where, expression) for every expression written in this node's body, in order: each
+        variable's initialiser (where: the variable), each control's arguments (the control), the
+        limit (the node), then each item's (the item), those of items inside `if`/`for` included;
+        a nested definition's are its own."""
+        for v in self.variables:
+            if v.init is not None:
+                yield v, v.init
+        for c in self.controls:
+            for a in c.args:
+                yield c, a
+        if self.limit is not None:
+            yield self, self.limit
+        for it in walk_items(self.items):
+            if type(it) is not Prototype:  # (its primitive comes next)
+                for e in item_exprs(it):
+                    yield it, e
+
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Node):
             return NotImplemented
@@ -353,3 +376,55 @@ class Description:
     def nodes(self):
         """Every node, the root first."""
         return self.root.walk()
+
+    def exprs(self):
+        """(node, where, expression) for every expression of the description, node by node, the
+        root first (`Node.exprs`)."""
+        for node in self.root.walk():
+            for where, e in node.exprs():
+                yield node, where, e
+
+
+# ---------------------------------------------------------------------------- walks
+
+
+def walk_items(items):
+    """Every item of a body and of the bodies inside it (an `if`'s branches, a `for`'s body, a
+    prototype's primitive), in text order, each before the ones inside it (with a stack of its
+    own: a body nested 10,000 deep is walked without recursion)."""
+    stack = list(reversed(items))
+    while stack:
+        it = stack.pop()
+        yield it
+        t = type(it)
+        if t is If:
+            stack.extend(reversed([*it.then, *(it.orelse or ())]))
+        elif t is For:
+            stack.extend(reversed(it.body))
+        elif t is Prototype:
+            stack.append(it.item)
+
+
+def item_exprs(item: Item):
+    """The expressions written directly in an item (not in the items nested in `if`/`for`)."""
+    t = type(item)
+    if t in (Instance, PrimitiveItem):
+        yield from item.args or ()
+        for m in item.modifiers:
+            yield from m.args or ()
+        c = item.cast
+        while c is not None:
+            for m in c.modifiers:
+                yield from m.args or ()
+            c = c.next
+    elif t in (TransformItem, AttributeItem):
+        yield from item.args or ()
+    elif t is Assign:
+        yield item.value
+    elif t is If:
+        yield item.condition
+    elif t is For:
+        yield item.first
+        yield item.last
+    elif t is Prototype:
+        yield from item_exprs(item.item)

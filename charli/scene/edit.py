@@ -376,21 +376,6 @@ def _children(e) -> list[tuple[tuple, object]]:
     return []
 
 
-def walk_items(items):
-    """Every item of a body and of the bodies inside it (an `if`'s branches, a `for`'s body, a
-    prototype's primitive), each before the ones inside it."""
-    for it in items:
-        yield it
-        t = type(it)
-        if t is D.If:
-            yield from walk_items(it.then)
-            yield from walk_items(it.orelse or ())
-        elif t is D.For:
-            yield from walk_items(it.body)
-        elif t is D.Prototype:
-            yield it.item
-
-
 def children(e) -> list[tuple[tuple, object]]:
     """The sub-expressions of an expression node, each with its step (as `path_in` takes steps)."""
     return _children(e)
@@ -805,13 +790,11 @@ def numbers(description: D.Description, target=None) -> list[NumberPlace]:
             out.extend(_places_in(it.condition, it, None, None))
 
     def of_items(its) -> None:
-        for it in its:
-            of_item(it)
-            if type(it) is D.If:
-                of_items(it.then)
-                of_items(it.orelse or ())
-            elif type(it) is D.For:
-                of_items(it.body)
+        inner = None
+        for it in D.walk_items(its):
+            if it is not inner:  # (a prototype's primitive: its numbers are the prototype's)
+                of_item(it)
+            inner = it.item if type(it) is D.Prototype else None
 
     def of_node(n: D.Node, deep: bool) -> None:
         for v in n.variables:

@@ -30,7 +30,7 @@ from ..errors import CharliError, CharliErrors
 from ..kernel.kernel import Kernel, loads
 from ..render.base import CAMERAS_AND_LIGHTS, LINES, SURFACES
 from ..scene import description as D
-from ..scene.edit import walk_items
+from ..scene.description import walk_items
 from .mirror import Mirror
 from ..kernel.posing import cues_of, statement_frame, track_at
 from .protocol import Offsets, Packet, change_set, diagnostic

@@ -10,7 +10,7 @@ from hypothesis import given, settings, strategies as st
 
 import charli
 from charli.errors import CharliError
-from charli.kernel.analysis import item_exprs
+from charli.scene.description import item_exprs
 from charli.scene import expr as E
 from charli.scene.expr import InterpolatorTrack, ValuatorTrack
 
