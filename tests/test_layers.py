@@ -31,15 +31,8 @@ UPWARD_DEBT = {
     ("charli.lsp.server", "charli"),                      # the version
     ("charli.motion.cli", "charli.kernel.animation"),     # the command line's own package (point 2)
     ("charli.motion.cli", "charli.kernel.kernel"),
-    ("charli.scene.declare", "charli.kernel.analysis"),
-    ("charli.scene.declare", "charli.lang.lexer"),
-    ("charli.scene.declare", "charli.lang.resolve"),
-    ("charli.scene.declare", "charli.lang.syntax"),
-    ("charli.scene.edit", "charli.lang.resolve"),
-    ("charli.scene.edit", "charli.lang.writer"),
 }
 CYCLE_DEBT = [
-    {"charli.lang.include", "charli.lang.resolve", "charli.scene.edit"},
 ]
 
 

@@ -31,7 +31,7 @@ from __future__ import annotations
 
 from ..errors import CharliError
 from ..scene import description as D
-from ..scene import edit
+from ..lang import edit
 
 
 class Cursor:

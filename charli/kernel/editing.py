@@ -1,7 +1,7 @@
 """The kernel's editing interface (thesis appendix B, DESIGN.md §6): edits, valuators, picking, undo.
 
 `EditingMixin` gives `Kernel` its editing methods. Each edit is planned by
-`charli.scene.edit` as reversible changes, applied, and noted: the nodes and
+`charli.lang.edit` as reversible changes, applied, and noted: the nodes and
 items it touched are recompiled alone at the next update (`Program.recompile`;
 adding or removing a *definition* recompiles everything, since the set of
 models changed), and the changes go on the undo log.
@@ -41,7 +41,7 @@ from ..scene import expr as E
 from ..scene.expr import ValuatorTrack, is_literal
 from ..lang.writer import write_expr
 from ..scene import description as D
-from ..scene import declare, edit
+from ..lang import declare, edit
 from .analysis import plain_statement
 from .picking import Pick, Picker, made_by
 from .textedit import SourceUpdate, unsynced, update_source

@@ -338,7 +338,7 @@ class Kernel(EditingMixin):
         A path (a str ending in `.charli`, or an `os.PathLike`) is added as `include "path";` at
         the end of the script, so to_script() names the file; Charli source text is added as
         written: its variables, definitions and statements after the script's own."""
-        from ..lang.include import plan_add_script
+        from ..lang.declare import plan_add_script
 
         self._planned("add script", plan_add_script, self.registry, source_or_path)
 

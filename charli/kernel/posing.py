@@ -39,7 +39,7 @@ from ..scene import expr as E
 from ..lang.writer import fmt_number, write_expr
 from ..scene.expr import InterpolatorTrack
 from ..scene import description as D
-from ..scene import edit
+from ..lang import edit
 from .realisation import PRIMITIVE, PUSH, TRANSFORM
 
 EPS = 1e-9

@@ -49,7 +49,7 @@ from ..lang.spans import SpanIndex
 from ..lang.load import read_description
 from ..lang.resolve import Resolver, scope_for, walk_expr
 from ..scene import description as D
-from ..scene import edit
+from ..lang import edit
 from .analysis import plain_statement
 from .codegen import holds_spans
 from .collector import paused_collector

@@ -5,8 +5,8 @@ DESIGN.md §8: `include "path.charli";` stands at the top level or in a
 definition's body, and the file's variables, definitions and statements are
 placed where it stands, with the scoping of text written there. The resolver
 calls `expand` for a body with includes; `Includer` finds and reads the files;
-`scene_script` reads a glTF file's node hierarchy as Charli; `plan_add_script`
-is `Kernel.add_script`.
+`scene_script` reads a glTF file's node hierarchy as Charli (`Kernel.add_script`
+is `charli.lang.declare.plan_add_script`).
 
 - **Where a file is looked for**: a path is taken relative to the folder of
   the file that includes it, then to each folder of `CHARLI_PATH` (separated
@@ -328,79 +328,3 @@ def included_body(resolver, node: D.Node, inc: S.IncludeStmt) -> S.Body | None:
     if body.includes:
         body = expand(resolver, node, body)
     return body
-
-
-def is_path(source_or_path) -> bool:
-    """Whether `add_script` was given a file rather than Charli text: an `os.PathLike`, or a str
-    with no `;` or line break that ends in `.charli` or names a file."""
-    if isinstance(source_or_path, os.PathLike):
-        return True
-    text = str(source_or_path)
-    return ";" not in text and "\n" not in text and (text.endswith(".charli") or os.path.isfile(text))
-
-
-def plan_add_script(description, registry, source_or_path) -> list:
-    """The changes that add a script to a description's top level (`Kernel.add_script`).
-
-    A file is added as an `include` of it after the script's own statements; Charli text is
-    resolved in the scope of the script (so it may use the script's models and variables) and
-    its variables, definitions and statements are added after the script's own, as if written
-    there. A name the script already declares is refused; so are controllers (declared only
-    when a script is loaded)."""
-    from ..errors import CharliErrors, CharliError, CharliNameError
-    from ..scene import description as D
-    from ..scene.edit import Insert
-    from .lexer import quote
-    from .parser import parse
-    from .resolve import Resolver, Scope, scope_for
-
-    root = description.root
-    main = description.source
-    if main is None or main.table is None:
-        raise CharliError("this scene description was not read from a script: add_script needs one")
-    includer = Includer(main, description.include_dirs, description.assets)
-    for inc in root.includes:
-        includer.placed.setdefault(id(root), set()).add(includer.key(inc.file))
-    if is_path(source_or_path):
-        path = os.path.abspath(os.fspath(source_or_path))
-        if not main.filename.startswith("<"):  # written relative to the script, as a user would
-            path = os.path.relpath(path, os.path.dirname(os.path.abspath(main.filename)))
-        text, name, included_from = f"include {quote(path)};", "<add_script>", None
-    else:
-        text, name, included_from = str(source_or_path), "<add_script>", None
-    table = main.table
-    src = Source.of(text, name, base=len(table) << FILE_SHIFT, table=table, included_from=included_from)
-    table.append(src)
-    errors: list[CharliError] = []
-    tree = parse(src, errors)
-    temp = D.Node(None, start=src.base)
-    if not errors:
-        outer = scope_for(root)
-        Resolver(main, registry, errors, includer=includer).body(temp, tree.body, Scope(outer, temp))
-        for thing in (*temp.definitions, *temp.variables):
-            if outer.names.get(thing.name) is not None:
-                errors.append(CharliNameError(f"`{thing.name}` is already declared in the script", main,
-                                              thing.start, thing.start + len(thing.name)))
-        if temp.controls:
-            c = temp.controls[0]
-            errors.append(CharliNameError("add_script cannot add a controller: declare it in the script",
-                                          main, c.start, c.end))
-    if errors:
-        raise errors[0] if len(errors) == 1 else CharliErrors(errors)
-    changes = []
-    for v in temp.variables:
-        v.node = root
-        changes.append(Insert(node=root, container=root.variables, index=len(root.variables) + len(changes),
-                              element=v))
-    n = len(root.definitions)
-    for i, d in enumerate(temp.definitions):
-        d.parent = root
-        changes.append(Insert(node=root, container=root.definitions, index=n + i, element=d))
-    n = len(root.items)
-    for i, item in enumerate(temp.items):
-        changes.append(Insert(node=root, container=root.items, index=n + i, element=item, items=(item,)))
-    own = sum(1 for it in root.items if not description.from_include(it))
-    for i, inc in enumerate(temp.includes):
-        inc.section, inc.position = "stmts", own
-        changes.append(Insert(node=root, container=root.includes, index=len(root.includes) + i, element=inc))
-    return changes

@@ -15,7 +15,7 @@ expression nodes are immutable and an edit builds new ones along the path to
 the part it replaces. Bodies (item lists), definitions, variables: changes
 insert and delete elements of the live lists, keeping the elements'
 identity, so undoing a removal brings back the very item. Definitions and
-variables are edited by `charli.scene.declare`.
+variables are edited by `charli.lang.declare`.
 """
 
 from __future__ import annotations
@@ -27,12 +27,12 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..errors import CharliArityError, CharliError, CharliNameError
-from ..lang.writer import write_expr
-from ..lang.resolve import Resolver, resolve_snippet, resolve_expression, resolve_statement, scope_for
+from ..scene import description as D
+from ..scene import expr as E
+from ..scene.expr import InterpolatorTrack, kind_of, walk_expr
 from ..types.base import arity
-from . import description as D
-from . import expr as E
-from .expr import InterpolatorTrack, kind_of, walk_expr
+from .resolve import Resolver, resolve_snippet, resolve_expression, resolve_statement, scope_for
+from .writer import write_expr
 
 _CALL_ITEMS = (D.Instance, D.PrimitiveItem, D.TransformItem, D.AttributeItem)
 _PARTS = {"x": 0, "y": 1, "z": 2, 0: 0, 1: 1, 2: 2}

@@ -1,6 +1,7 @@
-"""Edits of a node's declarations: definitions and variables inserted and removed.
+"""Edits of a node's declarations: definitions and variables inserted and removed, and a script
+added to the top level (`Kernel.add_script`).
 
-As `charli.scene.edit`: a request in, reversible changes out, checked before
+As `charli.lang.edit`: a request in, reversible changes out, checked before
 anything changes. A new name must not change what any name already written
 means: it may not repeat a name the node declares, nor any name used in the
 node's body or the bodies nested in it (conservative: a use that the new
@@ -13,14 +14,18 @@ from __future__ import annotations
 
 import re
 
-from ..errors import CharliError, CharliNameError
-from ..lang import syntax as S
-from . import expr as E
-from ..lang.lexer import KEYWORDS
-from ..lang.resolve import Resolver, Scope, resolve_snippet, scope_for
-from .expr import walk_expr
-from . import description as D
+import os
+
+from ..errors import FILE_SHIFT, CharliError, CharliErrors, CharliNameError, Source
+from ..scene import description as D
+from ..scene import expr as E
+from ..scene.expr import quote, walk_expr
+from . import syntax as S
 from .edit import Change, Delete, Insert, as_index, as_text, as_expression, require_member, stages
+from .include import Includer
+from .lexer import KEYWORDS
+from .parser import parse
+from .resolve import Resolver, Scope, resolve_snippet, scope_for
 
 
 def names_used(node: D.Node) -> set[str]:
@@ -171,3 +176,72 @@ def plan_remove_definition(description, target: D.Node) -> list[Change]:
     parent = target.parent
     index = next(i for i, d in enumerate(parent.definitions) if d is target)
     return [Delete(node=parent, container=parent.definitions, index=index, element=target)]
+
+
+def is_path(source_or_path) -> bool:
+    """Whether `add_script` was given a file rather than Charli text: an `os.PathLike`, or a str
+    with no `;` or line break that ends in `.charli` or names a file."""
+    if isinstance(source_or_path, os.PathLike):
+        return True
+    text = str(source_or_path)
+    return ";" not in text and "\n" not in text and (text.endswith(".charli") or os.path.isfile(text))
+
+
+def plan_add_script(description, registry, source_or_path) -> list:
+    """The changes that add a script to a description's top level (`Kernel.add_script`).
+
+    A file is added as an `include` of it after the script's own statements; Charli text is
+    resolved in the scope of the script (so it may use the script's models and variables) and
+    its variables, definitions and statements are added after the script's own, as if written
+    there. A name the script already declares is refused; so are controllers (declared only
+    when a script is loaded)."""
+    root = description.root
+    main = description.source
+    if main is None or main.table is None:
+        raise CharliError("this scene description was not read from a script: add_script needs one")
+    includer = Includer(main, description.include_dirs, description.assets)
+    for inc in root.includes:
+        includer.placed.setdefault(id(root), set()).add(includer.key(inc.file))
+    if is_path(source_or_path):
+        path = os.path.abspath(os.fspath(source_or_path))
+        if not main.filename.startswith("<"):  # written relative to the script, as a user would
+            path = os.path.relpath(path, os.path.dirname(os.path.abspath(main.filename)))
+        text, name, included_from = f"include {quote(path)};", "<add_script>", None
+    else:
+        text, name, included_from = str(source_or_path), "<add_script>", None
+    table = main.table
+    src = Source.of(text, name, base=len(table) << FILE_SHIFT, table=table, included_from=included_from)
+    table.append(src)
+    errors: list[CharliError] = []
+    tree = parse(src, errors)
+    temp = D.Node(None, start=src.base)
+    if not errors:
+        outer = scope_for(root)
+        Resolver(main, registry, errors, includer=includer).body(temp, tree.body, Scope(outer, temp))
+        for thing in (*temp.definitions, *temp.variables):
+            if outer.names.get(thing.name) is not None:
+                errors.append(CharliNameError(f"`{thing.name}` is already declared in the script", main,
+                                              thing.start, thing.start + len(thing.name)))
+        if temp.controls:
+            c = temp.controls[0]
+            errors.append(CharliNameError("add_script cannot add a controller: declare it in the script",
+                                          main, c.start, c.end))
+    if errors:
+        raise errors[0] if len(errors) == 1 else CharliErrors(errors)
+    changes = []
+    for v in temp.variables:
+        v.node = root
+        changes.append(Insert(node=root, container=root.variables, index=len(root.variables) + len(changes),
+                              element=v))
+    n = len(root.definitions)
+    for i, d in enumerate(temp.definitions):
+        d.parent = root
+        changes.append(Insert(node=root, container=root.definitions, index=n + i, element=d))
+    n = len(root.items)
+    for i, item in enumerate(temp.items):
+        changes.append(Insert(node=root, container=root.items, index=n + i, element=item, items=(item,)))
+    own = sum(1 for it in root.items if not description.from_include(it))
+    for i, inc in enumerate(temp.includes):
+        inc.section, inc.position = "stmts", own
+        changes.append(Insert(node=root, container=root.includes, index=len(root.includes) + i, element=inc))
+    return changes
