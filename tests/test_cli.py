@@ -96,3 +96,59 @@ def test_realise_reports_evaluation_errors_with_the_frame(tmp_path):
     result = run("realise", str(f), "--frame", "3")
     assert result.exit_code == 1
     assert "division by zero (at frame 3)" in result.output
+
+
+SKETCH_PLUGIN = '''
+from charli.render.svg import SVGRenderer
+
+
+class Sketch(SVGRenderer):
+    """An svg renderer under another name."""
+
+    name = "sketch"
+
+
+ENTRIES = [Sketch]
+'''
+
+
+def sketch_plugin(tmp_path, monkeypatch) -> None:
+    """An installed distribution whose charli.plugins entry point lists a renderer class."""
+    (tmp_path / "charli_sketch.py").write_text(SKETCH_PLUGIN)
+    info = tmp_path / "charli_sketch-1.0.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: charli-sketch\nVersion: 1.0\n")
+    (info / "entry_points.txt").write_text("[charli.plugins]\nsketch = charli_sketch:ENTRIES\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+
+
+def test_the_renderers_the_command_offers_are_the_renderer_table():
+    from charli.cli.params import SHIPPED_RENDERERS
+    from charli.render.base import RENDERERS
+
+    assert list(SHIPPED_RENDERERS) == list(RENDERERS)
+
+
+def test_render_takes_a_renderer_a_plugin_registered(tmp_path, monkeypatch):
+    import numpy as np
+    from PIL import Image
+
+    scene = tmp_path / "a.charli"
+    scene.write_text("cube(1) rotatey(30) rotatex(20);\n")
+    unknown = run("render", str(scene), "-o", str(tmp_path / "x.png"), "--renderer", "sketch")
+    assert unknown.exit_code == 2
+    assert "Invalid value for '--renderer': 'sketch' is not one of 'gl', 'svg', 'pov', 'mitsuba'." in unknown.output
+    site = tmp_path / "site"
+    site.mkdir()
+    sketch_plugin(site, monkeypatch)
+    drawn = {}
+    for name in ("sketch", "svg"):
+        out = tmp_path / f"{name}.png"
+        result = run("render", str(scene), "-o", str(out), "--renderer", name, "--size", "40x30")
+        assert result.exit_code == 0, result.output
+        drawn[name] = np.asarray(Image.open(out))
+    assert drawn["sketch"].shape == (30, 40, 3) and drawn["sketch"].min() < 128   # the cube's lines
+    assert np.array_equal(drawn["sketch"], drawn["svg"])
+    still = run("render", str(scene), "-o", str(tmp_path / "x.png"), "--renderer", "vulkan")
+    assert still.exit_code == 2
+    assert "'vulkan' is not one of 'gl', 'svg', 'pov', 'mitsuba', 'sketch'." in still.output

@@ -12,7 +12,7 @@ CHARLI = Path(__file__).resolve().parents[1] / "charli"
 
 # lowest first; the packages (and top-level modules) of one layer may import each other, acyclically
 ORDER = [
-    {"errors", "fileio", "colour", "clitypes"},
+    {"errors", "fileio", "colour"},
     {"types"},
     {"scene"},
     {"lang"},
@@ -29,8 +29,6 @@ UPWARD_DEBT = {
     ("charli.kernel.kernel", "charli.render"),            # Kernel.render(), a convenience
     ("charli.lang.load", "charli.kernel.registry"),       # the default registry of read_description
     ("charli.lsp.server", "charli"),                      # the version
-    ("charli.motion.cli", "charli.kernel.animation"),     # the command line's own package (point 2)
-    ("charli.motion.cli", "charli.kernel.kernel"),
 }
 CYCLE_DEBT = [
 ]
@@ -138,7 +136,7 @@ def test_no_modules_import_each_other_in_a_cycle():
 
 def test_the_readme_writes_the_order():
     readme = (CHARLI.parent / "README.md").read_text()
-    assert "errors, fileio, colour, clitypes → types → scene → lang → motion → kernel → render, export" \
+    assert "errors, fileio, colour → types → scene → lang → motion → kernel → render, export" \
            " → reference → lsp, studio → notebook → cli, demo" in " ".join(readme.split())
 
 

@@ -12,7 +12,7 @@ from click.testing import CliRunner
 import charli
 from charli.errors import CharliError
 from charli.export import EXPORTERS, export, exporter_for
-from charli.export.cli import export_command
+from charli.cli.export import export_command
 from charli.export.sampling import animation_frames, decompose, sample, split_shear, trs_matrix, walk
 
 THESIS = Path(__file__).resolve().parents[2] / "examples" / "thesis"

@@ -1,7 +1,8 @@
-"""Numbers on the command line: an option's text in, a checked int or float out (or a usage error).
+"""The command line's own option types: an option's text in, a checked value out (or a usage error).
 
-`--fps inf`, `--time nan` or `--time 1e308` are refused by Click before anything loads, with the
-option's name and what it takes, as Click refuses a word where a number goes.
+Numbers: `--fps inf`, `--time nan` or `--time 1e308` are refused by Click before anything loads,
+with the option's name and what it takes, as Click refuses a word where a number goes.
+Renderers: `--renderer` takes a shipped renderer's name or one a plug-in registered.
 """
 
 from __future__ import annotations
@@ -10,7 +11,7 @@ import math
 
 import click
 
-from .errors import MAX_FPS, MAX_TIME
+from ..errors import MAX_FPS, MAX_TIME, CharliError
 
 
 class Number(click.ParamType):
@@ -51,3 +52,33 @@ FRAME = Number(-MAX_TIME, MAX_TIME, integer=True)
 
 NON_NEGATIVE = Number(0)
 """A finite number, 0 or more."""
+
+
+SHIPPED_RENDERERS = ("gl", "svg", "pov", "mitsuba")
+"""The names of `charli.render.base.RENDERERS` (written out: importing the renderers' table would
+slow every command's start; a test keeps the two the same)."""
+
+
+class RendererName(click.Choice):
+    """`--renderer`: a shipped renderer's name (the choices the help shows), or one a plug-in
+    registered (`charli.plugins`, `Registry.renderers`), looked up only for a name that is not a
+    shipped one; any other name is refused as Click refuses a choice, the plug-ins' names listed."""
+
+    def __init__(self) -> None:
+        super().__init__(SHIPPED_RENDERERS)
+
+    def convert(self, value, param, ctx):
+        if value in self.choices:
+            return value
+        from ..kernel.registry import Registry
+
+        try:
+            plugged = [n for n in Registry.default().renderers if n not in self.choices]
+        except CharliError:  # a plug-in that fails to load: the command reports it when it loads the script
+            return value
+        if value in plugged:
+            return value
+        return click.Choice([*self.choices, *plugged]).convert(value, param, ctx)
+
+
+RENDERER = RendererName()

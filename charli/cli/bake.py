@@ -6,7 +6,7 @@ import sys
 
 import click
 
-from ..clitypes import FPS, NON_NEGATIVE
+from .params import FPS, NON_NEGATIVE
 from ..errors import CharliError
 from ..fileio import write_atomic
 
@@ -30,7 +30,7 @@ def bake_command(file: str, output: str, frames_text: str | None, fps: float | N
     """Run the controllers of FILE and write a script with their motion as editable keyframes."""
     from ..kernel.kernel import load
     from ..kernel.animation import animation_frames, parse_frames
-    from .bake import TOLERANCE, bake
+    from ..motion.bake import TOLERANCE, bake
 
     try:
         k = load(file, include_dirs=include_dirs, **({} if fps is None else {"fps": fps}))

@@ -10,9 +10,9 @@ import sys
 
 import click
 
-from .clitypes import FPS, FRAME, TIME
-from .errors import CharliError
-from .fileio import write_atomic
+from .params import FPS, FRAME, RENDERER, TIME
+from ..errors import CharliError
+from ..fileio import write_atomic
 
 
 def _report(err: CharliError) -> None:
@@ -45,13 +45,14 @@ def check(files: tuple[str, ...], shallow: bool, include_dirs: tuple[str, ...]) 
     A script `check` passes loads and realises: the check compiles it and realises frame 0 (errors
     of evaluation, budgets and controllers at that instant included), unless --shallow.
     """
-    from .lang.load import read_file
-
     bad = 0
     for path in files:
         try:
             if shallow:
-                read_file(path, include_dirs=include_dirs)
+                from ..kernel.registry import Registry
+                from ..lang.load import read_file
+
+                read_file(path, Registry.default(), include_dirs=include_dirs)
             else:
                 _kernel(path, include_dirs=include_dirs).goto_frame(0)
         except CharliError as err:
@@ -71,9 +72,10 @@ def check(files: tuple[str, ...], shallow: bool, include_dirs: tuple[str, ...]) 
 def fmt(files: tuple[str, ...], check_only: bool, write_back: bool, include_dirs: tuple[str, ...]) -> None:
     """Write scripts in canonical form, comments kept, `include`s kept as written (to standard
     output by default)."""
-    from .fileio import read_text
-    from .lang.load import read_description
-    from .lang.writer import write
+    from ..fileio import read_text
+    from ..kernel.registry import Registry
+    from ..lang.load import read_description
+    from ..lang.writer import write
 
     if check_only and write_back:
         raise click.UsageError("--check and --write exclude each other")
@@ -81,7 +83,7 @@ def fmt(files: tuple[str, ...], check_only: bool, write_back: bool, include_dirs
     for path in files:
         try:
             original = read_text(path)
-            text = write(read_description(original, path, include_dirs=include_dirs))
+            text = write(read_description(original, path, Registry.default(), include_dirs=include_dirs))
         except CharliError as err:
             _report(err)
             failed += 1
@@ -106,7 +108,7 @@ def fmt(files: tuple[str, ...], check_only: bool, write_back: bool, include_dirs
 
 
 def _kernel(path: str, fps: float | None = None, include_dirs=()):
-    from .kernel.kernel import load
+    from ..kernel.kernel import load
 
     options = {} if fps is None else {"fps": fps}
     return load(path, include_dirs=include_dirs, **options)
@@ -181,7 +183,7 @@ def _finite(matrix, rec, k) -> list:
     type registered by a plug-in may make one; the shipped ones are refused where they are made)."""
     import numpy as np
 
-    from .errors import CharliEvaluationError
+    from ..errors import CharliEvaluationError
 
     if not np.isfinite(matrix).all():
         item = rec.item
@@ -201,7 +203,7 @@ def _finite(matrix, rec, k) -> list:
 @click.option("--fps", type=FPS, default=None, help="Frames per second of the kernel and the output (default 24).")
 @click.option("--size", "size_text", default="1280x720", show_default=True, metavar="WxH",
               help="Picture size in pixels.")
-@click.option("--renderer", type=click.Choice(["gl", "svg", "pov", "mitsuba"]), default=None,
+@click.option("--renderer", type=RENDERER, default=None,
               help="gl (default; svg for .svg outputs), svg (line drawings), pov (POV-Ray) or mitsuba "
                    "(path traced by Mitsuba 3: pip install 'charli[pbr]').")
 @click.option("--background", default=None, metavar="COLOUR", help="r,g,b from 0 to 1, or #rrggbb (default white).")
@@ -231,8 +233,9 @@ def render(file: str, output: str, frames_text: str | None, fps: float | None, s
            workers: int | None, scheduler: str | None, chunk: int | None, include_dirs: tuple[str, ...]) -> None:
     """Render FILE into OUT: a video, a GIF, PNG frames or one picture (on a farm with --workers
     or --scheduler)."""
-    from .render.base import DEFAULT_BACKGROUND, check_colour, parse_size
-    from .render.loop import animation_frames, parse_frames, render as render_frames
+    from ..render.base import DEFAULT_BACKGROUND, check_colour, parse_size
+    from ..kernel.animation import animation_frames, parse_frames
+    from ..render.loop import render as render_frames
 
     if workers is not None and scheduler is not None:
         raise click.UsageError("give --workers or --scheduler, not both")
@@ -250,7 +253,7 @@ def render(file: str, output: str, frames_text: str | None, fps: float | None, s
         elif renderer == "mitsuba":
             options = {k: v for k, v in {"spp": spp}.items() if v is not None}
         if workers is not None or scheduler is not None:
-            from .render.farm import farm, farm_source
+            from ..render.farm import farm, farm_source
 
             result = farm(k, output, workers=workers, scheduler=scheduler, frames=frames, renderer=renderer,
                           size=size, background=bg, chunk=chunk, progress=progress, camera_fit=camera_fit,
@@ -285,7 +288,7 @@ def studio(file: str, port: int, host: str | None, allow_dir: bool, no_token: bo
            include_dirs: tuple[str, ...]) -> None:
     """Edit FILE in the web studio: script and scene side by side. Prints the URL to open (with the token
     every request needs)."""
-    from .studio.server import serve
+    from ..studio.server import serve
 
     try:
         serve(file, host=host, port=port, allow_dir=allow_dir, token=not no_token, include_dirs=include_dirs)
@@ -303,8 +306,8 @@ def doc(name: tuple[str, ...]) -> None:
     `charli doc cube to mesh`)."""
     from rich.console import Console
 
-    from .reference import entries, lookup
-    from .reference.terminal import entry, listing
+    from ..reference import entries, lookup
+    from ..reference.terminal import entry, listing
 
     try:
         found = entries()
@@ -318,7 +321,7 @@ def doc(name: tuple[str, ...]) -> None:
     wanted = " ".join(name)
     hits = lookup(found, wanted)
     if not hits:
-        from .errors import did_you_mean
+        from ..errors import did_you_mean
 
         hint = did_you_mean(wanted, [e.name for e in found])
         click.echo(f"no entry `{wanted}` in the language reference" + (f" ({hint})" if hint else ""), err=True)
@@ -332,21 +335,18 @@ def lsp() -> None:
     """The language server: speaks the Language Server Protocol over standard input and output (for
     editors; needs the lsp extra, `pip install charli[lsp]`)."""
     try:
-        from .lsp.server import main as serve
+        from ..lsp.server import main as serve
     except ImportError as exc:
         click.echo(f"charli lsp needs pygls and lsprotocol: pip install 'charli[lsp]' ({exc})", err=True)
         sys.exit(1)
     serve()
 
 
-from .export.cli import export_command  # noqa: E402
+from .export import export_command  # noqa: E402
 
 main.add_command(export_command)
 
-from .motion.cli import bake_command  # noqa: E402
+from .bake import bake_command  # noqa: E402
 
 main.add_command(bake_command)
 
-
-if __name__ == "__main__":
-    main()

@@ -1,6 +1,6 @@
 """`charli export FILE -o OUT [--frames A:B] [--fps N] [--size WxH]`: a click command for the main group.
 
-    from charli.export.cli import export_command
+    from charli.cli.export import export_command
     main.add_command(export_command)      # as `charli export`
 """
 
@@ -11,7 +11,7 @@ import sys
 
 import click
 
-from ..clitypes import FPS
+from .params import FPS
 from ..errors import CharliError
 
 _FORMATS = "; ".join(f"{s} {d}" for s, d in (
@@ -34,8 +34,8 @@ _FORMATS = "; ".join(f"{s} {d}" for s, d in (
 def export_command(file: str, output: str, frames_text: str | None, fps: float | None,
                    size_text: str | None, include_dirs: tuple[str, ...]) -> None:
     """Export FILE's animated scene to OUT for another tool: glTF, USD, OBJ, RIB or POV-Ray."""
-    from . import export, exporter_for
-    from .sampling import animation_frames, parse_frames
+    from ..export import export, exporter_for
+    from ..kernel.animation import animation_frames, parse_frames
 
     try:
         exporter_for(output)

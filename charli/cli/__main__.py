@@ -1,0 +1,5 @@
+"""`python -m charli.cli`: the `charli` command."""
+
+from . import main
+
+main()
