@@ -1,8 +1,8 @@
 """Imports go down the layer order written in the README's layout section, and no modules import
 each other in a cycle. Every import counts, a function's own included (read with `ast`).
 
-The imports that still break the rule are listed below, each one a debt: an import added against
-the order fails, and so does a listed one that is gone (so that the lists only shrink)."""
+An import added against the order fails; the one kept is listed below with its reason, and a listed
+one that is gone fails too (so that the list only shrinks)."""
 
 import ast
 from collections import defaultdict
@@ -25,13 +25,13 @@ ORDER = [
     {"cli", "demo", "__init__"},
 ]
 
+# The one import kept against the order, and why: `Kernel.render(output, ...)` is the one-call render
+# of a notebook (docs/jupyter.md, README); the kernel hands over to the renderers there, importing them
+# only when it is called, and taking the method off the kernel would break what users write.
 UPWARD_DEBT = {
-    ("charli.kernel.kernel", "charli.render"),            # Kernel.render(), a convenience
-    ("charli.lang.load", "charli.kernel.registry"),       # the default registry of read_description
-    ("charli.lsp.server", "charli"),                      # the version
+    ("charli.kernel.kernel", "charli.render"),
 }
-CYCLE_DEBT = [
-]
+CYCLE_DEBT: list[set[str]] = []
 
 
 def modules() -> dict[str, Path]:

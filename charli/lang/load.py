@@ -14,15 +14,12 @@ from .parser import parse
 from .resolve import resolve
 
 
-def read_description(text: str, filename: str = "<string>", registry=None, *, include_dirs=(),
+def read_description(text: str, filename: str, registry, *, include_dirs=(),
                      assets: Assets | None = None) -> Description:
-    """Parse and resolve `text`, reading the files it includes (`charli.lang.include`: relative to
+    """Parse and resolve `text` against `registry` (the kernel's: `charli.Registry.default()` for
+    the shipped types), reading the files it includes (`charli.lang.include`: relative to
     `filename`'s folder, then `CHARLI_PATH`, then `include_dirs`) through `assets`; raises the
     error, or `CharliErrors` when there are several."""
-    if registry is None:
-        from ..kernel.registry import Registry
-
-        registry = Registry.default()
     assets = assets if assets is not None else Assets()
     source = main_source(text, filename)
     errors = ErrorList()  # (stops the run at its cap)
@@ -52,7 +49,7 @@ def read_text(path: str, assets: Assets | None = None) -> str:
     return decode_text(data, path)
 
 
-def read_file(path: str, registry=None, *, include_dirs=(), assets: Assets | None = None) -> Description:
+def read_file(path: str, registry, *, include_dirs=(), assets: Assets | None = None) -> Description:
     """`read_description` of a file's contents (UTF-8, a byte-order mark kept)."""
     assets = assets if assets is not None else Assets()
     return read_description(read_text(path, assets), path, registry, include_dirs=include_dirs, assets=assets)

@@ -75,9 +75,9 @@ class Document:
 
 class CharliLanguageServer(LanguageServer):
     def __init__(self) -> None:
-        from .. import __version__
+        from importlib.metadata import version  # (the installed distribution's, as `charli --version` reads it)
 
-        super().__init__("charli", __version__, text_document_sync_kind=T.TextDocumentSyncKind.Incremental)
+        super().__init__("charli", version("charli"), text_document_sync_kind=T.TextDocumentSyncKind.Incremental)
         self.registry = Registry.default()
         self.documents: dict[str, Document] = {}
         self._entries = None

@@ -15,6 +15,8 @@ from charli.errors import CharliError, CharliErrors
 from charli.lang.load import read_description
 from charli.lang.writer import write
 
+REGISTRY = charli.Registry.default()
+
 CORPUS = Path(__file__).resolve().parent.parent / "corpus"
 VALID = sorted((CORPUS / "valid").glob("*.charli"))
 INVALID = sorted((CORPUS / "invalid").glob("*.charli"))
@@ -23,7 +25,7 @@ EXPECT = re.compile(r"//\s*error:\s*(\d+):(\d+)\s+(.*?)\s*$", re.M)
 
 @pytest.mark.parametrize("path", VALID, ids=lambda p: p.stem)
 def test_valid_script_matches_its_printer_golden(path, golden):
-    golden(path.with_suffix(".golden"), write(read_description(path.read_text(), path.name)))
+    golden(path.with_suffix(".golden"), write(read_description(path.read_text(), path.name, REGISTRY)))
 
 
 @pytest.mark.parametrize("path", VALID, ids=lambda p: p.stem)
@@ -40,9 +42,9 @@ def test_valid_script_matches_its_realisation_golden(path, golden):
 
 @pytest.mark.parametrize("path", VALID, ids=lambda p: p.stem)
 def test_valid_script_round_trips(path):
-    d = read_description(path.read_text(), path.name)
+    d = read_description(path.read_text(), path.name, REGISTRY)
     written = write(d)
-    again = read_description(written, path.name)
+    again = read_description(written, path.name, REGISTRY)
     assert again == d
     assert write(again) == written
 
@@ -55,7 +57,7 @@ def test_invalid_script_reports_exactly_the_expected_diagnostics(path):
     expected = [(int(l), int(c), m) for l, c, m in EXPECT.findall(text)]
     assert expected, f"{path.name} states no `// error: L:C message` line"
     with pytest.raises(CharliError) as info:
-        read_description(text, path.name)
+        read_description(text, path.name, REGISTRY)
         charli.loads(text, path.name).goto_frame(0)
     err = info.value
     assert (err.source is not None and err.frame is not None) or not path.stem.startswith("runtime_") \
@@ -68,7 +70,7 @@ def test_invalid_script_reports_exactly_the_expected_diagnostics(path):
 
 def _reads(text: str) -> bool:
     try:
-        read_description(text)
+        read_description(text, "<string>", REGISTRY)
     except CharliError:
         return False
     return True
@@ -77,7 +79,7 @@ def _reads(text: str) -> bool:
 def test_every_diagnostic_shows_file_line_caret():
     path = INVALID[0]
     with pytest.raises(CharliError) as info:
-        read_description(path.read_text(), str(path))
+        read_description(path.read_text(), str(path), REGISTRY)
     text = info.value.format()
     first = text.splitlines()
     assert re.match(rf"{re.escape(str(path))}:\d+:\d+: error: ", first[0])

@@ -144,11 +144,11 @@ def test_round_trip_and_fmt_keep_the_include(tmp_path):
     write(tmp_path, "lib.charli", LIB)
     text = 'var x = 1;\ninclude "lib.charli";\n\ndef y\n    post(x);\nend;\n\ninclude "lib.charli";\ny;\n'
     script = write(tmp_path, "main.charli", text)
-    d = read_file(str(script))
+    d = read_file(str(script), charli.Registry.default())
     from charli.lang.writer import write as write_script
     from charli.lang.load import read_description
 
-    again = read_description(write_script(d), str(script))
+    again = read_description(write_script(d), str(script), charli.Registry.default())
     assert again == d and write_script(again) == write_script(d)
     assert [i.path for i in d.root.includes] == ["lib.charli", "lib.charli"]
     result = CliRunner().invoke(main, ["fmt", str(script)])

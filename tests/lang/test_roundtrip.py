@@ -32,13 +32,13 @@ def test_formatting_is_idempotent_on_static_scripts(text):
 
 
 def test_equality_sees_a_changed_number():
-    a = read_description("cube(1) translatex(2);", registry=REGISTRY)
-    b = read_description("cube(1) translatex(3);", registry=REGISTRY)
+    a = read_description("cube(1) translatex(2);", "<string>", REGISTRY)
+    b = read_description("cube(1) translatex(3);", "<string>", REGISTRY)
     assert a != b
-    assert a == read_description("cube( 1 )\n   translatex( 2 ) ;", registry=REGISTRY)
+    assert a == read_description("cube( 1 )\n   translatex( 2 ) ;", "<string>", REGISTRY)
 
 
 def test_equality_sees_a_changed_comment():
-    a = read_description("// one\ncube(1);", registry=REGISTRY)
-    b = read_description("// two\ncube(1);", registry=REGISTRY)
+    a = read_description("// one\ncube(1);", "<string>", REGISTRY)
+    b = read_description("// two\ncube(1);", "<string>", REGISTRY)
     assert a != b

@@ -14,6 +14,8 @@ from charli.lang.load import read_description
 from charli.lang.writer import write
 from charli.scene import expr as E
 
+REGISTRY = charli.Registry.default()
+
 FIELD = "def field\n" + "".join(f"    cube(0.8) translate({i % 3 - 1}, -0.5, -{i % 2});\n" for i in range(12)) \
         + "end;\nfield;\n"
 
@@ -24,7 +26,7 @@ def numbers(description):
 
 
 def test_numbers_written_alike_share_one_value():
-    rows = numbers(read_description(FIELD))
+    rows = numbers(read_description(FIELD, "<string>", REGISTRY))
     assert len({id(row[0].value) for row in rows}) == 1          # every 0.8
     assert len({id(row[2].value) for row in rows}) == 1          # every -0.5, negated once
     assert len({id(row[1].value) for row in rows}) == 3          # -1, 0 and 1
@@ -33,7 +35,7 @@ def test_numbers_written_alike_share_one_value():
 
 
 def test_a_shared_value_keeps_its_sign_and_an_edit_changes_one_statement():
-    d = read_description("cube(0) translate(-0, 0, -0);\ncube(0);\n")
+    d = read_description("cube(0) translate(-0, 0, -0);\ncube(0);\n", "<string>", REGISTRY)
     first, second = d.root.items
     x, y, z = first.modifiers[0].args
     assert str(x.value) == "-0.0" and str(y.value) == "0.0" and str(z.value) == "-0.0"
@@ -55,7 +57,7 @@ def test_a_number_keeps_its_span_as_a_start_and_a_length():
         assert (back.value, back.start, back.end) == (2.5, 1000, 1010)
     with pytest.raises(TypeError):
         hash(n)                                                   # as the other expression nodes
-    d = read_description("cube(12.25) translatex(-3);\n")
+    d = read_description("cube(12.25) translatex(-3);\n", "<string>", REGISTRY)
     size, x = d.root.items[0].args[0], d.root.items[0].modifiers[0].args[0]
     assert (size.start, size.end, x.start, x.end) == (5, 10, 23, 25)
     assert write(d) == "cube(12.25) translatex(-3);\n"
@@ -69,7 +71,7 @@ def test_the_scan_keeps_its_offsets_as_machine_ints():
 
 def test_a_too_large_number_is_reported_each_time():
     with pytest.raises(charli.CharliErrors) as info:
-        read_description("cube(1e999);\ncube(1e999);\n")
+        read_description("cube(1e999);\ncube(1e999);\n", "<string>", REGISTRY)
     assert [e.line for e in info.value.errors] == [1, 2]
 
 
@@ -96,6 +98,6 @@ def test_resolving_may_consume_the_tree_one_statement_at_a_time():
     registry = charli.Registry.default()
     a = resolve(kept, Source.of(text), registry, [])
     b = resolve(consumed, Source.of(text), registry, [], consume=True)
-    assert a == b == read_description(text)
+    assert a == b == read_description(text, "<string>", REGISTRY)
     assert all(st is not None for st in kept.body.stmts + kept.body.defs[0].body.stmts)
     assert consumed.body.stmts == [None] and consumed.body.defs[0].body.stmts == [None, None]

@@ -130,9 +130,10 @@ async def test_formatting_is_charli_fmt(client: LanguageClient):
     await open_doc(client, text)
     edits = await client.text_document_formatting_async(T.DocumentFormattingParams(
         text_document=T.TextDocumentIdentifier(uri=URI), options=T.FormattingOptions(tab_size=4, insert_spaces=True)))
+    from charli.kernel.registry import Registry
     from charli.lang.load import read_description
     from charli.lang.writer import write
-    assert edits[0].new_text == write(read_description(text))
+    assert edits[0].new_text == write(read_description(text, "<string>", Registry.default()))
 
 
 async def test_semantic_tokens(client: LanguageClient):
