@@ -140,12 +140,7 @@ def test_the_readme_writes_the_order():
            " → reference → lsp, studio → notebook → cli, demo" in " ".join(readme.split())
 
 
-PRIVATE_DEBT = {
-    ("charli.lang.reparse", "_Bail"),    # the parser's bail-out, caught where a piece is re-read
-    ("charli.lang.resolve", "_Bail"),
-    ("charli.render.farm", "_progress"),  # the render loop's progress bar
-    ("charli.render.mitsuba", "_progress"),
-}
+PRIVATE_DEBT: set[tuple[str, str]] = set()
 
 
 def test_no_module_imports_a_private_name_from_another():

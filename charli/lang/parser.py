@@ -63,7 +63,7 @@ def describe(kind: str, text: str) -> str:
     return _DESCRIBE.get(kind, f"`{text}`")
 
 
-class _Bail(Exception):
+class Bail(Exception):
     """Abandons the current statement after its error has been recorded."""
 
 
@@ -88,7 +88,7 @@ class Parser:
     def end_of(self, i: int) -> int:
         return self.starts[i] + len(self.texts[i])
 
-    def error(self, message: str, i: int | None = None, hint: str | None = None) -> _Bail:
+    def error(self, message: str, i: int | None = None, hint: str | None = None) -> Bail:
         i = self.i if i is None else i
         if self.kinds[i] == STATEMENT:
             self.expand(i)
@@ -97,7 +97,7 @@ class Parser:
         self.errors.append(CharliSyntaxError(message, self.source, start, end, hint=hint))  # (capped)
         if len(self.errors) > MAX_ERRORS:  # (an ErrorList stops at its cap; a plain list stops here)
             raise CharliErrors(list(self.errors[:MAX_ERRORS]), stopped=True)
-        return _Bail()
+        return Bail()
 
     def expect(self, kind: str, what: str) -> int:
         i = self.i
@@ -209,7 +209,7 @@ class Parser:
                     body.defs.append(self.definition())
                 else:
                     body.stmts.append(self.statement_semi())
-            except _Bail:
+            except Bail:
                 self.synchronize()
         body.end_comments = self.leading(self.starts[self.i])
         return body
@@ -293,11 +293,11 @@ class Parser:
             try:
                 d.limit = self.expr()
                 self.expect(";", "`;` after the limit")
-            except _Bail:
+            except Bail:
                 self.synchronize()
             d.body.end_comments += self.leading(self.starts[self.i])
         if self.kinds[self.i] == EOF:  # reported by body()
-            raise _Bail()
+            raise Bail()
         if self.kinds[self.i] != "end":
             raise self.error(f"expected `end` to close `def {d.name}`, found "
                              f"{describe(self.kinds[self.i], self.texts[self.i])}")
@@ -327,12 +327,12 @@ class Parser:
                     else:
                         self.i += 1
                         self.synchronize()
-                except _Bail:
+                except Bail:
                     self.synchronize()
                 continue
             try:
                 stmts.append(self.statement_semi())
-            except _Bail:
+            except Bail:
                 self.synchronize()
         self.depth -= 1
         return stmts, self.leading(self.starts[self.i])
@@ -749,7 +749,7 @@ class Parser:
             try:
                 args = self.args()
                 follows = self.kinds[self.i]
-            except _Bail:
+            except Bail:
                 follows = "at"
             if follows == "at" or (follows in _OPERATORS and follows != "-"):  # it was the cue's value
                 del self.errors[saved_errors:]

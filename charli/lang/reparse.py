@@ -35,7 +35,7 @@ from ..scene.expr import ControllerTrack, InterpolatorTrack, ValuatorTrack
 from ..scene import description as D
 from ..scene import expr as E
 from .lexer import EOF, tokenize
-from .parser import Parser, _Bail
+from .parser import Parser, Bail
 
 _DECLARATIONS = frozenset({"def", "var", "control", "end", "else", "limit"})
 
@@ -199,7 +199,7 @@ def _statements(source: Source, start: int, end: int, depth: int):
             out.append(p.statement_semi())
             if errors:
                 return None
-    except (_Bail, CharliError):
+    except (Bail, CharliError):
         return None
     if errors:
         return None

@@ -619,7 +619,7 @@ def resolve_snippet(text: str, filename: str, registry, read, leftover: str, res
     The edits' way in: a statement, an expression, a definition or a modifier list written as text."""
     from ..errors import CharliErrors, ErrorList
     from .lexer import tokenize
-    from .parser import Parser, _Bail
+    from .parser import Parser, Bail
 
     source = Source.of(text, filename)
     errors = ErrorList()
@@ -630,7 +630,7 @@ def resolve_snippet(text: str, filename: str, registry, read, leftover: str, res
             tree = read(parser)
             if parser.kinds[parser.i] != "EOF":
                 parser.error(leftover)
-        except _Bail:
+        except Bail:
             pass
     if tree is not None and not errors:
         result = resolve_it(Resolver(source, registry, errors), tree)

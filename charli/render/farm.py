@@ -468,7 +468,7 @@ def _run(client, job: Job, frames: range, sink, output: str, size, chunk: int | 
          started: float, startup: float) -> FarmResult:
     """Submit the chunks, follow their progress, assemble into `sink` (None: the frames are the
     output); cancel every chunk on failure."""
-    from .loop import _progress
+    from .loop import progress_bar
 
     threads = sum(client.nthreads().values()) or 1
     parts = chunks(frames, chunk or chunk_size(len(frames), threads))
@@ -486,7 +486,7 @@ def _run(client, job: Job, frames: range, sink, output: str, size, chunk: int | 
     done: set[int] = set()
     reports: dict[int, ChunkReport] = {}
     runs = 0
-    bar = _progress(progress, len(frames), os.path.basename(output))
+    bar = progress_bar(progress, len(frames), os.path.basename(output))
     last_chunk = started
     try:
         order = iter(frames)

@@ -75,7 +75,7 @@ class RenderResult:
         return f'<img src="{src}" alt="{title}">'
 
 
-def _progress(enabled: bool | None, total: int, label: str, unit: str = "frames"):
+def progress_bar(enabled: bool | None, total: int, label: str, unit: str = "frames"):
     """A Rich progress bar on standard error (when enabled, or by default when it is a terminal)."""
     if enabled is None:
         enabled = sys.stderr.isatty()
@@ -190,7 +190,7 @@ def render(kernel, output, *, frames: range | None = None, renderer: str | Rende
             if on_frame is not None:
                 on_frame(frames[0], 1, 1)
         else:
-            bar = _progress(progress, len(frames), os.path.basename(output))
+            bar = progress_bar(progress, len(frames), os.path.basename(output))
             with sink_for(output, kernel.fps, rend.size) as sink:
                 for i, (f, pixels) in enumerate(pictures(kernel, rend, frames)):
                     sink.write(f, pixels)

@@ -242,9 +242,9 @@ class MitsubaRenderer(Renderer):
             raise CharliError(f"Mitsuba could not load the scene: {exc}") from None
         passes = min(PASSES, self.spp)
         counts = [self.spp // passes + (1 if i < self.spp % passes else 0) for i in range(passes)]
-        from .loop import _progress
+        from .loop import progress_bar
 
-        bar = _progress(self.progress, self.spp, "mitsuba", "samples a pixel")
+        bar = progress_bar(self.progress, self.spp, "mitsuba", "samples a pixel")
         total = None
         try:
             for i, n in enumerate(counts):
