@@ -11,8 +11,8 @@ import sys
 import click
 
 from .params import FPS, FRAME, RENDERER, TIME
-from ..errors import CharliError
-from ..fileio import write_atomic
+from ..errors import CharliError, CharliEvaluationError, did_you_mean
+from ..fileio import write_atomic, read_text
 
 
 def _report(err: CharliError) -> None:
@@ -72,7 +72,6 @@ def check(files: tuple[str, ...], shallow: bool, include_dirs: tuple[str, ...]) 
 def fmt(files: tuple[str, ...], check_only: bool, write_back: bool, include_dirs: tuple[str, ...]) -> None:
     """Write scripts in canonical form, comments kept, `include`s kept as written (to standard
     output by default)."""
-    from ..fileio import read_text
     from ..kernel.registry import Registry
     from ..lang.load import read_description
     from ..lang.writer import write
@@ -182,8 +181,6 @@ def _finite(matrix, rec, k) -> list:
     """A transform record's matrix as lists, refused at its statement when it is not finite (a
     type registered by a plug-in may make one; the shipped ones are refused where they are made)."""
     import numpy as np
-
-    from ..errors import CharliEvaluationError
 
     if not np.isfinite(matrix).all():
         item = rec.item
@@ -321,8 +318,6 @@ def doc(name: tuple[str, ...]) -> None:
     wanted = " ".join(name)
     hits = lookup(found, wanted)
     if not hits:
-        from ..errors import did_you_mean
-
         hint = did_you_mean(wanted, [e.name for e in found])
         click.echo(f"no entry `{wanted}` in the language reference" + (f" ({hint})" if hint else ""), err=True)
         sys.exit(1)

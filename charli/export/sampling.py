@@ -68,6 +68,7 @@ from ..render.lights import Light, default_rig, placed_lights, without_hemispher
 from ..scene import description as D
 from ..scene.description import item_exprs
 from ..scene import expr as E
+from ..render.base import CAMERAS_AND_LIGHTS, LINES, SURFACES
 
 DEFAULT_SURFACE = (0.8, 0.8, 0.8)
 DEFAULT_LINE = (0.08, 0.08, 0.08)
@@ -155,8 +156,6 @@ def realise(kernel, frame: int):
     blobs = [p for p in r.prims if isinstance(p.geometry, _lazy_geometry())]
     if not blobs or not hasattr(kernel, "realisation_for"):
         return r
-    from ..render.base import CAMERAS_AND_LIGHTS, LINES, SURFACES
-
     lazy = {p.name for p in blobs}
     accepts = ({p.name for p in r.prims} | SURFACES | LINES | CAMERAS_AND_LIGHTS) - lazy
     return kernel.realisation_for(accepts)

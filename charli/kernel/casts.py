@@ -20,6 +20,7 @@ from .realisation import POP, PRIMITIVE, PUSH, Record
 from .records import unplaced_span, value_kind
 from .settings import check_geometry
 from .statements import Piece, emit_made
+from ..types.operations import MeshState
 
 
 class CastStage:
@@ -143,8 +144,6 @@ class CastStage:
     def shape(self, geometries: list, args: tuple, T) -> list:
         if not self.ops:
             return geometries
-        from ..types.operations import MeshState
-
         out = []
         for g in geometries:
             state = MeshState.from_geometry(g)

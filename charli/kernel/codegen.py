@@ -35,11 +35,12 @@ from typing import Any, Callable
 import numpy as np
 
 from ..errors import MATH_ERRORS, CharliEvaluationError, Source, math_reason
-from ..scene.expr import Binary, ControllerTrack, Cue, InterpFn, InterpolatorTrack, Number, Point, Pseudo, String, Track, Unary, ValuatorTrack
+from ..scene.expr import Binary, ControllerTrack, Cue, InterpFn, InterpolatorTrack, Number, Point, Pseudo, String, Track, Unary, ValuatorTrack, is_literal, walk_expr
 from ..motion.interpolation import check_times, interpolate
 from ..motion.table import CueTable
 from ..scene import description as D
 from ..scene import expr as E
+from ..types.builtins import SHIPPED
 
 
 class ModelRef:
@@ -372,8 +373,6 @@ _ARITH_NAMES = {"+": "add", "-": "sub", "*": "mul"}
 @lru_cache(maxsize=1)
 def _total_builtins() -> frozenset:
     """The shipped builtins that take any numbers and never fail: `floor(i / 100)` calls them as they are."""
-    from ..types.builtins import SHIPPED
-
     return frozenset(b.fn for b in SHIPPED if b.name in ("floor", "ceil", "abs", "min", "max", "mix", "round"))
 
 
@@ -384,8 +383,6 @@ def holds_spans(e) -> bool:
     """Whether the compiled code of an expression holds source offsets of its own (to place its errors):
     a plain value's holds none, nor does a constant track's (a cue table, checked at load), so moving
     their spans in the text (`Kernel.update_source`) needs no recompiling."""
-    from ..scene.expr import is_literal
-
     if is_literal(e):
         return False
     if type(e) is InterpolatorTrack:
@@ -463,8 +460,6 @@ class ExprCompiler:
 
     @staticmethod
     def is_constant(e) -> bool:
-        from ..scene.expr import is_literal, walk_expr
-
         if is_literal(e):
             return True
         for sub in walk_expr(e):

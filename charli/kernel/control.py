@@ -24,7 +24,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..errors import CharliBudgetError, CharliError, CharliEvaluationError
+from ..errors import CharliBudgetError, CharliError, CharliEvaluationError, did_you_mean
 from ..motion.controller import Controller, check_arguments, snapshot
 from ..motion.events import CONTROLLER, FRAME, EventList
 from ..scene import description as D
@@ -277,8 +277,6 @@ class MotionControl:
         found = r.instance_frame(path)
         if found is None:
             paths = sorted(set(r.instance_paths()))
-            from ..errors import did_you_mean
-
             raise CharliEvaluationError(f"no instance `{path}` in the realisation at {t:g} s",
                                         hint=did_you_mean(path, paths) or (
                                             "instance paths look like " + ", ".join(paths[:4])

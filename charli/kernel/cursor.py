@@ -32,6 +32,7 @@ from __future__ import annotations
 from ..errors import CharliError
 from ..scene import description as D
 from ..lang import edit
+from ..lang.writer import write
 
 
 class Cursor:
@@ -94,8 +95,6 @@ class Cursor:
         where = self.node.path or "<script>"
         if self._item is None:
             return f"<cursor at {where}>"
-        from ..lang.writer import write
-
         text = write(D.Node(None, items=[self._item])).strip().splitlines()[0]
         return f"<cursor at {where}: {text}>"
 

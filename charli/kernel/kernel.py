@@ -32,6 +32,8 @@ from .registry import Registry
 from .settings import Settings, check_fps
 from .textedit import UNPLACED
 from .traverse import Traversal
+from ..lang.declare import plan_add_script
+from ..fileio import read_text
 
 
 class Kernel(EditingMixin):
@@ -338,8 +340,6 @@ class Kernel(EditingMixin):
         A path (a str ending in `.charli`, or an `os.PathLike`) is added as `include "path";` at
         the end of the script, so to_script() names the file; Charli source text is added as
         written: its variables, definitions and statements after the script's own."""
-        from ..lang.declare import plan_add_script
-
         self._planned("add script", plan_add_script, self.registry, source_or_path)
 
 
@@ -362,8 +362,6 @@ def loads(source: str, filename: str = "<string>", *, registry: Registry | None 
 
 def load(path: str | os.PathLike, **options) -> Kernel:
     """A kernel for a Charli script file."""
-    from ..fileio import read_text
-
     path = os.fspath(path)
     return loads(read_text(path), path, **options)
 

@@ -14,7 +14,7 @@ import math
 from operator import itemgetter
 
 from ..errors import CharliError, CharliEvaluationError
-from ..scene.expr import Number, Point, Pseudo, String
+from ..scene.expr import Number, Point, Pseudo, String, is_literal, walk_expr
 from ..scene import description as D
 from ..scene import expr as E
 from ..types.base import REQUIRED
@@ -464,8 +464,6 @@ class Program:
         if t is D.Instance:
             if type(item.model) is not D.Node or facts[item.model].writes_outer:
                 return False
-        from ..scene.expr import is_literal, walk_expr
-
         for e in item_exprs(item):
             if is_literal(e):
                 continue
@@ -499,8 +497,6 @@ class Program:
         while n is not None:
             ancestors.add(n)
             n = n.parent
-
-        from ..scene.expr import is_literal, walk_expr
 
         def visit(its: list[D.Item]) -> None:
             for it in its:
@@ -697,8 +693,6 @@ class Program:
 
     def reads(self, exprs, node: D.Node) -> frozenset:
         """The slots of the node's own activation record that expressions read."""
-        from ..scene.expr import is_literal, walk_expr
-
         a = self.analysis
         found = set()
         for e in exprs:
@@ -717,8 +711,6 @@ class Program:
         env = self.analysis.facts[node].env
         if not env:
             return ()
-        from ..scene.expr import is_literal, walk_expr
-
         found = set()
         for e in exprs:
             if is_literal(e):

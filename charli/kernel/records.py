@@ -17,6 +17,7 @@ from ..errors import CharliError, CharliEvaluationError
 from .codegen import ModelRef
 from .realisation import ATTRIBUTE, TRANSFORM, Record, made_record, transform_matrix
 from .settings import IDENTITY, check_value
+from ..scene.expr import is_literal
 
 _NOTHING: frozenset = frozenset()  # (one empty set for the makers of constants: a field has half a million)
 RECORD_CACHE_LIMIT = 256
@@ -38,8 +39,6 @@ def expr_span(e, default: tuple[int, int]) -> tuple[int, int]:
 def unplaced_span(at, default: tuple[int, int]) -> tuple[int, int]:
     """Where an error without a position from evaluating a statement's or modifier's arguments goes:
     the argument, when only one is not a constant (only such can fail), else `default`."""
-    from ..scene.expr import is_literal
-
     varying = [a for a in getattr(at, "args", None) or () if not is_literal(a)]
     return expr_span(varying[0], default) if len(varying) == 1 else default
 

@@ -25,9 +25,10 @@ from typing import Callable
 
 import numpy as np
 
-from ..scene.expr import Binary, Number, Unary
+from ..scene.expr import Binary, Number, Unary, walk_expr
 from ..scene import description as D
 from ..scene import expr as E
+from ..types.builtins import SHIPPED
 
 MAX_NODES = 200
 """Expressions larger than this are evaluated iteration by iteration (and a walk of them stays shallow)."""
@@ -63,8 +64,6 @@ _COMPARE = {"<": "<", ">": ">", "leq": "<=", "geq": ">=", "=": "==", "neq": "!="
 
 
 def _shipped_builtins() -> dict:
-    from ..types.builtins import SHIPPED
-
     names = {"floor": "_v_floor", "ceil": "_v_ceil", "abs": "_v_abs"}
     return {b.fn: names[b.name] for b in SHIPPED if b.name in names}
 
@@ -80,8 +79,6 @@ class _Compiler:
 
     def reads_lane(self, e) -> bool:
         """Whether the expression reads a lane (remembered for each node walked)."""
-        from ..scene.expr import walk_expr
-
         hit = self.memo.get(id(e))
         if hit is None:
             hit = False
@@ -93,8 +90,6 @@ class _Compiler:
         return hit
 
     def count(self, e) -> None:
-        from ..scene.expr import walk_expr
-
         for _ in walk_expr(e):
             self.nodes += 1
             if self.nodes > MAX_NODES:

@@ -36,6 +36,9 @@ from ..errors import FILE_SHIFT, CharliError, CharliFileError, CharliNameError, 
 from ..scene import description as D
 from . import syntax as S
 from ..types.assets import Assets
+from .lexer import KEYWORDS, quote
+from .parser import parse
+from .writer import fmt_number
 
 LIBRARY = "charli:"
 """The prefix of a file of the shipped library: `include "charli:shapes";`."""
@@ -144,8 +147,6 @@ SCENE_FORMATS = (".glb", ".gltf")
 def charli_name(text: str, taken: set[str]) -> str:
     """A Charli name for a node's name: other characters made `_`, a leading digit or a keyword
     prefixed, a name already taken numbered (`_2`, `_3`, ...); it is added to `taken`."""
-    from .lexer import KEYWORDS
-
     name = re.sub(r"[^A-Za-z0-9_]", "_", text) or "node"
     if name[0].isdigit() or name in KEYWORDS:
         name = "n_" + name
@@ -158,8 +159,6 @@ def charli_name(text: str, taken: set[str]) -> str:
 
 def _transforms(matrix: np.ndarray, what: str) -> str:
     """Charli transforms written after an item for a TRS matrix: scale, then rotate, then translate."""
-    from .writer import fmt_number
-
     m = np.asarray(matrix, dtype=np.float64)
     t = m[:3, 3]
     basis = m[:3, :3]
@@ -193,7 +192,6 @@ def scene_script(data: bytes, file: str) -> str:
     node) whose items are its mesh and its children, each placed by its transform; a node
     without children is its mesh, `mesh("file", "node")`, placed so."""
     from ..types.meshfiles import scene_nodes
-    from .lexer import quote
 
     roots = scene_nodes(data, file)
     taken: set[str] = set()
@@ -294,9 +292,6 @@ def expand(resolver, node: D.Node, body: S.Body) -> S.Body:
 def included_body(resolver, node: D.Node, inc: S.IncludeStmt) -> S.Body | None:
     """The parsed body of the file an include names, its own includes placed; None (the error
     recorded) when it cannot be found, read or parsed, or when it adds nothing."""
-    from ..errors import CharliFileError
-    from .parser import parse
-
     includer = resolver.includer
     including = resolver.source.at(inc.start)
     file, looked = includer.find(inc.path, including)

@@ -6,7 +6,9 @@ of the file is collected and raised together.
 
 from __future__ import annotations
 
+from .. import fileio
 from ..errors import CharliErrors, ErrorList
+from ..fileio import decode_text, read_error
 from ..scene.description import Description
 from ..types.assets import Assets
 from .include import Includer, main_source
@@ -36,12 +38,8 @@ def read_description(text: str, filename: str, registry, *, include_dirs=(),
 def read_text(path: str, assets: Assets | None = None) -> str:
     """A script file's text (UTF-8, a byte-order mark kept; `charli.fileio`), read through `assets`
     when given (the files a farm ships); CharliFileError when it cannot be read."""
-    from ..fileio import decode_text, read_error
-
     if assets is None:
-        from ..fileio import read_text as read
-
-        return read(path)
+        return fileio.read_text(path)
     try:
         data = assets.read(path)
     except OSError as exc:

@@ -17,12 +17,15 @@ so one run reports them all.
 
 from __future__ import annotations
 
-from ..errors import CharliArityError, CharliError, CharliNameError, Source, did_you_mean
+from ..errors import CharliArityError, CharliError, CharliNameError, Source, did_you_mean, CharliErrors, ErrorList
 from ..scene import description as D
 from ..scene import expr as E
 from ..scene.expr import ControllerTrack, InterpFn, InterpolatorTrack, fmt_number, kind_of, quote, walk_expr, write_expr
 from ..types.base import Param, arity
 from . import syntax as S
+from .include import expand
+from .lexer import tokenize
+from .parser import Parser, Bail
 
 _CATEGORY_NOUN = {"primitive": "a primitive", "transform": "a transform", "attribute": "an attribute",
                   "operation": "an operation"}
@@ -141,8 +144,6 @@ class Resolver:
     def expand(self, node: D.Node, body: S.Body) -> S.Body:
         """The body with the files it includes placed where the `include`s stand
         (`charli.lang.include.expand`)."""
-        from .include import expand
-
         return expand(self, node, body)
 
     def declare(self, scope: Scope, name: str, binding, start: int, end: int) -> bool:
@@ -617,10 +618,6 @@ def resolve_snippet(text: str, filename: str, registry, read, leftover: str, res
     """Parse a piece of Charli with `read(parser)`, insist that nothing follows it (else the error
     `leftover`), and resolve it with `resolve_it(resolver, tree)`; every error is raised together.
     The edits' way in: a statement, an expression, a definition or a modifier list written as text."""
-    from ..errors import CharliErrors, ErrorList
-    from .lexer import tokenize
-    from .parser import Parser, Bail
-
     source = Source.of(text, filename)
     errors = ErrorList()
     parser = Parser(tokenize(source, errors), errors)

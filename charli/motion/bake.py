@@ -30,7 +30,7 @@ import numpy as np
 from ..errors import CharliEvaluationError
 from ..lang.load import read_description
 from ..scene.expr import ControllerTrack, Cue, InterpFn, InterpolatorTrack, Number
-from ..lang.writer import write
+from ..lang.writer import write, write_expr
 from ..scene import description as D
 from ..scene import expr as E
 
@@ -193,8 +193,6 @@ def bake(kernel, frames: range, tolerance: float = TOLERANCE, exact: bool = Fals
             node.limit = rewrite(node.limit)
         node.items = rewrite(node.items)
     # the controllers' comments, and a note of what was baked, go to whatever comes first now
-    from ..lang.writer import write_expr
-
     note = [c.comments.leading for c in copy.root.controls]
     lines = [line for lead in note for line in lead]
     lines += [f"// baked by `charli bake` (frames 0 to {last}) from: control {c.name} = {c.kind_name}("

@@ -20,6 +20,7 @@ import traitlets
 from ..errors import CharliError
 from ..studio.mirror import Mirror
 from ..studio.view import SceneView
+from ..kernel.kernel import loads
 
 STATIC = pathlib.Path(__file__).parent / "static"
 
@@ -58,8 +59,6 @@ class Viewer(anywidget.AnyWidget):
     @classmethod
     def from_script(cls, text: str, filename: str = "<cell>", **options) -> "Viewer":
         """A viewer of a script's text (what `%%charli` makes)."""
-        from ..kernel.kernel import loads
-
         try:
             kernel = loads(text, filename)
         except CharliError as err:

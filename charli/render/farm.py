@@ -75,7 +75,7 @@ import numpy as np
 
 from ..errors import CharliError, CharliFileError
 from ..fileio import atomic_path, read_text, write_atomic
-from .base import DEFAULT_BACKGROUND, DEFAULT_SIZE, check_size
+from .base import DEFAULT_BACKGROUND, DEFAULT_SIZE, check_size, renderer_for
 from .video import output_kind, png_bytes, sink_for
 
 try:
@@ -215,7 +215,6 @@ class Stage(WorkerPlugin):
         if scene is not None:
             return scene
         from ..kernel.kernel import loads
-        from .base import renderer_for
 
         job = self.job
         t = time.perf_counter()

@@ -22,7 +22,7 @@ from typing import Callable
 
 from ..errors import CharliError
 from ..kernel.animation import CONTROLLED_SECONDS, animation_frames, last_cue_time, parse_frames  # noqa: F401
-from .base import DEFAULT_BACKGROUND, Renderer, renderer_for
+from .base import DEFAULT_BACKGROUND, Renderer, renderer_for, DEFAULT_SIZE
 from .camera import Camera
 from .look import CAMERA_FITS, FIT_ANIMATION, animation_camera
 from .video import output_kind, sink_for
@@ -166,8 +166,6 @@ def render(kernel, output, *, frames: range | None = None, renderer: str | Rende
         if kind == "svg" and name != "svg":
             raise CharliError(f"{output} is a vector drawing: render it with the svg renderer",
                               hint="--renderer svg, or write a .png")
-        from .base import DEFAULT_SIZE
-
         size = size or DEFAULT_SIZE
         camera = options.pop("camera", None) or hold_camera(kernel, frames, size, camera_fit,
                                                             ground_shadows(name, options))

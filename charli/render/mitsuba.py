@@ -55,7 +55,7 @@ from .base import CAMERAS_AND_LIGHTS, DEFAULT_BACKGROUND, DEFAULT_SIZE, LINES, S
 from .camera import Camera, view_for
 from .lights import scene_lights
 from .look import DEFAULT, Look, line_pixels
-from .scene import FILL, LINE, GeometryCache, contrast, layout
+from .scene import FILL, LINE, GeometryCache, contrast, layout, sphere_bounds
 
 DEFAULT_SPP = 64
 MAX_DEPTH = 6               # light bounces traced
@@ -265,7 +265,5 @@ class MitsubaRenderer(Renderer):
 
 def realisation_box(batches, world):
     """(lo, hi) of the scene's instances' bounding spheres, or (None, None)."""
-    from .scene import sphere_bounds
-
     got = sphere_bounds(batches, world)
     return got if got is not None else (None, None)

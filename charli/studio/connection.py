@@ -29,6 +29,7 @@ from ..errors import CharliError
 from .collab import Feed
 from .protocol import ProtocolError, encode_json, parse_client
 from .view import SceneView
+from ..kernel.registry import Registry
 
 log = logging.getLogger("charli.studio")
 # of these only the last of a run is answered (a frame is always answered: the page counts its replies)
@@ -283,8 +284,6 @@ class Connection:
 
 def registry_names() -> dict[str, list[str]]:
     """The names a script may use, by kind, for the editor's highlighting (plug-ins' too)."""
-    from ..kernel.registry import Registry
-
     reg = Registry.default()
     return {"primitives": sorted(reg.primitives), "transforms": sorted(reg.transforms),
             "attributes": sorted(reg.attributes), "operations": sorted(reg.operations),

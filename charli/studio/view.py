@@ -34,6 +34,7 @@ from ..scene.description import walk_items
 from .mirror import Mirror
 from ..kernel.posing import cues_of, statement_frame, track_at
 from .protocol import Offsets, Packet, change_set, diagnostic
+from ..render.scene import GeometryCache, layout, world_points
 
 DRAWN = SURFACES | LINES | CAMERAS_AND_LIGHTS
 # the literal a drag may write: a number, negative ones possibly in parentheses
@@ -359,8 +360,6 @@ class SceneView:
 
     def _shown_points(self) -> np.ndarray:
         """The world corners of what the viewport draws now."""
-        from ..render.scene import GeometryCache, layout, world_points
-
         r = (self.preview or self.kernel).realisation_for(DRAWN)
         return world_points(layout(r.prims, r.attributes(), GeometryCache()).batches, r.world)
 

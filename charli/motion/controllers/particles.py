@@ -25,6 +25,7 @@ from ...types.base import Param
 from ..controller import MAX_SUBSTEPS, Controller
 from ..physics._common import real
 from ..physics.particles import ParticleParameters, ParticleSystem
+from ...errors import CharliEvaluationError
 
 
 class Particles(Controller):
@@ -94,8 +95,6 @@ end;
         args = self.ctx.args()
         if args != self.args:  # an animated parameter: same pool, new parameters
             if int(args[1]) != self.capacity:
-                from ...errors import CharliEvaluationError
-
                 raise CharliEvaluationError("a particle system's capacity cannot change while it runs")
             state = self.system.state()
             self.system = ParticleSystem(self.parameters(args))
