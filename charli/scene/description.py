@@ -392,17 +392,23 @@ def walk_items(items):
     """Every item of a body and of the bodies inside it (an `if`'s branches, a `for`'s body, a
     prototype's primitive), in text order, each before the ones inside it (with a stack of its
     own: a body nested 10,000 deep is walked without recursion)."""
-    stack = list(reversed(items))
+    stack = [iter(items)]
     while stack:
-        it = stack.pop()
-        yield it
-        t = type(it)
-        if t is If:
-            stack.extend(reversed([*it.then, *(it.orelse or ())]))
-        elif t is For:
-            stack.extend(reversed(it.body))
-        elif t is Prototype:
-            stack.append(it.item)
+        for it in stack[-1]:
+            yield it
+            t = type(it)
+            if t is If:
+                if it.orelse:
+                    stack.append(iter(it.orelse))
+                stack.append(iter(it.then))
+                break
+            if t is For:
+                stack.append(iter(it.body))
+                break
+            if t is Prototype:
+                yield it.item
+        else:
+            stack.pop()
 
 
 def item_exprs(item: Item):
