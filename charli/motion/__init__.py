@@ -1,1 +1,2 @@
-"""Motion: tracks, interpolation functions, and (later) the event list and controllers."""
+"""Motion: interpolation functions, the event list, the high-level controllers (physics/ holds their
+maths) and bake; the tracks themselves are expressions (`charli.scene.expr`)."""
