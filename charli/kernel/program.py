@@ -499,7 +499,7 @@ class Program:
             n = n.parent
 
         def visit(its: list[D.Item]) -> None:
-            for it in its:
+            for it in D.walk_items(its):
                 if plain_statement(it):
                     continue
                 t = type(it)
@@ -517,11 +517,8 @@ class Program:
                 if t is D.Instance and type(it.model) is D.Node:
                     reach.add(it.model)
                     reach.update(a.facts[it.model].reach)
-                elif t is D.If:
-                    visit([*it.then, *(it.orelse or ())])
                 elif t is D.For:
                     internal.add(it.var)
-                    visit(it.body)
 
         visit(items)
         for m in reach:
