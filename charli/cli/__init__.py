@@ -12,7 +12,7 @@ import click
 
 from .params import FPS, FRAME, RENDERER, TIME
 from ..errors import CharliError, CharliEvaluationError, did_you_mean
-from ..fileio import write_atomic, read_text
+from ..fileio import read_text, write_atomic
 
 
 def _report(err: CharliError) -> None:

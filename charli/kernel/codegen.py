@@ -35,7 +35,8 @@ from typing import Any, Callable
 import numpy as np
 
 from ..errors import MATH_ERRORS, CharliEvaluationError, Source, math_reason
-from ..scene.expr import Binary, ControllerTrack, Cue, InterpFn, InterpolatorTrack, Number, Point, Pseudo, String, Track, Unary, ValuatorTrack, is_literal, walk_expr
+from ..scene.expr import (Binary, ControllerTrack, Cue, InterpFn, InterpolatorTrack, Number, Point, Pseudo, String,
+                          Track, Unary, ValuatorTrack, is_literal, walk_expr)
 from ..motion.interpolation import check_times, interpolate
 from ..motion.table import CueTable
 from ..scene import description as D

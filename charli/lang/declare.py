@@ -100,7 +100,8 @@ def _uses(description: D.Description, thing, skip: D.Node | None = None) -> list
             if type(where) is D.Control:  # (a controller's arguments are its own, not the body's)
                 continue
             for sub in walk_expr(e):
-                if (type(sub) is E.VarRef and sub.binding is thing) or (type(sub) is E.ModelValue and sub.model is thing):
+                if (type(sub) is E.VarRef and sub.binding is thing) or \
+                        (type(sub) is E.ModelValue and sub.model is thing):
                     found.append(where)
     return found
 

@@ -17,10 +17,11 @@ so one run reports them all.
 
 from __future__ import annotations
 
-from ..errors import CharliArityError, CharliError, CharliNameError, Source, did_you_mean, CharliErrors, ErrorList
+from ..errors import CharliArityError, CharliError, CharliErrors, CharliNameError, ErrorList, Source, did_you_mean
 from ..scene import description as D
 from ..scene import expr as E
-from ..scene.expr import ControllerTrack, InterpFn, InterpolatorTrack, fmt_number, kind_of, quote, walk_expr, write_expr
+from ..scene.expr import (ControllerTrack, InterpFn, InterpolatorTrack, fmt_number, kind_of, quote, walk_expr,
+                          write_expr)
 from ..types.base import Param, arity
 from . import syntax as S
 from .include import expand
