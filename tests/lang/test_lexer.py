@@ -3,7 +3,7 @@ bad characters lie between tokens."""
 
 from __future__ import annotations
 
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 
@@ -22,6 +22,7 @@ PIECES = st.sampled_from(
 
 @settings(max_examples=2000, deadline=None)
 @given(st.lists(PIECES, max_size=60).map("".join))
+@example(";a;a;")   # a plain statement right after another
 def test_tokens_are_the_text_at_their_offsets(text):
     errors: list = []
     tokens = tokenize(Source.of(text), errors)
@@ -30,9 +31,9 @@ def test_tokens_are_the_text_at_their_offsets(text):
     covered = []
     for n, (k, t, s) in enumerate(zip(kinds[:-1], texts[:-1], starts[:-1])):
         assert text[s:s + len(t)] == t and t
-        if k == STATEMENT:  # a plain statement, whole, right after a `;`
-            assert t[-1] == ";" and n > 0 and kinds[n - 1] == ";"
-            assert set(text[starts[n - 1] + 1:s]) <= set(" \t\r\n\f")
+        if k == STATEMENT:  # a plain statement, whole, right after a `;` (one ending a statement too)
+            assert t[-1] == ";" and n > 0 and texts[n - 1][-1] == ";"
+            assert set(text[starts[n - 1] + len(texts[n - 1]):s]) <= set(" \t\r\n\f")  # only white space between
         elif k == NAME:
             assert t not in KEYWORDS and (t[0].isalpha() or t[0] == "_")
         elif k == NUMBER:
