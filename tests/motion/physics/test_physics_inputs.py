@@ -25,7 +25,8 @@ JUNK = st.one_of(
 
 BUILDERS = [      # parameters, what they need, the simulation, and a short run of it
     (ParticleParameters, {"capacity": 20}, ParticleSystem, lambda s: [s.step(0.1, (0, 1, 0)) for _ in range(3)]),
-    (SpringParameters, {"count": 4}, SpringChain, lambda s: s.step(s.max_stable_dt() / 2, (0, 0.1, 0))),
+    # (a step no longer than a second: a stiffness of 1e-87 makes the stable step 1e43 s, more than a step takes)
+    (SpringParameters, {"count": 4}, SpringChain, lambda s: s.step(min(s.max_stable_dt() / 2, 1.0), (0, 0.1, 0))),
     (IKParameters, {"lengths": (1.0, 0.5)}, IKChain, lambda s: s.solve((0.5, 0.7, 0.1))),
     (FlockParameters, {"count": 5}, Flock, lambda s: [s.step(0.1) for _ in range(3)]),
     (PathParameters, {"points": ((0, 0, 0), (1, 0, 0), (1, 1, 0))}, SplinePath,
