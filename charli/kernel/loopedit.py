@@ -35,9 +35,9 @@ from operator import attrgetter, is_
 import numpy as np
 
 from ..errors import CharliError
-from ..lang.resolve import walk_expr
+from ..scene.expr import walk_expr
 from ..scene import description as D
-from ..scene.edit import walk_items
+from ..scene.description import walk_items
 from .blocks import ForPiece, IfPiece, Iteration, LoopMark
 from .fragments import GEOMETRY, LOOK, then
 from .instances import InstancePiece
