@@ -37,6 +37,7 @@ import numpy as np
 from ..errors import CharliError
 from ..scene.expr import walk_expr
 from ..scene import description as D
+from ..scene import expr as E
 from ..scene.description import walk_items
 from .blocks import ForPiece, IfPiece, Iteration, LoopMark
 from .fragments import GEOMETRY, LOOK, then
@@ -270,7 +271,7 @@ def _consumed(program) -> set:
             elif t is D.PrimitiveItem and getattr(it.type, "consumes_models", False):
                 for a in it.args or ():
                     for sub in walk_expr(a):
-                        if type(sub) is D.ModelValue:
+                        if type(sub) is E.ModelValue:
                             add(sub.model)
     program.__dict__["_consumed"] = (program.analysis, out)
     return out

@@ -281,7 +281,7 @@ def _graft(old: str, new: str, region: reparse.Region, node: D.Node, gone: list,
     for x in (b.args or ()), *((md.args or ()) for md in getattr(b, "modifiers", ())):
         for e in x:
             for sub in walk_expr(e):
-                if type(sub) is D.VarRef and id(sub.binding) in rebind:
+                if type(sub) is E.VarRef and id(sub.binding) in rebind:
                     sub.binding = rebind[id(sub.binding)]
     around = (*ends, a)
     changes = [edit.SetField(node=node, items=around, obj=a, attr=f, old=getattr(a, f), new=getattr(b, f))
