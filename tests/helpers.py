@@ -1,5 +1,6 @@
 """Helpers shared by test modules (test modules never import one another): snapshots of a
-realisation to compare with a fresh traversal's, and the W2 field of cubes."""
+realisation to compare with a fresh traversal's, the W2 field of cubes, and plug-ins installed
+into a folder as a distribution is."""
 
 import numpy as np
 
@@ -43,3 +44,30 @@ def grid_script(animated_every: int = 100, n: int = 100) -> str:
         lines.append(f"    cube(0.8){spin} translate({x}, 0, {z});")
     lines += ["end;", "field;"]
     return "\n".join(lines) + "\n"
+
+
+SKETCH_PLUGIN = '''
+from charli.render.svg import SVGRenderer
+
+
+class Sketch(SVGRenderer):
+    """An svg renderer under another name."""
+
+    name = "sketch"
+
+
+ENTRIES = [Sketch]
+'''
+"""A plug-in module whose entry point lists a renderer class (`install_plugin(..., "ENTRIES")`)."""
+
+
+def install_plugin(folder, name: str, source: str, entry: str) -> None:
+    """Install module `charli_<name>` (its `source`) into `folder` as a distribution does: beside it
+    a `charli_<name>-1.0.dist-info` whose `charli.plugins` entry point `name` is `charli_<name>:<entry>`
+    (a callable taking the registry, or a list of entries). Put `folder` on `sys.path` to have it found."""
+    module = f"charli_{name}"
+    (folder / f"{module}.py").write_text(source)
+    info = folder / f"{module}-1.0.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text(f"Metadata-Version: 2.1\nName: charli-{name}\nVersion: 1.0\n")
+    (info / "entry_points.txt").write_text(f"[charli.plugins]\n{name} = {module}:{entry}\n")

@@ -5,6 +5,7 @@ import os
 from click.testing import CliRunner
 
 from charli.cli import main
+from helpers import SKETCH_PLUGIN, install_plugin
 
 GOOD = "def H\n  line(<-0.5,0,0>, <0.5,0,0>);  // a line\n  H scalexyz( 0.7 );\n  limit 3;\nend;\nH;\n"
 BAD = "cube(1)\nsphere(2);\nrotat(1);\n"
@@ -98,30 +99,6 @@ def test_realise_reports_evaluation_errors_with_the_frame(tmp_path):
     assert "division by zero (at frame 3)" in result.output
 
 
-SKETCH_PLUGIN = '''
-from charli.render.svg import SVGRenderer
-
-
-class Sketch(SVGRenderer):
-    """An svg renderer under another name."""
-
-    name = "sketch"
-
-
-ENTRIES = [Sketch]
-'''
-
-
-def sketch_plugin(tmp_path, monkeypatch) -> None:
-    """An installed distribution whose charli.plugins entry point lists a renderer class."""
-    (tmp_path / "charli_sketch.py").write_text(SKETCH_PLUGIN)
-    info = tmp_path / "charli_sketch-1.0.dist-info"
-    info.mkdir()
-    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: charli-sketch\nVersion: 1.0\n")
-    (info / "entry_points.txt").write_text("[charli.plugins]\nsketch = charli_sketch:ENTRIES\n")
-    monkeypatch.syspath_prepend(str(tmp_path))
-
-
 def test_the_renderers_the_command_offers_are_the_renderer_table():
     from charli.cli.params import SHIPPED_RENDERERS
     from charli.render.base import RENDERERS
@@ -140,7 +117,8 @@ def test_render_takes_a_renderer_a_plugin_registered(tmp_path, monkeypatch):
     assert "Invalid value for '--renderer': 'sketch' is not one of 'gl', 'svg', 'pov', 'mitsuba'." in unknown.output
     site = tmp_path / "site"
     site.mkdir()
-    sketch_plugin(site, monkeypatch)
+    install_plugin(site, "sketch", SKETCH_PLUGIN, "ENTRIES")
+    monkeypatch.syspath_prepend(str(site))
     drawn = {}
     for name in ("sketch", "svg"):
         out = tmp_path / f"{name}.png"

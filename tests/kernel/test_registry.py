@@ -9,6 +9,7 @@ import charli
 from charli.errors import CharliError
 from charli.kernel.registry import Registry
 from charli.types.base import Param, Transform
+from helpers import install_plugin
 
 
 class Shear(Transform):
@@ -95,11 +96,7 @@ def test_a_cold_load_finds_plugins_without_importing_importlib_metadata_when_the
     probe = ("import sys, charli; charli.loads('cube(1);').goto_frame(0); "
              "print('importlib.metadata' in sys.modules)")
     assert fresh_process(probe, tmp_path) == ["False"]       # (50 ms of every command's start)
-    (tmp_path / "charli_shear.py").write_text(SHEAR_PLUGIN)   # an installed plug-in: found, and loaded
-    info = tmp_path / "charli_shear-1.0.dist-info"
-    info.mkdir()
-    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: charli-shear\nVersion: 1.0\n")
-    (info / "entry_points.txt").write_text("[charli.plugins]\nshear = charli_shear:register\n")
+    install_plugin(tmp_path, "shear", SHEAR_PLUGIN, "register")   # an installed plug-in: found, and loaded
     probe = ("import charli; k = charli.loads('cube(1) shear(0.5);'); "
              "print(' '.join(r.name for r in k.goto_frame(0).records if r.name))")
     assert "shear" in fresh_process(probe, tmp_path)

@@ -10,6 +10,7 @@ import charli
 from charli.cli import main
 from charli.reference import ASSETS, CATEGORIES, entries, lookup
 from charli.reference.markdown import pages
+from helpers import install_plugin
 
 ENTRIES = entries(charli.Registry.default())
 
@@ -117,11 +118,7 @@ def register(registry):
 @pytest.fixture
 def plugin(tmp_path, monkeypatch):
     """An installed distribution with a charli.plugins entry point, found on sys.path like any other."""
-    (tmp_path / "charli_star.py").write_text(PLUGIN)
-    info = tmp_path / "charli_star-1.0.dist-info"
-    info.mkdir()
-    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: charli-star\nVersion: 1.0\n")
-    (info / "entry_points.txt").write_text("[charli.plugins]\nstar = charli_star:register\n")
+    install_plugin(tmp_path, "star", PLUGIN, "register")
     monkeypatch.syspath_prepend(str(tmp_path))
     return tmp_path
 

@@ -9,29 +9,12 @@ from charli.errors import CharliError
 from charli.render import renderer_for
 from charli.render.base import RENDERERS
 from charli.render.svg import SVGRenderer
-
-PLUGIN = '''
-from charli.render.svg import SVGRenderer
-
-
-class Sketch(SVGRenderer):
-    """An svg renderer under another name."""
-
-    name = "sketch"
-
-
-ENTRIES = [Sketch]
-'''
-
+from helpers import SKETCH_PLUGIN, install_plugin
 
 @pytest.fixture
 def plugin(tmp_path, monkeypatch):
     """An installed distribution whose charli.plugins entry point lists a renderer class."""
-    (tmp_path / "charli_sketch.py").write_text(PLUGIN)
-    info = tmp_path / "charli_sketch-1.0.dist-info"
-    info.mkdir()
-    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: charli-sketch\nVersion: 1.0\n")
-    (info / "entry_points.txt").write_text("[charli.plugins]\nsketch = charli_sketch:ENTRIES\n")
+    install_plugin(tmp_path, "sketch", SKETCH_PLUGIN, "ENTRIES")
     monkeypatch.syspath_prepend(str(tmp_path))
     return tmp_path
 
