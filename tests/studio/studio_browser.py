@@ -11,6 +11,7 @@ from __future__ import annotations
 import io
 import json
 import os
+import re
 import subprocess
 import sys
 
@@ -105,6 +106,39 @@ class Page:
         box = self.canvas.bounding_box()
         self.page.mouse.click(box["x"] + x, box["y"] + y)
 
+    def orbit(self, dx: float, dy: float, steps: int = 8) -> None:
+        """Drag across the viewport from its centre by (dx, dy) pixels, as a user orbits the camera."""
+        box = self.canvas.bounding_box()
+        cx, cy = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+        self.page.mouse.move(cx, cy)
+        self.page.mouse.down()
+        self.page.mouse.move(cx + dx, cy + dy, steps=steps)
+        self.page.mouse.up()
+
+
+class HeldLine:
+    """A page's WebSocket whose messages from the server can be held back: while `holding`, those
+    that `which(message)` accepts are kept in `held`, in order, until `release()` delivers them."""
+
+    def __init__(self, which=lambda message: True) -> None:
+        self.which = which
+        self.holding = False
+        self.held: list = []
+        self.route = None
+
+    def connect(self, route) -> None:
+        """`page.route_web_socket`'s handler: the page's connection, passed through this line."""
+        server = route.connect_to_server()
+        self.route = route
+        server.on_message(lambda m: self.held.append(m) if self.holding and self.which(m) else route.send(m))
+        route.on_message(server.send)
+
+    def release(self) -> None:
+        """Deliver what was held, in order (holding goes on if `holding` is still set)."""
+        held, self.held = self.held, []
+        for m in held:
+            self.route.send(m)
+
 
 class Studio:
     """A running `charli studio` on a script, and a page open on it (more with `open`)."""
@@ -116,12 +150,20 @@ class Studio:
                                      stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         self.url = self.proc.stdout.readline().strip()
         assert self.url.startswith("http://127.0.0.1:") and "?token=" in self.url, self.proc.stderr.read()
+        self.size = size
         self.pages = [Page(browser, self.url, size)]
 
     def open(self, **kw) -> Page:
         page = Page(self.browser, self.url, **kw)
         self.pages.append(page)
         return page
+
+    def reopen_through(self, line: HeldLine) -> Page:
+        """The first page, opened again with its WebSocket through `line`."""
+        self.pages[0].page.close()
+        self.pages[0] = Page(self.browser, self.url, self.size,
+                             before=lambda page: page.route_web_socket(re.compile(r".*/ws$"), line.connect))
+        return self.pages[0]
 
     # the first page's helpers, for tests that open one
     def __getattr__(self, name):

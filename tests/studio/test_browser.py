@@ -6,12 +6,11 @@ typo's diagnostic, a save. The tests named after issue 16's bugs failed before t
 """
 
 import json
-import re
 
 import numpy as np
 import pytest
 
-from studio_browser import Studio, launch, near, needs_chromium, outline_pixels
+from studio_browser import HeldLine, Studio, launch, near, needs_chromium, outline_pixels
 
 sync_api = needs_chromium()
 Image = pytest.importorskip("PIL.Image")
@@ -317,14 +316,9 @@ def test_orbiting_works_on_a_top_down_scene(open_studio):
     answered = s.js("() => window.charliStudio.viewport.stats.framingAnswers")
     s.page.click("#frame-all")
     s.wait(f"() => window.charliStudio.viewport.stats.framingAnswers > {answered}")
-    box = s.canvas.bounding_box()
-    cx, cy = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
     for dx, dy in ((120, 0), (0, 80)):
         before = s.js("() => window.charliStudio.viewport.camera.position.toArray()")
-        s.page.mouse.move(cx, cy)
-        s.page.mouse.down()
-        s.page.mouse.move(cx + dx, cy + dy, steps=8)
-        s.page.mouse.up()
+        s.orbit(dx, dy)
         after = s.js("() => window.charliStudio.viewport.camera.position.toArray()")
         assert np.linalg.norm(np.subtract(after, before)) > 0.05, (dx, dy)
 
@@ -335,53 +329,33 @@ def test_a_framing_that_arrives_after_the_user_orbits_leaves_the_camera_alone(op
     moved the camera; one it still waits for is applied."""
     from studio_browser import ROOT
 
-    net = {"holding": False, "held": []}
-
-    def hold(route):   # the server's framing answers can be held back
-        server = route.connect_to_server()
-        net["route"] = route
-
-        def down(m):
-            if net["holding"] and isinstance(m, str) and json.loads(m).get("type") == "framing":
-                net["held"].append(m)
-            else:
-                route.send(m)
-        server.on_message(down)
-        route.on_message(server.send)
-
+    line = HeldLine(lambda m: isinstance(m, str) and json.loads(m).get("type") == "framing")
     with open(f"{ROOT}/examples/thesis/h_animated.charli") as f:
         s = open_studio(f.read(), name="h_animated.charli")
-    s.pages[0].page.close()
-    s.pages[0] = page = s.open(before=lambda p: p.route_web_socket(re.compile(r".*/ws$"), hold))
-    s.pages.pop()
+    page = s.reopen_through(line)
     page.page.uncheck("#scene-camera")
     camera = "() => window.charliStudio.viewport.camera.position.toArray()"
 
     # asked for and not overtaken: applied
-    net["holding"] = True
+    line.holding = True
     page.page.click("#frame-all")
     page.page.wait_for_timeout(200)
-    assert len(net["held"]) == 1
+    assert len(line.held) == 1
     page.js("() => { const c = window.charliStudio.viewport.camera; c.position.multiplyScalar(3); }")
     applied = page.js("() => window.charliStudio.viewport.stats.framings")
-    net["route"].send(net["held"].pop())
+    line.release()
     page.wait(f"() => window.charliStudio.viewport.stats.framings > {applied}")
     framed = page.js(camera)
 
     # asked for, then the user orbits before the answer comes: dropped
     page.page.click("#frame-all")
     page.page.wait_for_timeout(200)
-    assert len(net["held"]) == 1
-    box = page.canvas.bounding_box()
-    cx, cy = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
-    page.page.mouse.move(cx, cy)
-    page.page.mouse.down()
-    page.page.mouse.move(cx + 120, cy, steps=8)
-    page.page.mouse.up()
+    assert len(line.held) == 1
+    page.orbit(120, 0)
     moved = page.js(camera)
     assert np.linalg.norm(np.subtract(moved, framed)) > 0.05
     answered = page.js("() => window.charliStudio.viewport.stats.framingAnswers")
-    net["route"].send(net["held"].pop())
+    line.release()
     page.wait(f"() => window.charliStudio.viewport.stats.framingAnswers > {answered}")
     assert page.js(camera) == moved
 
@@ -396,12 +370,7 @@ def test_the_view_frames_again_when_the_scene_grows_out_of_it(studio):
                 " r = v.renderer.domElement.getBoundingClientRect();"
                 " return p.inFront && p.x >= 0 && p.y >= 0 && p.x <= r.width && p.y <= r.height; }")
     # a user's own view is theirs: after orbiting, the scene growing does not move the camera
-    box = studio.canvas.bounding_box()
-    cx, cy = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
-    studio.page.mouse.move(cx, cy)
-    studio.page.mouse.down()
-    studio.page.mouse.move(cx + 40, cy, steps=4)
-    studio.page.mouse.up()
+    studio.orbit(40, 0, steps=4)
     before = studio.js("() => window.charliStudio.viewport.camera.position.toArray()")
     studio.page.click(".cm-content")
     studio.page.keyboard.press("Control+End")

@@ -6,7 +6,7 @@ import re
 
 import pytest
 
-from studio_browser import Studio, launch, needs_chromium
+from studio_browser import HeldLine, Studio, launch, needs_chromium
 
 sync_api = needs_chromium()
 
@@ -47,21 +47,12 @@ def test_two_pages_editing_at_once_lose_no_edit(open_studio):
     seen it, changes 1 to 3 and then adds a statement. Every edit ends in the text, on both pages and on
     disk (before, B's 4 was silently lost and A showed a text the server did not have)."""
     s = open_studio("cube(1); cube(2);\n")
-    net = {"holding": False, "held": []}
-
-    def hold(route):   # page A's connection: what the server sends it can be held back
-        server = route.connect_to_server()
-        net["route"] = route
-        server.on_message(lambda m: net["held"].append(m) if net["holding"] else route.send(m))
-        route.on_message(server.send)
-
-    s.pages[0].page.close()
-    s.pages[0] = a = s.open(before=lambda page: page.route_web_socket(re.compile(r".*/ws$"), hold))
-    s.pages.pop()
+    line = HeldLine()                                   # page A's connection: what the server sends can be held
+    a = s.reopen_through(line)
     b = s.open()
     a.settled()
     b.settled()
-    net["holding"] = True                                # A hears nothing from now on
+    line.holding = True                                  # A hears nothing from now on
     replace_in(b, "2", "4")
     b.settled()
     replace_in(a, "1", "3")                              # A, still at the old text
@@ -69,9 +60,8 @@ def test_two_pages_editing_at_once_lose_no_edit(open_studio):
     a.page.keyboard.type(" sphere(1);")
     a.page.wait_for_timeout(500)
     assert a.text() == "cube(3); cube(2); sphere(1);\n"  # A has not seen B's edit, and its push is refused
-    net["holding"] = False
-    for m in net["held"]:                                # the network delivers what it held, in order
-        net["route"].send(m)
+    line.holding = False
+    line.release()                                       # the network delivers what it held, in order
     expected = "cube(3); cube(4); sphere(1);\n"
     a.wait(f"() => window.charliStudio.editor.text === {expected!r}")
     b.wait(f"() => window.charliStudio.editor.text === {expected!r}")
