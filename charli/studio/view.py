@@ -337,11 +337,10 @@ class SceneView:
         cam = frame(pts, aspect)
         eye = cam.eye
         forward = -cam.matrix[:3, 2]
-        centre = (pts.min(axis=0) + pts.max(axis=0)) / 2 if len(pts) else np.zeros(3)
-        target = eye + forward * max(float(np.dot(centre - eye, forward)), 1e-3)
-        box = [pts.min(axis=0).tolist(), pts.max(axis=0).tolist()] if len(pts) else None
+        lo, hi = (pts.min(axis=0), pts.max(axis=0)) if len(pts) else (np.zeros(3), np.zeros(3))
+        target = eye + forward * max(float(np.dot((lo + hi) / 2 - eye, forward)), 1e-3)
         return {"eye": eye.tolist(), "target": target.tolist(), "up": cam.matrix[:3, 1].tolist(), "fov": cam.fov,
-                "box": box}
+                "box": [lo.tolist(), hi.tolist()] if len(pts) else None}
 
     def _framing_points(self) -> np.ndarray:
         """The points the framing is fitted to. Over the animation they depend on the text alone,
@@ -349,13 +348,12 @@ class SceneView:
         framed as shown and not kept."""
         if self.preview is not None:
             return self._shown_points()
-        key = (self.text, self.kernel)
-        if self._framed is not None and self._framed[0] is key[0] and self._framed[1] is key[1]:
+        if self._framed is not None and self._framed[0] is self.text and self._framed[1] is self.kernel:
             return self._framed[2]
         pts = self._animation_points()
         if pts is None:
             pts = self._shown_points()
-        self._framed = (*key, pts)
+        self._framed = (self.text, self.kernel, pts)
         return pts
 
     def _shown_points(self) -> np.ndarray:
