@@ -29,6 +29,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .scene import instance_corners
+
 TILE = 8           # pixels a side of a damage tile
 MARGIN = 2         # pixels added around a projected box (rasterisation, the derivatives' 2x2 quads)
 PIECES = 4         # boxes along a shadow's cylinder
@@ -38,7 +40,7 @@ LOOKUP = 3.0       # texels a shadow lookup reaches beyond its taps: bilinear fo
 def boxes(matrices: np.ndarray, corners: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """World boxes (lo, hi) (K, 3) of instances of one geometry: its local box's (8, 4) homogeneous
     corners moved by each world matrix (K, 4, 4)."""
-    pts = np.einsum("kij,cj->kci", matrices[:, :3, :], corners)
+    pts = instance_corners(matrices, corners)
     return pts.min(axis=1), pts.max(axis=1)
 
 

@@ -79,12 +79,12 @@ from .base import CAMERAS_AND_LIGHTS, DEFAULT_BACKGROUND, DEFAULT_SIZE, LINES, S
 from .camera import Camera, View, view_for
 from .lights import scene_lights
 from .look import DEFAULT, Look, line_pixels
-from .scene import CHUNK, FILL, WIRE, GeometryCache, contrast, depth_extent, layout, touch, world_bounds
+from .scene import CHUNK, FILL, GeometryCache, contrast, depth_extent, layout, touch, world_bounds
 from .shadows import ground_plane, poisson_taps, shadow_view
 from .glcalls import gl_functions
 from .glkept import KeptPicture
 from .instancing import FLOATS, known_view, place
-from .glresources import GPUGeometry, create_context, light_uniforms, set_uniforms  # noqa: F401
+from .glresources import GPUGeometry, capacity, create_context, light_uniforms, set_uniforms
 from .still import StillCasters
 
 SLOTS = 2                 # frames in flight
@@ -301,7 +301,7 @@ class GLRenderer(Renderer):
         """Grow an instance buffer to hold n instances; True when it was reallocated."""
         if n <= self._capacity.get(tag, 0):
             return False
-        cap = max(64, 1 << (max(n, 1) - 1).bit_length())
+        cap = capacity(n)
         if tag in self._instances:
             self._instances[tag].release()
         self._instances[tag] = self.ctx.buffer(reserve=cap * FLOATS * 4, dynamic=True)

@@ -43,8 +43,9 @@ import numpy as np
 
 from . import glsl
 from .damage import LOOKUP, MARGIN, Grid, boxes, quads, radii, runs, shadow_boxes, touching, widened
+from .glresources import capacity
 from .look import line_pixels
-from .scene import FILL, rows
+from .scene import CHUNK, FILL, rows
 from .shadows import ground_plane
 
 MOST_DAMAGED = 0.5        # a frame over the kept picture draws at most this fraction of it again
@@ -113,9 +114,12 @@ class KeptPicture:
         if self._tiles is None or self._tiles[0] != key:
             tiles = np.zeros((len(moving), 4), dtype=np.int64)
             for b in lay.batches:
-                lo, hi, margins = self._boxes(b, world, b.indices, lay)
-                tiles[b.indices] = grid.tile_boxes(job.view, lo, hi, margins)
+                for at in range(0, len(b.indices), CHUNK):   # (temporaries of a few MB at a million instances)
+                    part = b.indices[at:at + CHUNK]
+                    lo, hi, margins = self._boxes(b, world, part, lay)
+                    tiles[part] = grid.tile_boxes(job.view, lo, hi, margins)
             self._tiles = (key, tiles)
+        receivers = None if shadow is None else self._receivers(job.bounds)
         hits = []
         for (b, first, k, _, _, _), idx in zip(job.draws, placed):
             movers = idx[row_moving[first:first + k]]
@@ -126,7 +130,7 @@ class KeptPicture:
             if shadow is not None and b.kind == FILL and not b.transparent:
                 sh, sv = self.look.shadows, shadow[0]
                 slo, shi = shadow_boxes(lo, hi, sv.towards, (sh.softness + sh.bias + LOOKUP) * sv.texel,
-                                        *self._receivers(job.bounds),
+                                        *receivers,
                                         radii=radii(rows(world, movers), b.info.corners()))
                 hits.append(grid.tile_boxes(job.view, slo, shi, np.full(len(slo), float(MARGIN))))
         hit = grid.mask(np.concatenate(hits) if hits else np.zeros((0, 4), dtype=np.int64))
@@ -167,7 +171,7 @@ class KeptPicture:
             if got is not None:
                 got[1].release()
                 got[0].release()
-            cap = max(64, 1 << (max(n, 1) - 1).bit_length())
+            cap = capacity(n)
             buf = self.ctx.buffer(reserve=cap * 8, dynamic=True)
             got = (buf, self.ctx.vertex_array(program, [(buf, "2f", "in_pos")]), cap, 0)
         if n:

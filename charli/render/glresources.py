@@ -35,6 +35,12 @@ def create_context():
                  " (or use --renderer svg)") from None
 
 
+def capacity(n: int) -> int:
+    """What a buffer grown to hold `n` items holds: the next power of two, 64 at least (so that a
+    count growing one by one reallocates a handful of times)."""
+    return max(64, 1 << (max(n, 1) - 1).bit_length())
+
+
 class GPUGeometry:
     """One geometry's buffers, made when first drawn so: its vertices with the triangles of its
     polygons' fans (FILL); each edge or segment as a quad of four corners (WIRE, LINE)."""

@@ -197,6 +197,8 @@ def animation_points(kernel, frames) -> np.ndarray | None:
 def _instance_points(r, indices, cache) -> np.ndarray:
     """The world corners of the boxes of the drawable primitives at `indices` of a realisation
     (worked out a geometry at a time)."""
+    from .scene import instance_corners
+
     world, prims = r.world, r.prims
     by_geometry: dict[int, tuple] = {}
     for i in indices:
@@ -207,7 +209,7 @@ def _instance_points(r, indices, cache) -> np.ndarray:
         if got is None:
             got = by_geometry[id(rec.data)] = (rec.data, [])
         got[1].append(i)
-    parts = [np.einsum("kij,cj->kci", world[np.asarray(at)][:, :3, :], cache.info(g).corners()).reshape(-1, 3)
+    parts = [instance_corners(world[np.asarray(at)], cache.info(g).corners()).reshape(-1, 3)
              for g, at in by_geometry.values()]
     if not parts:
         return np.zeros((0, 3))

@@ -270,6 +270,11 @@ def rows(world: np.ndarray, indices: np.ndarray) -> np.ndarray:
     return world[indices]
 
 
+def instance_corners(matrices: np.ndarray, corners: np.ndarray) -> np.ndarray:
+    """(K, 8, 3): a local box's (8, 4) homogeneous corners moved by each world matrix (K, 4, 4)."""
+    return np.einsum("kij,cj->kci", matrices[:, :3, :], corners)
+
+
 def world_points(batches, world: np.ndarray) -> np.ndarray:
     """(M, 3): the corners of every instance's transformed local box (for framing a camera)."""
     parts = []
@@ -277,7 +282,7 @@ def world_points(batches, world: np.ndarray) -> np.ndarray:
         if not len(b.indices):
             continue
         m = rows(world, b.indices)                    # (K, 4, 4)
-        parts.append(np.einsum("kij,cj->kci", m[:, :3, :], b.info.corners()).reshape(-1, 3))
+        parts.append(instance_corners(m, b.info.corners()).reshape(-1, 3))
     if not parts:
         return np.zeros((0, 3))
     pts = np.concatenate(parts)
