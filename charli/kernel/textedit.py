@@ -278,11 +278,10 @@ def _graft(old: str, new: str, region: reparse.Region, node: D.Node, gone: list,
                 or not _numbers_apart(old, new, a, b) or any(_holds(x) for x in shifted if type(x) not in _FLAT):
             return None
         break
-    for x in (b.args or ()), *((md.args or ()) for md in getattr(b, "modifiers", ())):
-        for e in x:
-            for sub in walk_expr(e):
-                if type(sub) is E.VarRef and id(sub.binding) in rebind:
-                    sub.binding = rebind[id(sub.binding)]
+    for e in D.item_exprs(b):   # (its cast's modifiers too: every loop variable is bound to the old loop's)
+        for sub in walk_expr(e):
+            if type(sub) is E.VarRef and id(sub.binding) in rebind:
+                sub.binding = rebind[id(sub.binding)]
     around = (*ends, a)
     changes = [edit.SetField(node=node, items=around, obj=a, attr=f, old=getattr(a, f), new=getattr(b, f))
                for f in _COPIED[type(a)]]

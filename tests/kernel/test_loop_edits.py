@@ -146,6 +146,19 @@ def test_edits_the_loop_cannot_follow_in_place_rebuild_it():
         k.goto_frame(4)
 
 
+def test_a_number_typed_in_a_loop_statement_with_a_cast_keeps_its_loop_variable_bound():
+    """Bug: retyping a number of a statement inside a `for` whose cast's modifiers read the loop
+    variable raised a bare KeyError: the graft bound again the loop variables of the statement's
+    arguments and modifiers, not of its cast's modifiers."""
+    text = "def f\n    for i = 0 to 3\n        cube(0.8) cast to mesh translate(i, 0, 0);\n    end;\nend;\nf;\n"
+    k = charli.loads(text)
+    k.goto_frame(0)
+    new = _retyped(text, "0.8", "0.5")
+    k.update_source(new)
+    k.goto_frame(0)
+    assert snapshot(k) == _fresh(new, 0)
+
+
 NUMBER = re.compile(r"(?<![\w.])\d+(\.\d+)?")
 
 
