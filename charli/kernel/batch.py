@@ -37,7 +37,6 @@ import numpy as np
 
 from ..errors import CharliError
 from .fragments import PLACEMENT, Site, then
-from .records import RECORD_CACHE_LIMIT
 from .blocks import LoopMark
 from .instances import InstancePiece
 from .statements import PrimPiece
@@ -317,17 +316,8 @@ class VectorBatch:
                     changed, params_of = self.scalar(j, maker, lanes, F, T)
                 if not changed:
                     continue
-                cache = T.record_caches.get(maker.index)
-                if cache is None:
-                    cache = T.record_caches[maker.index] = {}
                 for i in changed:
-                    params = params_of(i)
-                    rec = cache.get(params)
-                    if rec is None or maker.volatile:
-                        rec = maker.build(params, T)
-                        if len(cache) >= RECORD_CACHE_LIMIT:
-                            cache.clear()
-                        cache[params] = rec
+                    rec = maker.cached(params_of(i), T, share=True)
                     pos = rbase + members[i].rec_off + 1 + off
                     if R[pos] is not rec:
                         R[pos] = rec

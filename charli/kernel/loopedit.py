@@ -42,7 +42,6 @@ from ..scene.description import walk_items
 from .blocks import ForPiece, IfPiece, Iteration, LoopMark
 from .fragments import GEOMETRY, LOOK, then
 from .instances import InstancePiece
-from .records import RECORD_CACHE_LIMIT
 from .statements import PrimPiece, RunPiece
 from .vector import Unvectorised, vectorise
 
@@ -547,19 +546,9 @@ def _records(T, maker, groups: list, node, n: int) -> list:
             continue
         values = fn(G, T, *[cols[slots.index(s)] for s in lanes])
         columns = [v.tolist() if type(v) is np.ndarray else [v] * m for v in values]
-        cache = T.record_caches.get(maker.index)
-        if cache is None:
-            cache = T.record_caches[maker.index] = {}
         defaults = maker.defaults
         for params in zip(*columns):
-            params = tuple(float(v) for v in params) + defaults
-            rec = cache.get(params)
-            if rec is None:
-                rec = maker.build(params, T, maker.varies)
-                if len(cache) >= RECORD_CACHE_LIMIT:
-                    cache.clear()
-                cache[params] = rec
-            out.append(rec)
+            out.append(maker.cached(tuple(float(v) for v in params) + defaults, T))
     return out
 
 

@@ -121,14 +121,30 @@ class RecordMaker:
             raise
         if self.defaults:
             params = params + self.defaults
+        # (`cached`, written inline: every varying record of a full traversal comes through here, and
+        # the call cost a W2-flat full traversal 1-4% in an interleaved A/B run)
         cache = T.record_caches.get(self.index)
         if cache is None:  # (made when first needed: most makers of a large scene are constant)
             cache = T.record_caches[self.index] = {}
         rec = cache.get(params)
         if rec is None or self.volatile:
-            # a varying transform's matrix is shared through the settings (a hundred statements turning
-            # by one track share one matrix a frame); one that reads only loop variables has its own
             rec = self.build(params, T, self.varies)
+            if len(cache) >= RECORD_CACHE_LIMIT:
+                cache.clear()
+            cache[params] = rec
+        return rec
+
+    def cached(self, params: tuple, T, share: bool | None = None) -> Record:
+        """The record of evaluated `params` from the traversal's cache of this maker's records, built
+        and kept when it is not there (a volatile maker's is built every time). A varying transform's
+        matrix is shared through the settings (a hundred statements turning by one track share one
+        matrix a frame); one that reads only loop variables has its own (`share` defaults to that)."""
+        cache = T.record_caches.get(self.index)
+        if cache is None:  # (made when first needed: most makers of a large scene are constant)
+            cache = T.record_caches[self.index] = {}
+        rec = cache.get(params)
+        if rec is None or self.volatile:
+            rec = self.build(params, T, self.varies if share is None else share)
             if len(cache) >= RECORD_CACHE_LIMIT:
                 cache.clear()
             cache[params] = rec
