@@ -35,6 +35,24 @@ def snapshot(k: charli.Kernel):
     return records, World(r.world), attrs, r.instance_paths()
 
 
+def followed(shown: list, changes, now: list) -> list:
+    """What a viewer that trusts a change report holds after applying it to `shown`: removed and
+    added primitives, and only the aspects it names of the dirtied ones. `shown` and `now` (the new
+    realisation) are per primitive (its record, its world matrix, its attributes), as the caller
+    compares them."""
+    if changes.added or changes.removed:
+        removed, added = set(changes.removed), set(changes.added)
+        kept = iter([v for j, v in enumerate(shown) if j not in removed])
+        shown = [now[i] if i in added else next(kept) for i in range(len(now))]
+    else:
+        shown = list(shown)
+    for i, aspects in changes.dirtied.items():
+        g, m, a = shown[i]
+        shown[i] = (now[i][0] if "geometry" in aspects else g, now[i][1] if "transform" in aspects else m,
+                    now[i][2] if "attributes" in aspects or "geometry" in aspects else a)
+    return shown
+
+
 def grid_script(animated_every: int = 100, n: int = 100) -> str:
     """An n x n field of cubes of which every `animated_every`-th turns (bench/update.py's W2)."""
     lines = ["def field"]

@@ -19,8 +19,9 @@ from hypothesis import strategies as st
 
 import charli
 from charli.errors import CharliError
+from charli.scene.description import walk_items
 
-from helpers import snapshot
+from helpers import followed, snapshot
 from strategies import loop_scripts
 
 FLAT = """def field
@@ -54,22 +55,6 @@ def _shown(r) -> list:
     attrs = r.attributes()
     return [((p.name, p.params), [round(x, 9) + 0.0 for x in r.world[i].ravel().tolist()], sorted(attrs[i].items()))
             for i, p in enumerate(r.prims)]
-
-
-def _followed(shown: list, changes, r) -> list:
-    """What a viewer that trusts the change report holds after applying it to `shown`."""
-    now = _shown(r)
-    if changes.added or changes.removed:
-        removed, added = set(changes.removed), set(changes.added)
-        kept = iter([v for j, v in enumerate(shown) if j not in removed])
-        shown = [now[i] if i in added else next(kept) for i in range(len(r.prims))]
-    else:
-        shown = list(shown)
-    for i, aspects in changes.dirtied.items():
-        g, m, a = shown[i]
-        shown[i] = (now[i][0] if "geometry" in aspects else g, now[i][1] if "transform" in aspects else m,
-                    now[i][2] if "attributes" in aspects or "geometry" in aspects else a)
-    return shown
 
 
 def _fresh(text: str, frame: int):
@@ -112,7 +97,7 @@ def test_set_argument_inside_nested_loops_rewrites_the_iterations_of_its_branch(
         r = k.goto_frame(5)
         assert k.stats["patched"] == 1 and k.stats["records_rebuilt"] <= (21 if n == 20 else 1)
         assert len([i for i, a in r.changes.dirtied.items() if "geometry" in a]) == n
-        assert _followed(before, r.changes, r) == _shown(r)
+        assert followed(before, r.changes, _shown(r)) == _shown(r)
         assert snapshot(k) == _fresh(k.to_script(), 5)
 
 
@@ -128,7 +113,7 @@ def test_an_edited_transform_that_reads_the_loop_variable_is_evaluated_for_its_i
     assert k.stats["patched"] == 1 and k.stats["records_rebuilt"] == 2000 - 20
     assert len(r.changes.dirtied) == 2000 - 20
     assert all(a == {"transform"} for a in r.changes.dirtied.values())
-    assert _followed(before, r.changes, r) == _shown(r) == _shown(charli.loads(new).goto_frame(3))
+    assert followed(before, r.changes, _shown(r)) == _shown(r) == _shown(charli.loads(new).goto_frame(3))
 
 
 def test_edits_the_loop_cannot_follow_in_place_rebuild_it():
@@ -193,10 +178,10 @@ def test_number_edits_inside_loops_report_exactly_what_a_fresh_load_shows(text, 
         k.update_source(new)
         r = k.goto_frame(frame)
         assert r.update == update + 1
-        assert _followed(shown, r.changes, r) == _shown(r) == want, (current, new)
+        assert followed(shown, r.changes, _shown(r)) == _shown(r) == want, (current, new)
         current = new
         # and the same through the API: a number of a statement inside the field's loop
-        items = [it for it in _walk(k.node("field").items[0].body) if getattr(it, "args", None)
+        items = [it for it in walk_items(k.node("field").items[0].body) if getattr(it, "args", None)
                  and type(it.args[0]).__name__ == "Number"]
         if items:
             item = data.draw(st.sampled_from(items))
@@ -204,16 +189,9 @@ def test_number_edits_inside_loops_report_exactly_what_a_fresh_load_shows(text, 
             shown, update = _shown(r), r.update
             r = k.goto_frame(frame)
             current = k.to_script()
-            assert _followed(shown, r.changes, r) == _shown(r) == _shown(charli.loads(current).goto_frame(frame))
+            assert followed(shown, r.changes, _shown(r)) == _shown(r) == _shown(charli.loads(current).goto_frame(frame))
             k.update_source(current)
             r = k.goto_frame(frame)
-
-
-def _walk(items):
-    for it in items:
-        yield it
-        for attr in ("body", "then", "orelse"):
-            yield from _walk(getattr(it, attr, None) or ())
 
 
 def _long_body(n: int = 300) -> str:
@@ -239,5 +217,5 @@ def test_a_number_typed_in_a_statement_of_a_long_body_patches_it_in_place():
         assert k.stats["patched"] == 1 and k.stats["statements_compiled"] == 1
         assert k.stats["records_rebuilt"] <= 1
         assert len(r.changes.dirtied) == 1
-        assert _followed(before, r.changes, r) == _shown(r)
+        assert followed(before, r.changes, _shown(r)) == _shown(r)
         assert snapshot(k) == _fresh(text, 6)

@@ -25,6 +25,7 @@ from charli.scene import description as D
 from charli.scene import expr as E
 from charli.scene.expr import InterpFn
 
+from helpers import followed
 from strategies import loop_scripts, scripts
 
 NUMBER = re.compile(r"(?<![\w.])\d+(\.\d+)?")
@@ -234,23 +235,6 @@ def _shown(r) -> list:
             for i, p in enumerate(r.prims)]
 
 
-def _followed(shown: list, changes, r) -> list:
-    """What a viewer that trusts the change report holds after applying it to `shown`: removed and
-    added primitives, and only the aspects it names of the dirtied ones."""
-    now = _shown(r)
-    if changes.added or changes.removed:
-        removed, added = set(changes.removed), set(changes.added)
-        kept = iter([v for j, v in enumerate(shown) if j not in removed])
-        shown = [now[i] if i in added else next(kept) for i in range(len(r.prims))]
-    else:
-        shown = list(shown)
-    for i, aspects in changes.dirtied.items():
-        g, m, a = shown[i]
-        shown[i] = (now[i][0] if "geometry" in aspects else g, now[i][1] if "transform" in aspects else m,
-                    now[i][2] if "attributes" in aspects or "geometry" in aspects else a)
-    return shown
-
-
 def _edit_and_follow(k, new: str, frame: int, want=None) -> None:
     """Edit the text and realise `frame`: the change report, applied to what was shown, gives the new
     realisation (nothing changed unreported), which is a fresh load's (`want`)."""
@@ -259,7 +243,7 @@ def _edit_and_follow(k, new: str, frame: int, want=None) -> None:
     k.update_source(new)
     r = k.goto_frame(frame)
     assert r.update == update + 1
-    assert _followed(shown, r.changes, r) == _shown(r)
+    assert followed(shown, r.changes, _shown(r)) == _shown(r)
     assert _shown(r) == want
 
 
@@ -320,7 +304,7 @@ def test_edits_in_an_included_script_and_after_splices(tmp_path):
         k.update_source(edited)
         r = k.goto_frame(frame)
         assert r.update == update + 1
-        assert _followed(shown, r.changes, r) == _shown(r) == _shown(charli.loads(edited, str(path)).goto_frame(frame))
+        assert followed(shown, r.changes, _shown(r)) == _shown(r) == _shown(charli.loads(edited, str(path)).goto_frame(frame))
         text = edited
 
 
