@@ -160,7 +160,9 @@ def touching(tiles: np.ndarray, boxes: np.ndarray) -> np.ndarray:
 
 
 def widened(tiles: np.ndarray, reach: int) -> np.ndarray:
-    """The marked tiles and those within `reach` tiles of them."""
+    """The marked tiles and those within `reach` tiles of them: `scipy.ndimage.binary_dilation` with
+    a 3x3 square `reach` times, written out because importing scipy.ndimage takes 0.4-0.5 s here,
+    a tenth of a W3 video's whole process, for eight lines of NumPy."""
     m = tiles
     for _ in range(reach):
         g = m.copy()
