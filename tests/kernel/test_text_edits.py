@@ -25,7 +25,7 @@ from charli.scene import description as D
 from charli.scene import expr as E
 from charli.scene.expr import InterpFn
 
-from helpers import followed
+from helpers import World, followed
 from strategies import loop_scripts, scripts
 
 NUMBER = re.compile(r"(?<![\w.])\d+(\.\d+)?")
@@ -235,6 +235,13 @@ def _shown(r) -> list:
             for i, p in enumerate(r.prims)]
 
 
+def _as_fresh(shown: list) -> list:
+    """`_shown` as compared with a fresh load's: the records and attributes exactly, the world matrices
+    to rounding (`helpers.World`: a patch multiplies a placement and its transforms in another order
+    than a fresh traversal does). The change report itself is compared exactly, against this kernel."""
+    return [(rec, World(m), attrs) for rec, m, attrs in shown]
+
+
 def _edit_and_follow(k, new: str, frame: int, want=None) -> None:
     """Edit the text and realise `frame`: the change report, applied to what was shown, gives the new
     realisation (nothing changed unreported), which is a fresh load's (`want`)."""
@@ -244,7 +251,7 @@ def _edit_and_follow(k, new: str, frame: int, want=None) -> None:
     r = k.goto_frame(frame)
     assert r.update == update + 1
     assert followed(shown, r.changes, _shown(r)) == _shown(r)
-    assert _shown(r) == want
+    assert _as_fresh(_shown(r)) == _as_fresh(want)
 
 
 @settings(max_examples=120, deadline=None, suppress_health_check=list(HealthCheck))
@@ -263,6 +270,20 @@ def test_a_text_edits_change_report_is_exact(text, data):
             continue
         _edit_and_follow(k, new, frame, want)
         current = new
+
+
+def test_a_patched_recursion_agrees_with_a_fresh_load_to_rounding():
+    """Found by the property above (a text edit, then frame 7): the second branch's world matrix,
+    patched under a bare `rotatez`, differed from a fresh load's in its last bit, and the exact
+    comparison failed. The change report was right; a patch multiplies in another order."""
+    text = ("def branch(n)\n    cube(0) translatey(n);\n    for k = 1 to 2\n"
+            "        branch(n + k) rotatey(k * 120 + time * 1) scalexyz(2.5);\n    end;\n    limit 2;\nend;\n"
+            "rotatez(0.1);\nbranch(1);\n")
+    k = charli.loads(text)
+    k.goto_frame(0)
+    _edit_and_follow(k, text.replace("cube(0)", "cube(0.5)"), 7)
+    _edit_and_follow(k, text.replace("cube(0)", "cube(0.5)"), 30)   # the same text again: patched
+    assert k.realisation.changes.dirtied  # (the branches turned between the frames)
 
 
 def test_an_edit_reports_only_the_statement_that_changed():
@@ -304,7 +325,8 @@ def test_edits_in_an_included_script_and_after_splices(tmp_path):
         k.update_source(edited)
         r = k.goto_frame(frame)
         assert r.update == update + 1
-        assert followed(shown, r.changes, _shown(r)) == _shown(r) == _shown(charli.loads(edited, str(path)).goto_frame(frame))
+        assert followed(shown, r.changes, _shown(r)) == _shown(r)
+        assert _as_fresh(_shown(r)) == _as_fresh(_shown(charli.loads(edited, str(path)).goto_frame(frame)))
         text = edited
 
 
