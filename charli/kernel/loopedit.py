@@ -22,7 +22,8 @@ a `for` that notes a `LoopMark` (the outermost of its body, bounds not varying, 
 behind, descending into no model), through blocks whose conditions and bounds do not vary, or in
 the body itself when the records it changes need no place: constants other than transforms (a
 cube's size, a colour: the same record wherever it stands), or the varying records of its entries,
-which the patch that follows evaluates anyway (a spin's cue retyped). A swap whose update also
+which the patch that follows evaluates anyway (a spin's cue retyped), unless an instance of the
+model stands where no patch comes (a still statement of a `for` body). A swap whose update also
 splices a block rebuilds (what it reported would have moved).
 """
 
@@ -149,6 +150,7 @@ class _Work:
         self.replace: list = []   # (piece list, index, new piece)
         self.made: list = []      # (item, new piece) for the node's table
         self.swaps: list[Swap] = []
+        self._still = None
 
     @property
     def pieces(self) -> dict:
@@ -166,13 +168,29 @@ class _Work:
         if not _compatible(a, b):
             return False
         for _, maker, kind in _changed(a, b):
-            if not (_patched(b, maker) or (maker.const is not None and kind != "transform")):
+            if maker.const is not None and kind != "transform":
+                continue
+            if not _patched(b, maker) or self.realised_still():
                 return False
         b.push, b.pop = a.push, a.pop
         self.replace.append((container, at, b))
         self.made.append((item, b))
         self.swaps.append(Swap(a, b, None, self.program.by_node[self.node]))
         return True
+
+    def realised_still(self) -> bool:
+        """Whether an instance of the node (or of a model reaching it) stands where no patch comes:
+        a statement of a `for` body that does not vary, realised once with its iteration (its records
+        are no entry's, so a record that varies elsewhere is not evaluated again there)."""
+        if self._still is None:
+            index = self.program.by_node[self.node].index
+            bodies = [ps for _, ps in self.program.compiled.values()]
+            still = {id(p) for ps in bodies for p in ps if type(p) is InstancePiece and not p.entry
+                     and (p.cnode is None or index in p.cnode.reach_idx)}
+            if still:  # (a run's statements are no entries either; a run is realised again instead)
+                still -= {id(q) for ps in bodies for p in ps if type(p) is RunPiece for q in p.pieces}
+            self._still = bool(still)
+        return self._still
 
     def block(self, piece, item, loops: frozenset, chain: list) -> bool:
         t = type(item)

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import re
 
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -142,6 +143,24 @@ def test_a_number_typed_in_a_loop_statement_with_a_cast_keeps_its_loop_variable_
     k.update_source(new)
     k.goto_frame(0)
     assert snapshot(k) == _fresh(new, 0)
+
+
+@pytest.mark.parametrize("extra", [0, 17])  # a tile realised in line, and one too long for that
+def test_a_number_retyped_in_a_model_reaches_its_instances_that_do_not_vary(extra):
+    """Bug (found by the text-edit property): a number retyped in a model whose parameters vary in
+    one call left the model's still instances in a loop (constant arguments, realised once with their
+    iteration, no entry a patch comes to) with their old records; the edit rebuilds there now."""
+    body = "".join(f"    cube(0.1) translatey({i});\n" for i in range(extra))
+    text = ("def tile(a, b, s)\n    cube(0.3) rotatey(s) translate(a, 0, b);\n" + body + "end;\n"
+            "def field\n    for i1 = 0 to 3\n        tile(i1, time * 5 * i1, i1);\n        tile(i1, i1, i1);\n"
+            "    end;\nend;\nfield;\n")
+    k = charli.loads(text)
+    k.goto_frame(0)
+    new = _retyped(text, "translate(a, 0, b)", "translate(a, 1, b)")
+    for frame in (0, 7):
+        k.update_source(new)
+        k.goto_frame(frame)
+        assert snapshot(k) == _fresh(new, frame)
 
 
 NUMBER = re.compile(r"(?<![\w.])\d+(\.\d+)?")
