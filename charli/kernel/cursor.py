@@ -31,7 +31,7 @@ from __future__ import annotations
 
 from ..errors import CharliError
 from ..scene import description as D
-from ..lang import edit
+from ..lang import places
 from ..lang.writer import write
 
 
@@ -46,7 +46,7 @@ class Cursor:
         self._node = node if node is not None else kernel.description.root
         self._item = item
         self._seen = self._stamp()
-        if node is not None and not edit.contains(kernel.description, node):
+        if node is not None and not places.contains(kernel.description, node):
             raise CharliError("that definition is not in this scene description")
         if item is not None:
             self.goto(item)
@@ -63,12 +63,12 @@ class Cursor:
             return
         self._seen = stamp
         d = self._kernel.description
-        if not edit.contains(d, self._node):
+        if not places.contains(d, self._node):
             self._node, self._item = d.root, None
             return
         if self._item is not None:
             try:
-                node, _, _, _ = edit.locate(d, self._item)
+                node, _, _, _ = places.locate(d, self._item)
             except CharliError:
                 self._item = None
             else:
@@ -104,16 +104,16 @@ class Cursor:
         d = self._kernel.description
         self._check()
         if isinstance(target, (str, type(None))):
-            target = edit.node_at(d, target or "")
+            target = places.node_at(d, target or "")
         if isinstance(target, D.Node):
-            if not edit.contains(d, target):
+            if not places.contains(d, target):
                 raise CharliError("that definition is not in this scene description")
             if item is None:
                 self._node, self._item = target, None
                 return self
             target = item
         if isinstance(target, D.Item):
-            node, _, _, _ = edit.locate(d, target)
+            node, _, _, _ = places.locate(d, target)
             if item is not None and item is not target:
                 raise CharliError("give a node and an item of it, or an item alone")
             self._node, self._item = node, target
@@ -152,7 +152,7 @@ class Cursor:
     def _parent_place(self) -> tuple[D.Node, D.Item | None] | None:
         node, item = self.node, self.item
         if item is not None:
-            return node, edit.enclosing(self._kernel.description, item)
+            return node, places.enclosing(self._kernel.description, item)
         if node.parent is None:
             return None
         return node.parent, None
@@ -199,8 +199,8 @@ class Cursor:
     def _body_of_item(self) -> tuple:
         """(where, branch, index after the current item) for an insertion after it."""
         d = self._kernel.description
-        node, container, index, _ = edit.locate(d, self.item)
-        owner = edit.enclosing(d, self.item)
+        node, container, index, _ = places.locate(d, self.item)
+        owner = places.enclosing(d, self.item)
         if owner is None:
             return node, None, index + 1
         if type(owner) is D.If:

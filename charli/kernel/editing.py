@@ -41,7 +41,8 @@ from ..scene import expr as E
 from ..scene.expr import ValuatorTrack, is_literal
 from ..lang.writer import write_expr
 from ..scene import description as D
-from ..lang import declare, edit
+from ..lang import declare, edit, places
+from ..lang.changes import Delete, Insert, SetField, apply_changes
 from .analysis import plain_statement
 from .picking import Pick, Picker, made_by
 from .textedit import SourceUpdate, unsynced, update_source
@@ -129,11 +130,11 @@ def keeps_facts(change) -> bool:
     """Whether a change leaves the load-time analysis as it was: it puts plain values where plain values
     were (an argument list of numbers for another), or inserts, removes or rewrites statements of plain
     values alone, which read, write and vary by nothing (`plain_statement`)."""
-    if type(change) is edit.SetField:
+    if type(change) is SetField:
         if change.attr == "args":
             return _plain_args(change.old) and _plain_args(change.new)
         return change.attr == "end_comments"
-    if type(change) is edit.Insert or type(change) is edit.Delete:
+    if type(change) is Insert or type(change) is Delete:
         return isinstance(change.element, D.Item) and plain_statement(change.element)
     return False
 
@@ -180,7 +181,7 @@ class EditingMixin:
         self.__dict__["_unsynced"] = unsynced(changes, self.__dict__.get("_unsynced", []))
 
     def _commit(self, label: str, changes: list) -> None:
-        edit.apply_changes(changes)
+        apply_changes(changes)
         self._mark(changes)
         st = self._editing()
         if st.group is not None:
@@ -209,7 +210,7 @@ class EditingMixin:
     # -------------------------------------------------------------------- finding
     def node(self, path: str = "") -> D.Node:
         """The definition at a path such as `body/upper_body/arm` ("" is the script itself)."""
-        return edit.node_at(self.description, path)
+        return places.node_at(self.description, path)
 
     def variable(self, node, name: str) -> D.Variable:
         """The variable `name` declared in a definition (a node or its path)."""
@@ -222,7 +223,7 @@ class EditingMixin:
     def _as_node(self, node) -> D.Node:
         if isinstance(node, str):
             return self.node(node)
-        if not isinstance(node, D.Node) or not edit.contains(self.description, node):
+        if not isinstance(node, D.Node) or not places.contains(self.description, node):
             raise CharliError(f"give a definition of this scene, or its path, not {node!r}")
         return node
 
@@ -408,14 +409,14 @@ class EditingMixin:
         of steps, as `numbers()` gives them. What is addressed must be a number.
         """
         st = self._editing()
-        node, items, _ = edit.where(self.description, target)
-        slot = (edit.argument_slot(target, index, modifier) if index is not None
-                else edit.expression_slot(target))
+        node, items, _ = places.where(self.description, target)
+        slot = (places.argument_slot(target, index, modifier) if index is not None
+                else places.expression_slot(target))
         root = slot.get()
         if root is None:
             raise CharliError("there is no expression there to bind")
-        steps = edit.path_in(root, part, cue, path)
-        old = edit.get_at(root, steps)
+        steps = places.path_in(root, part, cue, path)
+        old = places.get_at(root, steps)
         if type(old) is ValuatorTrack:
             raise CharliError("that number is already bound to a valuator")
         if type(old) is not E.Number:
@@ -427,7 +428,7 @@ class EditingMixin:
             session = st.sessions[key] = _Session(slot.holder, slot.attr, getattr(slot.holder, slot.attr),
                                                   node, items)
         track = ValuatorTrack(float(old.value), old.start, old.end)
-        change = slot.change(node, items, edit.replace_at(root, steps, track))
+        change = slot.change(node, items, places.replace_at(root, steps, track))
         change.apply()
         self._mark([change])  # (not logged: the release is the undoable edit)
         v = Valuator(self, track, session, slot.index, steps)
@@ -437,7 +438,7 @@ class EditingMixin:
     def numbers(self, target=None) -> list:
         """The plain numbers of an item, a variable or a definition (or of the whole description), each with
         its address for `valuator(**place.address)` and its span in the text the script was read from."""
-        return edit.numbers(self.description, target)
+        return places.numbers(self.description, target)
 
     @property
     def valuators(self) -> list[Valuator]:
@@ -452,20 +453,20 @@ class EditingMixin:
         for v in session.valuators:
             number = E.Number(v.track.value, v.track.start, v.track.end)
             if v._index is None:
-                final = edit.replace_at(final, v._steps, number)
+                final = places.replace_at(final, v._steps, number)
             else:
-                final[v._index] = edit.replace_at(final[v._index], v._steps, number)
+                final[v._index] = places.replace_at(final[v._index], v._steps, number)
             v.released = True
         # (-0.0 and 0.0 are written apart, `-0` and `0`: a move between them is a move)
         moved = any(v.track.value != v.original or math.copysign(1.0, v.track.value) != math.copysign(1.0, v.original)
                     for v in session.valuators)
         new = final if moved else session.original
-        change = edit.SetField(node=session.node, items=session.items, obj=session.holder, attr=session.attr,
+        change = SetField(node=session.node, items=session.items, obj=session.holder, attr=session.attr,
                                old=current, new=new)
         change.apply()
         self._mark([change])
         if moved:  # one undoable edit: from the number before binding to the released value
-            logged = edit.SetField(node=session.node, items=session.items, obj=session.holder, attr=session.attr,
+            logged = SetField(node=session.node, items=session.items, obj=session.holder, attr=session.attr,
                                    old=session.original, new=final)
             if st.group is not None:
                 st.group.changes.append(logged)

@@ -39,7 +39,7 @@ from ..scene import expr as E
 from ..lang.writer import fmt_number, write_expr
 from ..scene.expr import InterpolatorTrack
 from ..scene import description as D
-from ..lang import edit
+from ..lang import places
 from .realisation import PRIMITIVE, PUSH, TRANSFORM
 
 EPS = 1e-9
@@ -63,8 +63,8 @@ class Address:
     path: tuple = ()
 
     def root(self):
-        slot = (edit.argument_slot(self.target, self.index, self.modifier) if self.index is not None
-                else edit.expression_slot(self.target, self.field))
+        slot = (places.argument_slot(self.target, self.index, self.modifier) if self.index is not None
+                else places.expression_slot(self.target, self.field))
         return slot.get()
 
     def inside(self, *steps) -> "Address":
@@ -82,7 +82,7 @@ class SetExpression:
 
     def apply(self, kernel) -> None:
         a = self.address
-        new = edit.replace_at(a.root(), a.path, self.expr)
+        new = places.replace_at(a.root(), a.path, self.expr)
         if a.index is not None:
             kernel.set_argument(a.target, a.index, new, a.modifier)
         else:
@@ -178,7 +178,7 @@ def statement_frame(realisation, index: int, item) -> tuple[np.ndarray, np.ndarr
             own.append(records[j])
         j -= 1
     own.reverse()   # outermost first: the order of the product
-    mods = [m for s in edit.stages(item) for m in s.modifiers]
+    mods = [m for s in places.stages(item) for m in s.modifiers]
     written = [(g, m) for g, m in enumerate(mods) if m.category == "transform"]
     if len(written) != len(own):
         raise CharliError(f"`{item.name}`'s transforms are not all in its realisation: it cannot be posed")
@@ -328,15 +328,15 @@ class _Posing:
 
     def shifted_text(self, expr, now: float, delta: float) -> str:
         steps, new, _ = _shifted(expr, float(now), delta, self.instant)
-        return write_expr(edit.replace_at(expr, steps, new))
+        return write_expr(places.replace_at(expr, steps, new))
 
     def factored_text(self, expr, now: float, f: float) -> str:
         steps, new, _ = _factored(expr, float(now), f, self.instant)
-        return write_expr(edit.replace_at(expr, steps, new))
+        return write_expr(places.replace_at(expr, steps, new))
 
     def insert(self, modifier: int, text: str, before: bool = False) -> InsertModifier:
         """Transforms inserted at modifier index `modifier` (counting over the statement's stages)."""
-        mods = [m for s in edit.stages(self.item) for m in s.modifiers]
+        mods = [m for s in places.stages(self.item) for m in s.modifiers]
         item = self.item
         if before and modifier < len(mods):
             return InsertModifier(item, modifier, text, mods[modifier].start, before=True)
@@ -468,7 +468,7 @@ def _variables(expr, out: list) -> list:
 def walk(expr):
     """Every node of an expression, in written order (depth first)."""
     yield expr
-    for _, sub in edit.children(expr):
+    for _, sub in places.children(expr):
         yield from walk(sub)
 
 
@@ -500,7 +500,7 @@ def _solvable(description, expr) -> D.Variable | None:
 def plan_cue_time(description, address: Address, cue_index: int, seconds: float, fps: float) -> Plan:
     """The edit that puts cue `cue_index` of the interpolation at `address` at `seconds`: its time
     rewritten when it is a number, else the value of the variable its time reads."""
-    track = edit.get_at(address.root(), address.path)
+    track = places.get_at(address.root(), address.path)
     if type(track) is not InterpolatorTrack or not 0 <= cue_index < len(track.cues):
         raise CharliError("there is no such cue here")
     cue = track.cues[cue_index]
@@ -582,7 +582,7 @@ def _roots(description, item):
     for i, a in enumerate(getattr(base, "args", None) or ()):
         yield a, Address(item, i)
     if isinstance(base, (D.Instance, D.PrimitiveItem)):
-        for g, m in enumerate(m for s in edit.stages(base) for m in s.modifiers):
+        for g, m in enumerate(m for s in places.stages(base) for m in s.modifiers):
             for i, a in enumerate(m.args or ()):
                 yield a, Address(item, i, g)
     t = type(item)
@@ -597,7 +597,7 @@ def _roots(description, item):
 
 def _descend(expr, steps: tuple):
     yield steps, expr
-    for step, sub in edit.children(expr):
+    for step, sub in places.children(expr):
         yield from _descend(sub, (*steps, step))
 
 

@@ -49,7 +49,7 @@ from ..lang.spans import SpanIndex
 from ..lang.load import read_description
 from ..lang.resolve import Resolver, scope_for, walk_expr
 from ..scene import description as D
-from ..lang import edit
+from ..lang.changes import Delete, Insert, SetField, apply_changes
 from .analysis import plain_statement
 from .codegen import holds_spans
 from .collector import paused_collector
@@ -117,7 +117,7 @@ def update_source(kernel, text: str) -> SourceUpdate:
     # everything is checked: make the edit
     if grafted is not None:  # a statement inside a block retyped: the block stays, the statement changes
         changes, shifted = grafted
-        edit.apply_changes(changes)
+        apply_changes(changes)
         for it in shifted:
             reparse.shift_item(it, region.delta)
         made = gone
@@ -125,18 +125,18 @@ def update_source(kernel, text: str) -> SourceUpdate:
     else:
         shifted = ()
         changes_applied = False
-        changes = [edit.Delete(node=node, items=(it,), container=node.items, index=first, element=it)
+        changes = [Delete(node=node, items=(it,), container=node.items, index=first, element=it)
                    for it in gone]
-        changes += [edit.Insert(node=node, items=(it,), container=node.items, index=first + k, element=it)
+        changes += [Insert(node=node, items=(it,), container=node.items, index=first + k, element=it)
                     for k, it in enumerate(made)]
     index.splice(lo, boundary, region.delta, node, made)
     if splice.end_comments is not None:
-        changes.append(edit.SetField(node=node, items=tuple(made[-1:] or old_items[-1:]), obj=node, attr="end_comments",
+        changes.append(SetField(node=node, items=tuple(made[-1:] or old_items[-1:]), obj=node, attr="end_comments",
                                      old=node.end_comments, new=list(splice.end_comments)))
     if changes_applied:
-        edit.apply_changes(changes[len(changes) - (splice.end_comments is not None):])
+        apply_changes(changes[len(changes) - (splice.end_comments is not None):])
     else:
-        edit.apply_changes(changes)
+        apply_changes(changes)
     old_lines = source.line_starts
     source.move_to(text, moved.line_starts)
     kept = kernel.__dict__.get("_facts_kept", not kernel._edited)
@@ -229,7 +229,7 @@ def _graft(old: str, new: str, region: reparse.Region, node: D.Node, gone: list,
     if type(g) is D.PrimitiveItem:  # a statement of the body itself: it stays the object it was
         if type(m) is not D.PrimitiveItem or g.comments != m.comments or not _numbers_apart(old, new, g, m):
             return None
-        return [edit.SetField(node=node, items=(g,), obj=g, attr=f, old=getattr(g, f), new=getattr(m, f))
+        return [SetField(node=node, items=(g,), obj=g, attr=f, old=getattr(g, f), new=getattr(m, f))
                 for f in _COPIED[D.PrimitiveItem]], []
     if type(g) not in (D.If, D.For):
         return None
@@ -283,9 +283,9 @@ def _graft(old: str, new: str, region: reparse.Region, node: D.Node, gone: list,
             if type(sub) is E.VarRef and id(sub.binding) in rebind:
                 sub.binding = rebind[id(sub.binding)]
     around = (*ends, a)
-    changes = [edit.SetField(node=node, items=around, obj=a, attr=f, old=getattr(a, f), new=getattr(b, f))
+    changes = [SetField(node=node, items=around, obj=a, attr=f, old=getattr(a, f), new=getattr(b, f))
                for f in _COPIED[type(a)]]
-    changes += [edit.SetField(node=node, items=around, obj=blk, attr="end", old=blk.end, new=blk.end + delta)
+    changes += [SetField(node=node, items=around, obj=blk, attr="end", old=blk.end, new=blk.end + delta)
                 for blk in ends]
     return changes, shifted
 

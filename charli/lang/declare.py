@@ -21,7 +21,9 @@ from ..scene import description as D
 from ..scene import expr as E
 from ..scene.expr import quote, walk_expr
 from . import syntax as S
-from .edit import Change, Delete, Insert, as_index, as_text, as_expression, require_member, stages
+from .changes import Change, Delete, Insert
+from .edit import as_expression, as_text
+from .places import as_index, require_member, stages
 from .include import Includer
 from .lexer import KEYWORDS
 from .parser import parse
