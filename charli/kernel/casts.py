@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import CharliError, CharliEvaluationError
-from .codegen import ModelRef
+from .runtime import ModelRef
 from .fragments import IDENTITY
 from .realisation import POP, PRIMITIVE, PUSH, Record
 from .records import unplaced_span, value_kind

@@ -28,7 +28,8 @@ from ..errors import CharliBudgetError, CharliError, CharliEvaluationError, did_
 from ..motion.controller import Controller, check_arguments, snapshot
 from ..motion.events import CONTROLLER, FRAME, EventList
 from ..scene import description as D
-from .codegen import ExprCompiler, Runtime
+from .codegen import ExprCompiler
+from .runtime import Runtime
 from .records import expr_span, unplaced_span
 from .fragments import Instant
 

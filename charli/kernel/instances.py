@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from ..errors import CharliError, CharliEvaluationError
 from .casts import cast_pieces
-from .codegen import ModelRef
+from .runtime import ModelRef
 from .fragments import GEOMETRY, LOOK, PLACEMENT, Entry, Site, then
 from .realisation import ATTRIBUTE, POP, PUSH, attributes_of, mark
 from .records import unplaced_span, value_kind

@@ -20,7 +20,8 @@ from ..scene import expr as E
 from ..types.base import REQUIRED
 from ..scene.description import item_exprs
 from .analysis import Analysis, analyse, plain_statement
-from .codegen import ExprCompiler, ModelRef, Runtime
+from .codegen import ExprCompiler
+from .runtime import ModelRef, Runtime
 from .realisation import ATTRIBUTE, PRIMITIVE, TRANSFORM
 from .casts import CastStage, ConsumerPiece
 from .fragments import Builder, Fragment, InstanceKey

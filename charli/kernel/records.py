@@ -14,7 +14,7 @@ import math
 from math import copysign
 
 from ..errors import CharliError, CharliEvaluationError
-from .codegen import ModelRef
+from .runtime import ModelRef
 from .realisation import ATTRIBUTE, TRANSFORM, Record, made_record, transform_matrix
 from .settings import IDENTITY, check_value
 from ..scene.expr import is_literal
