@@ -188,7 +188,8 @@ class Kernel(EditingMixin):
             patched = False
             traversal.live = None  # what is shown is no longer the live realisation: rebuild next
             traversal.stats = {"records_evaluated": 0, "records_rebuilt": 0, "subtrees_skipped": 0,
-                               "instances": 0, "casts_performed": 0, "patched": 0, "frames_replayed": 1}
+                               "instances": 0, "casts_performed": 0, "patched": 0, "statements_batched": 0,
+                               "spliced": 0, "swapped": 0, "frames_replayed": 1}
         else:
             records, prims, world, patched = traversal.run(instant, channels)
             if instant.key is not None and instant.key[0] == "capture":

@@ -634,6 +634,6 @@ def _stage(T, swap: Swap, groups: list, out):
         for k in sorted(moved):
             base = anchors[k] + 1
             out.moved.append((prims[k], prefixes[k], R[base:base + ntr]))
-        T.stats["swapped"] = T.stats.get("swapped", 0) + n
+        T.stats["swapped"] += n  # (the occurrences of swapped statements written in place)
 
     return write

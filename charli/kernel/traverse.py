@@ -192,7 +192,7 @@ class Traversal:
         self.time, self.frame, self.channels = instant.time, float(instant.frame), channels
         self.stats = {"records_evaluated": 0, "records_rebuilt": 0, "subtrees_skipped": 0,
                       "instances": 0, "casts_performed": 0, "patched": 0,
-                      "statements_batched": 0, "spliced": 0}
+                      "statements_batched": 0, "spliced": 0, "swapped": 0}
         counters = self.counters
         try:
             for cn in self.program.cnodes:

@@ -80,10 +80,13 @@ def test_a_number_typed_in_a_loop_body_rewrites_only_its_records():
     assert not done.whole
     assert k.stats["patched"] == 1 and k.stats["statements_compiled"] == 1
     assert k.stats["records_rebuilt"] == 1
+    assert k.stats["swapped"] == 1980   # the statement written in place in each of its iterations
     assert k.stats["records_evaluated"] <= 1980 + 4 * 20   # the cube's record in each iteration, the turning cubes
     assert not r.changes.rebuilt and not r.changes.added and not r.changes.removed
     assert len(r.changes.dirtied) == 1980 and all(a == {"geometry"} for a in r.changes.dirtied.values())
     assert snapshot(k) == _fresh(new, 12)
+    k.goto_frame(13)
+    assert k.stats["swapped"] == 0   # (counted in the update that wrote them, as every counter is)
 
 
 def test_set_argument_inside_nested_loops_rewrites_the_iterations_of_its_branch():
