@@ -37,6 +37,7 @@ export class Viewport {
     this.camera.position.set(4, 3, 6);
     this.rig = new Rig([this.layers.still, this.layers.moving]);
     this.auto = true;              // the camera is the automatic framing (the user has not moved it since)
+    this.confined = true;          // the moving layer's ground drawn only where what moves casts (false: whole)
     this.makeControls();
     this.shapes = new Map();       // geometry id -> Shape
     this.instances = new Map();    // instance id -> {gid, look, batch, moving}
@@ -276,6 +277,13 @@ export class Viewport {
     return box;
   }
 
+  // the world box of what casts shadows in the moving layer (its filled instances), perhaps empty
+  movingCasters() {
+    const box = new THREE.Box3();
+    for (const b of this.batches.values()) if (b.moving && b.kind === FILL) b.expand(box);
+    return box;
+  }
+
   // the world box of everything drawn ([min, max]), or null for an empty scene
   bounds() {
     const box = new THREE.Box3();
@@ -379,6 +387,7 @@ export class Viewport {
     this.camera.updateMatrixWorld();
     this.rig.fit(this.shadowBox());
     this.rig.follow(this.camera);
+    if (this.confined) this.rig.confine(1, this.movingCasters());   // the moving layer's ground: only under what moves
     this.layers.render(this.camera);
     this.stats.renders += 1;
   }

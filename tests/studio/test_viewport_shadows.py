@@ -1,0 +1,65 @@
+"""The viewport's soft ground shadows drawn frame by frame (issue 16, point 4): the moving layer's ground
+is drawn only where what moves can cast a shadow, and the picture is the one the whole ground draws
+(Debian's Chromium, headless)."""
+
+import numpy as np
+import pytest
+
+from studio_browser import Studio, launch, needs_chromium
+
+sync_api = needs_chromium()
+Image = pytest.importorskip("PIL.Image")
+
+SCRIPT = """cube(1) colour(0.8, 0.8, 0.8) translate(-3, 0.5, 0);
+cube(1) colour(0.8, 0.8, 0.8) translate(3, 0.5, -1);
+cube(0.6) colour(0.9, 0.2, 0.2) rotatey({0 at 0 sec linear 90 at 1 sec}) translate({-1 at 0 sec linear 1 at 1 sec}, 1.2, 0);
+"""
+
+
+@pytest.fixture(scope="module")
+def studio(tmp_path_factory):
+    path = tmp_path_factory.mktemp("shadows") / "moving.charli"
+    path.write_text(SCRIPT)
+    with sync_api.sync_playwright() as p:
+        browser = launch(p)
+        s = Studio(browser, path)
+        s.wait("() => window.charliStudio.viewport.version !== undefined")
+        yield s
+        problems = s.close()
+        browser.close()
+    assert not problems, problems
+
+
+def goto(s, frame):
+    drawn = s.drawn_frames()
+    s.page.fill("#frame", str(frame))
+    s.page.press("#frame", "Enter")
+    s.wait(f"() => window.charliStudio.viewport.stats.frameRenders > {drawn} && window.charliStudio.viewport.frame === {frame}")
+
+
+def redrawn(s, setup):
+    """The picture drawn again after `setup` (JavaScript run on the viewport `v` first)."""
+    renders = s.js("() => window.charliStudio.viewport.stats.renders")
+    s.js(f"() => {{ const v = window.charliStudio.viewport; {setup}; v.requestRender(); }}")
+    s.wait(f"() => window.charliStudio.viewport.stats.renders > {renders}")
+    return np.asarray(s.picture()).astype(int)
+
+
+def test_the_moving_ground_is_confined_and_draws_the_whole_grounds_picture(studio):
+    for frame in (6, 12):
+        goto(studio, frame)
+        confined = redrawn(studio, "v.confined = true")
+        area = studio.js("() => { const [still, moving] = window.charliStudio.viewport.rig.grounds;"
+                         " return [still.scale.x * still.scale.z, moving.visible ? moving.scale.x * moving.scale.z : 0]; }")
+        whole = redrawn(studio, "v.confined = false")
+        unshadowed = redrawn(studio, "v.confined = true; v.rig.confine = (k) => { v.rig.grounds[k].visible = false; }")
+        studio.js("() => { delete window.charliStudio.viewport.rig.confine; }")
+        assert 0 < area[1] < 0.05 * area[0], area                 # a small part of the ground is drawn ...
+        # ... and the picture is the same: the moving cube's shadow, soft edge and all, is where the whole
+        # ground draws it (a few levels apart on that edge, where the shadow's coordinates are interpolated
+        # over other triangles)
+        shadow = (unshadowed - whole).min(axis=-1) > 20
+        assert shadow.sum() > 50, shadow.sum()                    # (the moving cube does cast one)
+        assert np.abs(confined - whole).max() <= 6
+        edge = lambda picture: (unshadowed - picture).max(axis=-1) > 2
+        assert (edge(confined) != edge(whole)).sum() <= 0.01 * edge(whole).sum()
