@@ -146,6 +146,11 @@ class Batch {
     const local = this.shape.box(), m = new THREE.Matrix4(), b = new THREE.Box3();
     for (let s = 0; s < this.ids.length; s++) box.union(b.copy(local).applyMatrix4(m.fromArray(this.matrices, s * 16)));
   }
+  // each instance's world box, in turn (the box passed is reused)
+  eachBox(fn) {
+    const local = this.shape.box(), m = new THREE.Matrix4(), b = new THREE.Box3();
+    for (let s = 0; s < this.ids.length; s++) fn(b.copy(local).applyMatrix4(m.fromArray(this.matrices, s * 16)));
+  }
   setColour(id, c) { this.writeColour(this.slot.get(id), c); }
   write(s, m, c) { this.writeMatrix(s, m); this.writeColour(s, c); }
 }

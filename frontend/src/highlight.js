@@ -47,6 +47,7 @@ export class Outline {
     this.scene = new THREE.Scene();
     this.batches = new Map();   // geometry id -> batch
     this.where = new Map();     // instance id -> geometry id
+    this.changed = true;        // instances outlined or no longer (not moved) since the viewport last drew
   }
   get size() { return this.where.size; }
   has(id) { return this.where.has(id); }
@@ -62,6 +63,7 @@ export class Outline {
     }
     batch.add(id, matrix, HIGHLIGHT);
     this.where.set(id, gid);
+    this.changed = true;
   }
 
   remove(id) {
@@ -71,6 +73,7 @@ export class Outline {
     batch.remove(id);
     if (batch.empty) { batch.dispose(); this.batches.delete(gid); }
     this.where.delete(id);
+    this.changed = true;
   }
 
   move(id, matrix) {
@@ -81,6 +84,7 @@ export class Outline {
   clear() {
     for (const b of this.batches.values()) b.dispose();
     this.batches.clear(); this.where.clear();
+    this.changed = true;
   }
 
   flush() { for (const b of this.batches.values()) b.flush(); }

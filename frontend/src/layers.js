@@ -8,7 +8,15 @@
 // colour, and stays there. The still layer is drawn again when it changes (an instance added or
 // removed) and whenever the camera or the picture's size changes. Overlays (the outlines of highlighted
 // instances, the posing gizmo) are drawn last, over both.
+//
+// Given where the moving layer can change the picture (a damage.js grid of tiles), a frame copies the
+// still picture only over the tiles of this frame and of the frame before, and draws the moving layer
+// there: the canvas keeps its drawing buffer between frames (preserveDrawingBuffer), so elsewhere it
+// already shows the frame. What the moving layer draws outside those tiles leaves the picture as it is
+// (its ground is transparent where no moving shadow falls; overlays are opaque lines drawn again on
+// themselves). Without a damage, or after anything else changed, the whole picture is drawn.
 import * as THREE from "three";
+import { fill, patchGeometry } from "./damage.js";
 
 const COPY_VERTEX = `
 varying vec2 vUv;
@@ -37,8 +45,13 @@ export class Layers {
       depthFunc: THREE.AlwaysDepth, uniforms: { colour: { value: null }, depth: { value: null } },
     }));
     this.copy.frustumCulled = false;
+    this.patch = new THREE.Mesh(new THREE.BufferGeometry(), this.copy.material);   // the copy over some tiles
+    this.patch.frustumCulled = false;
+    this.patch.visible = false;
     this.copyScene = new THREE.Scene();
-    this.copyScene.add(this.copy);
+    this.copyScene.add(this.copy, this.patch);
+    this.last = null;       // the damage of the moving layer's last frame drawn (null: not known, all)
+    this.copied = 0;        // tiles the last frame copied the still picture over (-1: all of it)
     this.copyCamera = new THREE.OrthographicCamera(-1, 1, 1, -1, 0, 1);
     this.lastView = new Float32Array(32);
   }
@@ -54,6 +67,8 @@ export class Layers {
     this.target = new THREE.WebGLRenderTarget(size.x, size.y, { samples: 4, depthTexture, depthBuffer: true });
     this.copy.material.uniforms.colour.value = this.target.texture;
     this.copy.material.uniforms.depth.value = depthTexture;
+    this.patch.geometry.dispose();
+    this.patch.geometry = patchGeometry(size.x, size.y);
     this.stillDirty = true;
   }
 
@@ -68,7 +83,8 @@ export class Layers {
     return changed;
   }
 
-  render(camera) {
+  // draw a frame; `damage` (damage.js), when given, holds every tile the moving layer can change
+  render(camera, damage = null) {
     const r = this.renderer;
     camera.updateMatrixWorld();
     this.ensureTarget();
@@ -77,17 +93,34 @@ export class Layers {
       r.setRenderTarget(null);
       r.render(this.still, camera);
       this.stillDirty = true;   // the texture was not kept up to date
+      this.last = null;
+      this.copied = -1;
       this.renderOverlays(camera);
       return;
     }
+    const last = this.last, some = damage && !damage.whole && last && !this.stillDirty &&
+      last.width === damage.width && last.height === damage.height;
     if (this.stillDirty) {
       r.setRenderTarget(this.target);
       r.render(this.still, camera);
       this.stillDirty = false;
     }
     r.setRenderTarget(null);
-    r.render(this.copyScene, this.copyCamera);
     const clear = r.autoClear;
+    if (some) {   // the still picture over this frame's tiles and the last's
+      const both = damage.copy();
+      both.add(last);
+      fill(this.patch.geometry, both);
+      this.copy.visible = false; this.patch.visible = true;
+      r.autoClear = false;
+      r.render(this.copyScene, this.copyCamera);
+      this.copy.visible = true; this.patch.visible = false;
+      this.copied = both.count;
+    } else {
+      r.render(this.copyScene, this.copyCamera);
+      this.copied = -1;
+    }
+    this.last = damage && !damage.whole ? damage : null;
     r.autoClear = false;
     r.render(this.moving, camera);
     r.autoClear = clear;

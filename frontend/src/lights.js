@@ -94,21 +94,33 @@ export class Rig {
     }
   }
 
-  // confine the ground of the k-th scene to where the key's shadows of `casters` (a world box, or null:
-  // that scene casts none) can fall, after `fit` and `follow`: outside it that ground catches no shadow,
-  // so it would draw nothing there (a ShadowMaterial is transparent where lit)
-  confine(k, casters) {
+  // where on the ground of the k-th scene the key's shadows of `casters` (a world box) can fall, after
+  // `fit` and `follow`: a rectangle [x0, z0, x1, z1] of the ground plane (within the ground), null for
+  // anywhere on it, or "none" (the ground is not drawn, or the shadows miss it)
+  reach(k, casters) {
     const ground = this.grounds[k], [key] = this.lights[k * 3];
-    if (!ground.visible) return;
-    if (!casters || casters.isEmpty()) { ground.visible = false; return; }
+    if (!ground.visible || !casters || casters.isEmpty()) return "none";
     const whole = ground.userData.whole, towards = key.position.clone().sub(key.target.position).normalize();
     const c = key.shadow.camera, texel = (c.right - c.left) / key.shadow.mapSize.x;
     const margin = (key.shadow.radius + FILTER_REACH) * texel * 2 + Math.abs(key.shadow.normalBias);
     const reach = shadowReach(casters, [towards.x, towards.y, towards.z], ground.position.y, margin);
-    if (!reach) return;   // (the whole ground)
+    if (!reach) return null;
     const x0 = Math.max(reach[0], whole[0]), z0 = Math.max(reach[1], whole[1]);
     const x1 = Math.min(reach[2], whole[2]), z1 = Math.min(reach[3], whole[3]);
-    if (!(x1 > x0 && z1 > z0)) { ground.visible = false; return; }
+    return x1 > x0 && z1 > z0 ? [x0, z0, x1, z1] : "none";
+  }
+
+  // the height of the k-th scene's ground
+  groundY(k) { return this.grounds[k].position.y; }
+
+  // confine the ground of the k-th scene to where the key's shadows of `casters` (a world box, or null:
+  // that scene casts none) can fall, after `fit` and `follow`: outside it that ground catches no shadow,
+  // so it would draw nothing there (a ShadowMaterial is transparent where lit)
+  confine(k, casters) {
+    const ground = this.grounds[k], reach = this.reach(k, casters);
+    if (reach === null) return;   // (the whole ground)
+    if (reach === "none") { ground.visible = false; return; }
+    const [x0, z0, x1, z1] = reach;
     ground.position.x = (x0 + x1) / 2; ground.position.z = (z0 + z1) / 2;
     ground.scale.set(x1 - x0, 1, z1 - z0);
     ground.updateMatrixWorld();

@@ -8,11 +8,13 @@
 import * as THREE from "three";
 import { OrbitControls } from "three/addons/controls/OrbitControls.js";
 import { FILL, LINE, Shape, WIRE, determinant, makeBatch } from "./batches.js";
+import { Damage } from "./damage.js";
 import { Labels, Outline } from "./highlight.js";
 import { Layers } from "./layers.js";
 import { Rig } from "./lights.js";
 
 export const BACKGROUND = 0xf2f4f7;
+const DAMAGE_LIMIT = 5000;   // moving instances past which a frame is drawn whole rather than by tiles
 
 // IEC 61966-2-1, as charli.colour.srgb_to_linear
 export function srgbToLinear(c) { return c <= 0.04045 ? c / 12.92 : Math.pow((c + 0.055) / 1.055, 2.4); }
@@ -38,6 +40,7 @@ export class Viewport {
     this.rig = new Rig([this.layers.still, this.layers.moving]);
     this.auto = true;              // the camera is the automatic framing (the user has not moved it since)
     this.confined = true;          // the moving layer's ground drawn only where what moves casts (false: whole)
+    this.tiled = true;             // a frame drawn again only where what moves can change it (false: whole)
     this.makeControls();
     this.shapes = new Map();       // geometry id -> Shape
     this.instances = new Map();    // instance id -> {gid, look, batch, moving}
@@ -277,6 +280,32 @@ export class Viewport {
     return box;
   }
 
+  // where the moving layer can change the picture (damage.js): each moving instance's box and the ground
+  // its shadow can reach; null for anywhere (the outlines or the gizmo changed or are shown, or so many
+  // instances move that marking them would cost more than it saves)
+  damage() {
+    const outlined = this.outline.changed;
+    this.outline.changed = false;
+    if (!this.tiled || outlined || this.gizmo.children.some((o) => o.visible && o.children.length)) return null;
+    const size = this.renderer.getDrawingBufferSize(new THREE.Vector2()), d = new Damage(size.x, size.y);
+    const vp = new THREE.Matrix4().multiplyMatrices(this.camera.projectionMatrix, this.camera.matrixWorldInverse);
+    const y = this.rig.groundY(1);
+    let n = 0;
+    for (const b of this.batches.values()) {
+      if (!b.moving) continue;
+      if ((n += b.ids.length) > DAMAGE_LIMIT) return null;
+      b.eachBox((box) => {
+        d.box(vp, box);
+        if (b.kind !== FILL) return;
+        const reach = this.rig.reach(1, box);
+        if (reach === null) d.all();
+        else if (reach !== "none") d.ground(vp, reach, y);
+      });
+      if (d.whole) break;
+    }
+    return d;
+  }
+
   // the world box of what casts shadows in the moving layer (its filled instances), perhaps empty
   movingCasters() {
     const box = new THREE.Box3();
@@ -387,8 +416,9 @@ export class Viewport {
     this.camera.updateMatrixWorld();
     this.rig.fit(this.shadowBox());
     this.rig.follow(this.camera);
+    const damage = this.damage();
     if (this.confined) this.rig.confine(1, this.movingCasters());   // the moving layer's ground: only under what moves
-    this.layers.render(this.camera);
+    this.layers.render(this.camera, damage);
     this.stats.renders += 1;
   }
 

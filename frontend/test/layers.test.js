@@ -3,6 +3,7 @@
 import { test } from "node:test";
 import assert from "node:assert/strict";
 import * as THREE from "three";
+import { Damage } from "../src/damage.js";
 import { Layers } from "../src/layers.js";
 
 // a renderer that records what it is asked to draw, and where
@@ -69,4 +70,36 @@ test("a camera that did not move is seen as such", () => {
   camera.fov = 30;
   camera.updateProjectionMatrix();
   assert.equal(l.viewChanged(camera), true);
+});
+
+test("given where the moving layer can change the picture, a frame copies the still picture only there", () => {
+  const { r, l, camera } = layers();
+  const copies = [];
+  const render = r.render.bind(r);
+  r.render = (scene) => {
+    if (scene.name === "copy") copies.push(l.patch.visible ? l.patch.geometry.drawRange.count / 6 : "whole");
+    render(scene);
+  };
+  l.still.add(new THREE.Mesh(new THREE.BoxGeometry()));
+  l.moving.add(new THREE.Mesh(new THREE.BoxGeometry()));
+  const damage = (x, y) => { const d = new Damage(64, 48); d.rect(x, y, x, y); return d; };
+  l.render(camera, damage(40, 40));                  // the first frame: the whole picture
+  assert.deepEqual(copies, ["whole"]);
+  r.calls = [];
+  l.render(camera, damage(3, 3));                    // then this frame's tile and the last's, not cleared
+  assert.deepEqual(r.calls, [["copy", "screen", false], ["moving", "screen", false]]);
+  assert.deepEqual(copies, ["whole", 2]);
+  assert.equal(l.copied, 2);
+  l.render(camera, damage(3, 3));                    // (one tile: the same as the last's)
+  assert.equal(l.copied, 1);
+  l.render(camera);                                  // no damage known: the whole picture ...
+  l.render(camera, damage(3, 3));                    // ... and the next frame too (the last's is not known)
+  assert.deepEqual(copies.slice(3), ["whole", "whole"]);
+  l.stillDirty = true;                               // the still layer changed: the whole picture
+  l.render(camera, damage(3, 3));
+  assert.deepEqual(copies.slice(5), ["whole"]);
+  const all = damage(3, 3);
+  all.all();
+  l.render(camera, all);                             // what moves reaches everywhere
+  assert.deepEqual(copies.slice(6), ["whole"]);
 });

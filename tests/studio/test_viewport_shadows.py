@@ -63,3 +63,43 @@ def test_the_moving_ground_is_confined_and_draws_the_whole_grounds_picture(studi
         assert np.abs(confined - whole).max() <= 6
         edge = lambda picture: (unshadowed - picture).max(axis=-1) > 2
         assert (edge(confined) != edge(whole)).sum() <= 0.01 * edge(whole).sum()
+
+
+def test_frames_drawn_by_tiles_are_the_whole_pictures(studio):
+    """Playing, a frame copies the still picture and draws what moves only over the tiles of what moves
+    (its boxes and its shadows' reach, now and in the frame before); the canvas keeps the rest, and the
+    picture is the one drawn whole."""
+    copied = []
+    for frame in (2, 20, 4, 16, 8, 12):   # (far apart: what moved leaves the tiles it was in)
+        goto(studio, frame)
+        copied.append(studio.js("() => window.charliStudio.viewport.layers.copied"))
+    tiles = studio.js("() => window.charliStudio.viewport.layers.patch.geometry.attributes.position.count / 6")
+    assert all(0 < n < 0.25 * tiles for n in copied[1:]), (copied, tiles)
+    tiled = np.asarray(studio.picture()).astype(int)
+    whole = redrawn(studio, "v.layers.last = null")
+    assert studio.js("() => window.charliStudio.viewport.layers.copied") == -1
+    assert np.array_equal(tiled, whole)
+
+
+def test_a_changed_highlight_or_the_gizmo_draws_the_whole_picture(studio):
+    goto(studio, 10)
+    # each draw: whether the outlines changed before it, whether the gizmo was shown, the tiles copied
+    studio.js("""() => { const v = window.charliStudio.viewport, draw = v.draw.bind(v); window.draws = [];
+        v.draw = () => { const outlined = v.outline.changed, gizmo = window.charliStudio.posing.controls.object !== undefined;
+                         draw(); window.draws.push([outlined, gizmo, v.layers.copied]); }; }""")
+    redrawn(studio, "")
+    # the cursor on another statement: other instances are outlined, anywhere in the picture
+    studio.cursor_at(SCRIPT.index("cube(1) colour(0.8, 0.8, 0.8) translate(3"))
+    studio.wait("() => window.draws.some(([outlined]) => outlined)")
+    redrawn(studio, "")
+    # the gizmo shown: drawn whole while it is
+    studio.js("() => window.charliStudio.posing.controls.attach(window.charliStudio.posing.proxy)")
+    redrawn(studio, "")
+    studio.js("() => window.charliStudio.posing.controls.detach()")
+    redrawn(studio, "")
+    redrawn(studio, "")
+    draws = studio.js("() => window.draws")
+    studio.js("() => { delete window.charliStudio.viewport.draw; }")
+    assert any(o for o, _, _ in draws) and any(g for _, g, _ in draws)
+    assert all(copied == -1 for outlined, gizmo, copied in draws if outlined or gizmo), draws
+    assert draws[-1][2] > 0, draws        # (and by tiles again after)
