@@ -12,12 +12,17 @@ For each, measured by the page itself (window.charliStudio.state, frontend/src/m
   slider     that number dragged on its slider at frame 24: scene updates answered per second
   play       the animation played with "every frame": frames drawn per second, and bytes per frame
   highlight  the largest highlight message for the cursor on the turning statement and on `def field`
+The keystroke is also split into the page's part (the keystroke to its edit sent, and the scene's packet
+to its frame drawn) and the wait between (the server's work and the wire).
+--compare runs each workload a second time drawn as the viewport drew before the tiles (the moving
+layer's ground whole, every frame drawn whole: `viewport.confined` and `viewport.tiled` off), in the
+same run, and prints the ratios.
 Goals: keystroke <= 100 ms, slider >= 20 updates/s, W2-flat plays at >= 13 frames/s, highlight <= 2 KB.
 
 Figures are taken with whatever else runs on the machine: the ratios against `small`, measured in the
 same run, are the ones to compare between runs.
 
-    flock /tmp/charli-bench.lock python bench/studio.py [--keys 15] [--seconds 5] [--only W2-flat]
+    flock /tmp/charli-bench.lock python bench/studio.py [--keys 15] [--seconds 5] [--only W2-flat] [--compare]
 """
 
 from __future__ import annotations
@@ -64,7 +69,7 @@ def w2() -> str:
 class Session:
     """`charli studio` on a script, and a page on it."""
 
-    def __init__(self, browser, name: str, text: str, size) -> None:
+    def __init__(self, browser, name: str, text: str, size, whole: bool = False) -> None:
         self.tmp = tempfile.TemporaryDirectory()
         path = os.path.join(self.tmp.name, f"{name}.charli")
         with open(path, "w") as f:
@@ -81,6 +86,8 @@ class Session:
                                     timeout=600_000)
         self.opened = time.perf_counter() - t0
         self.text = text
+        if whole:   # drawn as before the tiles (see --compare)
+            self.js("() => { const v = window.charliStudio.viewport; v.confined = false; v.tiled = false; v.requestRender(); }")
 
     def _frame(self, payload) -> None:
         if isinstance(payload, str):
@@ -106,16 +113,48 @@ class Session:
         self.tmp.cleanup()
 
 
-def keystrokes(s: Session, keys: int) -> float:
-    """Median milliseconds from a keystroke on a digit of the spin's 360 to its frame drawn."""
+# the times (performance.now) of each keystroke, edit sent, scene packet arrived and frame drawn
+TIMES = """() => { const s = window.charliStudio, ch = s.channel, v = s.viewport, log = window.benchTimes = [];
+  const at = (what) => log.push([what, performance.now()]);
+  const send = ch.send.bind(ch); ch.send = (m) => { if (m.type === 'push') at('push'); return send(m); };
+  const apply = v.apply.bind(v); v.apply = (p, b) => { at('packet'); apply(p, b); };
+  const drawn = v.onFrameDrawn; v.onFrameDrawn = (f) => { at('shown'); drawn(f); };
+  s.editor.view.dom.addEventListener('keydown', () => at('key'), true);
+}"""
+
+
+def keystrokes(s: Session, keys: int) -> tuple[float, float, float]:
+    """Median milliseconds from a keystroke on a digit of the spin's 360 to its frame drawn; of it, the
+    page's part (keystroke to edit sent, packet to frame drawn) and the wait for the packet between."""
     at = s.text.index("360") + 1                     # the 6
     s.js("() => { window.charliStudio.state.latency.length = 0; }")
+    s.js(TIMES)
     for k in range(keys):
         s.js(f"() => {{ const e = window.charliStudio.editor; e.select({at}, {at + 1}); e.view.focus(); }}")
         s.page.keyboard.type("5" if k % 2 == 0 else "6")
         s.settled()
     latency = s.js("() => window.charliStudio.state.latency.slice()")
-    return statistics.median(latency)
+    page, wait = [], []
+    for run in split_runs(s.js("() => window.benchTimes")):
+        key, push = run.get("key"), run.get("push")
+        packet = next((t for w, t in run["events"] if w == "packet" and push is not None and t > push), None)
+        shown = next((t for w, t in run["events"] if w == "shown" and packet is not None and t >= packet), None)
+        if None not in (key, push, packet, shown):
+            page.append((push - key) + (shown - packet))
+            wait.append(packet - push)
+    return statistics.median(latency), statistics.median(page), statistics.median(wait)
+
+
+def split_runs(log):
+    """The events after each keystroke, up to the next: the first time of each kind, and all in order."""
+    runs = []
+    for what, t in log:
+        if what == "key":
+            runs.append({"key": t, "events": []})
+        elif runs:
+            runs[-1].setdefault(what, t)
+            runs[-1]["events"].append((what, t))
+    return runs
 
 
 def slider(s: Session, seconds: float) -> float:
@@ -179,13 +218,13 @@ def goto(s: Session, frame: int) -> None:
     s.page.wait_for_function(f"() => window.charliStudio.viewport.frame === {frame}", timeout=600_000)
 
 
-def run(browser, name: str, text: str, args, size) -> dict:
-    s = Session(browser, name, text, size)
+def run(browser, name: str, text: str, args, size, whole: bool = False) -> dict:
+    s = Session(browser, name, text, size, whole)
     try:
         out = {"name": name, "opened": s.opened}
         out["highlight"] = highlight(s)
         goto(s, 24)
-        out["keystroke"] = keystrokes(s, args.keys)
+        out["keystroke"], out["page"], out["wait"] = keystrokes(s, args.keys)
         out["slider"] = slider(s, args.seconds)
         out["fps"], out["bytes"] = play(s, args.seconds)
         return out
@@ -199,6 +238,7 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=5.0)
     ap.add_argument("--size", default="1280x720")
     ap.add_argument("--only", default=None, help="one workload (small, W2, W2-flat)")
+    ap.add_argument("--compare", action="store_true", help="each workload drawn as before the tiles too")
     args = ap.parse_args()
     if not os.path.exists(CHROMIUM):
         raise SystemExit(f"no Chromium at {CHROMIUM}: apt-get install chromium")
@@ -220,9 +260,16 @@ def main() -> None:
                 r = run(browser, name, text, args, size)
                 base = base or r
                 print(f"{name:8s} opened {r['opened']:6.2f} s | keystroke median {r['keystroke']:7.1f} ms "
-                      f"({r['keystroke'] / base['keystroke']:5.1f}x small; goal <= 100) | slider "
+                      f"({r['keystroke'] / base['keystroke']:5.1f}x small; goal <= 100; the page {r['page']:.0f} ms, "
+                      f"waiting {r['wait']:.0f} ms) | slider "
                       f"{r['slider']:5.1f} updates/s (goal >= 20) | play {r['fps']:5.1f} frames/s, "
                       f"{r['bytes']:,.0f} B a frame | highlight {r['highlight']:,} B (goal <= 2048)", flush=True)
+                if args.compare:
+                    w = run(browser, name, text, args, size, whole=True)
+                    print(f"{'':8s} drawn whole: keystroke {w['keystroke']:7.1f} ms (the page {w['page']:.0f} ms) | "
+                          f"slider {w['slider']:5.1f} updates/s | play {w['fps']:5.1f} frames/s | by tiles: keystroke "
+                          f"{r['keystroke'] / w['keystroke']:4.2f}x, slider {r['slider'] / max(w['slider'], 1e-9):4.2f}x, "
+                          f"play {r['fps'] / max(w['fps'], 1e-9):4.2f}x", flush=True)
         finally:
             browser.close()
 
