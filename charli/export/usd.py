@@ -47,8 +47,18 @@ intensity; a normalized distant light's intensity is the illuminance E,
 which a diffuse surface reflects as ρE/π, so a `dirlight` is π·I; a
 normalized sphere light of intensity L lights a surface d away to L/(4d²),
 so a `pointlight` is 4π·I·d², d its distance from the middle of the scene at
-the first frame (as the glTF export's candela). `exposure` holds the power
-of two of the largest value, `intensity` the rest.
+the first frame (as the glTF export's candela).
+
+The split between `intensity` and `exposure` serves Blender 3.x too, whose
+USD importer takes a light's energy as `intensity` alone (it reads no
+`exposure`, `normalize` or area): `intensity` is the Blender watts that
+light as Charli does (the glTF export's units through Blender's glTF
+conversion: a point light 4π²·I·d² W, a sun π·I W/m²), and `exposure` is
+log2 of UsdLux's value over them (−log2 π for a point light, 0 for a
+distant light), constant per light, so that an animated intensity's samples
+are all in one ratio. A `DomeLight` is I with exposure 0: Blender 3.x makes
+it a point light of I W at its origin, not a world (measured in
+bench/blender_lights.py, docs/models.md).
 """
 
 from __future__ import annotations
@@ -62,7 +72,8 @@ import numpy as np
 from ..fileio import atomic_path
 from ..errors import CharliError, CharliFileError
 from ..colour import srgb_to_linear
-from .sampling import DEFAULT_SIZE, edges, light_distance, look, sample, scale_factor
+from .sampling import (DEFAULT_SIZE, LUMENS_PER_WATT, LUX_PER_INTENSITY, edges, light_distance, look, sample,
+                       scale_factor)
 
 FOCAL = 50.0
 LINE_WIDTH = 0.003  # of the scene's size
@@ -282,18 +293,12 @@ class _Writer:
         intensity = [float(r.params[0]) if r.params else 1.0 for r in records]
         colour = [tuple(float(c) for c in srgb_to_linear(np.clip((a or {}).get("colour", (1.0, 1.0, 1.0)), 0, None)))
                   for a in attrs]
-        # UsdLux units (module docstring): luminance, times 2 ** exposure
-        if isinstance(light, self.UsdLux.SphereLight):
-            scale = 4.0 * math.pi * light_distance(self.s, node) ** 2
-        elif isinstance(light, self.UsdLux.DistantLight):
-            scale = math.pi
-        else:
-            scale = 1.0
-        values = [i * scale for i in intensity]
-        top = max(values) if values else 0.0
-        exposure = float(math.floor(math.log2(top))) if top > 2.0 else 0.0
+        # UsdLux units (module docstring): intensity·2^exposure is UsdLux's value, `intensity` alone
+        # Blender 3.x's watts (its importer reads no exposure)
+        spec, watts = _units(light, self.UsdLux, light_distance(self.s, node))
+        exposure = math.log2(spec / watts)
         light.CreateExposureAttr().Set(exposure)
-        self.timed(light.CreateIntensityAttr(), [v / 2.0 ** exposure for v in values], float)
+        self.timed(light.CreateIntensityAttr(), [i * watts for i in intensity], float)
         self.timed(light.CreateColorAttr(), colour, lambda c: self.Gf.Vec3f(*c))
         if not isinstance(light, self.UsdLux.DomeLight):
             light.CreateNormalizeAttr().Set(True)
@@ -341,6 +346,19 @@ class _Writer:
             elif node.kind == "light":
                 self.light(node, schema)
         return stage
+
+
+def _units(light, UsdLux, distance: float) -> tuple[float, float]:
+    """(UsdLux's value, Blender 3.x's watts) of a Charli light of intensity 1 (module docstring).
+
+    Blender's watts are the glTF export's photometric units through its glTF importer's
+    conversion (W = cd·4π/683, sun W/m² = lux/683), the one measured in Blender 3.4."""
+    blender = LUX_PER_INTENSITY / LUMENS_PER_WATT  # W/m² of a sun lighting as Charli's intensity 1
+    if isinstance(light, UsdLux.SphereLight):
+        return 4.0 * math.pi * distance ** 2, 4.0 * math.pi * blender * distance ** 2
+    if isinstance(light, UsdLux.DistantLight):
+        return math.pi, blender
+    return 1.0, 1.0  # a DomeLight: Blender 3.x makes no world of it (see the module docstring)
 
 
 def _same_points(a, b) -> bool:

@@ -14,7 +14,7 @@ from pxr import Gf, Usd, UsdGeom, UsdLux  # noqa: E402
 import charli  # noqa: E402
 from charli.colour import srgb_to_linear  # noqa: E402
 from charli.export import export  # noqa: E402
-from charli.export.sampling import animation_frames, realise, walk  # noqa: E402
+from charli.export.sampling import LUX_PER_INTENSITY, animation_frames, realise, walk  # noqa: E402
 from charli.export.usd import identifier  # noqa: E402
 
 THESIS = Path(__file__).resolve().parents[2] / "examples" / "thesis"
@@ -148,15 +148,48 @@ def test_cameras_and_lights(tmp_path):
     np.testing.assert_allclose(world(cam.GetPrim(), 0)[:3, 3], [0, 0, 5])
     # UsdLux units (charli.export.usd): luminance times 2^exposure; a point light 4π·I·d² with d its
     # distance (3) from the middle of the scene (the cube at the origin), a distant light π·I
-    def emitted(light):
-        return light.GetIntensityAttr().Get() * 2 ** light.GetExposureAttr().Get()
-
     point = UsdLux.SphereLight(stage.GetPrimAtPath("/World/pointlight"))
     assert emitted(point) == pytest.approx(4 * math.pi * 2 * 3.0 ** 2, rel=1e-6)
-    assert 1 <= point.GetIntensityAttr().Get() < 2 and point.GetNormalizeAttr().Get()
+    assert point.GetNormalizeAttr().Get()
     assert tuple(point.GetColorAttr().Get()) == (1, 0, 0) and point.GetTreatAsPointAttr().Get()
-    assert emitted(UsdLux.DistantLight(stage.GetPrimAtPath("/World/dirlight"))) == pytest.approx(math.pi * 0.5)
-    assert emitted(UsdLux.DomeLight(stage.GetPrimAtPath("/World/ambient"))) == pytest.approx(0.3)
+    dirlight = UsdLux.DistantLight(stage.GetPrimAtPath("/World/dirlight"))
+    assert emitted(dirlight) == pytest.approx(math.pi * 0.5, rel=1e-6)
+    ambient = UsdLux.DomeLight(stage.GetPrimAtPath("/World/ambient"))
+    assert emitted(ambient) == pytest.approx(0.3, rel=1e-6)
+    # `intensity` alone is Blender 3.x's watts (its importer reads no exposure): the glTF export's
+    # candela and lux through Blender's conversion, W = cd·4π/683 and sun W/m² = lux/683
+    candela, lux = LUX_PER_INTENSITY * 2 * 3.0 ** 2, LUX_PER_INTENSITY * 0.5
+    assert point.GetIntensityAttr().Get() == pytest.approx(candela * 4 * math.pi / 683, rel=1e-6)
+    assert point.GetIntensityAttr().Get() == pytest.approx(4 * math.pi ** 2 * 2 * 3.0 ** 2, rel=1e-6)
+    assert point.GetExposureAttr().Get() == pytest.approx(-math.log2(math.pi), rel=1e-6)
+    assert dirlight.GetIntensityAttr().Get() == pytest.approx(lux / 683, rel=1e-6)
+    assert dirlight.GetExposureAttr().Get() == 0
+    assert ambient.GetIntensityAttr().Get() == pytest.approx(0.3) and ambient.GetExposureAttr().Get() == 0
+
+
+def emitted(light, code=Usd.TimeCode.Default()) -> float:
+    """A UsdLux light's value as the spec defines it: intensity times 2^exposure."""
+    return light.GetIntensityAttr().Get(code) * 2 ** light.GetExposureAttr().Get(code)
+
+
+def test_animated_light_intensities_keep_one_exposure(tmp_path):
+    """An animated intensity is samples of `intensity` under one constant `exposure`: every frame's
+    intensity·2^exposure is UsdLux's value, and `intensity` alone Blender 3.x's watts, at every frame."""
+    k = charli.loads("pointlight({0.5 at 0 sec linear 3 at 1 sec}) translatey(2);\n"
+                     "dirlight({2 at 0 sec linear 0.25 at 1 sec}); cube(1);")
+    export(k, tmp_path / "a.usda", frames=range(0, 25))
+    stage = Usd.Stage.Open(str(tmp_path / "a.usda"))
+    point = UsdLux.SphereLight(stage.GetPrimAtPath("/World/pointlight"))
+    dirlight = UsdLux.DistantLight(stage.GetPrimAtPath("/World/dirlight"))
+    for light in (point, dirlight):
+        assert light.GetIntensityAttr().GetNumTimeSamples() >= 2
+        assert light.GetExposureAttr().GetNumTimeSamples() == 0
+    for f in (0, 6, 12, 24):
+        i_point, i_dir = 0.5 + 2.5 * f / 24, 2 - 1.75 * f / 24
+        assert emitted(point, f) == pytest.approx(4 * math.pi * i_point * 2.0 ** 2, rel=1e-6)
+        assert point.GetIntensityAttr().Get(f) == pytest.approx(4 * math.pi ** 2 * i_point * 2.0 ** 2, rel=1e-6)
+        assert emitted(dirlight, f) == pytest.approx(math.pi * i_dir, rel=1e-6)
+        assert dirlight.GetIntensityAttr().Get(f) == pytest.approx(math.pi * i_dir, rel=1e-6)
 
 
 def test_lines_are_curves_of_a_constant_world_width(tmp_path):
