@@ -17,12 +17,30 @@ within 0.8 to 1.2 is the goal. The scenes:
 
     python bench/blender_lights.py [--size 160x90] [--samples 64] [--renderer-from DIR]
     python bench/blender_lights.py --usd-python /tmp/pictures3/bpyvenv/bin/python
+    python bench/blender_lights.py --usd34
 
 --usd-python PY checks the USD export instead: `charli export` to .usda, imported with
 `bpy.ops.wm.usd_import` (its default light conversion) by a Python that has the PyPI `bpy` wheel
 (Blender as a module, built with USD; Debian's Blender 3.4 is built without it), rendered the same
 way. The wheel is not a dependency of the project: install it in a venv of its own
 (`python3.11 -m venv V && V/bin/pip install bpy`).
+
+--usd34 checks the USD export as Blender 3.4 would import it. Debian's Blender 3.4 has no USD, so
+the import is emulated from the 3.4 importer's source (blender/blender, the 3.x
+source/blender/io/usd/intern/): this checkout's usd-core reads the .usda at frame 0 and hands
+Debian's Blender 3.4 what that importer makes of it, then the same render. The lights follow
+`USDLightReader::read_object_data` (usd_reader_light.cc) line for line: every prim that is a
+`UsdLuxBoundableLightBase` or `UsdLuxNonboundableLightBase` becomes a light
+(`USDStageReader::create_reader_if_allowed`, usd_reader_stage.cc); a SphereLight a point light of
+its `radius` (`treatAsPoint` is not read), a DistantLight a sun of its `angle`, any other (a
+DomeLight) a light of `BKE_light_add`'s default type, a point light; its energy is
+`intensity * import_params_.light_intensity_scale` (`blight->energy = intensity *
+this->import_params_.light_intensity_scale;`, the operator's default scale 1.0; `exposure` and
+`diffuse` are under `#if 0`, "Not currently supported", and `normalize` is not read); its colour
+and `specular` are read. Transforms are the prims' world matrices turned Z up by the 90° about X
+of `convert_to_z_up` (usd_capi_import.cc). Meshes are their world-space polygons with a diffuse
+material of their constant `displayColor` (as for --usd-python), the camera its focal length and
+apertures; curves (lines) are left out, as Cycles draws none of the glTF's either.
 
 --renderer-from DIR renders the `charli render` side with the charli package of another checkout
 (DIR holding `charli/`), e.g. a branch whose gl renderer shades in linear light (DESIGN.md §8);
@@ -32,6 +50,8 @@ the export is always this checkout's.
 from __future__ import annotations
 
 import argparse
+import json
+import math
 import os
 import shutil
 import subprocess
@@ -122,8 +142,119 @@ for o in scene.objects:
         nt.links.new(attr.outputs["Color"], diffuse.inputs["Color"])
     o.data.materials.clear()
     o.data.materials.append(mat)
+# (Blender 4 and later lights have an exposure of their own, where the importer puts UsdLux's)
+print("LIGHTS", [(o.name, o.data.type, round(o.data.energy, 4), round(getattr(o.data, "exposure", 0.0), 4))
+                 for o in scene.objects if o.type == "LIGHT"])
+""" + RENDER
+
+
+# what Blender 3.4's USD importer would make of the file (emulated: see the module docstring), built
+# in Debian's Blender 3.4 from a JSON description
+BLENDER34 = """
+import bpy, json
+from mathutils import Matrix
+bpy.ops.wm.read_factory_settings(use_empty=True)
+scene = bpy.context.scene
+got = json.load(open({scene_json!r}))
+for m in got["meshes"]:
+    mesh = bpy.data.meshes.new(m["name"])
+    mesh.from_pydata(m["points"], [], m["faces"])
+    mat = bpy.data.materials.new("displayColor")
+    mat.use_nodes = True
+    nt = mat.node_tree
+    nt.nodes.clear()
+    out = nt.nodes.new("ShaderNodeOutputMaterial")
+    diffuse = nt.nodes.new("ShaderNodeBsdfDiffuse")
+    diffuse.inputs["Color"].default_value = (*m["colour"], 1.0)
+    nt.links.new(diffuse.outputs["BSDF"], out.inputs["Surface"])
+    mesh.materials.append(mat)
+    scene.collection.objects.link(bpy.data.objects.new(m["name"], mesh))
+c = got["camera"]
+cam = bpy.data.cameras.new("camera")
+cam.lens = c["focal"]
+cam.sensor_fit = "VERTICAL"
+cam.sensor_height = c["vertical"]
+cam.sensor_width = c["horizontal"]
+cam.clip_start, cam.clip_end = c["clip"]
+ob = bpy.data.objects.new("camera", cam)
+ob.matrix_world = Matrix(c["matrix"])
+scene.collection.objects.link(ob)
+scene.camera = ob
+for l in got["lights"]:
+    light = bpy.data.lights.new(l["name"], l["type"])  # BKE_light_add: a point light unless set
+    light.energy = l["energy"]
+    light.color = l["colour"]
+    light.specular_factor = l["specular"]
+    if "radius" in l:
+        light.shadow_soft_size = l["radius"]
+    if "sun_angle" in l:
+        light.angle = l["sun_angle"]
+    ob = bpy.data.objects.new(l["name"], light)
+    ob.matrix_world = Matrix(l["matrix"])
+    scene.collection.objects.link(ob)
+scene.world = bpy.data.worlds.new("black")
+scene.world.color = (0, 0, 0)
 print("LIGHTS", [(o.name, o.data.type, round(o.data.energy, 4)) for o in scene.objects if o.type == "LIGHT"])
 """ + RENDER
+
+# Blender's Z up from USD's Y up: 90 degrees about X (convert_to_z_up), for column vectors
+Z_UP = np.array([[1.0, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, 0], [0, 0, 0, 1]])
+
+
+def usd34_scene(usda: Path, frame: float = 0.0) -> dict:
+    """What Blender 3.4's USD importer makes of a file at a frame (see the module docstring)."""
+    from pxr import Usd, UsdGeom, UsdLux
+
+    stage = Usd.Stage.Open(str(usda))
+    stage.SetInterpolationType(Usd.InterpolationTypeHeld)  # as USDStageReader::collect_readers
+    cache = UsdGeom.XformCache(frame)
+
+    def world(prim) -> list:
+        m = np.asarray(cache.GetLocalToWorldTransform(prim), dtype=np.float64).T  # column vectors
+        return (Z_UP @ m).tolist()
+
+    got: dict = {"meshes": [], "lights": [], "camera": None}
+    for prim in stage.Traverse():
+        if prim.IsA(UsdGeom.Imageable) and UsdGeom.Imageable(prim).ComputeVisibility(frame) == "invisible":
+            continue  # import_visible_only
+        if prim.IsA(UsdGeom.Camera) and got["camera"] is None:
+            cam = UsdGeom.Camera(prim)
+            got["camera"] = {"focal": cam.GetFocalLengthAttr().Get(frame),
+                             "vertical": cam.GetVerticalApertureAttr().Get(frame),
+                             "horizontal": cam.GetHorizontalApertureAttr().Get(frame),
+                             "clip": list(cam.GetClippingRangeAttr().Get(frame)), "matrix": world(prim)}
+        elif prim.IsA(UsdGeom.Mesh):
+            mesh = UsdGeom.Mesh(prim)
+            m = np.asarray(cache.GetLocalToWorldTransform(prim), dtype=np.float64).T
+            points = np.asarray(mesh.GetPointsAttr().Get(frame), dtype=np.float64)
+            points = (np.c_[points, np.ones(len(points))] @ (Z_UP @ m).T)[:, :3]
+            counts = list(mesh.GetFaceVertexCountsAttr().Get(frame))
+            flat = list(mesh.GetFaceVertexIndicesAttr().Get(frame))
+            starts = np.cumsum([0] + counts)
+            colour = mesh.GetDisplayColorPrimvar()
+            values = colour.Get(frame) if colour else None
+            constant = colour and colour.GetInterpolation() == "constant" and values is not None and len(values)
+            got["meshes"].append({"name": prim.GetName(), "points": points.tolist(),
+                                  "faces": [flat[a:b] for a, b in zip(starts[:-1], starts[1:])],
+                                  "colour": list(values[0]) if constant else [0.8, 0.8, 0.8]})
+        elif prim.IsA(UsdLux.BoundableLightBase) or prim.IsA(UsdLux.NonboundableLightBase):
+            api = UsdLux.LightAPI(prim)
+            light = {"name": prim.GetName(), "type": "POINT", "matrix": world(prim),
+                     # blight->energy = intensity * this->import_params_.light_intensity_scale (1.0)
+                     "energy": float(api.GetIntensityAttr().Get(frame)) * 1.0,
+                     "colour": list(api.GetColorAttr().Get(frame)),
+                     "specular": float(api.GetSpecularAttr().Get(frame))}
+            if prim.IsA(UsdLux.SphereLight):
+                light["radius"] = float(UsdLux.SphereLight(prim).GetRadiusAttr().Get(frame))
+            elif prim.IsA(UsdLux.DistantLight):
+                light["type"] = "SUN"
+                light["sun_angle"] = float(UsdLux.DistantLight(prim).GetAngleAttr().Get(frame)) * math.pi / 180
+            elif prim.IsA(UsdLux.RectLight) or prim.IsA(UsdLux.DiskLight):
+                raise SystemExit(f"{prim.GetPath()}: area lights are not emulated (Charli writes none)")
+            got["lights"].append(light)
+    if got["camera"] is None:
+        raise SystemExit(f"{usda}: no camera")
+    return got
 
 
 def srgb_to_linear(c: np.ndarray) -> np.ndarray:
@@ -137,9 +268,9 @@ def luminance(rgb: np.ndarray) -> np.ndarray:
 
 
 def measure(name: str, script: Path, folder: Path, size: tuple[int, int], samples: int,
-            renderer_from: str | None, usd_python: str | None = None) -> tuple[float, float]:
+            renderer_from: str | None, usd_python: str | None = None, usd34: bool = False) -> tuple[float, float]:
     glb, blend_png, charli_png = folder / f"{name}.glb", folder / f"{name}_blender.png", folder / f"{name}_charli.png"
-    if usd_python:
+    if usd_python or usd34:
         glb = folder / f"{name}.usda"
     subprocess.run([*CHARLI, "export", str(script), "-o", str(glb), "--frames", "0"], check=True,
                    capture_output=True)
@@ -152,6 +283,14 @@ def measure(name: str, script: Path, folder: Path, size: tuple[int, int], sample
         for line in done.stdout.splitlines():
             if line.startswith("LIGHTS"):
                 print(f"  {name}: Blender's lights {line[7:]}")
+    elif usd34:
+        scene_json = folder / f"{name}.json"
+        scene_json.write_text(json.dumps(usd34_scene(glb)))
+        expr = BLENDER34.format(scene_json=str(scene_json), png=str(blend_png), samples=samples, w=size[0], h=size[1])
+        done = subprocess.run(["blender", "-b", "--python-expr", expr], capture_output=True, text=True)
+        for line in done.stdout.splitlines():
+            if line.startswith("LIGHTS"):
+                print(f"  {name}: Blender 3.4's lights (emulated import) {line[7:]}")
     else:
         expr = BLENDER.format(glb=str(glb), png=str(blend_png), samples=samples, w=size[0], h=size[1])
         done = subprocess.run(["blender", "-b", "--python-expr", expr], capture_output=True, text=True)
@@ -172,6 +311,8 @@ def main() -> None:
     ap.add_argument("--renderer-from", default=None, metavar="DIR")
     ap.add_argument("--usd-python", default=None, metavar="PY",
                     help="check the USD export with this Python's bpy module")
+    ap.add_argument("--usd34", action="store_true",
+                    help="check the USD export through Blender 3.4's USD import, emulated from its source")
     args = ap.parse_args()
     if args.usd_python is None and shutil.which("blender") is None:
         raise SystemExit("needs Blender 3.4 (apt-get install blender)")
@@ -188,7 +329,8 @@ def main() -> None:
         scripts["cup-no-ambient"].write_text(cup.replace("ambient(0.3);\n", ""))
         print(f"{'scene':16s} {'blender':>9s} {'charli':>9s} {'ratio':>7s}   (mean linear luminance, covered pixels)")
         for name, script in scripts.items():
-            lb, lc = measure(name, script, folder, size, args.samples, args.renderer_from, args.usd_python)
+            lb, lc = measure(name, script, folder, size, args.samples, args.renderer_from, args.usd_python,
+                             args.usd34)
             print(f"{name:16s} {lb:9.4f} {lc:9.4f} {lb / lc:7.3f}")
 
 
