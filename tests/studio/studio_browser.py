@@ -14,6 +14,7 @@ import os
 import re
 import subprocess
 import sys
+import time
 
 import pytest
 
@@ -132,6 +133,14 @@ class HeldLine:
         self.route = route
         server.on_message(lambda m: self.held.append(m) if self.holding and self.which(m) else route.send(m))
         route.on_message(server.send)
+
+    def wait_held(self, page, n: int = 1, timeout: float = 20.0) -> None:
+        """Wait (letting the page's events run) until `n` messages are held; the server may take a
+        while to answer under load, so no fixed pause is long enough."""
+        deadline = time.monotonic() + timeout
+        while len(self.held) < n:
+            assert time.monotonic() < deadline, f"{len(self.held)} of {n} messages held after {timeout} s"
+            page.wait_for_timeout(50)
 
     def release(self) -> None:
         """Deliver what was held, in order (holding goes on if `holding` is still set)."""

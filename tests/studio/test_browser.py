@@ -339,7 +339,7 @@ def test_a_framing_that_arrives_after_the_user_orbits_leaves_the_camera_alone(op
     # asked for and not overtaken: applied
     line.holding = True
     page.page.click("#frame-all")
-    page.page.wait_for_timeout(200)
+    line.wait_held(page.page)
     assert len(line.held) == 1
     page.js("() => { const c = window.charliStudio.viewport.camera; c.position.multiplyScalar(3); }")
     applied = page.js("() => window.charliStudio.viewport.stats.framings")
@@ -349,7 +349,7 @@ def test_a_framing_that_arrives_after_the_user_orbits_leaves_the_camera_alone(op
 
     # asked for, then the user orbits before the answer comes: dropped
     page.page.click("#frame-all")
-    page.page.wait_for_timeout(200)
+    line.wait_held(page.page)
     assert len(line.held) == 1
     page.orbit(120, 0)
     moved = page.js(camera)
