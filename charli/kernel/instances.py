@@ -160,7 +160,12 @@ class InstancePiece(Piece):
         if counters[index] <= 0:
             b.child = b.chain = None
             return
-        args = self.const_args if self.const_args is not None else self.arguments(F, T)
+        args = self.const_args
+        if args is None:
+            try:
+                args = self.args(F, T)
+            except CharliError as err:
+                raise err.placed(self.source, *unplaced_span(self.item, self.span)) from None
         static = F
         for _ in range(self.static_up):
             static = static[0]
@@ -173,8 +178,9 @@ class InstancePiece(Piece):
         out.append(self.push)
         ctm, entries = b.ctm, b.entries
         m = None
-        if self.mods is not None:
-            recs, m = self.mods.evaluate(F, T)
+        mods = self.mods
+        if mods is not None:
+            recs, m = mods.evaluate(F, T)
             out += recs
             b.ctm = then(ctm, m)
         b.entries = None  # (what it realises is not the body's to patch)
@@ -187,7 +193,8 @@ class InstancePiece(Piece):
                     p.realise(T, Fc, b)
         finally:
             counters[index] += 1
-            b.ctm, b.entries = ctm, entries
+            b.ctm = ctm
+            b.entries = entries
         out.append(self.pop)
         b.child = b.child_key = None
         b.chain = m

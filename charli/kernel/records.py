@@ -300,14 +300,28 @@ class Modified:
             if product is None and self.ntr:  # one transform, not kept: its matrix again
                 product = transform_matrix(done[0])
             return done[:-1], product
+        if not self.keep:
+            # a primitive statement is patched by its records: no chain identity needed. The records
+            # and `chain`'s product in one pass (a loop of ten thousand cubes takes this path each)
+            recs = []
+            product = None
+            for m in self.transforms:
+                r = m.record(F, T)
+                recs.append(r)
+                t = r.data
+                if t is None:
+                    t = transform_matrix(r)
+                elif not (m.varies or m.volatile):
+                    r.data = None  # computed again if asked for: a loop of a million holds no matrices
+                if t is not IDENTITY:
+                    product = t if product is None else product.dot(t)
+            if product is not None and product.flags.writeable:
+                product.setflags(write=False)
+            for m in self.attributes:
+                recs.append(m.record(F, T))
+            return recs, product
         trs = [m.record(F, T) for m in self.transforms]
         recs = trs + [m.record(F, T) for m in self.attributes] if self.attributes else trs
-        if not self.keep:  # (a primitive statement is patched by its records: no chain identity needed)
-            product = chain(trs)
-            for r, m in zip(trs, self.transforms):
-                if not (m.varies or m.volatile):
-                    r.data = None  # computed again if asked for: a loop of a million holds no matrices
-            return recs, product
         cache = T.chain_caches.get(self.index)
         if cache is None:
             cache = T.chain_caches[self.index] = {}

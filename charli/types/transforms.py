@@ -38,7 +38,9 @@ _QUARTERS = ((1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0))
 
 
 def cos_sin(deg: float) -> tuple[float, float]:
-    """(cos, sin) of an angle in degrees, exact for multiples of 90."""
+    """(cos, sin) of an angle in degrees, exact for multiples of 90. The rotations write `0.0 - s`
+    where the matrix holds minus the sine, so that a turn by 0 is the identity to the bit (no -0.0):
+    the kernel passes over an identity in a statement's product (`rotatey(time * 0)` in a field)."""
     try:
         q, rest = divmod(deg, 90.0)
         if rest == 0.0:
@@ -150,7 +152,7 @@ cube(1);
         c, s = cos_sin(args[0])
         m = _IDENTITY.copy()
         m[1, 1] = c
-        m[1, 2] = -s
+        m[1, 2] = 0.0 - s
         m[2, 1] = s
         m[2, 2] = c
         return m
@@ -173,7 +175,7 @@ class RotateY(Transform):
         m = _IDENTITY.copy()
         m[0, 0] = c
         m[0, 2] = s
-        m[2, 0] = -s
+        m[2, 0] = 0.0 - s
         m[2, 2] = c
         return m
 
@@ -194,7 +196,7 @@ class RotateZ(Transform):
         c, s = cos_sin(args[0])
         m = _IDENTITY.copy()
         m[0, 0] = c
-        m[0, 1] = -s
+        m[0, 1] = 0.0 - s
         m[1, 0] = s
         m[1, 1] = c
         return m
