@@ -12,7 +12,11 @@ Scripts:
 
 For each, the median of `--runs` runs of
   parse     parse and resolve (`read_description`: the scene description)
-  load      what `charli.loads` does before the first realisation: parse, resolve, compile
+  load      what `charli.loads` does before the first realisation: parse, resolve, compile (the
+            Python code of each generated expression function is compiled when it is first
+            called, `charli.kernel.codegen.lazy`: a function the traversal never calls costs nothing)
+  +frame 0  load and then realise frame 0, the time to the first realisation (what the lazily
+            compiled functions cost shows here, not in `load`)
 Goals: parse >= 1.5 MB/s (mixed); load >= 2 MB/s (W2 and every baked example).
 Also: the description's memory as a multiple of the source (mixed; goal <= 20x),
 and one call of a 6,000-cue track's compiled expression (goal <= 5 us), with the
@@ -22,7 +26,7 @@ The baseline: POV-Ray (when installed) reading the W2 scene as `charli export`
 writes it and tracing one pixel, a whole process, its CPU time beside the CPU
 time of W2's load, and their ratio (the issue's POV-Ray parses W2 in 0.18 s).
 
-    python bench/parse.py [--mb 5] [--runs 5] [--no-baked]
+    python bench/parse.py [--mb 5] [--runs 5] [--no-baked] [--clock wall|cpu]
 """
 
 from __future__ import annotations
@@ -178,13 +182,20 @@ def povray_parse(text: str, out: Path, runs: int) -> float | None:
 
 
 def median_time(fn, runs: int, clock=time.perf_counter) -> float:
+    """The median time of one call of `fn` over `runs` runs; a run of a call that takes under 20 ms
+    (a baked example loads in about a millisecond) times as many calls as take 20 ms, and counts
+    their mean, so that the clock's granularity and one preemption weigh little."""
+    t = clock()
+    fn()
+    reps = max(1, min(200, int(0.02 / max(clock() - t, 1e-6))))
     times = []
     for _ in range(runs):
         gc.collect()
         t = clock()
-        kept = fn()
-        times.append(clock() - t)
-        del kept
+        for _ in range(reps):
+            kept = fn()
+            del kept
+        times.append((clock() - t) / reps)
     return statistics.median(times)
 
 
@@ -225,9 +236,12 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--mb", type=float, default=5.0)
     ap.add_argument("--runs", type=int, default=5)
+    ap.add_argument("--clock", choices=("wall", "cpu"), default="wall",
+                    help="wall-clock time, or the process's CPU time (what other sessions' load inflates least)")
     ap.add_argument("--no-baked", action="store_true", help="leave out the baked examples")
     ap.add_argument("--out", default="out/parse")
     args = ap.parse_args()
+    clock = time.perf_counter if args.clock == "wall" else time.process_time
     registry = Registry.default()
     scripts = {"mixed": generate(int(args.mb * 1_000_000)),
                "tracks": generate(int(args.mb * 1_000_000), tracks=True),
@@ -237,17 +251,21 @@ def main() -> None:
     read_description(generate(20000), "warm-up", registry)
     charli.loads(generate(20000), registry=registry)
 
-    print(f"{'script':16s} {'MB':>6s} {'parse s':>8s} {'MB/s':>6s} {'load s':>8s} {'MB/s':>6s}  goal")
+    print(f"{'script':16s} {'MB':>6s} {'parse s':>8s} {'MB/s':>6s} {'load s':>8s} {'MB/s':>6s} "
+          f"{'+frame 0':>8s}  goal")
     for name, text in scripts.items():
         mb = len(text.encode()) / 1e6
-        parse = median_time(lambda: read_description(text, "bench.charli", registry), args.runs)
-        load = median_time(lambda: charli.loads(text, "bench.charli", registry=registry), args.runs)
+        parse = median_time(lambda: read_description(text, "bench.charli", registry), args.runs, clock)
+        load = median_time(lambda: charli.loads(text, "bench.charli", registry=registry), args.runs, clock)
+        first = median_time(lambda: charli.loads(text, "bench.charli", registry=registry).goto_frame(0),
+                            args.runs, clock) if name != "mixed" and name != "tracks" else float("nan")
         goal = ""
         if name == "mixed":
             goal = f"parse >= 1.5: {'ok' if mb / parse >= 1.5 else 'MISSED'}"
         elif name == "W2" or name.startswith("baked/"):
             goal = f"load >= 2: {'ok' if mb / load >= 2 else 'MISSED'}"
-        print(f"{name:16s} {mb:6.2f} {parse:8.3f} {mb / parse:6.2f} {load:8.3f} {mb / load:6.2f}  {goal}")
+        print(f"{name:16s} {mb:6.2f} {parse:8.3f} {mb / parse:6.2f} {load:8.3f} {mb / load:6.2f} "
+              f"{first:8.3f}  {goal}")
 
     pov = povray_parse(scripts["W2"], Path(args.out), args.runs)
     w2 = median_time(lambda: charli.loads(scripts["W2"], "bench.charli", registry=registry), args.runs,

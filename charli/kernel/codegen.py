@@ -23,6 +23,12 @@ with an explicit stack and written as a function of assignments, each
 computing a stretch of at most `DEEP` levels into a temporary, in the order
 a shallow expression evaluates its parts (`deep_function`). Python itself
 refuses expressions nested a few hundred deep.
+
+Python's `compile` of a function's source costs about as much as parsing the
+statement it came from, and a script has many expressions that a traversal
+never evaluates (the branch not taken, a model never instanced), so a
+function is compiled when it is first called (`lazy`): until then it is a
+stub that compiles its source and takes the compiled code as its own.
 """
 
 from __future__ import annotations
@@ -30,6 +36,7 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 from functools import lru_cache
+from types import FunctionType
 from typing import Any, Callable
 
 import numpy as np
@@ -398,6 +405,30 @@ def holds_spans(e) -> bool:
     return True
 
 
+def _stub(*args, _src: str = "", _name: str = "", _me=None):
+    """The code of a function not yet compiled (`lazy`): compiles it, then runs it."""
+    return _compile_lazy(_me, _src, _name)(*args)
+
+
+def _compile_lazy(fn: FunctionType, src: str, name: str) -> FunctionType:
+    """Compile the source of a `lazy` function and give the function its code (once: every later
+    call runs the compiled code itself, with no stub in between)."""
+    scope: dict = {}
+    exec(src, fn.__globals__, scope)  # noqa: S102 - compiled from our own tree
+    fn.__code__ = scope[name].__code__
+    fn.__kwdefaults__ = None
+    compiled = fn.__globals__["_compiled"]
+    compiled[0] += 1
+    return fn
+
+
+def lazy(src: str, ns: dict, name: str) -> FunctionType:
+    """The function `name` that `src` defines, in the namespace `ns`, compiled when first called."""
+    fn = FunctionType(_stub.__code__, ns, name)
+    fn.__kwdefaults__ = {"_src": src, "_name": name, "_me": fn}
+    return fn
+
+
 class ExprCompiler:
     """Compiles the expressions of one description; shares one namespace of constants and helpers."""
 
@@ -408,12 +439,18 @@ class ExprCompiler:
         self.node_index = node_index
         self.ns: dict[str, Any] = {"_rt": runtime, "_ModelRef": ModelRef, "_trk": runtime.track,
                                    "_interp": interpolate, "_fmod": math.fmod,
-                                   "_MATH": MATH_ERRORS}
+                                   "_MATH": MATH_ERRORS, "_compile_lazy": _compile_lazy,
+                                   "_compiled": [0]}  # (functions compiled so far: `compiles`)
         self.counter = 0
         self.names: dict = {}
         self.functions: dict[str, Callable] = {}
         self.tracks: dict[int, tuple] = {}  # id(track) -> (track, its CueTable or None)
         self.tables: dict[tuple, CueTable] = {}  # (times, values, functions) -> their table
+
+    @property
+    def compiles(self) -> int:
+        """How many of its generated functions have been compiled (each when first called)."""
+        return self.ns["_compiled"][0]
 
     def const(self, value: Any) -> str:
         """A name for a constant in the generated code; equal constants share one name."""
@@ -436,9 +473,7 @@ class ExprCompiler:
         src = f"def _f({params}):\n    try:\n        return {body}\n    except _MATH as e:\n        _rt.undefined(e)\n"
         fn = self.functions.get(src)
         if fn is None:
-            scope: dict = {}
-            exec(src, self.ns, scope)  # noqa: S102 - compiled from our own tree
-            fn = self.functions[src] = scope["_f"]
+            fn = self.functions[src] = lazy(src, self.ns, "_f")
         return fn
 
     # ------------------------------------------------------------------ public
@@ -500,9 +535,7 @@ class ExprCompiler:
         """The function `_deep` that `src` defines, compiled once."""
         fn = self.functions.get(src)
         if fn is None:
-            scope: dict = {}
-            exec(src, self.ns, scope)  # noqa: S102 - compiled from our own tree
-            fn = self.functions[src] = scope["_deep"]
+            fn = self.functions[src] = lazy(src, self.ns, "_deep")
         return fn
 
     @staticmethod

@@ -4,8 +4,10 @@
     k.goto_frame(12)
     for record in k.realisation: ...
 
-Loading parses, resolves and compiles the script; `goto_time` / `goto_frame`
-traverse it at that instant. Caches survive between updates, so an update
+Loading parses, resolves and compiles the script (the Python code of each
+generated expression function is compiled when it is first called:
+`charli.kernel.codegen.lazy`); `goto_time` / `goto_frame` traverse it at
+that instant. Caches survive between updates, so an update
 after the first costs what changed (thesis §3.4.4). Changing a setting that
 affects the realisation drops the compiled program and its caches.
 """
@@ -59,9 +61,12 @@ class Kernel(EditingMixin):
         self._time = 0.0                            # the instant asked for (goto_time, goto_frame)
         self._frame = 0
         # the last update's counters (traverse.py's), with programs_compiled and statements_compiled
-        # (the compiling done for it) and, after realisation_for, autocasts_performed (that call's casts)
+        # (the compiling done for it), functions_compiled (the generated Python functions compiled since
+        # the update before: each when first called, `charli.kernel.codegen.lazy`) and, after
+        # realisation_for, autocasts_performed (that call's casts)
         self.stats: dict[str, int] = {}
         self._compiled = [0, 0]  # programs and statements compiled since the last update (for stats)
+        self._functions_seen: tuple = (None, 0)  # (program, its functions compiled) at the last update
 
     # -------------------------------------------------------------------- settings
     @property
@@ -214,6 +219,10 @@ class Kernel(EditingMixin):
         self.stats = dict(traversal.stats)
         self.stats["programs_compiled"], self.stats["statements_compiled"] = self._compiled
         self._compiled = [0, 0]
+        program, seen = self._functions_seen
+        compiles = self._program.ec.compiles
+        self.stats["functions_compiled"] = compiles - (seen if program is self._program else 0)
+        self._functions_seen = (self._program, compiles)
         return realisation
 
     def realisation_for(self, accepts) -> Realisation:
