@@ -99,6 +99,28 @@ def _folder_declares(folder: str, mtime_ns: int) -> bool:
 _CATEGORY = {Primitive: "primitives", Transform: "transforms", Attribute: "attributes", Operation: "operations"}
 
 
+def _fill_shipped(reg: "Registry") -> "Registry":
+    """`reg` with the types, interpolations, builtins, conversions and controllers Charli ships."""
+    from ..motion.controllers import SHIPPED as CONTROLLERS
+    from ..motion.interpolation import SHIPPED as INTERPOLATIONS
+    from ..types import SHIPPED as TYPES
+    from ..types.builtins import SHIPPED as BUILTINS
+    from ..types.casting import SHIPPED_CONVERSIONS
+
+    for entry in (*TYPES, *INTERPOLATIONS, *BUILTINS, *SHIPPED_CONVERSIONS, *CONTROLLERS):
+        reg.register(entry)
+    return reg
+
+
+@functools.lru_cache(maxsize=1)
+def _shipped() -> "Registry":
+    """The shipped entries registered once a process, never handed out: `Registry.default` gives
+    each kernel a copy (its own tables; the shipped type objects hold no state, so copies share
+    them as `Registry.copy` always has). Registering them anew made 93 registrations and 58 type
+    objects, a sixth of a small script's load."""
+    return _fill_shipped(Registry())
+
+
 class Registry:
     """The named types one kernel knows, by category."""
 
@@ -185,15 +207,7 @@ class Registry:
         An entry point names a callable taking the registry (it registers what it
         brings) or a list of entries to register.
         """
-        from ..motion.controllers import SHIPPED as CONTROLLERS
-        from ..motion.interpolation import SHIPPED as INTERPOLATIONS
-        from ..types import SHIPPED as TYPES
-        from ..types.builtins import SHIPPED as BUILTINS
-        from ..types.casting import SHIPPED_CONVERSIONS
-
-        reg = cls()
-        for entry in (*TYPES, *INTERPOLATIONS, *BUILTINS, *SHIPPED_CONVERSIONS, *CONTROLLERS):
-            reg.register(entry)
+        reg = _shipped().copy() if cls is Registry else _fill_shipped(cls())
         if plugins:
             for ep in plugin_entry_points():
                 try:

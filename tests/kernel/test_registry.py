@@ -142,6 +142,21 @@ def test_unregistering_a_used_type_is_reported_at_the_next_update():
         k.goto_frame(0)
 
 
+def test_each_default_registry_is_its_own():
+    """The shipped entries are registered once a process and each default registry is a copy of
+    them: what one kernel's registry gains or loses, another's does not."""
+    a = Registry.default()
+    a.unregister("cube")
+    a.register(Shear)
+    b = Registry.default()
+    assert "cube" in b.primitives and "shear" not in b.transforms
+    assert "cube" not in a.primitives and "shear" in a.transforms
+    with pytest.raises(CharliError, match="cube"):
+        charli.loads("cube(1);", registry=a).goto_frame(0)
+    assert len(charli.loads("cube(1) translatex(1);", registry=b).goto_frame(0).prims) == 1
+    assert len(Registry.default().conversions) == len(b.conversions)
+
+
 def test_a_plugin_installed_while_the_process_runs_is_found_at_the_next_load(tmp_path):
     """The scan for plug-in declarations is kept per folder, so each load does not open every
     entry_points.txt on the path; installing a distribution changes its folder, and the next load
