@@ -28,7 +28,7 @@ Python's `compile` of a function's source costs about as much as parsing the
 statement it came from, and a script has many expressions that a traversal
 never evaluates (the branch not taken, a model never instanced), so a
 function is compiled when it is first called (`lazy`): until then it is a
-stub that compiles its source and takes the compiled code as its own.
+function whose first call compiles its source and takes the compiled code as its own.
 """
 
 from __future__ import annotations
@@ -171,14 +171,14 @@ def holds_spans(e) -> bool:
     return True
 
 
-def _stub(*args, _src: str = "", _name: str = "", _me=None):
-    """The code of a function not yet compiled (`lazy`): compiles it, then runs it."""
+def _first_call(*args, _src: str = "", _name: str = "", _me=None):
+    """The code a `lazy` function starts with: compile the function's source, then run it."""
     return _compile_lazy(_me, _src, _name)(*args)
 
 
 def _compile_lazy(fn: FunctionType, src: str, name: str) -> FunctionType:
     """Compile the source of a `lazy` function and give the function its code (once: every later
-    call runs the compiled code itself, with no stub in between)."""
+    call runs the compiled code itself, with nothing in between)."""
     scope: dict = {}
     exec(src, fn.__globals__, scope)  # noqa: S102 - compiled from our own tree
     fn.__code__ = scope[name].__code__
@@ -190,7 +190,7 @@ def _compile_lazy(fn: FunctionType, src: str, name: str) -> FunctionType:
 
 def lazy(src: str, ns: dict, name: str) -> FunctionType:
     """The function `name` that `src` defines, in the namespace `ns`, compiled when first called."""
-    fn = FunctionType(_stub.__code__, ns, name)
+    fn = FunctionType(_first_call.__code__, ns, name)
     fn.__kwdefaults__ = {"_src": src, "_name": name, "_me": fn}
     return fn
 
