@@ -15,6 +15,7 @@ import re
 import subprocess
 import sys
 import time
+from contextlib import contextmanager
 
 import pytest
 
@@ -35,6 +36,20 @@ def needs_chromium():
 
 def launch(p):
     return p.chromium.launch(executable_path=CHROMIUM, headless=True, args=FLAGS)
+
+
+@contextmanager
+def studio_on(sync_api, path):
+    """A studio on the script at `path` in its own browser, its viewport up; what its pages said
+    wrong is asserted empty when it closes (a module's fixture yields it)."""
+    with sync_api.sync_playwright() as p:
+        browser = launch(p)
+        s = Studio(browser, path)
+        s.wait("() => window.charliStudio.viewport.version !== undefined")
+        yield s
+        problems = s.close()
+        browser.close()
+    assert not problems, problems
 
 
 class Page:

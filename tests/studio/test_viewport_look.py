@@ -6,7 +6,7 @@ import pytest
 
 from charli.colour import linear_to_srgb, srgb_to_linear
 from charli.render.look import GROUND, SKY, rig_directions
-from studio_browser import Studio, launch, needs_chromium
+from studio_browser import needs_chromium, studio_on
 
 sync_api = needs_chromium()
 Image = pytest.importorskip("PIL.Image")
@@ -19,14 +19,8 @@ SCRIPT = f"cube(1) translatey(0.5) colour({GREY}, {GREY}, {GREY});\n"
 def studio(tmp_path_factory):
     path = tmp_path_factory.mktemp("look") / "cube.charli"
     path.write_text(SCRIPT)
-    with sync_api.sync_playwright() as p:
-        browser = launch(p)
-        s = Studio(browser, path)
-        s.wait("() => window.charliStudio.viewport.version !== undefined")
+    with studio_on(sync_api, path) as s:
         yield s
-        problems = s.close()
-        browser.close()
-    assert not problems, problems
 
 
 def cube_outline(studio):

@@ -5,7 +5,7 @@ is drawn only where what moves can cast a shadow, and the picture is the one the
 import numpy as np
 import pytest
 
-from studio_browser import Studio, launch, needs_chromium
+from studio_browser import needs_chromium, studio_on
 
 sync_api = needs_chromium()
 Image = pytest.importorskip("PIL.Image")
@@ -20,14 +20,8 @@ cube(0.6) colour(0.9, 0.2, 0.2) rotatey({0 at 0 sec linear 90 at 1 sec}) transla
 def studio(tmp_path_factory):
     path = tmp_path_factory.mktemp("shadows") / "moving.charli"
     path.write_text(SCRIPT)
-    with sync_api.sync_playwright() as p:
-        browser = launch(p)
-        s = Studio(browser, path)
-        s.wait("() => window.charliStudio.viewport.version !== undefined")
+    with studio_on(sync_api, path) as s:
         yield s
-        problems = s.close()
-        browser.close()
-    assert not problems, problems
 
 
 def goto(s, frame):
